@@ -33,6 +33,8 @@ enable_testing()
 
 add_subdirectory(core)
 add_subdirectory(adapters)
+add_subdirectory(plugins)
+add_subdirectory(daemon)
 add_subdirectory(tools)
 add_subdirectory(tests)
 if(STARTRACK_BUILD_BENCH)

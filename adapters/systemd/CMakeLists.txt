@@ -1,0 +1,1 @@
+# sd_notify adapter: see the systemd helper.

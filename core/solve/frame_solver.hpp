@@ -1,0 +1,116 @@
+#pragma once
+// One frame in, one attitude out: star extraction, identification (tracking from the previous
+// solution, else lost-in-space), and the attitude of the BASE through the sensor model in
+// use. The same code serves `startrack solve`, the daemon's workers and the calibration
+// manager (which consumes the matched stars). Pure: no threads, no I/O.
+//
+// Frames (docs/conventions.md): the sensor model maps pixels to base-frame directions, so
+// the attitude solved here is base_from_icrs directly, with the detector mounting inside the
+// model. Identification runs on pixel positions corrected through the model to an ideal
+// pinhole with the model's nominal geometry, so a distorted (but modelled) lens identifies
+// as well as a perfect one.
+//
+// Reference directions: with the time known, the stars' geocentric apparent directions (the
+// true attitude, aberration removed); without it, the catalog (J2000 astrometric) ones.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/astro/earth_orientation.hpp"
+#include "core/astro/site.hpp"
+#include "core/astro/time_scales.hpp"
+#include "core/attitude/frames.hpp"
+#include "core/calib/sensor_model.hpp"
+#include "core/ident/identifier.hpp"
+#include "core/ident/pattern_database.hpp"
+#include "core/ident/point_sources.hpp"
+#include "core/image/extract.hpp"
+#include "core/image/image_view.hpp"
+
+namespace startrack::solve {
+
+struct SolverOptions {
+  image::ExtractOptions extract;      // bit_depth is taken from the frame
+  ident::PointSourceOptions points;   // which detections count as stars
+  ident::IdentifyOptions identify;    // lost-in-space (fov_estimate_rad 0 = the model's)
+  ident::TrackOptions track;
+  bool tracking = true;               // try tracking from `previous` first
+  double centroid_sigma_px = 0.0;     // per axis; 0 = the extractor's median estimate
+  double min_centroid_sigma_px = 0.05;
+  // DEGRADED when the residuals exceed the stated noise by this factor (RMS ratio), e.g. a
+  // stale or wrong calibration. The covariance is then scaled up to match the residuals.
+  double degraded_residual_ratio = 3.0;
+};
+
+enum class SolveStatus { kValid, kNoStars, kNotIdentified, kDegraded };
+const char* to_string(SolveStatus status);  // "valid", "no_stars", "not_identified", "degraded"
+
+// What is known about the frame besides its pixels.
+struct FrameConditions {
+  std::optional<astro::TimeScales> time;  // mid-exposure
+  std::optional<astro::Site> site;        // gives yaw/pitch/roll to local level
+  astro::EarthOrientation eop;            // polar motion (zero by default)
+};
+
+// One identified star of a solved frame.
+struct SolvedStar {
+  std::uint32_t catalog_id = 0;  // HIP number or the catalog's own id
+  double vmag = 0.0;
+  double x_px = 0.0;      // measured centroid (pixel convention of core/calib/sensor_models.hpp)
+  double y_px = 0.0;
+  double sigma_px = 0.0;  // 1-sigma centroid noise per axis used in the solution
+  double flux_adu = 0.0;
+  // The star's catalog astrometry (ICRS J2000 position, proper motion, parallax), so a
+  // consumer (the calibration) can compute its own reference place (observed, apparent).
+  double ra_rad = 0.0, dec_rad = 0.0;   // ICRS at the catalog epoch J2000
+  double pm_ra_rad_per_yr = 0.0;  // ERFA convention: d(RA)/dt, not times cos Dec
+  double pm_dec_rad_per_yr = 0.0;
+  double parallax_arcsec = 0.0;
+  Eigen::Vector3d reference_unit = Eigen::Vector3d::UnitZ();  // ICRS axes, as used in the fit
+  double residual_arcsec = 0.0;  // measured vs predicted direction
+};
+
+struct FrameSolution {
+  SolveStatus status = SolveStatus::kNotIdentified;
+  std::string reason;  // why not valid (also for DEGRADED)
+  std::string mode;    // "lost-in-space" or "tracking"
+  bool true_attitude = false;  // reference = apparent directions (time known)
+  Eigen::Matrix3d base_from_icrs = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d covariance_rad2 = Eigen::Matrix3d::Zero();  // dtheta, base frame
+  frames::SkyPointing pointing;  // boresight = base -z, roll = PA of base +x
+  double sigma_cross_boresight_rad = 0.0;
+  double sigma_roll_rad = 0.0;
+  std::optional<frames::BaseAngles> base_angles;  // with the site and time
+  Eigen::Vector3d base_angles_sigma_rad = Eigen::Vector3d::Zero();  // yaw, pitch, roll
+  int stars_extracted = 0;
+  std::vector<SolvedStar> matched;
+  double residual_rms_arcsec = 0.0;
+  double false_match_probability = 1.0;
+  double t_extract_ms = 0.0, t_identify_ms = 0.0, t_attitude_ms = 0.0;
+  // For tracking the next frame (ident's own ideal-pinhole frame).
+  ident::Identification identification;
+};
+
+class FrameSolver {
+ public:
+  // Keeps a reference to `db`, which must outlive the solver.
+  FrameSolver(const ident::PatternDatabase& db, SolverOptions options);
+
+  // Never throws for a frame that has no, few or garbage stars (status says why). Throws
+  // InputError for an empty image or a model whose geometry does not match the image size.
+  FrameSolution solve(const image::ImageView& pixels, int bit_depth,
+                      const calib::SensorModel& model, const FrameConditions& conditions,
+                      const FrameSolution* previous = nullptr) const;
+
+  const SolverOptions& options() const { return options_; }
+
+ private:
+  const ident::PatternDatabase& db_;
+  SolverOptions options_;
+};
+
+}  // namespace startrack::solve

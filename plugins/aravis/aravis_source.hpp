@@ -1,0 +1,14 @@
+#pragma once
+// The 'aravis' frame source (plugins/frame_source.hpp).
+#include <memory>
+
+#include "plugins/frame_source.hpp"
+
+namespace startrack::plugins {
+
+// Builds the source from its configuration section (docs/daemon.md). Throws InputError naming
+// context.key_path + the key and the bad value.
+std::unique_ptr<FrameSource> make_aravis_source(const YAML::Node& section,
+                                              const SourceContext& context);
+
+}  // namespace startrack::plugins
