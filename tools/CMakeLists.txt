@@ -1,1 +1,2 @@
+add_subdirectory(fakecam)
 add_subdirectory(startrack)

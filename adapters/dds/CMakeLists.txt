@@ -1,1 +1,1 @@
-# DDS types (idlc from idl/startrack.idl) and RAII wrappers: see the dds helper.
+add_library(startrack_dds INTERFACE)  # placeholder until the DDS adapter is built

@@ -1,1 +1,4 @@
 # integration tests: real processes on loopback
+add_subdirectory(fastdds)
+add_subdirectory(aravis)
+add_subdirectory(daemon)

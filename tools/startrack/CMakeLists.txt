@@ -6,7 +6,9 @@ add_executable(startrack
   cmd_extract.cpp
   cmd_db.cpp
   cmd_solve.cpp
-  cmd_calibrate.cpp)
+  cmd_calibrate.cpp
+  cmd_monitor.cpp
+  cmd_fakecam.cpp)
 target_link_libraries(startrack PRIVATE startrack_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(startrack PRIVATE
   STARTRACK_VERSION="${PROJECT_VERSION}"
@@ -18,3 +20,5 @@ target_link_libraries(startrack PRIVATE startrack_image startrack_fits)
 target_link_libraries(startrack PRIVATE startrack_sim_output startrack_sim)
 target_link_libraries(startrack PRIVATE startrack_ident startrack_attitude)
 target_link_libraries(startrack PRIVATE startrack_calib_fit)
+target_link_libraries(startrack PRIVATE startrack_dds)      # monitor, calibrate --remote
+target_link_libraries(startrack PRIVATE startrack_fakecam)  # fakecam

@@ -12,6 +12,8 @@ void add_simulate_command(CLI::App& app);  // simulate
 void add_extract_command(CLI::App& app);   // extract
 void add_db_command(CLI::App& app);        // db build | info
 void add_solve_command(CLI::App& app);     // solve
-void add_calibrate_command(CLI::App& app);  // calibrate
+void add_calibrate_command(CLI::App& app);  // calibrate (and calibrate --remote)
+void add_monitor_command(CLI::App& app);    // monitor
+void add_fakecam_command(CLI::App& app);    // fakecam
 
 }  // namespace startrack::cli

@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   startrack::cli::add_db_command(app);
   startrack::cli::add_solve_command(app);
   startrack::cli::add_calibrate_command(app);
+  startrack::cli::add_monitor_command(app);
+  startrack::cli::add_fakecam_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

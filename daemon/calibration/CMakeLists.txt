@@ -1,0 +1,1 @@
+# calibration manager: owned by the calibration helper

@@ -1,0 +1,1 @@
+# daemon settings: owned by the settings helper

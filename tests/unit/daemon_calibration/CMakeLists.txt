@@ -1,0 +1,1 @@
+# owned by a helper: tests of daemon_calibration

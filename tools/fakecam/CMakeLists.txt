@@ -1,0 +1,1 @@
+add_library(startrack_fakecam INTERFACE)  # placeholder until the fakecam is built

@@ -1,0 +1,8 @@
+// Placeholder: `startrack fakecam` is being built (issue 6/7); registers nothing yet.
+#include "tools/startrack/commands.hpp"
+
+namespace startrack::cli {
+
+void add_fakecam_command(CLI::App&) {}
+
+}  // namespace startrack::cli
