@@ -34,12 +34,12 @@
 namespace startrack::solve {
 
 struct SolverOptions {
-  image::ExtractOptions extract;      // bit_depth is taken from the frame
-  ident::PointSourceOptions points;   // which detections count as stars
-  ident::IdentifyOptions identify;    // lost-in-space (fov_estimate_rad 0 = the model's)
+  image::ExtractOptions extract;     // bit_depth is taken from the frame
+  ident::PointSourceOptions points;  // which detections count as stars
+  ident::IdentifyOptions identify;   // lost-in-space (fov_estimate_rad 0 = the model's)
   ident::TrackOptions track;
-  bool tracking = true;               // try tracking from `previous` first
-  double centroid_sigma_px = 0.0;     // per axis; 0 = the extractor's median estimate
+  bool tracking = true;            // try tracking from `previous` first
+  double centroid_sigma_px = 0.0;  // per axis; 0 = the extractor's median estimate
   double min_centroid_sigma_px = 0.05;
   // DEGRADED when the residuals exceed the stated noise by this factor (RMS ratio), e.g. a
   // stale or wrong calibration. The covariance is then scaled up to match the residuals.
@@ -60,31 +60,31 @@ struct FrameConditions {
 struct SolvedStar {
   std::uint32_t catalog_id = 0;  // HIP number or the catalog's own id
   double vmag = 0.0;
-  double x_px = 0.0;      // measured centroid (pixel convention of core/calib/sensor_models.hpp)
+  double x_px = 0.0;  // measured centroid (pixel convention of core/calib/sensor_models.hpp)
   double y_px = 0.0;
   double sigma_px = 0.0;  // 1-sigma centroid noise per axis used in the solution
   double flux_adu = 0.0;
   // The star's catalog astrometry (ICRS J2000 position, proper motion, parallax), so a
   // consumer (the calibration) can compute its own reference place (observed, apparent).
-  double ra_rad = 0.0, dec_rad = 0.0;   // ICRS at the catalog epoch J2000
-  double pm_ra_rad_per_yr = 0.0;  // ERFA convention: d(RA)/dt, not times cos Dec
+  double ra_rad = 0.0, dec_rad = 0.0;  // ICRS at the catalog epoch J2000
+  double pm_ra_rad_per_yr = 0.0;       // ERFA convention: d(RA)/dt, not times cos Dec
   double pm_dec_rad_per_yr = 0.0;
   double parallax_arcsec = 0.0;
   Eigen::Vector3d reference_unit = Eigen::Vector3d::UnitZ();  // ICRS axes, as used in the fit
-  double residual_arcsec = 0.0;  // measured vs predicted direction
+  double residual_arcsec = 0.0;                               // measured vs predicted direction
 };
 
 struct FrameSolution {
   SolveStatus status = SolveStatus::kNotIdentified;
-  std::string reason;  // why not valid (also for DEGRADED)
-  std::string mode;    // "lost-in-space" or "tracking"
+  std::string reason;          // why not valid (also for DEGRADED)
+  std::string mode;            // "lost-in-space" or "tracking"
   bool true_attitude = false;  // reference = apparent directions (time known)
   Eigen::Matrix3d base_from_icrs = Eigen::Matrix3d::Identity();
   Eigen::Matrix3d covariance_rad2 = Eigen::Matrix3d::Zero();  // dtheta, base frame
   frames::SkyPointing pointing;  // boresight = base -z, roll = PA of base +x
   double sigma_cross_boresight_rad = 0.0;
   double sigma_roll_rad = 0.0;
-  std::optional<frames::BaseAngles> base_angles;  // with the site and time
+  std::optional<frames::BaseAngles> base_angles;                    // with the site and time
   Eigen::Vector3d base_angles_sigma_rad = Eigen::Vector3d::Zero();  // yaw, pitch, roll
   int stars_extracted = 0;
   std::vector<SolvedStar> matched;
