@@ -1,0 +1,144 @@
+#include "adapters/dds/json.hpp"
+
+#include <cmath>
+
+#include "adapters/dds/bounded_string.hpp"
+#include "adapters/dds/enum_names.hpp"
+#include "adapters/dds/timestamp.hpp"
+#include "core/common/units.hpp"
+
+namespace startrack::dds {
+
+namespace {
+
+// A double as JSON, null when not finite (JSON has no NaN).
+nlohmann::json number(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
+nlohmann::json deg(double rad) {
+  return number(rad_to_deg(rad));
+}
+nlohmann::json arcsec(double rad) {
+  return number(rad_to_arcsec(rad));
+}
+
+}  // namespace
+
+nlohmann::json timestamp_to_json(const Timestamp& t) {
+  return {{"utc", format_utc_posix_ns(t.utc_posix_ns, 6)},
+          {"utc_posix_ns", t.utc_posix_ns},
+          {"tai_ns", t.tai_ns}};
+}
+
+nlohmann::json attitude_to_json(const Attitude& a) {
+  nlohmann::json j{{"sensor_id", to_string(a.sensor_id)},
+                   {"sequence", a.sequence},
+                   {"frame_time", timestamp_to_json(a.frame_time)},
+                   {"time_source", to_string(a.time_source)},
+                   {"time_sigma_s", number(a.time_sigma_s)},
+                   {"status", to_string(a.status)},
+                   {"mode", to_string(a.mode)},
+                   {"q_base_from_icrs",
+                    {a.q_base_from_icrs[0], a.q_base_from_icrs[1], a.q_base_from_icrs[2],
+                     a.q_base_from_icrs[3]}},
+                   {"covariance_rad2", nlohmann::json::array()},
+                   {"ra_deg", deg(a.boresight_ra_rad)},
+                   {"dec_deg", deg(a.boresight_dec_rad)},
+                   {"roll_deg", deg(a.boresight_roll_rad)},
+                   {"sigma_cross_boresight_arcsec", arcsec(a.sigma_cross_boresight_rad)},
+                   {"sigma_roll_arcsec", arcsec(a.sigma_roll_rad)},
+                   {"local_level_valid", a.local_level_valid},
+                   {"stars_extracted", a.stars_extracted},
+                   {"stars_matched", a.stars_matched},
+                   {"residual_rms_arcsec", arcsec(a.residual_rms_rad)},
+                   {"false_match_probability", number(a.false_match_probability)},
+                   {"calibration_id", to_string(a.calibration_id)},
+                   {"sensor_model", to_string(a.sensor_model)},
+                   {"latency_s", static_cast<double>(a.latency_ns) * 1e-9},
+                   {"reason", to_string(a.reason)}};
+  for (double c : a.covariance_rad2) j["covariance_rad2"].push_back(number(c));
+  if (a.local_level_valid) {
+    j["yaw_deg"] = deg(a.yaw_rad);
+    j["pitch_deg"] = deg(a.pitch_rad);
+    j["roll_level_deg"] = deg(a.roll_rad);
+    j["sigma_yaw_arcsec"] = arcsec(a.sigma_yaw_rad);
+    j["sigma_pitch_arcsec"] = arcsec(a.sigma_pitch_rad);
+    j["sigma_roll_level_arcsec"] = arcsec(a.sigma_roll_level_rad);
+  }
+  return j;
+}
+
+nlohmann::json health_to_json(const SensorHealth& h) {
+  return {{"sensor_id", to_string(h.sensor_id)},
+          {"time", timestamp_to_json(h.time)},
+          {"source", to_string(h.source)},
+          {"camera_state", to_string(h.camera_state)},
+          {"camera_detail", to_string(h.camera_detail)},
+          {"frames_received", h.frames_received},
+          {"frames_processed", h.frames_processed},
+          {"frames_valid", h.frames_valid},
+          {"dropped_queue_full", h.dropped_queue_full},
+          {"dropped_incomplete", h.dropped_incomplete},
+          {"dropped_timeout", h.dropped_timeout},
+          {"dropped_other", h.dropped_other},
+          {"camera_losses", h.camera_losses},
+          {"reconnections", h.reconnections},
+          {"frame_rate_hz", number(h.frame_rate_hz)},
+          {"solve_rate_hz", number(h.solve_rate_hz)},
+          {"latency_p50_s", number(h.latency_p50_s)},
+          {"latency_p95_s", number(h.latency_p95_s)},
+          {"latency_p99_s", number(h.latency_p99_s)},
+          {"latency_max_s", number(h.latency_max_s)},
+          {"exposure_s", number(h.exposure_s)},
+          {"gain", number(h.gain)},
+          {"sensor_temperature_c", number(h.sensor_temperature_c)},
+          {"workers", h.workers},
+          {"queue_depth", h.queue_depth},
+          {"queue_capacity", h.queue_capacity}};
+}
+
+nlohmann::json status_to_json(const CalibrationStatus& s) {
+  return {{"sensor_id", to_string(s.sensor_id)},
+          {"request_id", to_string(s.request_id)},
+          {"state", to_string(s.state)},
+          {"progress", number(static_cast<double>(s.progress))},
+          {"frames_collected", s.frames_collected},
+          {"frames_wanted", s.frames_wanted},
+          {"stars_used", s.stars_used},
+          {"stars_rejected", s.stars_rejected},
+          {"rms_in_sample_arcsec", arcsec(s.rms_in_sample_rad)},
+          {"rms_out_of_sample_arcsec", arcsec(s.rms_out_of_sample_rad)},
+          {"rms_before_arcsec", arcsec(s.rms_before_rad)},
+          {"calibration_id_in_use", to_string(s.calibration_id_in_use)},
+          {"calibration_id_new", to_string(s.calibration_id_new)},
+          {"model", to_string(s.model)},
+          {"time", timestamp_to_json(s.time)},
+          {"reason", to_string(s.reason)}};
+}
+
+nlohmann::json request_to_json(const CalibrationRequest& r) {
+  nlohmann::json j{{"sensor_id", to_string(r.sensor_id)},
+                   {"request_id", to_string(r.request_id)},
+                   {"requester", to_string(r.requester)},
+                   {"mode", to_string(r.mode)},
+                   {"model", to_string(r.model)},
+                   {"frames", r.frames},
+                   {"duration_s", number(r.duration_s)},
+                   {"site_override", r.site_override},
+                   {"weather_override", r.weather_override},
+                   {"dut1_s", number(r.dut1_s)},
+                   {"dry_run", r.dry_run}};
+  if (r.site_override) {
+    j["site_lon_deg"] = deg(r.site_lon_rad);
+    j["site_lat_deg"] = deg(r.site_lat_rad);
+    j["site_height_m"] = number(r.site_height_m);
+  }
+  if (r.weather_override) {
+    j["pressure_hpa"] = number(r.pressure_hpa);
+    j["temperature_c"] = number(r.temperature_c);
+    j["relative_humidity"] = number(r.relative_humidity);
+  }
+  return j;
+}
+
+}  // namespace startrack::dds
