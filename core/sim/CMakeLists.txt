@@ -19,3 +19,10 @@ target_link_libraries(startrack_sim
          startrack_astro opencv_core
   PRIVATE startrack_warnings)
 # ---- end of startrack_sim -------------------------------------------------------------------
+
+# ---- startrack_sim_sequence (frame-source helper): frames along a motion profile -----------
+add_library(startrack_sim_sequence STATIC sky_sequence.cpp)
+target_link_libraries(startrack_sim_sequence
+  PUBLIC startrack_sim startrack_catalog
+  PRIVATE startrack_warnings)
+# ---- end of startrack_sim_sequence ---------------------------------------------------------

@@ -1,3 +1,15 @@
-# Placeholder until the 'sim' plugin is built: its factory refuses with a clear message.
-add_library(startrack_plugin_sim sim_source.cpp)
-target_link_libraries(startrack_plugin_sim PUBLIC startrack_frame_source PRIVATE startrack_warnings)
+# The 'sim' frame source, and what it shares with the fake GigE camera (tools/fakecam):
+# startrack_sim_settings = the configuration section parser, the truth JSON-lines writer and
+# the section reader (key-path errors) also used by the replay plugin.
+add_library(startrack_sim_settings STATIC
+  section_reader.cpp
+  sim_settings.cpp
+  truth_lines.cpp)
+target_link_libraries(startrack_sim_settings
+  PUBLIC startrack_frame_source startrack_sim_sequence nlohmann_json::nlohmann_json yaml-cpp
+  PRIVATE startrack_sim_output startrack_warnings)
+
+add_library(startrack_plugin_sim STATIC sim_source.cpp)
+target_link_libraries(startrack_plugin_sim
+  PUBLIC startrack_frame_source
+  PRIVATE startrack_sim_settings startrack_warnings)

@@ -1,0 +1,53 @@
+#pragma once
+// The settings of a simulated camera: the `sim` frame source's configuration section, also
+// read by the fake GigE camera (tools/fakecam). Keys, units and defaults: docs/frame-sources.md.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+
+#include <yaml-cpp/yaml.h>
+
+#include "core/sim/sensor_description.hpp"
+#include "core/sim/sky_scene.hpp"
+#include "core/sim/sky_sequence.hpp"
+#include "plugins/frame_source.hpp"
+
+namespace startrack::plugins {
+
+struct SimSettings {
+  std::filesystem::path sensor_file;  // resolved against context.config_dir
+  sim::SensorDescription sensor;      // loaded from sensor_file: the TRUE sensor
+  // Star source: the catalog file (resolved; default <state_dir>/catalog.stcat), or a
+  // synthetic sky (core/sim/synthetic_sky.hpp) when synthetic_sky is true.
+  std::filesystem::path catalog;
+  bool synthetic_sky = false;
+  double synthetic_stars_per_sq_deg = 60.0;  // V in [3, sensor magnitude limit]
+  double frame_rate_hz = 2.0;                // > 0
+  std::optional<std::int64_t> start_utc_ns;  // nullopt = "now" (when the source starts)
+  std::uint64_t frames = 0;                  // frame slots before the end; 0 = unlimited
+  double exposure_s = 0.0;                   // resolved: the sensor's when not given
+  // Motion, site, weather, DUT1 and seed. sequence.epoch_utc_ns is set by the user of the
+  // settings to the start time once it is known.
+  sim::SequenceSpec sequence;
+  std::filesystem::path truth_file;  // JSON-lines truth output; empty = none
+};
+
+// Parses and validates `section` (a map; absent or null is refused for the missing
+// sensor_file). Every error is an InputError naming context.key_path + ".<key>" and the bad
+// value: unknown keys, missing sensor_file, an unreadable or invalid sensor file, a missing
+// catalog file, frame_rate_hz <= 0, exposure_s <= 0, a bad start_time, an unknown motion
+// profile, angles out of range, a non-positive period with a non-zero amplitude, a site
+// profile (leading, ship) without a site, an impossible site or weather, |dut1_s| > 0.9,
+// an unwritable truth_file folder.
+SimSettings parse_sim_settings(const YAML::Node& section, const SourceContext& context);
+
+// The star source of the settings: opens the catalog (InputError naming
+// context.key_path + ".catalog" when it cannot) or builds the synthetic sky.
+sim::StarSource make_star_source(const SimSettings& settings, const SourceContext& context);
+
+// The frame generator of the settings with its motion epoch at `start_utc_ns`.
+sim::SkySequence make_sky_sequence(const SimSettings& settings, sim::StarSource stars,
+                                   std::int64_t start_utc_ns);
+
+}  // namespace startrack::plugins

@@ -1,0 +1,229 @@
+// core/sim/sky_sequence: the generator's truth against independent computations.
+#include "core/sim/sky_sequence.hpp"
+
+#include <erfa.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "core/astro/places.hpp"
+#include "core/attitude/apparent_directions.hpp"
+#include "core/attitude/local_level.hpp"
+#include "core/common/input_error.hpp"
+#include "core/common/units.hpp"
+#include "core/sim/synthetic_sky.hpp"
+#include "tests/unit/plugins/plugin_test_support.hpp"
+
+namespace startrack::sim {
+namespace {
+
+using plugins::testing::seed_site;
+using plugins::testing::seed_utc_ns;
+using plugins::testing::small_sensor;
+
+// GCRS direction of a CIRS direction (ERFA's bias-precession-nutation matrix, transposed).
+Eigen::Vector3d gcrs_of_cirs(const Eigen::Vector3d& cirs, const astro::TimeScales& t) {
+  double c2i[3][3];
+  eraC2i06a(t.tt.jd1, t.tt.jd2, c2i);
+  Eigen::Matrix3d m;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) m(r, c) = c2i[r][c];
+  return m.transpose() * cirs;
+}
+
+TEST(SkySequence, PosixTimeRoundTrips) {
+  // 2013-12-14T12:00:00Z is 1387022400 s after the POSIX epoch.
+  const std::int64_t ns = 1387022400LL * 1'000'000'000LL + 123'456'789;
+  EXPECT_EQ(iso8601_of_posix_ns(ns, 9), "2013-12-14T12:00:00.123456789Z");
+  EXPECT_EQ(iso8601_of_posix_ns(ns, 3), "2013-12-14T12:00:00.123Z");
+  const astro::TwoPartJd utc = utc_from_posix_ns(ns);
+  const astro::TwoPartJd ref = astro::parse_utc_iso8601("2013-12-14T12:00:00.123456789Z", "t");
+  EXPECT_NEAR((utc.jd1 - ref.jd1) + (utc.jd2 - ref.jd2), 0.0, 1e-9 / 86400.0);
+  EXPECT_NEAR(static_cast<double>(posix_ns_from_utc(utc) - ns), 0.0, 2.0);
+  EXPECT_EQ(posix_ns_from_iso8601("1970-01-01T00:00:01Z", "t"), 1'000'000'000LL);
+  EXPECT_EQ(iso8601_of_posix_ns(-1'000'000'000LL, 0), "1969-12-31T23:59:59Z");
+}
+
+// Leading set-up: the boresight is the apparent place of the site's zenith, and base +x points
+// to local north, both computed here from ERFA (CIRS zenith of ObservedPlaces, rotated to
+// GCRS by eraC2i06a), not through frames::ned_from_icrs.
+TEST(SkySequence, LeadingBoresightIsTheZenith) {
+  SequenceSpec spec;
+  spec.motion.profile = MotionProfile::kLeading;
+  spec.site = seed_site();
+  spec.earth_orientation.dut1_s = 0.1;
+  spec.epoch_utc_ns = seed_utc_ns();
+  const SkySequence sequence(small_sensor(), synthetic_sky({60.0, 3.0, 10.5, 1}), spec);
+  for (const std::int64_t dt_ns : {0LL, 7'000'000'000LL, 3'600'000'000'000LL}) {
+    const std::int64_t ns = seed_utc_ns() + dt_ns;
+    const SequenceFrame frame = sequence.render(3, ns, 0.1);
+    const auto t = astro::time_scales_from_utc(utc_from_posix_ns(ns), 0.1, "test");
+    const astro::ObservedPlaces places(t, *spec.site, astro::Weather{});
+    const astro::RaDec zenith = places.zenith(astro::ApparentConvention::kCioBased);
+    const Eigen::Vector3d zenith_gcrs = gcrs_of_cirs(astro::unit_vector(zenith), t);
+    const Eigen::Vector3d north_cirs(-std::sin(zenith.dec_rad) * std::cos(zenith.ra_rad),
+                                     -std::sin(zenith.dec_rad) * std::sin(zenith.ra_rad),
+                                     std::cos(zenith.dec_rad));
+    const Eigen::Vector3d north_gcrs = gcrs_of_cirs(north_cirs, t);
+
+    const Eigen::Vector3d boresight =
+        astro::unit_vector({frame.pointing.ra_rad, frame.pointing.dec_rad});
+    EXPECT_LT(rad_to_arcsec(frames::angle_between_rad(boresight, zenith_gcrs)), 0.01);
+    const Eigen::Vector3d base_x = frame.base_from_icrs.transpose() * Eigen::Vector3d::UnitX();
+    EXPECT_LT(rad_to_arcsec(frames::angle_between_rad(base_x, north_gcrs)), 0.01);
+    ASSERT_TRUE(frame.base_angles);
+    EXPECT_EQ(frame.base_angles->yaw_rad, 0.0);
+    EXPECT_GT(frame.stars_rendered, 10);
+    EXPECT_EQ(frame.pixels.type(), CV_16UC1);
+  }
+}
+
+// Ship profile: the yaw/pitch/roll recovered from the truth attitude by core/attitude's
+// local-level code equal the profile's formula at the frame's time.
+TEST(SkySequence, ShipAnglesFollowTheProfile) {
+  SequenceSpec spec;
+  spec.motion.profile = MotionProfile::kShip;
+  spec.motion.heading_rad = deg_to_rad(30.0);
+  spec.motion.heading_rate_rad_per_s = deg_to_rad(0.5);
+  spec.motion.roll_amplitude_rad = deg_to_rad(8.0);
+  spec.motion.roll_period_s = 12.0;
+  spec.motion.pitch_amplitude_rad = deg_to_rad(3.0);
+  spec.motion.pitch_period_s = 7.0;
+  spec.motion.yaw_amplitude_rad = deg_to_rad(1.0);
+  spec.motion.yaw_period_s = 50.0;
+  spec.site = seed_site();
+  spec.epoch_utc_ns = seed_utc_ns();
+  const SkySequence sequence(small_sensor(), synthetic_sky({60.0, 3.0, 10.5, 1}), spec);
+  for (const double t_s : {0.0, 1.3, 4.0, 9.25}) {
+    const std::int64_t ns = seed_utc_ns() + static_cast<std::int64_t>(t_s * 1e9);
+    const SceneTruth truth = sequence.scene(0, ns, 0.1);
+    const auto t = astro::time_scales_from_utc(utc_from_posix_ns(ns), 0.0, "test");
+    const attitude::YawPitchRoll ypr = attitude::yaw_pitch_roll_of(
+        attitude::ned_from_gcrs(t, *spec.site, {}) * truth.base_from_icrs.transpose());
+    const double yaw = 30.0 + 0.5 * t_s + 1.0 * std::sin(kTwoPi * t_s / 50.0);
+    const double pitch = 3.0 * std::sin(kTwoPi * t_s / 7.0);
+    const double roll = 8.0 * std::sin(kTwoPi * t_s / 12.0);
+    EXPECT_NEAR(rad_to_deg(ypr.yaw_rad), yaw, 1e-9) << t_s;
+    EXPECT_NEAR(rad_to_deg(ypr.pitch_rad), pitch, 1e-9) << t_s;
+    EXPECT_NEAR(rad_to_deg(ypr.roll_rad), roll, 1e-9) << t_s;
+  }
+}
+
+// Static profile: bright isolated stars found in the rendered PIXELS (a background-subtracted
+// centroid) map back through the true model and the truth attitude to their geocentric
+// apparent directions, recomputed here from the catalog astrometry.
+TEST(SkySequence, StaticStarsProjectBackToTheTruthPointing) {
+  SequenceSpec spec;
+  spec.motion.ra_rad = deg_to_rad(83.8);
+  spec.motion.dec_rad = deg_to_rad(-5.4);
+  spec.motion.roll_rad = deg_to_rad(30.0);
+  spec.seed = 7;
+  const SensorDescription sensor = small_sensor();
+  const StarSource stars = synthetic_sky({40.0, 5.0, 10.5, 3});
+  const SkySequence sequence(sensor, stars, spec);
+  const std::int64_t ns = seed_utc_ns();
+  const SequenceFrame frame = sequence.render(0, ns, 0.2);
+  EXPECT_EQ(
+      frame.base_from_icrs,
+      frames::base_from_icrs_of({spec.motion.ra_rad, spec.motion.dec_rad, spec.motion.roll_rad}));
+  std::map<std::uint32_t, SkyStar> by_id;
+  for (const SkyStar& s :
+       stars(frame.base_from_icrs.transpose() * Eigen::Vector3d(0, 0, -1), deg_to_rad(3.0), 20.0)) {
+    by_id[s.id] = s;
+  }
+  const attitude::ApparentDirections apparent(
+      astro::time_scales_from_utc(utc_from_posix_ns(ns), 0.0, "test"));
+  const calib::SensorModel model = sensor.true_model();
+  cv::Mat pixels;
+  frame.pixels.convertTo(pixels, CV_64F);
+  const double background =
+      sensor.detector.bias_adu +
+      (frame.scene.sky_e_per_px + sensor.detector.dark_current_e_per_s * frame.exposure_s) /
+          sensor.detector.gain_e_per_adu;
+  const double scale_arcsec = sensor.plate_scale_arcsec_per_px();
+  int checked = 0;
+  for (const TruthStar& t : frame.scene.stars) {
+    if (!t.on_detector || t.flux_e < 5e3 || t.flux_e > 1.5e5 || t.x_px < 6 || t.y_px < 6 ||
+        t.x_px > sensor.detector.width_px - 7 || t.y_px > sensor.detector.height_px - 7) {
+      continue;
+    }
+    const bool isolated =
+        std::none_of(frame.scene.stars.begin(), frame.scene.stars.end(), [&](const TruthStar& o) {
+          return o.id != t.id && std::hypot(o.x_px - t.x_px, o.y_px - t.y_px) < 10.0;
+        });
+    if (!isolated) continue;
+    const int cx = static_cast<int>(std::lround(t.x_px)),
+              cy = static_cast<int>(std::lround(t.y_px));
+    double sum = 0.0, sx = 0.0, sy = 0.0;
+    for (int y = cy - 5; y <= cy + 5; ++y) {
+      for (int x = cx - 5; x <= cx + 5; ++x) {
+        const double v = pixels.at<double>(y, x) - background;
+        sum += v;
+        sx += v * x;
+        sy += v * y;
+      }
+    }
+    const calib::PixelPoint centroid{sx / sum, sy / sum};
+    // Centroid noise: photon noise sigma_psf / sqrt(F) and the background noise of the
+    // 11 x 11 window (variance per pixel v = read^2 + sky + dark, lever arm sum (x - x0)^2
+    // = 11 * 110 px^2): sigma = sqrt(F sigma_psf^2 + v * 1210) / F. The window truncates
+    // < 1e-6 of the flux, the peak stays below the ADC's 32767 e- (F <= 1.5e5 e-). Bound:
+    // 5 sigma (about 100 draws per run).
+    const auto& det = sensor.detector;
+    const double v = det.read_noise_e * det.read_noise_e + frame.scene.sky_e_per_px +
+                     det.dark_current_e_per_s * frame.exposure_s;
+    const double sigma_px =
+        std::sqrt(t.flux_e * det.psf_sigma_px * det.psf_sigma_px + v * 1210.0) / t.flux_e;
+    EXPECT_NEAR(centroid.x_px, t.x_px, 5.0 * sigma_px) << t.id;
+    EXPECT_NEAR(centroid.y_px, t.y_px, 5.0 * sigma_px) << t.id;
+    const auto base = model.pixel_to_base_direction(centroid);
+    ASSERT_TRUE(base);
+    ASSERT_TRUE(by_id.count(t.id));
+    const Eigen::Vector3d icrs = frame.base_from_icrs.transpose() * *base;
+    const Eigen::Vector3d expected = apparent.apparent(by_id[t.id].astrometry);
+    EXPECT_LT(rad_to_arcsec(frames::angle_between_rad(icrs, expected)),
+              7.0 * sigma_px * scale_arcsec)
+        << t.id;
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);
+}
+
+// The gain factor scales the signal above the bias: same seed, same electrons, twice the ADU.
+TEST(SkySequence, GainFactorScalesTheSignal) {
+  SequenceSpec spec;
+  spec.motion.ra_rad = deg_to_rad(10.0);
+  spec.motion.dec_rad = deg_to_rad(20.0);
+  const SensorDescription sensor = small_sensor();
+  const SkySequence sequence(sensor, synthetic_sky({60.0, 3.0, 10.5, 1}), spec);
+  const SequenceFrame a = sequence.render(1, seed_utc_ns(), 0.1, 1.0);
+  const SequenceFrame b = sequence.render(1, seed_utc_ns(), 0.1, 2.0);
+  const double bias = sensor.detector.bias_adu;
+  const double signal_a = cv::sum(a.pixels)[0] - bias * static_cast<double>(a.pixels.total());
+  const double signal_b = cv::sum(b.pixels)[0] - bias * static_cast<double>(b.pixels.total());
+  // Rounding to ADU changes each pixel by < 0.5 ADU, a far smaller part of the sums.
+  EXPECT_NEAR(signal_b / signal_a, 2.0, 0.02);
+  EXPECT_EQ(cv::norm(a.pixels, sequence.render(1, seed_utc_ns(), 0.1, 1.0).pixels, cv::NORM_INF),
+            0.0);
+}
+
+TEST(SkySequence, RefusesSiteProfilesWithoutSite) {
+  SequenceSpec spec;
+  spec.motion.profile = MotionProfile::kLeading;
+  EXPECT_THROW(SkySequence(small_sensor(), synthetic_sky({}), spec), InputError);
+  spec.motion.profile = MotionProfile::kShip;
+  spec.site = seed_site();
+  spec.motion.roll_amplitude_rad = 0.1;
+  spec.motion.roll_period_s = 0.0;
+  EXPECT_THROW(SkySequence(small_sensor(), synthetic_sky({}), spec), InputError);
+  EXPECT_THROW(motion_profile_from_string("wobble", "test"), InputError);
+  spec.motion.roll_period_s = 5.0;
+  const SkySequence ok(small_sensor(), synthetic_sky({}), spec);
+  EXPECT_THROW(ok.render(0, seed_utc_ns(), 0.1, 0.0), InputError);
+  EXPECT_THROW(ok.render(0, seed_utc_ns(), -1.0), InputError);
+}
+
+}  // namespace
+}  // namespace startrack::sim
