@@ -1,1 +1,7 @@
-# daemon settings: owned by the settings helper
+# daemon/config: startrackd's typed settings, validated from one YAML document
+# (docs/operations.md is the reference of every key).
+add_library(startrack_daemon_config STATIC
+  settings.cpp)
+target_link_libraries(startrack_daemon_config
+  PUBLIC startrack_calib startrack_astro yaml-cpp
+  PRIVATE startrack_calib_fit startrack_warnings)

@@ -1,1 +1,3 @@
-# owned by a helper: tests of daemon_config
+# unit tests of daemon/config (startrackd's typed settings)
+startrack_add_test(NAME unit_daemon_config LABEL unit TIMEOUT 60
+  SOURCES settings_test.cpp LIBS startrack_daemon_config startrack_calib_fit)

@@ -1,0 +1,124 @@
+# startrackd configuration: the example and the defaults (reference: docs/operations.md).
+#
+# Every key of the daemon is shown with its DEFAULT value, except sensor_model, site and
+# source, which have none. Units are in the key names (_s seconds, _px pixels, _deg degrees,
+# _arcsec arcseconds, _hpa hectopascal, _c Celsius, _um micrometres). Unknown keys are errors
+# (a typo never passes silently); only source.<type> belongs to the frame-source plugin.
+# Relative paths resolve against the folder of this file.
+#
+# This example runs the simulator ('sim' source) with the 10 deg sensor of
+# config/sensors/wide-10deg.yaml on a ship at the seed paper's site (E 121.394444,
+# N 38.522222, 50 m). Check it without starting: startrackd --check-config --config FILE
+
+# Identity of this sensor on the DDS network (the key of every topic): [A-Za-z0-9_-]{1,32}.
+sensor_id: startrack
+
+# trace | debug | info | warn | error. Logs go to stderr (the journal under systemd).
+log_level: info
+
+# Catalog, pattern database and calibrations. The unit file's StateDirectory= creates it.
+state_dir: /var/lib/startrack
+# Star catalog (`startrack catalog build`); default <state_dir>/catalog.stcat.
+catalog: /var/lib/startrack/catalog.stcat
+# Pattern database (`startrack db build`); default <state_dir>/patterns.stpdb.
+database: /var/lib/startrack/patterns.stpdb
+
+dds:
+  domain_id: 0        # 0..230; the network itself is CYCLONEDDS_URI's (deploy/cyclonedds.xml)
+
+# The sensor model the attitude is computed with at start-up (required). Either
+#   sensor_model: {calibration_file: /var/lib/startrack/calibrations/current.json}
+# (a calibration written by `startrack calibrate` or the calibration manager), or a model type
+# with its nominal geometry and parameters (core/calib/sensor_models.hpp):
+sensor_model:
+  type: physical      # physical | poly14 | affine6
+  width_px: 1024      # detector columns
+  height_px: 1024     # detector rows
+  fov_deg: 10.0       # field of view across the width; or focal_px: nominal focal length, px
+  # cx_px: 511.5      # boresight pixel (principal point); default the detector centre
+  # cy_px: 511.5
+  params: {}          # by name, e.g. {k1: -0.05, rz_arcsec: -90}; *_rad may be *_arcsec;
+                      # unnamed parameters keep their nominal (perfect-sensor) value
+
+# A static site: enables yaw/pitch/roll to local level (optional; default none).
+site: &site
+  lon_deg: 121.394444  # east positive
+  lat_deg: 38.522222   # geodetic (WGS84)
+  height_m: 50.0       # above the ellipsoid
+
+time:
+  dut1_s: 0.0          # UT1 - UTC, s, |dut1_s| < 0.9
+  # iers_file: finals2000A.all   # IERS table: UT1 - UTC and polar motion per frame instead
+
+# Refraction (pressure_hpa 0 = off). Used when the site is known.
+weather:
+  pressure_hpa: 0.0
+  temperature_c: 10.0
+  relative_humidity: 0.5   # 0..1
+  wavelength_um: 0.55
+
+pipeline:
+  workers: 0               # solver threads, 0..64; 0 = one per core
+  queue_capacity: 4        # frames waiting for a worker, 1..1024; a full queue drops (counted)
+  max_frame_age_s: 2.0     # a frame older than this when a worker takes it is dropped as stale
+  tracking: true           # track from the previous solution before lost-in-space
+
+# The frame solver; the defaults are `startrack solve`'s.
+solver:
+  fov_deg: 0.0             # FOV estimate across the larger dimension; 0 = from the sensor model
+  fov_tolerance: 0.1       # relative tolerance of that estimate
+  match_radius_px: 3.0     # largest star-to-prediction distance
+  false_match_bound: 1.0e-9  # accept an identification only below this false-match probability
+  max_stars: 60            # brightest point sources used
+  min_snr: 5.0             # detections below this signal-to-noise ratio are dropped
+  max_fwhm_ratio: 2.5      # detections wider than this times the median FWHM are dropped
+  pattern_stars: 12        # brightest image stars combined into patterns, 4..40
+  max_verifications: 300   # bound on verifications per frame (bounds unsolvable frames' time)
+  centroid_sigma_px: 0.0   # centroid noise per axis; 0 = the extractor's estimate
+  degraded_residual_ratio: 3.0  # status DEGRADED when residual RMS > this x the stated noise
+
+# Remote calibration (CalibrationRequest on DDS): limits and acceptance.
+calibration:
+  dir: /var/lib/startrack/calibrations  # default <state_dir>/calibrations
+  max_frames: 500          # largest frame count a request may ask for
+  max_duration_s: 3600.0   # longest collection a request may ask for
+  min_frames: 3            # fewer collected frames: the request fails
+  holdout_every: 4         # every k-th collected frame is held out for validation
+  accept_max_rms_out_of_sample_arcsec: 5.0  # the new model's out-of-sample RMS must be below
+  accept_max_rms_ratio: 1.0  # ... and below this times the old model's on the same frames
+  accept_max_installation_change_arcsec: 3600.0  # largest change of the mounting rotation
+  max_requests_per_minute: 10  # flood limit: requests beyond it are rejected with a reason
+
+health:
+  period_s: 1.0            # SensorHealth publication period
+
+systemd:
+  watchdog: true           # ping the watchdog when the unit sets WatchdogSec=
+
+source:
+  type: sim                # sim | replay | aravis; only the chosen type's section is needed
+  # The plugin's own section (keys: the plugin's documentation).
+  sim:
+    sensor_file: sensors/wide-10deg.yaml  # the TRUE sensor (relative to this folder)
+    # catalog: defaults to <state_dir>/catalog.stcat; or synthetic_sky: true
+    frame_rate_hz: 2.0
+    start_time: now        # or an ISO 8601 UTC time
+    frames: 0              # 0 = unlimited
+    seed: 1
+    dut1_s: 0.0
+    # A ship rolling and pitching at the site. For leading building (a leveled,
+    # north-aligned base) use: motion: {profile: leading}
+    motion:
+      profile: ship
+      heading_deg: 30.0
+      heading_rate_deg_s: 0.0
+      roll_amplitude_deg: 5.0
+      roll_period_s: 10.0
+      pitch_amplitude_deg: 2.0
+      pitch_period_s: 8.0
+      yaw_amplitude_deg: 1.0
+      yaw_period_s: 60.0
+    site: *site
+    weather: {pressure_hpa: 0.0, temperature_c: 10.0, relative_humidity: 0.5,
+              wavelength_um: 0.55}
+    # truth_file: /tmp/startrack-truth.jsonl   # simulator truth per frame, JSON lines

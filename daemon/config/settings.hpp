@@ -1,0 +1,139 @@
+#pragma once
+// startrackd's configuration: one YAML document validated into the typed settings below.
+// The reference of every key, with units and defaults, is docs/operations.md; the example is
+// config/startrackd.yaml.
+//
+// Validation: every key is checked (an unknown key is an error, so a typo never passes
+// silently), except inside `source.<type>`, which belongs to the frame-source plugin and is
+// handed to it untouched (plugins/frame_source.hpp). Every error is a startrack::InputError
+// naming the key path, the bad value, the file and line, and what is allowed, e.g.
+//   pipeline.workers 100 (from /etc/startrack/startrackd.yaml line 14) is outside [0, 64]
+//   (0 = one worker per core)
+// Relative paths are resolved against the folder of the configuration file.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include <yaml-cpp/yaml.h>
+
+#include "core/astro/site.hpp"
+#include "core/calib/sensor_model.hpp"
+
+namespace startrack::daemon {
+
+enum class LogLevel { kTrace, kDebug, kInfo, kWarn, kError };
+const char* to_string(LogLevel level);  // "trace", "debug", "info", "warn", "error"
+
+struct DdsSettings {
+  int domain_id = 0;  // DDS domain, 0..230
+};
+
+// The sensor model the attitude is computed with at start-up (the calibration manager may
+// swap it later).
+struct SensorModelSettings {
+  calib::SensorModel model =
+      calib::SensorModel::nominal(calib::SensorModelType::kPhysical, {1, 1, 1.0});
+  // Set when the model came from `sensor_model.calibration_file` (absolute path).
+  std::optional<std::filesystem::path> calibration_file;
+  // The calibration's id ("cal-..."), or "" for a model given by type and parameters.
+  std::string calibration_id;
+};
+
+struct TimeSettings {
+  double dut1_s = 0.0;  // UT1 - UTC, s, |dut1_s| < 0.9; used when iers_file is not given
+  // IERS finals2000A table (absolute path; the file exists): UT1 - UTC and polar motion
+  // interpolated at each frame time instead of dut1_s.
+  std::optional<std::filesystem::path> iers_file;
+};
+
+struct PipelineSettings {
+  int workers = 0;  // worker threads as configured, 0..64; 0 = one per core
+  // The worker count to start: `workers`, or std::thread::hardware_concurrency() (at least 1)
+  // when it is 0.
+  int worker_count() const;
+  int queue_capacity = 4;        // frames waiting for a worker, 1..1024; a full queue drops
+  double max_frame_age_s = 2.0;  // a frame older than this when a worker takes it is dropped
+  bool tracking = true;          // track from the previous solution before lost-in-space
+};
+
+// The frame solver's options; defaults equal `startrack solve`'s (tools/startrack/cmd_solve.cpp)
+// and core/solve/frame_solver.hpp's for degraded_residual_ratio.
+struct SolverSettings {
+  double fov_deg = 0.0;             // FOV estimate across the larger dimension; 0 = the model's
+  double fov_tolerance = 0.1;       // relative tolerance of the FOV estimate, (0, 1)
+  double match_radius_px = 3.0;     // largest star-to-prediction distance, px
+  double false_match_bound = 1e-9;  // accept an identification only below this probability
+  int max_stars = 60;               // brightest point sources used, 4..1000
+  double min_snr = 5.0;             // detections below this signal-to-noise ratio are dropped
+  double max_fwhm_ratio = 2.5;      // detections wider than this times the median are dropped
+  int pattern_stars = 12;           // brightest image stars combined into patterns, 4..40
+  int max_verifications = 300;      // bound on verifications per frame (bounded time)
+  double centroid_sigma_px = 0.0;   // centroid noise per axis, px; 0 = the extractor's estimate
+  // DEGRADED when the residual RMS exceeds the stated noise by this factor, >= 1.
+  double degraded_residual_ratio = 3.0;
+};
+
+struct CalibrationSettings {
+  std::filesystem::path dir;  // where calibrations are written; default <state_dir>/calibrations
+  int max_frames = 500;       // upper bound on frames a request may collect
+  double max_duration_s = 3600.0;  // upper bound on a request's collection time, s
+  int min_frames = 3;              // fewer collected (fit) frames than this: the request fails
+  int holdout_every = 4;           // every k-th collected frame is held out for validation, >= 2
+  double accept_max_rms_out_of_sample_arcsec = 5.0;  // acceptance: out-of-sample RMS, arcsec
+  // Acceptance: the new model's out-of-sample RMS must be below this times the model in
+  // use's RMS on the same held-out frames.
+  double accept_max_rms_ratio = 1.0;
+  // Acceptance: largest change of the installation (mounting) rotation, arcsec.
+  double accept_max_installation_change_arcsec = 3600.0;
+  int max_requests_per_minute = 10;  // flood limit: requests beyond it are rejected
+};
+
+struct HealthSettings {
+  double period_s = 1.0;  // SensorHealth publication period, s, [0.1, 60]
+};
+
+struct SystemdSettings {
+  // Ping the systemd watchdog (when the unit sets WatchdogSec=; see adapters/systemd).
+  bool watchdog = true;
+};
+
+struct SourceSettings {
+  std::string type;      // "sim", "replay" or "aravis"
+  std::string key_path;  // "source.<type>", for the plugin's messages
+  // The plugin's own section source.<type>, untouched (an empty map when given as `~`).
+  YAML::Node section;
+};
+
+struct Settings {
+  std::string source_name;              // where the settings came from (the file), for messages
+  std::filesystem::path config_dir;     // folder relative paths were resolved against
+  std::string sensor_id = "startrack";  // [A-Za-z0-9_-]{1,32}: the DDS key of every topic
+  LogLevel log_level = LogLevel::kInfo;
+  std::filesystem::path state_dir;  // default /var/lib/startrack
+  std::filesystem::path catalog;    // star catalog .stcat; default <state_dir>/catalog.stcat
+  std::filesystem::path database;   // pattern database .stpdb; <state_dir>/patterns.stpdb
+  DdsSettings dds;
+  SensorModelSettings sensor_model;  // required key
+  std::optional<astro::Site> site;   // a static site (yaw/pitch/roll to local level)
+  TimeSettings time;
+  astro::Weather weather;  // defaults of core/astro/site.hpp (pressure 0 = no refraction)
+  PipelineSettings pipeline;
+  SolverSettings solver;
+  CalibrationSettings calibration;
+  HealthSettings health;
+  SystemdSettings systemd;
+  SourceSettings source;  // required key
+};
+
+// Reads, parses and validates the configuration file. Throws InputError naming the file
+// (unreadable, not YAML with line and column, or any invalid setting as above).
+Settings load_settings(const std::filesystem::path& file);
+
+// Validates a parsed document. `source_name` names it in messages (usually the file) and
+// `config_dir` is the folder relative paths resolve against. Reads the calibration file when
+// sensor_model.calibration_file is given.
+Settings parse_settings(const YAML::Node& root, const std::string& source_name,
+                        const std::filesystem::path& config_dir);
+
+}  // namespace startrack::daemon

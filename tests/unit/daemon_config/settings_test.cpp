@@ -1,0 +1,489 @@
+// startrackd's settings: a full document parses to the typed values; every class of error
+// names the key path, the value and the line; relative paths resolve against the config's
+// folder; the shipped example config/startrackd.yaml is valid and holds the defaults.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "core/calib/calibration_file.hpp"
+#include "core/common/input_error.hpp"
+#include "core/common/units.hpp"
+#include "daemon/config/settings.hpp"
+
+namespace startrack::daemon {
+namespace {
+
+namespace fs = std::filesystem;
+
+Settings parse(const std::string& text, const fs::path& dir = "/etc/startrack") {
+  return parse_settings(YAML::Load(text), "test.yaml", dir);
+}
+
+// The smallest valid document: a sensor model and a source.
+const char* kMinimal = R"(
+sensor_model: {type: physical, width_px: 1024, height_px: 768, focal_px: 5000}
+source: {type: sim, sim: {}}
+)";
+
+// Parses `text` and expects an InputError whose message holds every one of `parts`.
+void expect_error(const std::string& text, const std::vector<std::string>& parts) {
+  try {
+    parse(text);
+    ADD_FAILURE() << "no error for:\n" << text;
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    for (const auto& part : parts) {
+      EXPECT_NE(message.find(part), std::string::npos)
+          << "message \"" << message << "\" lacks \"" << part << "\"";
+    }
+  }
+}
+
+class TempDir {
+ public:
+  TempDir() {
+    path_ = fs::temp_directory_path() / ("startrack-settings-test-" + std::to_string(getpid()) +
+                                         "-" + std::to_string(counter_++));
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ignored;
+    fs::remove_all(path_, ignored);
+  }
+  const fs::path& path() const { return path_; }
+  fs::path write(const std::string& name, const std::string& text) const {
+    const fs::path file = path_ / name;
+    fs::create_directories(file.parent_path());
+    std::ofstream(file) << text;
+    return file;
+  }
+
+ private:
+  static inline int counter_ = 0;
+  fs::path path_;
+};
+
+TEST(Settings, MinimalDocumentGivesTheDefaults) {
+  const Settings s = parse(kMinimal);
+  EXPECT_EQ(s.sensor_id, "startrack");
+  EXPECT_EQ(s.log_level, LogLevel::kInfo);
+  EXPECT_EQ(s.state_dir, fs::path("/var/lib/startrack"));
+  EXPECT_EQ(s.catalog, fs::path("/var/lib/startrack/catalog.stcat"));
+  EXPECT_EQ(s.database, fs::path("/var/lib/startrack/patterns.stpdb"));
+  EXPECT_EQ(s.calibration.dir, fs::path("/var/lib/startrack/calibrations"));
+  EXPECT_EQ(s.dds.domain_id, 0);
+  EXPECT_FALSE(s.site.has_value());
+  EXPECT_EQ(s.time.dut1_s, 0.0);
+  EXPECT_FALSE(s.time.iers_file.has_value());
+  EXPECT_EQ(s.weather.pressure_hpa, 0.0);
+  EXPECT_EQ(s.pipeline.workers, 0);
+  EXPECT_GE(s.pipeline.worker_count(), 1);
+  EXPECT_EQ(s.pipeline.queue_capacity, 4);
+  EXPECT_EQ(s.pipeline.max_frame_age_s, 2.0);
+  EXPECT_TRUE(s.pipeline.tracking);
+  // `startrack solve`'s defaults (tools/startrack/cmd_solve.cpp).
+  EXPECT_EQ(s.solver.fov_deg, 0.0);
+  EXPECT_EQ(s.solver.fov_tolerance, 0.1);
+  EXPECT_EQ(s.solver.match_radius_px, 3.0);
+  EXPECT_EQ(s.solver.false_match_bound, 1e-9);
+  EXPECT_EQ(s.solver.max_stars, 60);
+  EXPECT_EQ(s.solver.min_snr, 5.0);
+  EXPECT_EQ(s.solver.centroid_sigma_px, 0.0);
+  EXPECT_EQ(s.solver.degraded_residual_ratio, 3.0);
+  EXPECT_EQ(s.calibration.max_frames, 500);
+  EXPECT_EQ(s.calibration.min_frames, 3);
+  EXPECT_EQ(s.calibration.holdout_every, 4);
+  EXPECT_EQ(s.calibration.max_requests_per_minute, 10);
+  EXPECT_EQ(s.health.period_s, 1.0);
+  EXPECT_TRUE(s.systemd.watchdog);
+  EXPECT_EQ(s.source.type, "sim");
+  EXPECT_EQ(s.source.key_path, "source.sim");
+  EXPECT_TRUE(s.source.section.IsMap());
+  EXPECT_EQ(s.sensor_model.model.type(), calib::SensorModelType::kPhysical);
+  EXPECT_TRUE(s.sensor_model.calibration_id.empty());
+}
+
+TEST(Settings, FullDocumentParsesToTypedValues) {
+  const Settings s = parse(R"(
+sensor_id: mast-aft_2
+log_level: debug
+state_dir: /srv/st
+catalog: /data/stars.stcat
+dds: {domain_id: 17}
+sensor_model:
+  type: physical
+  width_px: 1024
+  height_px: 1024
+  fov_deg: 10.0
+  params: {k1: -0.05, p1: 1.0e-5, rz_arcsec: -90.0, rx_rad: 0.0002}
+site: {lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50}
+time: {dut1_s: -0.25}
+weather: {pressure_hpa: 1013.25, temperature_c: 15, relative_humidity: 0.6, wavelength_um: 0.7}
+pipeline: {workers: 3, queue_capacity: 8, max_frame_age_s: 0.5, tracking: false}
+solver:
+  fov_deg: 10.5
+  fov_tolerance: 0.2
+  match_radius_px: 2.5
+  false_match_bound: 1.0e-8
+  max_stars: 40
+  min_snr: 7
+  max_fwhm_ratio: 3
+  pattern_stars: 10
+  max_verifications: 100
+  centroid_sigma_px: 0.2
+  degraded_residual_ratio: 4
+calibration:
+  max_frames: 200
+  max_duration_s: 600
+  min_frames: 5
+  holdout_every: 3
+  accept_max_rms_out_of_sample_arcsec: 2.5
+  accept_max_rms_ratio: 0.9
+  accept_max_installation_change_arcsec: 600
+  max_requests_per_minute: 2
+health: {period_s: 0.5}
+systemd: {watchdog: false}
+source:
+  type: replay
+  sim: {anything: [1, 2]}
+  replay: {folder: frames, rate_hz: 2, nested: {kept: true}}
+)");
+  EXPECT_EQ(s.sensor_id, "mast-aft_2");
+  EXPECT_EQ(s.log_level, LogLevel::kDebug);
+  EXPECT_EQ(s.state_dir, fs::path("/srv/st"));
+  EXPECT_EQ(s.catalog, fs::path("/data/stars.stcat"));
+  EXPECT_EQ(s.database, fs::path("/srv/st/patterns.stpdb"));  // follows state_dir
+  EXPECT_EQ(s.calibration.dir, fs::path("/srv/st/calibrations"));
+  EXPECT_EQ(s.dds.domain_id, 17);
+
+  const calib::SensorModel& m = s.sensor_model.model;
+  ASSERT_EQ(m.type(), calib::SensorModelType::kPhysical);
+  EXPECT_EQ(m.geometry().width_px, 1024);
+  EXPECT_EQ(m.geometry().height_px, 1024);
+  const double f_px = 512.0 / std::tan(deg_to_rad(5.0));  // fov across the width
+  EXPECT_NEAR(m.geometry().focal_length_px, f_px, 1e-9 * f_px);
+  const std::vector<double> p(m.params().begin(), m.params().end());
+  EXPECT_NEAR(p[0], f_px, 1e-9 * f_px);             // fx_px nominal
+  EXPECT_EQ(p[2], 511.5);                           // cx_px: the detector centre
+  EXPECT_EQ(p[4], -0.05);                           // k1
+  EXPECT_EQ(p[7], 1.0e-5);                          // p1
+  EXPECT_EQ(p[9], 0.0002);                          // rx_rad as given
+  EXPECT_NEAR(p[11], arcsec_to_rad(-90.0), 1e-18);  // rz from arcsec
+
+  ASSERT_TRUE(s.site.has_value());
+  EXPECT_NEAR(s.site->longitude_rad, deg_to_rad(121.394444), 1e-15);
+  EXPECT_NEAR(s.site->latitude_rad, deg_to_rad(38.522222), 1e-15);
+  EXPECT_EQ(s.site->height_m, 50.0);
+  EXPECT_EQ(s.time.dut1_s, -0.25);
+  EXPECT_EQ(s.weather.pressure_hpa, 1013.25);
+  EXPECT_EQ(s.weather.temperature_c, 15.0);
+  EXPECT_EQ(s.weather.relative_humidity, 0.6);
+  EXPECT_EQ(s.weather.wavelength_um, 0.7);
+  EXPECT_EQ(s.pipeline.workers, 3);
+  EXPECT_EQ(s.pipeline.worker_count(), 3);
+  EXPECT_EQ(s.pipeline.queue_capacity, 8);
+  EXPECT_EQ(s.pipeline.max_frame_age_s, 0.5);
+  EXPECT_FALSE(s.pipeline.tracking);
+  EXPECT_EQ(s.solver.fov_deg, 10.5);
+  EXPECT_EQ(s.solver.fov_tolerance, 0.2);
+  EXPECT_EQ(s.solver.match_radius_px, 2.5);
+  EXPECT_EQ(s.solver.false_match_bound, 1.0e-8);
+  EXPECT_EQ(s.solver.max_stars, 40);
+  EXPECT_EQ(s.solver.min_snr, 7.0);
+  EXPECT_EQ(s.solver.max_fwhm_ratio, 3.0);
+  EXPECT_EQ(s.solver.pattern_stars, 10);
+  EXPECT_EQ(s.solver.max_verifications, 100);
+  EXPECT_EQ(s.solver.centroid_sigma_px, 0.2);
+  EXPECT_EQ(s.solver.degraded_residual_ratio, 4.0);
+  EXPECT_EQ(s.calibration.max_frames, 200);
+  EXPECT_EQ(s.calibration.max_duration_s, 600.0);
+  EXPECT_EQ(s.calibration.min_frames, 5);
+  EXPECT_EQ(s.calibration.holdout_every, 3);
+  EXPECT_EQ(s.calibration.accept_max_rms_out_of_sample_arcsec, 2.5);
+  EXPECT_EQ(s.calibration.accept_max_rms_ratio, 0.9);
+  EXPECT_EQ(s.calibration.accept_max_installation_change_arcsec, 600.0);
+  EXPECT_EQ(s.calibration.max_requests_per_minute, 2);
+  EXPECT_EQ(s.health.period_s, 0.5);
+  EXPECT_FALSE(s.systemd.watchdog);
+  // The chosen source's section is passed through untouched, unknown keys and all.
+  EXPECT_EQ(s.source.type, "replay");
+  EXPECT_EQ(s.source.key_path, "source.replay");
+  EXPECT_EQ(s.source.section["folder"].as<std::string>(), "frames");
+  EXPECT_EQ(s.source.section["rate_hz"].as<double>(), 2.0);
+  EXPECT_TRUE(s.source.section["nested"]["kept"].as<bool>());
+}
+
+TEST(Settings, PrincipalPointOfTheNormalisedModelsMapsToTheBoresight) {
+  for (const char* type : {"affine6", "poly14", "physical"}) {
+    SCOPED_TRACE(type);
+    const std::string params = std::string(type) == "affine6"  ? "{m: 1.001, t1_rad: 0.001}"
+                               : std::string(type) == "poly14" ? "{a0: 0.001, a6: -0.02, b3: 0.01}"
+                                                               : "{k1: -0.1}";
+    const Settings s = parse(std::string("sensor_model: {type: ") + type +
+                             ", width_px: 640, height_px: 480, focal_px: 2000, cx_px: 330.25, "
+                             "cy_px: 231.5, params: " +
+                             params + "}\nsource: {type: sim, sim: {}}\n");
+    const auto centre = s.sensor_model.model.pixel_to_tangent({330.25, 231.5});
+    ASSERT_TRUE(centre.has_value());
+    // The boresight pixel maps to the tangent-plane origin (to rounding: 1e-12 rad).
+    EXPECT_NEAR(centre->mu, 0.0, 1e-12);
+    EXPECT_NEAR(centre->nu, 0.0, 1e-12);
+  }
+}
+
+TEST(Settings, CalibrationFileGivesItsModelAndId) {
+  TempDir dir;
+  calib::CalibrationRecord record;
+  record.created_utc = "2026-12-13T12:00:00Z";
+  record.mode = "leading";
+  record.model = calib::SensorModel::nominal(calib::SensorModelType::kPoly14, {800, 600, 3000.0});
+  record.param_free.assign(14, false);
+  record.covariance = Eigen::MatrixXd::Zero(14, 14);
+  calib::finalize_record(record);
+  fs::create_directories(dir.path() / "cal");
+  calib::write_calibration_file(record, dir.path() / "cal" / "current.json");
+
+  const Settings s =
+      parse("sensor_model: {calibration_file: cal/current.json}\nsource: {type: sim, sim: {}}\n",
+            dir.path());
+  EXPECT_EQ(s.sensor_model.model.type(), calib::SensorModelType::kPoly14);
+  EXPECT_EQ(s.sensor_model.model.geometry().width_px, 800);
+  EXPECT_EQ(s.sensor_model.calibration_id, record.id);
+  ASSERT_TRUE(s.sensor_model.calibration_file.has_value());
+  EXPECT_EQ(*s.sensor_model.calibration_file, dir.path() / "cal" / "current.json");
+}
+
+TEST(Settings, RelativePathsResolveAgainstTheConfigFolder) {
+  TempDir dir;
+  dir.write("iers/finals2000A.all", "not read by the settings\n");
+  const fs::path config = dir.write("etc/startrackd.yaml", R"(
+state_dir: ../state
+database: db/patterns.stpdb
+time: {iers_file: ../iers/finals2000A.all}
+calibration: {dir: cals}
+sensor_model: {type: affine6, width_px: 100, height_px: 100, focal_px: 500}
+source: {type: sim, sim: {sensor_file: sensors/x.yaml}}
+)");
+  const Settings s = load_settings(config);
+  const fs::path etc = fs::absolute(dir.path() / "etc");
+  EXPECT_EQ(s.config_dir, etc);
+  EXPECT_EQ(s.state_dir, dir.path() / "state");
+  EXPECT_EQ(s.catalog, dir.path() / "state" / "catalog.stcat");
+  EXPECT_EQ(s.database, etc / "db" / "patterns.stpdb");
+  EXPECT_EQ(s.calibration.dir, etc / "cals");
+  ASSERT_TRUE(s.time.iers_file.has_value());
+  EXPECT_EQ(*s.time.iers_file, dir.path() / "iers" / "finals2000A.all");
+  EXPECT_EQ(s.source_name, config.string());
+  // The plugin's own paths stay as written: the plugin resolves them with config_dir.
+  EXPECT_EQ(s.source.section["sensor_file"].as<std::string>(), "sensors/x.yaml");
+}
+
+TEST(Settings, UnknownKeyIsNamedWithItsPathAndLine) {
+  expect_error(std::string(kMinimal) + "pipeline: {wrokers: 2}\n",
+               {"pipeline.wrokers", "not known", "workers", "test.yaml line 4"});
+  expect_error(std::string(kMinimal) + "sensorid: x\n", {"'sensorid'", "sensor_id", "line 4"});
+  expect_error(std::string(kMinimal) + "pipeline: {workers: 2, workers: 3}\n",
+               {"pipeline.workers", "twice"});
+  // The chosen source's section is the plugin's, but `source` itself is checked.
+  expect_error(R"(
+sensor_model: {type: physical, width_px: 10, height_px: 10, focal_px: 50}
+source: {type: sim, sim: {}, simm: {}}
+)",
+               {"source.simm", "not known"});
+}
+
+TEST(Settings, WrongTypeNamesKeyAndValue) {
+  expect_error(std::string(kMinimal) + "pipeline: {workers: many}\n",
+               {"pipeline.workers", "'many'", "integer"});
+  expect_error(std::string(kMinimal) + "pipeline: {workers: 2.5}\n",
+               {"pipeline.workers", "'2.5'", "integer"});
+  expect_error(std::string(kMinimal) + "pipeline: {tracking: perhaps}\n",
+               {"pipeline.tracking", "'perhaps'", "true or false"});
+  expect_error(std::string(kMinimal) + "solver: {min_snr: [5]}\n",
+               {"solver.min_snr", "(a list)", "number"});
+  expect_error(std::string(kMinimal) + "pipeline: 4\n", {"pipeline", "'4'", "map"});
+  expect_error(std::string(kMinimal) + "weather: {pressure_hpa: .nan}\n",
+               {"weather.pressure_hpa", "finite"});
+}
+
+TEST(Settings, OutOfRangeNamesKeyValueAndAllowedRange) {
+  expect_error(std::string(kMinimal) + "pipeline: {workers: 100}\n",
+               {"pipeline.workers", "'100'", "[0, 64]", "line 4"});
+  expect_error(std::string(kMinimal) + "pipeline: {queue_capacity: 0}\n",
+               {"pipeline.queue_capacity", "'0'", "[1, 1024]"});
+  expect_error(std::string(kMinimal) + "dds: {domain_id: 231}\n",
+               {"dds.domain_id", "'231'", "[0, 230]"});
+  expect_error(std::string(kMinimal) + "time: {dut1_s: 0.95}\n", {"time.dut1_s", "'0.95'"});
+  expect_error(std::string(kMinimal) + "site: {lon_deg: 121, lat_deg: 95}\n",
+               {"site.lat_deg", "95", "[-90, 90]"});
+  expect_error(std::string(kMinimal) + "weather: {relative_humidity: 1.5}\n",
+               {"weather.relative_humidity", "1.5", "[0, 1]"});
+  expect_error(std::string(kMinimal) + "calibration: {min_frames: 600}\n",
+               {"calibration.min_frames", "600", "max_frames (500)"});
+  expect_error(std::string(kMinimal) + "health: {period_s: 0}\n", {"health.period_s", "'0'"});
+  expect_error(R"(
+sensor_model: {type: physical, width_px: 1024, height_px: 1024, fov_deg: 150}
+source: {type: sim, sim: {}}
+)",
+               {"sensor_model.fov_deg", "'150'", "(0, 120)"});
+}
+
+TEST(Settings, UnknownModelParameterNamesTheAllowedOnes) {
+  expect_error(R"(
+sensor_model:
+  type: physical
+  width_px: 1024
+  height_px: 1024
+  focal_px: 5000
+  params: {k1: 0.1, k4: 0.2}
+source: {type: sim, sim: {}}
+)",
+               {"'k4'", "physical", "sensor_model.params", "k1, k2, k3", "rz_arcsec", "line 7"});
+  expect_error(R"(
+sensor_model: {type: affine6, width_px: 10, height_px: 10, focal_px: 50, params: {k1: 0}}
+source: {type: sim, sim: {}}
+)",
+               {"'k1'", "affine6", "m, n, t1_rad"});
+  expect_error(R"(
+sensor_model: {type: pinhole, width_px: 10, height_px: 10, focal_px: 50}
+source: {type: sim, sim: {}}
+)",
+               {"sensor_model.type", "'pinhole'", "physical, poly14, affine6"});
+  expect_error(R"(
+sensor_model: {type: physical, width_px: 10, height_px: 10, focal_px: 50, cx_px: 4,
+               params: {cx_px: 5}}
+source: {type: sim, sim: {}}
+)",
+               {"sensor_model.cx_px", "conflicts", "params.cx_px"});
+  expect_error(R"(
+sensor_model: {calibration_file: x.json, type: physical}
+source: {type: sim, sim: {}}
+)",
+               {"sensor_model.type", "calibration_file"});
+}
+
+TEST(Settings, MissingSourceTypeOrSectionIsAnError) {
+  const std::string model =
+      "sensor_model: {type: physical, width_px: 10, height_px: 10, focal_px: 50}\n";
+  expect_error(model + "source: {sim: {}}\n", {"source.type", "missing", "sim, replay or aravis"});
+  expect_error(model + "source: {type: camera}\n",
+               {"source.type", "'camera'", "sim, replay, aravis"});
+  expect_error(model + "source: {type: replay, sim: {}}\n", {"source.replay", "missing"});
+  expect_error(model, {"source", "missing"});
+  expect_error("source: {type: sim, sim: {}}\n", {"sensor_model", "missing"});
+  // `~` for the section means "all defaults": an empty map for the plugin.
+  const Settings s = parse(model + "source: {type: sim, sim: ~}\n");
+  EXPECT_TRUE(s.source.section.IsMap());
+  EXPECT_EQ(s.source.section.size(), 0U);
+}
+
+TEST(Settings, BadSensorIdIsAnError) {
+  expect_error(std::string(kMinimal) + "sensor_id: 'mast aft'\n",
+               {"sensor_id", "'mast aft'", "A-Z"});
+  expect_error(std::string(kMinimal) + "sensor_id: " + std::string(33, 'a') + "\n",
+               {"sensor_id", "32 characters"});
+  expect_error(std::string(kMinimal) + "sensor_id: ''\n", {"sensor_id", "''"});
+  expect_error(std::string(kMinimal) + "log_level: verbose\n",
+               {"log_level", "'verbose'", "trace, debug, info, warn, error"});
+}
+
+TEST(Settings, YamlSyntaxErrorNamesFileLineAndColumn) {
+  TempDir dir;
+  const fs::path config = dir.write("bad.yaml",
+                                    "sensor_id: a\n"
+                                    "pipeline:\n"
+                                    "  workers: [1, 2\n"
+                                    "log_level: info\n");
+  try {
+    load_settings(config);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find(config.string()), std::string::npos) << message;
+    EXPECT_NE(message.find("not valid YAML"), std::string::npos) << message;
+    EXPECT_NE(message.find(" line "), std::string::npos) << message;
+    EXPECT_NE(message.find(" column "), std::string::npos) << message;
+  }
+  // A tab in the indentation on line 3: the parser stops there.
+  const fs::path tabbed = dir.write("tab.yaml", "a: 1\nb:\n\tc: 2\n");
+  try {
+    load_settings(tabbed);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("line 3"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(load_settings(dir.path() / "missing.yaml"), InputError);
+}
+
+TEST(Settings, MissingCalibrationOrIersFileIsNamed) {
+  expect_error(
+      R"(
+sensor_model: {calibration_file: cal/none.json}
+source: {type: sim, sim: {}}
+)",
+      {"sensor_model.calibration_file", "'cal/none.json'", "/etc/startrack/cal/none.json"});
+  expect_error(std::string(kMinimal) + "time: {iers_file: finals.all}\n",
+               {"time.iers_file", "'finals.all'", "not a readable file"});
+}
+
+// The shipped example is valid, and holds every key at its default (except what it sets on
+// purpose: the sensor, the site and the state folder of a local run).
+TEST(Settings, ShippedExampleIsValidAndHoldsTheDefaults) {
+  const fs::path example = fs::path(STARTRACK_SOURCE_DIR) / "config" / "startrackd.yaml";
+  const Settings s = load_settings(example);
+  const Settings d = parse(kMinimal);
+  EXPECT_EQ(s.sensor_id, d.sensor_id);
+  EXPECT_EQ(s.log_level, d.log_level);
+  EXPECT_EQ(s.dds.domain_id, d.dds.domain_id);
+  EXPECT_EQ(s.time.dut1_s, d.time.dut1_s);
+  EXPECT_EQ(s.weather.pressure_hpa, d.weather.pressure_hpa);
+  EXPECT_EQ(s.weather.temperature_c, d.weather.temperature_c);
+  EXPECT_EQ(s.weather.relative_humidity, d.weather.relative_humidity);
+  EXPECT_EQ(s.weather.wavelength_um, d.weather.wavelength_um);
+  EXPECT_EQ(s.pipeline.workers, d.pipeline.workers);
+  EXPECT_EQ(s.pipeline.queue_capacity, d.pipeline.queue_capacity);
+  EXPECT_EQ(s.pipeline.max_frame_age_s, d.pipeline.max_frame_age_s);
+  EXPECT_EQ(s.pipeline.tracking, d.pipeline.tracking);
+  EXPECT_EQ(s.solver.fov_deg, d.solver.fov_deg);
+  EXPECT_EQ(s.solver.fov_tolerance, d.solver.fov_tolerance);
+  EXPECT_EQ(s.solver.match_radius_px, d.solver.match_radius_px);
+  EXPECT_EQ(s.solver.false_match_bound, d.solver.false_match_bound);
+  EXPECT_EQ(s.solver.max_stars, d.solver.max_stars);
+  EXPECT_EQ(s.solver.min_snr, d.solver.min_snr);
+  EXPECT_EQ(s.solver.max_fwhm_ratio, d.solver.max_fwhm_ratio);
+  EXPECT_EQ(s.solver.pattern_stars, d.solver.pattern_stars);
+  EXPECT_EQ(s.solver.max_verifications, d.solver.max_verifications);
+  EXPECT_EQ(s.solver.centroid_sigma_px, d.solver.centroid_sigma_px);
+  EXPECT_EQ(s.solver.degraded_residual_ratio, d.solver.degraded_residual_ratio);
+  EXPECT_EQ(s.calibration.max_frames, d.calibration.max_frames);
+  EXPECT_EQ(s.calibration.max_duration_s, d.calibration.max_duration_s);
+  EXPECT_EQ(s.calibration.min_frames, d.calibration.min_frames);
+  EXPECT_EQ(s.calibration.holdout_every, d.calibration.holdout_every);
+  EXPECT_EQ(s.calibration.accept_max_rms_out_of_sample_arcsec,
+            d.calibration.accept_max_rms_out_of_sample_arcsec);
+  EXPECT_EQ(s.calibration.accept_max_rms_ratio, d.calibration.accept_max_rms_ratio);
+  EXPECT_EQ(s.calibration.accept_max_installation_change_arcsec,
+            d.calibration.accept_max_installation_change_arcsec);
+  EXPECT_EQ(s.calibration.max_requests_per_minute, d.calibration.max_requests_per_minute);
+  EXPECT_EQ(s.calibration.dir, s.state_dir / "calibrations");
+  EXPECT_EQ(s.catalog, s.state_dir / "catalog.stcat");
+  EXPECT_EQ(s.database, s.state_dir / "patterns.stpdb");
+  EXPECT_EQ(s.health.period_s, d.health.period_s);
+  EXPECT_EQ(s.systemd.watchdog, d.systemd.watchdog);
+  EXPECT_EQ(s.source.type, "sim");
+  // The example's sensor matches the simulated one (config/sensors/wide-10deg.yaml).
+  EXPECT_EQ(s.sensor_model.model.geometry().width_px, 1024);
+  EXPECT_EQ(s.sensor_model.model.geometry().height_px, 1024);
+  ASSERT_TRUE(s.site.has_value());
+  EXPECT_NEAR(rad_to_deg(s.site->longitude_rad), 121.394444, 1e-9);
+  EXPECT_NEAR(rad_to_deg(s.site->latitude_rad), 38.522222, 1e-9);
+  EXPECT_EQ(s.site->height_m, 50.0);
+}
+
+}  // namespace
+}  // namespace startrack::daemon
