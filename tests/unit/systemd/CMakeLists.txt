@@ -1,1 +1,3 @@
-# owned by a helper: tests of systemd
+# unit tests of adapters/systemd (sd_notify protocol, signals) and of the unit file in deploy/
+startrack_add_test(NAME unit_systemd LABEL unit TIMEOUT 60
+  SOURCES service_notifier_test.cpp signal_waiter_test.cpp LIBS startrack_systemd)
