@@ -1,1 +1,4 @@
-# owned by a helper: tests of daemon_calibration
+# unit tests of daemon/calibration (calibration helper)
+startrack_add_test(NAME unit_daemon_calibration LABEL unit TIMEOUT 60
+  SOURCES calibration_manager_test.cpp
+  LIBS startrack_calibration_manager startrack_sim)

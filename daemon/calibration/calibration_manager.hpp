@@ -1,0 +1,122 @@
+#pragma once
+// The daemon's calibration manager: a CalibrationRequest starts the collection of matched
+// stars from the live solved frames, then the multi-frame fit (core/calib) on the manager's
+// own thread, validation against the acceptance limits, atomic persistence in the
+// calibration directory and the swap of the model in use (through the apply callback).
+// Every step is published through the status callback. DDS-free: plain types in, callbacks
+// out (docs/calibration.md, "Remote calibration in the daemon").
+//
+// Threads. The manager owns two threads: a worker (waits for a collection to complete, then
+// fits, validates, persists, applies) and a status thread (calls the status callback, in
+// order, from a queue; no caller ever blocks on a slow status writer). The callbacks are
+// called from those threads only: the status callback from the status thread, the apply
+// callback from the worker (before APPLIED is published). They must not call back into the
+// manager's submit()/stop().
+//
+// One request at a time: a request while another runs is REJECTED (not queued) with a reason
+// naming the running request; the running one is not disturbed.
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/calib/sensor_model.hpp"
+#include "core/solve/frame_solver.hpp"
+#include "daemon/calibration/calibration_request.hpp"
+#include "daemon/calibration/calibration_store.hpp"
+#include "daemon/calibration/reference_frames.hpp"
+
+namespace startrack::daemon {
+
+class CalibrationManager {
+ public:
+  using StatusCallback = std::function<void(const CalibrationStatusUpdate& status)>;
+  using ApplyCallback = std::function<void(std::shared_ptr<const calib::SensorModel> model,
+                                           const std::string& calibration_id)>;
+
+  // Throws InputError when the limits are unusable (validate_limits), the configured site or
+  // weather is impossible, or the model is null. Publishes IDLE with the id in use.
+  CalibrationManager(CalibrationLimits limits, CalibrationConditions conditions,
+                     std::shared_ptr<const calib::SensorModel> model_in_use,
+                     std::string calibration_id_in_use, StatusCallback on_status,
+                     ApplyCallback on_apply);
+  ~CalibrationManager();  // stop()
+  CalibrationManager(const CalibrationManager&) = delete;
+  CalibrationManager& operator=(const CalibrationManager&) = delete;
+
+  // Returns at once. True: accepted (COLLECTING published). False: REJECTED published with
+  // the reason (request_problem, "busy with request ...", "flood: ...", "stopping").
+  bool submit(const CalibrationRequestSpec& spec);
+
+  // Called by the daemon for every solved frame, in frame order, from its publisher thread.
+  // Cheap: copies the matched stars under a mutex while COLLECTING (nothing otherwise).
+  // Counts only VALID or DEGRADED solutions with a time and >= min_stars_per_frame stars.
+  void on_frame(const solve::FrameSolution& solution, const FrameTimeInfo& info);
+
+  // Cancels a running collection (FAILED "cancelled"), waits for a running fit to end (its
+  // result is then discarded), publishes what is queued and joins the threads. Idempotent.
+  void stop();
+
+  bool busy() const;  // a request is collecting, fitting or validating
+  CalibrationStatusUpdate last_status() const;
+  std::shared_ptr<const calib::SensorModel> model_in_use() const;
+  std::string calibration_id_in_use() const;
+
+  // The calibration current in `dir` (calibration_store.hpp), for start-up.
+  static std::optional<StoredCalibration> load_current(const std::filesystem::path& dir);
+
+ private:
+  struct Active {
+    CalibrationRequestSpec spec;
+    CalibrationState state = CalibrationState::kCollecting;
+    std::vector<CollectedFrame> frames;
+    astro::TwoPartJd first_tai;
+    double elapsed_s = 0.0;
+    bool collection_done = false;
+    std::chrono::steady_clock::time_point started;
+    std::chrono::steady_clock::time_point last_progress;
+  };
+
+  void worker_loop();
+  void status_loop();
+  // Fit, validate, persist, apply; publishes fitting and validating and returns the final
+  // state (the worker publishes it). Runs on the worker, no lock held.
+  CalibrationStatusUpdate process(const CalibrationRequestSpec& spec,
+                                  std::vector<CollectedFrame> frames);
+  CalibrationStatusUpdate base_status_locked(const CalibrationRequestSpec& spec,
+                                             CalibrationState state) const;
+  void publish_locked(CalibrationStatusUpdate update);
+  void publish(CalibrationStatusUpdate update);
+  void publish_progress_locked(const Active& active);
+
+  const CalibrationLimits limits_;
+  const CalibrationConditions conditions_;
+  const StatusCallback on_status_;
+  const ApplyCallback on_apply_;
+
+  mutable std::mutex mutex_;
+  std::condition_variable work_cv_;
+  std::condition_variable status_cv_;
+  bool stopping_ = false;
+  bool status_done_ = false;
+  std::optional<Active> active_;
+  std::deque<std::chrono::steady_clock::time_point> request_times_;
+  std::deque<CalibrationStatusUpdate> status_queue_;
+  CalibrationStatusUpdate last_status_;
+  std::shared_ptr<const calib::SensorModel> model_;
+  std::string calibration_id_;
+
+  std::thread worker_;
+  std::thread status_thread_;
+};
+
+}  // namespace startrack::daemon

@@ -1,0 +1,112 @@
+#pragma once
+// The plain C++ side of the daemon's remote calibration (no DDS here): the request as the
+// manager takes it, the status it publishes (mirroring idl/startrack.idl CalibrationStatus),
+// the acceptance limits from the daemon's settings and the configured observing conditions.
+// The DDS adapter converts CalibrationRequest / CalibrationStatus to and from these.
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "core/astro/site.hpp"
+#include "core/astro/time_scales.hpp"
+#include "core/calib/multi_frame_fit.hpp"
+
+namespace startrack::daemon {
+
+// idl/startrack.idl CalibrationState, same order.
+enum class CalibrationState {
+  kIdle,
+  kCollecting,  // progress = frames collected / frames wanted (or time / duration)
+  kFitting,
+  kValidating,
+  kApplied,    // the new model is in use (calibration_id_in_use = calibration_id_new)
+  kRejected,   // the request, or the fit at validation, failed acceptance: see reason
+  kFailed,     // the fit could not run, collection timed out or was cancelled: see reason
+  kDryRunDone  // fitted and validated, not applied and not made current
+};
+// "idle", "collecting", "fitting", "validating", "applied", "rejected", "failed",
+// "dry_run_done".
+const char* to_string(CalibrationState state);
+
+// One calibration request (idl CalibrationRequest without the sensor id).
+struct CalibrationRequestSpec {
+  std::string request_id;  // chosen by the requester, echoed in every status
+  std::string requester;   // person or system, for the log and the provenance
+  calib::CalibrationMode mode = calib::CalibrationMode::kLeading;
+  std::string model = "physical";  // "affine6", "poly14" or "physical"
+  std::uint32_t frames = 0;        // frames to collect; 0 = by duration_s
+  double duration_s = 0.0;         // collect for this long (frame time); 0 = by frames
+  // (both given: whichever is reached first ends the collection)
+  std::optional<astro::Site> site;        // instead of the configured site
+  std::optional<astro::Weather> weather;  // instead of the configured weather
+  std::optional<double> dut1_s;           // instead of the configured UT1 - UTC, s
+  bool dry_run = false;                   // fit and validate only
+};
+
+// One published state (idl CalibrationStatus without the sensor id).
+struct CalibrationStatusUpdate {
+  std::string request_id;  // "" for the idle state at start-up
+  CalibrationState state = CalibrationState::kIdle;
+  double progress = 0.0;  // 0..1 while collecting; 1 after
+  std::uint32_t frames_collected = 0;
+  std::uint32_t frames_wanted = 0;  // the request's frames (0 when by duration only)
+  std::uint32_t stars_used = 0;
+  std::uint32_t stars_rejected = 0;            // outliers rejected by the fit
+  double rms_in_sample_rad = 0.0;              // total RMS of the fitted frames' inlier stars
+  double rms_out_of_sample_rad = 0.0;          // new model, held-out frames
+  double rms_before_rad = 0.0;                 // model in use before, the same held-out frames
+  std::string calibration_id_in_use;           // after this state
+  std::string calibration_id_new;              // produced by this request ("" if none)
+  std::string model;                           // the model type requested
+  std::chrono::system_clock::time_point time;  // when the state was entered
+  std::string reason;                          // why rejected/failed; warnings of the fit otherwise
+};
+
+// Limits and acceptance criteria, from the daemon's settings.
+struct CalibrationLimits {
+  std::uint32_t max_frames = 2000;  // larger requests: "huge frame count"
+  double max_duration_s = 3600.0;   // larger duration_s rejected; also the wall-clock bound
+                                    // of any collection
+  std::uint32_t min_frames = 8;     // fewer requested frames rejected; fewer collected: failed
+  std::uint32_t holdout_every = 4;  // every n-th collected frame is held out (>= 2)
+  std::uint32_t min_stars_per_frame = 5;  // a solved frame with fewer matched stars is skipped
+  double accept_max_rms_out_of_sample_arcsec = 5.0;  // held-out total RMS bound
+  // New held-out RMS must be below this times the old model's on the same frames (1.0:
+  // strictly better; a little above 1 lets an equally good refit of a good model through).
+  double accept_max_rms_ratio = 1.0;
+  // Bound on the change of the installation (centre-ray tilt and roll) against the model in use.
+  double accept_max_installation_change_arcsec = 600.0;
+  std::uint32_t max_requests_per_minute = 6;  // more: rejected "flood"
+  double progress_max_rate_hz = 5.0;          // collecting updates at most this often
+  std::filesystem::path calibration_dir;      // where calibrations are written
+};
+
+// The configured observing conditions (the request may override each).
+struct CalibrationConditions {
+  std::optional<astro::Site> site;
+  astro::Weather weather;  // pressure 0 = no refraction
+  double dut1_s = 0.0;     // UT1 - UTC, s
+};
+
+// What the daemon knows of a frame besides its solution.
+struct FrameTimeInfo {
+  std::string name;                       // e.g. "frame 1234", for messages and provenance
+  std::optional<astro::TimeScales> time;  // mid-exposure; frames without a time are not used
+};
+
+// Why `spec` cannot be run with `limits` and `conditions` ("" = it can). Checks the content
+// only (not whether another request runs, nor the request rate): empty request_id, unknown
+// model, neither frames nor duration, frames > max_frames ("huge frame count"), frames below
+// min_frames, duration negative, non-finite or above max_duration_s, site or weather override
+// non-finite or out of range, |dut1_s| > 0.9 s, leading mode without any site.
+std::string request_problem(const CalibrationRequestSpec& spec, const CalibrationLimits& limits,
+                            const CalibrationConditions& conditions);
+
+// Throws InputError naming the field when the limits themselves are unusable (holdout_every
+// < 2, min_frames < holdout_every, non-positive or non-finite bounds, empty calibration_dir).
+void validate_limits(const CalibrationLimits& limits);
+
+}  // namespace startrack::daemon

@@ -1,0 +1,575 @@
+// Unit tests of the daemon's calibration manager (daemon/calibration), DDS-free.
+//
+// The sky: core/sim truth of a leveled, north-aligned base at the seed's site, imaged through
+// a TRUE physical model (distortion, principal point offset, mounting rotation) of the seed's
+// 2 deg sensor, with 0.05 px Gaussian noise on the centroids, turned into the FrameSolutions
+// the daemon's workers would give. The manager starts with the nominal (wrong) model.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/calib/calibration_file.hpp"
+#include "core/calib/validation.hpp"
+#include "core/common/units.hpp"
+#include "core/sim/sky_scene.hpp"
+#include "core/sim/synthetic_sky.hpp"
+#include "daemon/calibration/calibration_manager.hpp"
+
+namespace startrack::daemon {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+constexpr double kSigmaPx = 0.05;
+constexpr int kFrames = 24;  // 18 fitted, 6 held out (every 4th)
+
+sim::SensorDescription seed_sensor() {
+  sim::SensorDescription s;
+  s.name = "seed-2deg";
+  s.detector.width_px = 1024;
+  s.detector.height_px = 1024;
+  s.detector.pixel_pitch_um = 5.5;
+  s.detector.bit_depth = 16;
+  s.detector.gain_e_per_adu = 0.5;
+  s.detector.read_noise_e = 5.0;
+  s.detector.full_well_e = 30000;
+  s.detector.psf_sigma_px = 1.0;
+  s.optics.focal_length_mm = 512.0 / std::tan(deg_to_rad(1.0)) * 5.5e-3;
+  s.optics.zero_point_e_per_s = 1.5e7;
+  s.optics.magnitude_limit = 4.7;  // ~20 stars per frame on the synthetic sky
+  s.true_model_type = calib::SensorModelType::kPhysical;
+  s.true_model_params = {29356.0,
+                         29358.0,
+                         515.3,
+                         508.1,
+                         2.0,
+                         0.0,
+                         0.0,
+                         2e-5,
+                         -3e-5,
+                         arcsec_to_rad(120.0),
+                         arcsec_to_rad(-80.0),
+                         arcsec_to_rad(200.0)};
+  return s;
+}
+
+astro::Site seed_site() {
+  return astro::make_site_deg(121.0 + 23.0 / 60 + 40.0 / 3600, 38.0 + 31.0 / 60 + 20.0 / 3600, 50.0,
+                              "seed site");
+}
+
+const astro::Weather kWeather{1013.0, 0.0, 0.6, 0.55};
+
+struct SimFrame {
+  solve::FrameSolution solution;
+  FrameTimeInfo info;
+};
+
+// Frame k: 5 minutes apart from 2013-12-14 09:00 UTC (night at the site), so the zenith field
+// moves through new stars.
+std::vector<SimFrame> make_frames(int count, std::uint64_t seed) {
+  const sim::SensorDescription sensor = seed_sensor();
+  const sim::StarSource stars = sim::synthetic_sky({});
+  const calib::SensorModel truth_model = sensor.true_model();
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, kSigmaPx);
+  std::vector<SimFrame> out;
+  for (int k = 0; k < count; ++k) {
+    astro::TwoPartJd utc = astro::utc_from_calendar(2013, 12, 14, 9, 0, 0.0, "test");
+    utc.jd2 += k * 300.0 / 86400.0;
+    sim::SitePointing p;
+    p.site = seed_site();
+    p.utc = utc;
+    p.weather = kWeather;
+    sim::SceneSpec spec;
+    spec.pointing = p;
+    const sim::SceneTruth truth = sim::compute_scene(sensor, spec, stars);
+    const Eigen::Vector3d centre =
+        truth.base_from_icrs.transpose() *
+        *truth_model.pixel_to_base_direction(
+            {truth_model.geometry().centre_x_px(), truth_model.geometry().centre_y_px()});
+    std::map<std::uint32_t, sim::SkyStar> by_id;
+    for (const auto& s : stars(centre, deg_to_rad(2.5), sensor.optics.magnitude_limit)) {
+      by_id[s.id] = s;
+    }
+    SimFrame f;
+    f.solution.status = solve::SolveStatus::kDegraded;  // a wrong model leaves big residuals
+    f.solution.true_attitude = true;
+    for (const auto& t : truth.stars) {
+      if (!t.on_detector || !by_id.count(t.id)) continue;
+      const sim::SkyStar& c = by_id.at(t.id);
+      solve::SolvedStar s;
+      s.catalog_id = t.id;
+      s.vmag = t.vmag;
+      s.x_px = t.x_px + noise(rng);
+      s.y_px = t.y_px + noise(rng);
+      s.sigma_px = kSigmaPx;
+      s.ra_rad = c.astrometry.ra_rad;
+      s.dec_rad = c.astrometry.dec_rad;
+      s.pm_ra_rad_per_yr = c.astrometry.pm_ra_rad_per_yr;
+      s.pm_dec_rad_per_yr = c.astrometry.pm_dec_rad_per_yr;
+      s.parallax_arcsec = c.astrometry.parallax_arcsec;
+      f.solution.matched.push_back(s);
+    }
+    f.info.name = "frame " + std::to_string(k);
+    f.info.time = astro::time_scales_from_utc(utc, 0.0, "test DUT1");
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+const std::vector<SimFrame>& frames() {
+  static const std::vector<SimFrame> f = make_frames(kFrames, 11);
+  return f;
+}
+
+// Every status the manager published, with waiting.
+class StatusLog {
+ public:
+  void add(const CalibrationStatusUpdate& u) {
+    std::lock_guard lock(mutex_);
+    updates_.push_back(u);
+    cv_.notify_all();
+  }
+  // Waits until a status for `request_id` in a final state arrives; returns it.
+  std::optional<CalibrationStatusUpdate> wait_final(const std::string& request_id,
+                                                    std::chrono::milliseconds timeout = 20s) {
+    std::unique_lock lock(mutex_);
+    std::optional<CalibrationStatusUpdate> found;
+    cv_.wait_for(lock, timeout, [&] {
+      for (const auto& u : updates_) {
+        if (u.request_id == request_id && is_final(u.state)) {
+          found = u;
+          return true;
+        }
+      }
+      return false;
+    });
+    return found;
+  }
+  std::vector<CalibrationStatusUpdate> of(const std::string& request_id) const {
+    std::lock_guard lock(mutex_);
+    std::vector<CalibrationStatusUpdate> out;
+    for (const auto& u : updates_) {
+      if (u.request_id == request_id) out.push_back(u);
+    }
+    return out;
+  }
+  static bool is_final(CalibrationState s) {
+    return s == CalibrationState::kApplied || s == CalibrationState::kRejected ||
+           s == CalibrationState::kFailed || s == CalibrationState::kDryRunDone;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  std::vector<CalibrationStatusUpdate> updates_;
+};
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d =
+      fs::temp_directory_path() / ("startrack_calmgr_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+CalibrationLimits test_limits(const fs::path& dir) {
+  CalibrationLimits l;
+  l.max_frames = 200;
+  l.max_duration_s = 7200.0;
+  l.min_frames = 8;
+  l.holdout_every = 4;
+  l.accept_max_rms_out_of_sample_arcsec = 2.0;
+  l.accept_max_rms_ratio = 1.0;
+  l.accept_max_installation_change_arcsec = 600.0;
+  l.max_requests_per_minute = 100;
+  l.calibration_dir = dir;
+  return l;
+}
+
+CalibrationConditions test_conditions() {
+  return {seed_site(), kWeather, 0.0};
+}
+
+std::shared_ptr<const calib::SensorModel> nominal_model() {
+  return std::make_shared<const calib::SensorModel>(calib::SensorModel::nominal(
+      calib::SensorModelType::kPhysical, seed_sensor().nominal_geometry()));
+}
+
+CalibrationRequestSpec leading_request(const std::string& id, std::uint32_t n = kFrames) {
+  CalibrationRequestSpec r;
+  r.request_id = id;
+  r.requester = "unit test";
+  r.mode = calib::CalibrationMode::kLeading;
+  r.model = "physical";
+  r.frames = n;
+  return r;
+}
+
+struct Harness {
+  explicit Harness(const std::string& name, CalibrationConditions conditions = test_conditions())
+      : dir(temp_dir(name)),
+        manager(
+            test_limits(dir), std::move(conditions), nominal_model(), "cal-initial",
+            [this](const CalibrationStatusUpdate& u) { log.add(u); },
+            [this](std::shared_ptr<const calib::SensorModel> m, const std::string& id) {
+              std::lock_guard lock(apply_mutex);
+              applied_model = std::move(m);
+              applied_id = id;
+              ++apply_calls;
+            }) {}
+  ~Harness() {
+    manager.stop();
+    fs::remove_all(dir);
+  }
+  void feed(std::size_t count) {
+    for (std::size_t k = 0; k < count && k < frames().size(); ++k) {
+      manager.on_frame(frames()[k].solution, frames()[k].info);
+    }
+  }
+  fs::path dir;
+  StatusLog log;
+  std::mutex apply_mutex;
+  std::shared_ptr<const calib::SensorModel> applied_model;
+  std::string applied_id;
+  int apply_calls = 0;
+  CalibrationManager manager;
+};
+
+// Noise floor of the held-out total RMS: sigma_px x plate scale per axis, two axes.
+double floor_total_arcsec() {
+  return std::sqrt(2.0) * kSigmaPx * rad_to_arcsec(1.0 / seed_sensor().focal_length_px());
+}
+
+TEST(CalibrationManager, LeadingRequestCollectsFitsValidatesAndApplies) {
+  Harness h("leading");
+  (void)frames();  // simulated before the clock starts
+  ASSERT_TRUE(h.manager.submit(leading_request("lead-1")));
+  EXPECT_TRUE(h.manager.busy());
+  const auto t0 = std::chrono::steady_clock::now();
+  h.feed(kFrames);
+  // on_frame only copies: feeding every frame takes far less than one frame period.
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 100ms);
+  const auto final = h.log.wait_final("lead-1");
+  ASSERT_TRUE(final.has_value());
+  ASSERT_EQ(final->state, CalibrationState::kApplied) << final->reason;
+
+  // States in order: collecting..., fitting, validating, applied.
+  std::vector<CalibrationState> seen;
+  for (const auto& u : h.log.of("lead-1")) {
+    if (seen.empty() || seen.back() != u.state) seen.push_back(u.state);
+  }
+  const std::vector<CalibrationState> expected = {
+      CalibrationState::kCollecting, CalibrationState::kFitting, CalibrationState::kValidating,
+      CalibrationState::kApplied};
+  EXPECT_EQ(seen, expected);
+  EXPECT_EQ(final->frames_collected, static_cast<std::uint32_t>(kFrames));
+  EXPECT_EQ(final->frames_wanted, static_cast<std::uint32_t>(kFrames));
+  EXPECT_GT(final->stars_used, 200u);
+
+  // Held-out RMS: at the noise floor (within 20 %), far below the nominal model's.
+  const double oos_arcsec = rad_to_arcsec(final->rms_out_of_sample_rad);
+  EXPECT_LT(oos_arcsec, 1.2 * floor_total_arcsec());
+  EXPECT_GT(oos_arcsec, 0.8 * floor_total_arcsec());
+  EXPECT_LT(final->rms_out_of_sample_rad, final->rms_before_rad);
+  EXPECT_GT(rad_to_arcsec(final->rms_before_rad), 10.0);  // nominal: 3.8 px off-centre, tilts
+
+  // The applied model against the truth over the field: a least-squares fit of p free
+  // parameters from n stars of per-axis noise s is uncertain by about s sqrt(p / n) at the
+  // stars; 3 times that allows for the corners.
+  std::lock_guard lock(h.apply_mutex);
+  ASSERT_EQ(h.apply_calls, 1);
+  ASSERT_TRUE(h.applied_model);
+  const double s_arcsec = floor_total_arcsec() / std::sqrt(2.0);
+  const double tolerance_arcsec =
+      3.0 * s_arcsec * std::sqrt(9.0 / final->stars_used) * std::sqrt(2.0);
+  const auto error = calib::model_error_over_field(*h.applied_model, seed_sensor().true_model());
+  EXPECT_LT(error.rms_arcsec, tolerance_arcsec);
+  const auto error_before =
+      calib::model_error_over_field(*nominal_model(), seed_sensor().true_model());
+  EXPECT_GT(error_before.rms_arcsec, 100.0 * tolerance_arcsec);
+  std::printf(
+      "stars used %u, rejected %u; held-out RMS %.3f\" (floor %.3f\"), before %.1f\"; in-sample "
+      "%.3f\"; model error %.3f\" rms, %.3f\" max (tolerance %.3f\"; nominal %.1f\")\n",
+      final->stars_used, final->stars_rejected, oos_arcsec, floor_total_arcsec(),
+      rad_to_arcsec(final->rms_before_rad), rad_to_arcsec(final->rms_in_sample_rad),
+      error.rms_arcsec, error.max_arcsec, tolerance_arcsec, error_before.rms_arcsec);
+
+  // Ids: the applied one is in use, written, current, and reads back with the same id.
+  EXPECT_EQ(final->calibration_id_new, h.applied_id);
+  EXPECT_EQ(final->calibration_id_in_use, h.applied_id);
+  EXPECT_EQ(h.manager.calibration_id_in_use(), h.applied_id);
+  const calib::CalibrationRecord record =
+      calib::read_calibration_file(h.dir / (h.applied_id + ".json"));
+  EXPECT_EQ(record.id, h.applied_id);
+  EXPECT_EQ(record.provenance.at("request_id"), "lead-1");
+  EXPECT_EQ(record.provenance.at("requester"), "unit test");
+  EXPECT_EQ(record.provenance.at("frames").size(), static_cast<std::size_t>(kFrames));
+  const auto current = CalibrationManager::load_current(h.dir);
+  ASSERT_TRUE(current.has_value());
+  EXPECT_EQ(current->id, h.applied_id);
+  EXPECT_TRUE(fs::is_symlink(h.dir / kCurrentCalibrationName));
+  EXPECT_FALSE(h.manager.busy());
+}
+
+TEST(CalibrationManager, DryRunFitsAndValidatesWithoutApplying) {
+  Harness h("dryrun");
+  CalibrationRequestSpec r = leading_request("dry-1", 12);
+  r.dry_run = true;
+  ASSERT_TRUE(h.manager.submit(r));
+  h.feed(12);
+  const auto final = h.log.wait_final("dry-1");
+  ASSERT_TRUE(final.has_value());
+  ASSERT_EQ(final->state, CalibrationState::kDryRunDone) << final->reason;
+  EXPECT_FALSE(final->calibration_id_new.empty());
+  EXPECT_EQ(final->calibration_id_in_use, "cal-initial");
+  EXPECT_EQ(h.manager.calibration_id_in_use(), "cal-initial");
+  EXPECT_EQ(h.apply_calls, 0);
+  EXPECT_FALSE(CalibrationManager::load_current(h.dir).has_value());
+}
+
+TEST(CalibrationManager, DurationEndsTheCollectionOnFrameTime) {
+  Harness h("duration");
+  CalibrationRequestSpec r = leading_request("dur-1", 0);
+  r.duration_s = 3600.0;  // frames 300 s apart: frames 0..12 span 3600 s
+  r.dry_run = true;
+  ASSERT_TRUE(h.manager.submit(r));
+  h.feed(kFrames);
+  const auto final = h.log.wait_final("dur-1");
+  ASSERT_TRUE(final.has_value());
+  EXPECT_EQ(final->state, CalibrationState::kDryRunDone) << final->reason;
+  EXPECT_EQ(final->frames_collected, 13u);
+  EXPECT_EQ(final->frames_wanted, 0u);
+}
+
+TEST(CalibrationManager, UnusableSolutionsAreNotCollected) {
+  Harness h("unusable");
+  ASSERT_TRUE(h.manager.submit(leading_request("use-1", 8)));
+  solve::FrameSolution lost = frames()[0].solution;
+  lost.status = solve::SolveStatus::kNotIdentified;
+  solve::FrameSolution few = frames()[0].solution;
+  few.matched.resize(3);
+  FrameTimeInfo no_time = frames()[0].info;
+  no_time.time.reset();
+  h.manager.on_frame(lost, frames()[0].info);
+  h.manager.on_frame(few, frames()[0].info);
+  h.manager.on_frame(frames()[0].solution, no_time);
+  h.manager.on_frame(frames()[0].solution, frames()[0].info);
+  std::this_thread::sleep_for(250ms);  // past the progress rate limit
+  h.manager.on_frame(frames()[1].solution, frames()[1].info);
+  const CalibrationStatusUpdate s = h.manager.last_status();
+  EXPECT_EQ(s.state, CalibrationState::kCollecting);
+  EXPECT_EQ(s.frames_collected, 2u);
+  EXPECT_NEAR(s.progress, 2.0 / 8.0, 1e-12);
+}
+
+TEST(CalibrationManager, ProgressIsRateLimited) {
+  Harness h("rate");
+  (void)frames();
+  ASSERT_TRUE(h.manager.submit(leading_request("rate-1")));
+  const auto t0 = std::chrono::steady_clock::now();
+  h.feed(kFrames);
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(h.log.wait_final("rate-1").has_value());
+  int collecting = 0;
+  for (const auto& u : h.log.of("rate-1")) {
+    if (u.state == CalibrationState::kCollecting) ++collecting;
+  }
+  // The accepting update, the final one, and at most 5 Hz in between.
+  EXPECT_LE(collecting, 2 + static_cast<int>(std::ceil(elapsed_s * 5.0)) + 1);
+  EXPECT_GE(collecting, 2);
+}
+
+TEST(CalibrationManager, SecondRequestWhileOneRunsIsRejectedAndTheFirstCompletes) {
+  Harness h("busy");
+  ASSERT_TRUE(h.manager.submit(leading_request("first")));
+  h.feed(5);
+  EXPECT_FALSE(h.manager.submit(leading_request("second")));
+  const auto second = h.log.wait_final("second", 2s);
+  ASSERT_TRUE(second.has_value());
+  EXPECT_EQ(second->state, CalibrationState::kRejected);
+  EXPECT_NE(second->reason.find("busy with request 'first'"), std::string::npos) << second->reason;
+  EXPECT_NE(second->reason.find("not queued"), std::string::npos);
+  // Frames 5.. go on to the first request.
+  for (std::size_t k = 5; k < frames().size(); ++k) {
+    h.manager.on_frame(frames()[k].solution, frames()[k].info);
+  }
+  const auto first = h.log.wait_final("first");
+  ASSERT_TRUE(first.has_value());
+  EXPECT_EQ(first->state, CalibrationState::kApplied) << first->reason;
+  EXPECT_EQ(first->frames_collected, static_cast<std::uint32_t>(kFrames));
+}
+
+void expect_rejected(Harness& h, const CalibrationRequestSpec& r, const std::string& reason_part) {
+  EXPECT_FALSE(h.manager.submit(r)) << r.request_id;
+  const auto u = h.log.wait_final(r.request_id, 2s);
+  ASSERT_TRUE(u.has_value()) << r.request_id;
+  EXPECT_EQ(u->state, CalibrationState::kRejected) << r.request_id;
+  EXPECT_NE(u->reason.find(reason_part), std::string::npos)
+      << r.request_id << ": " << u->reason << " (expected \"" << reason_part << "\")";
+}
+
+TEST(CalibrationManager, BadRequestsAreRejectedWithTheirReason) {
+  Harness h("bad");
+  auto r = leading_request("unknown-model");
+  r.model = "zernike";
+  expect_rejected(h, r, "unknown model");
+  r = leading_request("nothing");
+  r.frames = 0;
+  r.duration_s = 0.0;
+  expect_rejected(h, r, "neither frames nor duration_s");
+  r = leading_request("huge", 4000000000u);
+  expect_rejected(h, r, "huge frame count");
+  r = leading_request("few", 3);
+  expect_rejected(h, r, "below min_frames");
+  r = leading_request("long", 0);
+  r.duration_s = 1e9;
+  expect_rejected(h, r, "exceeds max_duration_s");
+  r = leading_request("nan-duration", 0);
+  r.duration_s = std::nan("");
+  expect_rejected(h, r, "duration_s");
+  r = leading_request("nan-site");
+  r.site = astro::Site{std::nan(""), 0.5, 0.0};
+  expect_rejected(h, r, "site override is not finite");
+  r = leading_request("bad-latitude");
+  r.site = astro::Site{2.0, 2.0, 0.0};
+  expect_rejected(h, r, "latitude");
+  r = leading_request("bad-weather");
+  r.weather = astro::Weather{5000.0, 10.0, 0.5, 0.55};
+  expect_rejected(h, r, "pressure");
+  r = leading_request("inf-weather");
+  r.weather = astro::Weather{1000.0, INFINITY, 0.5, 0.55};
+  expect_rejected(h, r, "weather override is not finite");
+  r = leading_request("bad-dut1");
+  r.dut1_s = 1.5;
+  expect_rejected(h, r, "dut1_s");
+  r = leading_request("");
+  EXPECT_FALSE(h.manager.submit(r));
+  EXPECT_EQ(h.manager.last_status().reason, "request_id is empty");
+  // None of them started anything; a good one still runs.
+  EXPECT_FALSE(h.manager.busy());
+  EXPECT_TRUE(h.manager.submit(leading_request("good")));
+}
+
+TEST(CalibrationManager, LeadingModeWithoutAnySiteIsRejected) {
+  CalibrationConditions no_site = test_conditions();
+  no_site.site.reset();
+  Harness h("nosite", no_site);
+  expect_rejected(h, leading_request("lead-nosite"), "leading mode needs a site");
+  auto r = leading_request("lead-site-given");
+  r.site = seed_site();
+  EXPECT_TRUE(h.manager.submit(r));
+}
+
+TEST(CalibrationManager, FloodIsRejected) {
+  const fs::path dir = temp_dir("flood");
+  CalibrationLimits limits = test_limits(dir);
+  limits.max_requests_per_minute = 3;
+  StatusLog log;
+  CalibrationManager m(
+      limits, test_conditions(), nominal_model(), "cal-initial",
+      [&](const CalibrationStatusUpdate& u) { log.add(u); }, nullptr);
+  EXPECT_TRUE(m.submit(leading_request("f0")));
+  EXPECT_FALSE(m.submit(leading_request("f1")));  // busy
+  EXPECT_FALSE(m.submit(leading_request("f2")));  // busy
+  EXPECT_FALSE(m.submit(leading_request("f3")));  // the 4th in a minute
+  const auto u = log.wait_final("f3", 2s);
+  ASSERT_TRUE(u.has_value());
+  EXPECT_EQ(u->state, CalibrationState::kRejected);
+  EXPECT_NE(u->reason.find("flood"), std::string::npos) << u->reason;
+  EXPECT_TRUE(m.busy());  // f0 undisturbed
+  m.stop();
+  fs::remove_all(dir);
+}
+
+TEST(CalibrationManager, FitExceptionIsReportedAsFailed) {
+  // A site 20 deg away from the one the frames were taken at puts the zenith outside the
+  // 2 deg field: the fit refuses it.
+  Harness h("failed");
+  auto r = leading_request("far-site", 8);
+  r.site = astro::make_site_deg(121.4, 58.5, 0.0, "test");
+  ASSERT_TRUE(h.manager.submit(r));
+  h.feed(8);
+  const auto final = h.log.wait_final("far-site");
+  ASSERT_TRUE(final.has_value());
+  EXPECT_EQ(final->state, CalibrationState::kFailed);
+  EXPECT_NE(final->reason.find("zenith"), std::string::npos) << final->reason;
+  EXPECT_EQ(h.apply_calls, 0);
+}
+
+TEST(CalibrationManager, StopDuringCollectionReturnsPromptly) {
+  Harness h("stop");
+  ASSERT_TRUE(h.manager.submit(leading_request("stop-1")));
+  h.feed(3);
+  const auto t0 = std::chrono::steady_clock::now();
+  h.manager.stop();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 200ms);
+  const auto final = h.log.wait_final("stop-1", 1s);
+  ASSERT_TRUE(final.has_value());
+  EXPECT_EQ(final->state, CalibrationState::kFailed);
+  EXPECT_NE(final->reason.find("cancelled"), std::string::npos);
+  EXPECT_FALSE(h.manager.submit(leading_request("after-stop")));
+  h.manager.stop();  // idempotent
+}
+
+TEST(CalibrationManager, AppliedCalibrationSurvivesARestart) {
+  const fs::path dir = temp_dir("restart");
+  EXPECT_FALSE(CalibrationManager::load_current(dir).has_value());
+  std::string id;
+  {
+    StatusLog log;
+    CalibrationManager m(
+        test_limits(dir), test_conditions(), nominal_model(), "cal-initial",
+        [&](const CalibrationStatusUpdate& u) { log.add(u); }, nullptr);
+    ASSERT_TRUE(m.submit(leading_request("restart-1", 12)));
+    for (std::size_t k = 0; k < 12; ++k) m.on_frame(frames()[k].solution, frames()[k].info);
+    const auto final = log.wait_final("restart-1");
+    ASSERT_TRUE(final.has_value());
+    ASSERT_EQ(final->state, CalibrationState::kApplied) << final->reason;
+    id = final->calibration_id_new;
+  }
+  const auto loaded = CalibrationManager::load_current(dir);
+  ASSERT_TRUE(loaded.has_value());
+  EXPECT_EQ(loaded->id, id);
+  ASSERT_TRUE(loaded->model);
+  EXPECT_EQ(loaded->model->type(), calib::SensorModelType::kPhysical);
+  // The restarted daemon announces it as the id in use.
+  StatusLog log;
+  CalibrationManager m(
+      test_limits(dir), test_conditions(), loaded->model, loaded->id,
+      [&](const CalibrationStatusUpdate& u) { log.add(u); }, nullptr);
+  EXPECT_EQ(m.last_status().state, CalibrationState::kIdle);
+  EXPECT_EQ(m.last_status().calibration_id_in_use, id);
+  m.stop();
+  fs::remove_all(dir);
+}
+
+TEST(CalibrationManager, BadLimitsAreRefused) {
+  CalibrationLimits l = test_limits(temp_dir("limits"));
+  l.holdout_every = 1;
+  EXPECT_THROW(CalibrationManager(l, test_conditions(), nominal_model(), "x", nullptr, nullptr),
+               InputError);
+  l = test_limits(temp_dir("limits"));
+  l.calibration_dir.clear();
+  EXPECT_THROW(CalibrationManager(l, test_conditions(), nominal_model(), "x", nullptr, nullptr),
+               InputError);
+  EXPECT_THROW(CalibrationManager(test_limits(temp_dir("limits")), test_conditions(), nullptr, "x",
+                                  nullptr, nullptr),
+               InputError);
+}
+
+}  // namespace
+}  // namespace startrack::daemon
