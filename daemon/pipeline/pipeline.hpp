@@ -1,0 +1,148 @@
+#pragma once
+// The daemon's frame pipeline:
+//   acquisition thread: source.next_frame() -> daemon sequence number -> bounded queue
+//                       (drop oldest when full, counted)
+//   worker pool:        stale check -> FrameSolver with the sensor model current when the
+//                       frame starts -> result
+//   publisher thread:   reorder by sequence -> sink (DDS Attitude, calibration manager)
+// Nothing here knows DDS or systemd: the daemon wires the sink and reads counters().
+//
+// Threading: start() once, stop() once (from any thread); set_model() and counters() from
+// any thread at any time. The sink runs on the publisher thread only, in sequence order.
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/calib/sensor_model.hpp"
+#include "core/ident/pattern_database.hpp"
+#include "core/solve/frame_solver.hpp"
+#include "daemon/pipeline/frame_queue.hpp"
+#include "plugins/frame_source.hpp"
+
+namespace startrack::daemon {
+
+// The sensor model in use, immutable, shared by pointer: a refit publishes a new one and
+// each frame uses whichever was current when its worker took it.
+struct ActiveModel {
+  std::shared_ptr<const calib::SensorModel> model;
+  std::string calibration_id;  // "nominal-..." or the calibration file's id
+};
+
+struct PipelineOptions {
+  int workers = 0;  // 0 = std::thread::hardware_concurrency()
+  std::size_t queue_capacity = 4;
+  double max_frame_age_s = 2.0;  // frames older than this when a worker takes them: dropped
+  std::chrono::milliseconds acquisition_poll{200};
+};
+
+// A frame as the publisher sees it (pixels released).
+struct ProcessedFrame {
+  std::uint64_t sequence = 0;  // daemon's: +1 per frame received from the source
+  std::uint64_t source_sequence = 0;
+  std::int64_t utc_mid_exposure_ns = 0;
+  plugins::FrameTimeSource time_source = plugins::FrameTimeSource::kHostCorrected;
+  double time_sigma_s = 0.0;
+  double exposure_s = 0.0;
+  std::string origin;
+  std::chrono::steady_clock::time_point received;
+  solve::FrameSolution solution;
+  std::string calibration_id;
+  std::string model_name;
+  // Latency from mid-exposure to the moment the publisher hands the frame to the sink: the
+  // host receive time minus half the exposure, to now (steady clock), seconds.
+  double latency_s = 0.0;
+};
+
+// Monotonic counters since start, and the current queue state.
+struct PipelineCounters {
+  std::uint64_t received = 0;            // frames taken from the source
+  std::uint64_t processed = 0;           // frames given to the sink (solved or not)
+  std::uint64_t valid = 0;               // of those, status VALID
+  std::uint64_t degraded = 0;            // of those, status DEGRADED
+  std::uint64_t dropped_queue_full = 0;  // oldest frames dropped because workers were behind
+  std::uint64_t dropped_stale = 0;       // older than max_frame_age_s when a worker took them
+  std::uint64_t solver_errors = 0;       // frames the solver refused (e.g. wrong size)
+  std::size_t queue_depth = 0;
+  std::size_t queue_capacity = 0;
+  int workers = 0;
+};
+
+// Maps a frame's UTC (POSIX ns) to what the solver needs (time scales with DUT1, the site).
+using ConditionsProvider = std::function<solve::FrameConditions(std::int64_t utc_posix_ns)>;
+using FrameSink = std::function<void(const ProcessedFrame&)>;
+// Called (publisher thread, in order) for each dropped sequence number with its cause.
+using DropSink = std::function<void(std::uint64_t sequence, const std::string& cause)>;
+
+class Pipeline {
+ public:
+  Pipeline(plugins::FrameSource& source, const ident::PatternDatabase& db,
+           solve::SolverOptions solver_options, PipelineOptions options, ActiveModel initial,
+           ConditionsProvider conditions, FrameSink sink, DropSink drops = {});
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  void start();
+  // Stops acquisition, lets the workers finish the frames already queued (the queue is
+  // drained, not discarded), flushes the publisher, joins every thread.
+  void stop();
+
+  void set_model(ActiveModel model);
+  ActiveModel model() const;
+  PipelineCounters counters() const;
+
+ private:
+  struct QueuedFrame {
+    std::uint64_t sequence = 0;
+    plugins::Frame frame;
+  };
+  struct Outcome {
+    std::uint64_t sequence = 0;
+    std::optional<ProcessedFrame> processed;  // nullopt = dropped
+    std::string drop_cause;
+  };
+
+  void acquisition_loop();
+  void worker_loop();
+  void publisher_loop();
+  void post_outcome(Outcome outcome);
+
+  plugins::FrameSource& source_;
+  solve::FrameSolver solver_;
+  PipelineOptions options_;
+  ConditionsProvider conditions_;
+  FrameSink sink_;
+  DropSink drops_;
+
+  mutable std::mutex model_mutex_;
+  ActiveModel model_;
+
+  // Tracking prior: the last VALID solution any worker produced (newest sequence wins).
+  std::mutex prior_mutex_;
+  std::shared_ptr<const solve::FrameSolution> prior_;
+  std::uint64_t prior_sequence_ = 0;
+
+  DropOldestQueue<QueuedFrame> queue_;
+  DropOldestQueue<Outcome> outcomes_;  // unbounded in practice: capacity set very large
+
+  std::atomic<bool> stopping_{false};
+  std::atomic<std::uint64_t> received_{0}, processed_{0}, valid_{0}, degraded_{0},
+      dropped_queue_full_{0}, dropped_stale_{0}, solver_errors_{0};
+  int worker_count_ = 0;
+
+  std::thread acquisition_;
+  std::vector<std::thread> workers_;
+  std::thread publisher_;
+  bool started_ = false;
+  bool stopped_ = false;
+};
+
+}  // namespace startrack::daemon

@@ -1,0 +1,220 @@
+// daemon/pipeline: frames through the worker pool come out in order, every sequence number
+// either published or dropped with a cause, counters consistent, the model swapped while
+// frames flow, stop() drains. The frame source here is an in-test one serving pre-rendered
+// frames (the real `sim` plugin is exercised end to end by tests/integration/daemon).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "core/attitude/wahba.hpp"
+#include "daemon/pipeline/frame_queue.hpp"
+#include "daemon/pipeline/pipeline.hpp"
+#include "daemon/pipeline/reorder_buffer.hpp"
+#include "tests/unit/solve/solve_test_support.hpp"
+
+namespace startrack::daemon {
+namespace {
+
+using solve::testing::RenderedFrame;
+
+class PrerenderedSource final : public plugins::FrameSource {
+ public:
+  PrerenderedSource(std::vector<RenderedFrame> frames, std::size_t total,
+                    std::chrono::milliseconds period)
+      : frames_(std::move(frames)), total_(total), period_(period) {}
+  std::string name() const override { return "prerendered"; }
+  std::optional<plugins::Frame> next_frame(std::chrono::milliseconds timeout) override {
+    if (stopped_ || produced_ >= total_) {
+      std::this_thread::sleep_for(std::min(timeout, std::chrono::milliseconds(5)));
+      return std::nullopt;
+    }
+    std::this_thread::sleep_for(period_);
+    const RenderedFrame& r = frames_[produced_ % frames_.size()];
+    plugins::Frame f;
+    f.source_sequence = produced_;
+    f.pixels = r.pixels.clone();
+    f.bit_depth = 16;
+    f.utc_mid_exposure_ns = static_cast<std::int64_t>(produced_);  // index: truth lookup
+    f.time_source = plugins::FrameTimeSource::kSimulated;
+    f.received = std::chrono::steady_clock::now();
+    f.exposure_s = 0.1;
+    ++produced_;
+    return f;
+  }
+  void stop() override { stopped_ = true; }
+  plugins::SourceHealth health() const override { return {}; }
+  std::size_t produced() const { return produced_; }
+
+ private:
+  std::vector<RenderedFrame> frames_;
+  std::size_t total_;
+  std::chrono::milliseconds period_;
+  std::atomic<std::size_t> produced_{0};
+  std::atomic<bool> stopped_{false};
+};
+
+std::vector<RenderedFrame> some_frames() {
+  std::vector<RenderedFrame> frames;
+  for (int i = 0; i < 4; ++i) {
+    frames.push_back(solve::testing::render(30.0 + 50.0 * i, -20.0 + 15.0 * i, 10.0 * i,
+                                            static_cast<std::uint64_t>(100 + i)));
+  }
+  return frames;
+}
+
+ActiveModel true_model() {
+  return {std::make_shared<const calib::SensorModel>(solve::testing::wide_sensor().true_model()),
+          "truth"};
+}
+
+TEST(DropOldestQueue, DropsTheOldestAndDrainsAfterClose) {
+  DropOldestQueue<int> q(2);
+  EXPECT_FALSE(q.push(1));
+  EXPECT_FALSE(q.push(2));
+  const auto dropped = q.push(3);
+  ASSERT_TRUE(dropped);
+  EXPECT_EQ(*dropped, 1);
+  q.close();
+  EXPECT_EQ(q.push(4).value_or(-1), 4);  // refused after close, handed back
+  EXPECT_EQ(q.pop().value_or(-1), 2);
+  EXPECT_EQ(q.pop().value_or(-1), 3);
+  EXPECT_FALSE(q.pop());
+}
+
+TEST(ReorderBuffer, EmitsInOrderIncludingDrops) {
+  ReorderBuffer<int> r;
+  std::vector<std::pair<std::uint64_t, int>> out;
+  const auto emit = [&](std::uint64_t s, std::optional<int>& v) {
+    out.emplace_back(s, v.value_or(-1));
+  };
+  r.offer(2, 20, emit);
+  r.offer(1, std::nullopt, emit);
+  EXPECT_TRUE(out.empty());
+  r.offer(0, 0, emit);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_EQ(out[0], std::make_pair(std::uint64_t{0}, 0));
+  EXPECT_EQ(out[1], std::make_pair(std::uint64_t{1}, -1));
+  EXPECT_EQ(out[2], std::make_pair(std::uint64_t{2}, 20));
+  r.offer(1, 5, emit);  // late duplicate: ignored
+  EXPECT_EQ(out.size(), 3u);
+}
+
+TEST(Pipeline, EveryFrameInOrderAndOnTruth) {
+  const std::vector<RenderedFrame> frames = some_frames();
+  PrerenderedSource source(frames, 12, std::chrono::milliseconds(20));
+  std::mutex m;
+  std::vector<ProcessedFrame> published;
+  PipelineOptions options;
+  options.workers = 2;
+  options.queue_capacity = 64;  // no drops in this test
+  options.max_frame_age_s = 60.0;
+  Pipeline pipeline(
+      source, solve::testing::database(), {}, options, true_model(),
+      [&](std::int64_t) {
+        solve::FrameConditions c;
+        c.time = astro::time_scales_from_utc(*frames[0].truth.utc, 0.0, "test");
+        return c;
+      },
+      [&](const ProcessedFrame& p) {
+        std::lock_guard lock(m);
+        published.push_back(p);
+      });
+  pipeline.start();
+  for (int i = 0; i < 400 && source.produced() < 12; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  pipeline.stop();  // drains
+  ASSERT_EQ(published.size(), 12u);
+  for (std::size_t i = 0; i < published.size(); ++i) {
+    const ProcessedFrame& p = published[i];
+    EXPECT_EQ(p.sequence, i);
+    ASSERT_EQ(p.solution.status, solve::SolveStatus::kValid) << p.solution.reason;
+    const RenderedFrame& truth = frames[static_cast<std::size_t>(p.utc_mid_exposure_ns) % 4];
+    const Eigen::Vector3d e =
+        attitude::attitude_error_rad(p.solution.base_from_icrs, truth.truth.base_from_icrs);
+    EXPECT_LT(e.dot(p.solution.covariance_rad2.inverse() * e), 16.3) << "frame " << i;
+    EXPECT_EQ(p.calibration_id, "truth");
+    EXPECT_GT(p.latency_s, 0.0);
+  }
+  const PipelineCounters c = pipeline.counters();
+  EXPECT_EQ(c.received, 12u);
+  EXPECT_EQ(c.processed, 12u);
+  EXPECT_EQ(c.valid, 12u);
+  EXPECT_EQ(c.dropped_queue_full + c.dropped_stale, 0u);
+  EXPECT_EQ(c.workers, 2);
+}
+
+TEST(Pipeline, OverloadDropsAreCountedAndEverySequenceIsAccountedFor) {
+  const std::vector<RenderedFrame> frames = some_frames();
+  // Frames every 1 ms against ~50-100 ms of solving: the queue of 1 must overflow.
+  PrerenderedSource source(frames, 40, std::chrono::milliseconds(1));
+  std::mutex m;
+  std::map<std::uint64_t, std::string> outcome;  // sequence -> "published" or drop cause
+  std::vector<std::uint64_t> order;
+  PipelineOptions options;
+  options.workers = 1;
+  options.queue_capacity = 1;
+  options.max_frame_age_s = 60.0;
+  Pipeline pipeline(
+      source, solve::testing::database(), {}, options, true_model(), {},
+      [&](const ProcessedFrame& p) {
+        std::lock_guard lock(m);
+        outcome[p.sequence] = "published";
+        order.push_back(p.sequence);
+      },
+      [&](std::uint64_t s, const std::string& cause) {
+        std::lock_guard lock(m);
+        outcome[s] = cause;
+        order.push_back(s);
+      });
+  pipeline.start();
+  for (int i = 0; i < 400 && source.produced() < 40; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  pipeline.stop();
+  const PipelineCounters c = pipeline.counters();
+  EXPECT_EQ(c.received, 40u);
+  EXPECT_GT(c.dropped_queue_full, 0u);
+  EXPECT_EQ(c.processed + c.dropped_queue_full + c.dropped_stale, c.received);
+  ASSERT_EQ(outcome.size(), 40u);  // every sequence number 0..39, none lost uncounted
+  for (std::size_t i = 0; i < order.size(); ++i) EXPECT_EQ(order[i], i);
+  std::size_t drops = 0;
+  for (const auto& [s, what] : outcome) drops += what == "queue_full" ? 1u : 0u;
+  EXPECT_EQ(drops, c.dropped_queue_full);
+}
+
+TEST(Pipeline, ModelSwapTakesEffectForLaterFrames) {
+  const std::vector<RenderedFrame> frames = some_frames();
+  PrerenderedSource source(frames, 10, std::chrono::milliseconds(30));
+  std::mutex m;
+  std::vector<std::string> ids;
+  PipelineOptions options;
+  options.workers = 2;
+  options.queue_capacity = 64;
+  options.max_frame_age_s = 60.0;
+  const auto nominal = std::make_shared<const calib::SensorModel>(calib::SensorModel::nominal(
+      calib::SensorModelType::kPhysical, solve::testing::wide_sensor().nominal_geometry()));
+  Pipeline pipeline(source, solve::testing::database(), {}, options, {nominal, "nominal"}, {},
+                    [&](const ProcessedFrame& p) {
+                      std::lock_guard lock(m);
+                      ids.push_back(p.calibration_id);
+                    });
+  pipeline.start();
+  while (source.produced() < 4) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  pipeline.set_model(true_model());
+  for (int i = 0; i < 400 && source.produced() < 10; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  pipeline.stop();
+  ASSERT_EQ(ids.size(), 10u);
+  EXPECT_EQ(ids.front(), "nominal");
+  EXPECT_EQ(ids.back(), "truth");
+}
+
+}  // namespace
+}  // namespace startrack::daemon
