@@ -1,3 +1,18 @@
 # startrackd: typed settings (config/), calibration manager (calibration/), pipeline and main.
 add_subdirectory(config)
 add_subdirectory(calibration)
+add_subdirectory(pipeline)
+
+# DDS message conversions, health reports and the service wiring.
+add_library(startrack_daemon_service STATIC
+  service/messages.cpp
+  service/health_report.cpp
+  service/daemon_service.cpp)
+target_link_libraries(startrack_daemon_service
+  PUBLIC startrack_pipeline startrack_dds startrack_calibration_manager startrack_daemon_config
+         startrack_systemd startrack_plugins spdlog::spdlog
+  PRIVATE startrack_warnings)
+
+add_executable(startrackd startrackd.cpp)
+target_link_libraries(startrackd PRIVATE startrack_daemon_service CLI11::CLI11 startrack_warnings)
+target_compile_definitions(startrackd PRIVATE STARTRACK_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,119 @@
+#include "daemon/service/health_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "adapters/dds/bounded_string.hpp"
+#include "adapters/dds/timestamp.hpp"
+
+namespace startrack::daemon {
+
+namespace {
+
+startrack_CameraState camera_state_of(plugins::CameraState s) {
+  switch (s) {
+    case plugins::CameraState::kConnecting:
+      return startrack_CAMERA_CONNECTING;
+    case plugins::CameraState::kStreaming:
+      return startrack_CAMERA_STREAMING;
+    case plugins::CameraState::kLost:
+      return startrack_CAMERA_LOST;
+    case plugins::CameraState::kReconnecting:
+      return startrack_CAMERA_RECONNECTING;
+    case plugins::CameraState::kFinished:
+      return startrack_CAMERA_FINISHED;
+  }
+  return startrack_CAMERA_LOST;
+}
+
+double nearest_rank(const std::vector<double>& sorted, double p) {
+  const auto n = static_cast<double>(sorted.size());
+  const auto rank = static_cast<std::size_t>(std::max(1.0, std::ceil(p * n)));
+  return sorted[std::min(sorted.size(), rank) - 1];
+}
+
+}  // namespace
+
+LatencyPercentiles latency_percentiles(std::vector<double>& samples_s) {
+  LatencyPercentiles p;
+  p.samples = samples_s.size();
+  if (samples_s.empty()) return p;
+  std::sort(samples_s.begin(), samples_s.end());
+  p.p50_s = nearest_rank(samples_s, 0.50);
+  p.p95_s = nearest_rank(samples_s, 0.95);
+  p.p99_s = nearest_rank(samples_s, 0.99);
+  p.max_s = samples_s.back();
+  return p;
+}
+
+HealthReport::HealthReport(std::string sensor_id) : sensor_id_(std::move(sensor_id)) {}
+
+void HealthReport::record(const ProcessedFrame& frame) {
+  std::lock_guard lock(mutex_);
+  interval_latency_s_.push_back(frame.latency_s);
+  if (run_latency_s_.size() < 1'000'000) run_latency_s_.push_back(frame.latency_s);
+  if (frame.solution.status == solve::SolveStatus::kValid) ++interval_valid_;
+}
+
+dds::SensorHealth HealthReport::report(const std::string& source_name,
+                                       const plugins::SourceHealth& source,
+                                       const PipelineCounters& pipeline) {
+  std::vector<double> latency;
+  std::uint64_t valid = 0;
+  const auto now = std::chrono::steady_clock::now();
+  double interval_s = 0.0;
+  {
+    std::lock_guard lock(mutex_);
+    latency.swap(interval_latency_s_);
+    valid = interval_valid_;
+    interval_valid_ = 0;
+    interval_s = std::chrono::duration<double>(now - last_report_).count();
+    last_report_ = now;
+  }
+  const LatencyPercentiles p = latency_percentiles(latency);
+  dds::SensorHealth h{};
+  dds::copy_bounded(h.sensor_id, sensor_id_);
+  h.time = dds::timestamp_now();
+  dds::copy_bounded(h.source, source_name);
+  h.camera_state = camera_state_of(source.state);
+  dds::copy_bounded(h.camera_detail, source.detail);
+  h.frames_received = pipeline.received;
+  h.frames_processed = pipeline.processed;
+  h.frames_valid = pipeline.valid;
+  h.dropped_queue_full = pipeline.dropped_queue_full;
+  h.dropped_incomplete = source.dropped_incomplete;
+  h.dropped_timeout = source.dropped_timeout;
+  // Frames dropped as stale by the pipeline are "other" drops, with the source's own.
+  h.dropped_other = source.dropped_other + pipeline.dropped_stale;
+  h.camera_losses = source.camera_losses;
+  h.reconnections = source.reconnections;
+  const double safe_interval_s = interval_s > 1e-6 ? interval_s : 1e-6;
+  h.frame_rate_hz =
+      static_cast<double>(pipeline.received - std::min(pipeline.received, last_received_)) /
+      safe_interval_s;
+  last_received_ = pipeline.received;
+  h.solve_rate_hz = static_cast<double>(valid) / safe_interval_s;
+  h.latency_p50_s = p.p50_s;
+  h.latency_p95_s = p.p95_s;
+  h.latency_p99_s = p.p99_s;
+  h.latency_max_s = p.max_s;
+  h.exposure_s = source.exposure_s;
+  h.gain = source.gain;
+  h.sensor_temperature_c = source.sensor_temperature_c;
+  h.workers = static_cast<std::uint32_t>(pipeline.workers);
+  h.queue_depth = static_cast<std::uint32_t>(pipeline.queue_depth);
+  h.queue_capacity = static_cast<std::uint32_t>(pipeline.queue_capacity);
+  return h;
+}
+
+LatencyPercentiles HealthReport::run_latency() {
+  std::vector<double> copy;
+  {
+    std::lock_guard lock(mutex_);
+    copy = run_latency_s_;
+  }
+  return latency_percentiles(copy);
+}
+
+}  // namespace startrack::daemon

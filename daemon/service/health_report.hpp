@@ -1,0 +1,50 @@
+#pragma once
+// SensorHealth: the pipeline's and the source's counters, rates and latency percentiles over
+// the last reporting interval. record() runs on the publisher thread, report() on the main
+// thread; a mutex keeps them apart.
+
+#include <chrono>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "adapters/dds/topic_traits.hpp"
+#include "daemon/pipeline/pipeline.hpp"
+#include "plugins/frame_source.hpp"
+
+namespace startrack::daemon {
+
+struct LatencyPercentiles {
+  double p50_s = 0.0, p95_s = 0.0, p99_s = 0.0, max_s = 0.0;
+  std::size_t samples = 0;
+};
+
+// Percentiles by the nearest-rank method of `samples_s` (sorted in place). Zeros when empty.
+LatencyPercentiles latency_percentiles(std::vector<double>& samples_s);
+
+class HealthReport {
+ public:
+  explicit HealthReport(std::string sensor_id);
+
+  // One published frame (publisher thread).
+  void record(const ProcessedFrame& frame);
+
+  // The SensorHealth of the interval since the previous report (main thread).
+  dds::SensorHealth report(const std::string& source_name, const plugins::SourceHealth& source,
+                           const PipelineCounters& pipeline);
+
+  // Latency percentiles over the whole run so far (for the exit log and the benchmark).
+  LatencyPercentiles run_latency();
+
+ private:
+  const std::string sensor_id_;
+  std::mutex mutex_;
+  std::vector<double> interval_latency_s_;
+  std::vector<double> run_latency_s_;
+  std::uint64_t interval_valid_ = 0;
+  std::uint64_t last_received_ = 0;
+  std::chrono::steady_clock::time_point last_report_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace startrack::daemon

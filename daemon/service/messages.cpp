@@ -1,0 +1,188 @@
+#include "daemon/service/messages.hpp"
+
+#include <cmath>
+#include <cstring>
+
+#include "adapters/dds/bounded_string.hpp"
+#include "adapters/dds/timestamp.hpp"
+#include "core/attitude/frames.hpp"
+#include "core/common/units.hpp"
+
+namespace startrack::daemon {
+
+namespace {
+
+startrack_AttitudeStatus status_of(solve::SolveStatus s) {
+  switch (s) {
+    case solve::SolveStatus::kValid:
+      return startrack_ATTITUDE_VALID;
+    case solve::SolveStatus::kNoStars:
+      return startrack_ATTITUDE_NO_STARS;
+    case solve::SolveStatus::kNotIdentified:
+      return startrack_ATTITUDE_NOT_IDENTIFIED;
+    case solve::SolveStatus::kDegraded:
+      return startrack_ATTITUDE_DEGRADED;
+  }
+  return startrack_ATTITUDE_NOT_IDENTIFIED;
+}
+
+startrack_FrameTimeSource time_source_of(plugins::FrameTimeSource s) {
+  switch (s) {
+    case plugins::FrameTimeSource::kSimulated:
+      return startrack_TIME_SIMULATED;
+    case plugins::FrameTimeSource::kPtp:
+      return startrack_TIME_PTP;
+    case plugins::FrameTimeSource::kHostCorrected:
+      return startrack_TIME_HOST_CORRECTED;
+    case plugins::FrameTimeSource::kFile:
+      return startrack_TIME_FILE;
+  }
+  return startrack_TIME_HOST_CORRECTED;
+}
+
+startrack_CalibrationState state_of(CalibrationState s) {
+  switch (s) {
+    case CalibrationState::kIdle:
+      return startrack_CALIBRATION_IDLE;
+    case CalibrationState::kCollecting:
+      return startrack_CALIBRATION_COLLECTING;
+    case CalibrationState::kFitting:
+      return startrack_CALIBRATION_FITTING;
+    case CalibrationState::kValidating:
+      return startrack_CALIBRATION_VALIDATING;
+    case CalibrationState::kApplied:
+      return startrack_CALIBRATION_APPLIED;
+    case CalibrationState::kRejected:
+      return startrack_CALIBRATION_REJECTED;
+    case CalibrationState::kFailed:
+      return startrack_CALIBRATION_FAILED;
+    case CalibrationState::kDryRunDone:
+      return startrack_CALIBRATION_DRY_RUN_DONE;
+  }
+  return startrack_CALIBRATION_FAILED;
+}
+
+template <std::size_t N>
+bool terminated(const char (&text)[N]) {
+  return std::memchr(text, '\0', N) != nullptr;
+}
+
+}  // namespace
+
+dds::Attitude attitude_message(const ProcessedFrame& frame, const std::string& sensor_id) {
+  dds::Attitude a{};
+  const solve::FrameSolution& s = frame.solution;
+  dds::copy_bounded(a.sensor_id, sensor_id);
+  a.sequence = frame.sequence;
+  a.frame_time = dds::timestamp_from_utc_posix_ns(frame.utc_mid_exposure_ns);
+  a.time_source = time_source_of(frame.time_source);
+  a.time_sigma_s = frame.time_sigma_s;
+  a.status = status_of(s.status);
+  a.mode = s.mode == "tracking" ? startrack_MODE_TRACKING : startrack_MODE_LOST_IN_SPACE;
+  const bool solved =
+      s.status == solve::SolveStatus::kValid || s.status == solve::SolveStatus::kDegraded;
+  const Eigen::Matrix3d base_from_icrs =
+      solved ? s.base_from_icrs : Eigen::Matrix3d::Identity().eval();
+  const auto q = frames::scalar_first(frames::attitude_quaternion(base_from_icrs));
+  for (int i = 0; i < 4; ++i) a.q_base_from_icrs[i] = q[static_cast<std::size_t>(i)];
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c)
+      a.covariance_rad2[3 * r + c] = solved ? s.covariance_rad2(r, c) : 0.0;
+  }
+  if (solved) {
+    a.boresight_ra_rad = s.pointing.ra_rad;
+    a.boresight_dec_rad = s.pointing.dec_rad;
+    a.boresight_roll_rad = s.pointing.roll_rad;
+    a.sigma_cross_boresight_rad = s.sigma_cross_boresight_rad;
+    a.sigma_roll_rad = s.sigma_roll_rad;
+    if (s.base_angles) {
+      a.local_level_valid = true;
+      a.yaw_rad = s.base_angles->yaw_rad;
+      a.pitch_rad = s.base_angles->pitch_rad;
+      a.roll_rad = s.base_angles->roll_rad;
+      a.sigma_yaw_rad = s.base_angles_sigma_rad.x();
+      a.sigma_pitch_rad = s.base_angles_sigma_rad.y();
+      a.sigma_roll_level_rad = s.base_angles_sigma_rad.z();
+    }
+    a.residual_rms_rad = arcsec_to_rad(s.residual_rms_arcsec);
+  }
+  a.stars_extracted = static_cast<std::uint32_t>(std::max(0, s.stars_extracted));
+  a.stars_matched = static_cast<std::uint32_t>(s.matched.size());
+  a.false_match_probability = s.false_match_probability;
+  dds::copy_bounded(a.calibration_id, frame.calibration_id);
+  dds::copy_bounded(a.sensor_model, frame.model_name);
+  a.latency_ns = static_cast<std::int64_t>(std::llround(frame.latency_s * 1e9));
+  dds::copy_bounded(a.reason, s.reason);
+  return a;
+}
+
+dds::CalibrationStatus status_message(const CalibrationStatusUpdate& u,
+                                      const std::string& sensor_id) {
+  dds::CalibrationStatus m{};
+  dds::copy_bounded(m.sensor_id, sensor_id);
+  dds::copy_bounded(m.request_id, u.request_id);
+  m.state = state_of(u.state);
+  m.progress = static_cast<float>(u.progress);
+  m.frames_collected = u.frames_collected;
+  m.frames_wanted = u.frames_wanted;
+  m.stars_used = u.stars_used;
+  m.stars_rejected = u.stars_rejected;
+  m.rms_in_sample_rad = u.rms_in_sample_rad;
+  m.rms_out_of_sample_rad = u.rms_out_of_sample_rad;
+  m.rms_before_rad = u.rms_before_rad;
+  dds::copy_bounded(m.calibration_id_in_use, u.calibration_id_in_use);
+  dds::copy_bounded(m.calibration_id_new, u.calibration_id_new);
+  dds::copy_bounded(m.model, u.model);
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(u.time.time_since_epoch());
+  m.time = dds::timestamp_from_utc_posix_ns(static_cast<std::int64_t>(ns.count()));
+  dds::copy_bounded(m.reason, u.reason);
+  return m;
+}
+
+WireRequest request_from_message(const dds::CalibrationRequest& m) {
+  WireRequest w;
+  if (!terminated(m.sensor_id) || !terminated(m.request_id) || !terminated(m.requester) ||
+      !terminated(m.model)) {
+    w.wire_problem = "a string field is not terminated within its bound";
+  }
+  w.sensor_id = dds::to_string(m.sensor_id);
+  CalibrationRequestSpec& s = w.spec;
+  s.request_id = dds::to_string(m.request_id);
+  s.requester = dds::to_string(m.requester);
+  switch (m.mode) {
+    case startrack_CALIBRATION_OPTICAL:
+      s.mode = calib::CalibrationMode::kOptical;
+      break;
+    case startrack_CALIBRATION_LEADING:
+      s.mode = calib::CalibrationMode::kLeading;
+      break;
+    default:
+      if (w.wire_problem.empty()) {
+        w.wire_problem = "mode " + std::to_string(static_cast<int>(m.mode)) +
+                         " is not a CalibrationMode (0 optical, 1 leading)";
+      }
+  }
+  s.model = dds::to_string(m.model);
+  s.frames = m.frames;
+  s.duration_s = m.duration_s;
+  if (m.site_override) {
+    // The manager validates the values (finite, in range); only the units change here.
+    astro::Site site;
+    site.longitude_rad = m.site_lon_rad;
+    site.latitude_rad = m.site_lat_rad;
+    site.height_m = m.site_height_m;
+    s.site = site;
+  }
+  if (m.weather_override) {
+    astro::Weather weather;
+    weather.pressure_hpa = m.pressure_hpa;
+    weather.temperature_c = m.temperature_c;
+    weather.relative_humidity = m.relative_humidity;
+    s.weather = weather;
+  }
+  if (m.dut1_s != 0.0) s.dut1_s = m.dut1_s;
+  s.dry_run = m.dry_run;
+  return w;
+}
+
+}  // namespace startrack::daemon

@@ -1,0 +1,109 @@
+// startrackd: the startrack attitude service. Frames from a camera (or the built-in sky
+// simulator, or a folder) -> stars -> identification -> attitude of the base in ICRS, published
+// on DDS with its covariance; remote calibration on request; runs under systemd (Type=notify).
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include "adapters/systemd/service_notifier.hpp"
+#include "adapters/systemd/signal_waiter.hpp"
+#include "core/common/input_error.hpp"
+#include "daemon/config/settings.hpp"
+#include "daemon/service/daemon_service.hpp"
+
+namespace {
+
+spdlog::level::level_enum spdlog_level(startrack::daemon::LogLevel level) {
+  using startrack::daemon::LogLevel;
+  switch (level) {
+    case LogLevel::kTrace:
+      return spdlog::level::trace;
+    case LogLevel::kDebug:
+      return spdlog::level::debug;
+    case LogLevel::kInfo:
+      return spdlog::level::info;
+    case LogLevel::kWarn:
+      return spdlog::level::warn;
+    case LogLevel::kError:
+      return spdlog::level::err;
+  }
+  return spdlog::level::info;
+}
+
+void set_up_logging() {
+  auto logger = spdlog::stderr_color_mt("startrackd");
+  // The journal stamps each line itself; a terminal gets the time.
+  logger->set_pattern(startrack::systemd::stderr_is_journal() ? "[%l] %v"
+                                                              : "%Y-%m-%dT%H:%M:%S.%e [%l] %v");
+  spdlog::set_default_logger(logger);
+  spdlog::flush_on(spdlog::level::info);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Signals are blocked before any thread exists (adapters/systemd/signal_waiter.hpp).
+  startrack::systemd::SignalWaiter signals;
+  CLI::App app{
+      "startrackd: star-sensor attitude service. Publishes the attitude of the ship's base in\n"
+      "ICRS (quaternion, covariance, boresight, yaw/pitch/roll to local level) on DDS topics\n"
+      "startrack/Attitude, SensorHealth and CalibrationStatus, and refits its sensor model on a\n"
+      "startrack/CalibrationRequest (`startrack calibrate --remote`). Watch it with\n"
+      "`startrack monitor`. The DDS network is Cyclone's: set CYCLONEDDS_URI.\n"
+      "Configuration reference: docs/operations.md; example: config/startrackd.yaml.\n"
+      "Exit codes: 0 stopped cleanly (SIGTERM/SIGINT, or a replay ended), 2 bad configuration\n"
+      "or input file (the message names the key or file), 3 run-time failure.",
+      "startrackd"};
+  std::string config_file = "/etc/startrack/startrackd.yaml";
+  bool check_only = false;
+  std::string log_level;
+  app.add_option("-c,--config", config_file, "configuration file (YAML)")->capture_default_str();
+  app.add_flag("--check-config", check_only,
+               "validate the configuration (and the files it names) and exit");
+  app.add_option("--log-level", log_level, "override log_level: trace|debug|info|warn|error");
+  app.set_version_flag("--version", std::string("startrackd ") + STARTRACK_VERSION);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  set_up_logging();
+  try {
+    startrack::daemon::Settings settings = startrack::daemon::load_settings(config_file);
+    if (!log_level.empty()) {
+      YAML::Node n;
+      n["log_level"] = log_level;
+      // Validate through the same parser rules: only the five names are accepted.
+      const std::string names[] = {"trace", "debug", "info", "warn", "error"};
+      bool known = false;
+      for (int i = 0; i < 5; ++i) {
+        if (log_level == names[i]) {
+          settings.log_level = static_cast<startrack::daemon::LogLevel>(i);
+          known = true;
+        }
+      }
+      if (!known) {
+        throw startrack::InputError("--log-level '" + log_level +
+                                    "' is not one of trace, debug, info, warn, error");
+      }
+    }
+    spdlog::set_level(spdlog_level(settings.log_level));
+    if (check_only) {
+      std::printf("%s\n", startrack::daemon::check_service_config(settings).c_str());
+      return startrack::daemon::kExitOk;
+    }
+    return startrack::daemon::run_service(settings, signals);
+  } catch (const startrack::InputError& e) {
+    spdlog::error("{}", e.what());
+    std::fprintf(stderr, "startrackd: error: %s\n", e.what());
+    return startrack::daemon::kExitConfig;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    std::fprintf(stderr, "startrackd: failed: %s\n", e.what());
+    return startrack::daemon::kExitRuntime;
+  }
+}
