@@ -43,7 +43,9 @@ std::string SectionReader::path_of(std::string_view key) const {
 }
 
 bool SectionReader::has(const std::string& key) const {
-  return section_ && section_.IsMap() && section_[key];
+  // Through a const node: the non-const operator[] of yaml-cpp would insert the key.
+  const YAML::Node& section = section_;
+  return section && section.IsMap() && section[key];
 }
 
 void SectionReader::fail(std::string_view key, std::string_view value,
@@ -51,18 +53,19 @@ void SectionReader::fail(std::string_view key, std::string_view value,
   throw InputError(path_of(key) + ": " + std::string(value) + " " + std::string(problem));
 }
 
-YAML::Node SectionReader::scalar(const std::string& key, std::string_view expected) {
+std::optional<YAML::Node> SectionReader::scalar(const std::string& key, std::string_view expected) {
   read_.insert(key);
-  if (!has(key)) return YAML::Node();
-  const YAML::Node node = section_[key];
+  if (!has(key)) return std::nullopt;
+  const YAML::Node& section = section_;
+  const YAML::Node node = section[key];
   if (!node.IsScalar()) fail(key, node_kind(node), "is not " + std::string(expected));
   return node;
 }
 
 std::optional<double> SectionReader::number(const std::string& key) {
-  const YAML::Node node = scalar(key, "a number");
+  const std::optional<YAML::Node> node = scalar(key, "a number");
   if (!node) return std::nullopt;
-  const std::string& text = node.Scalar();
+  const std::string& text = node->Scalar();
   double value = 0.0;
   const auto result = std::from_chars(text.data(), text.data() + text.size(), value);
   if (result.ec != std::errc() || result.ptr != text.data() + text.size() ||
@@ -73,24 +76,24 @@ std::optional<double> SectionReader::number(const std::string& key) {
 }
 
 std::optional<std::string> SectionReader::text(const std::string& key) {
-  const YAML::Node node = scalar(key, "text");
+  const std::optional<YAML::Node> node = scalar(key, "text");
   if (!node) return std::nullopt;
-  return node.Scalar();
+  return node->Scalar();
 }
 
 std::optional<bool> SectionReader::flag(const std::string& key) {
-  const YAML::Node node = scalar(key, "true or false");
+  const std::optional<YAML::Node> node = scalar(key, "true or false");
   if (!node) return std::nullopt;
-  const std::string& text = node.Scalar();
+  const std::string& text = node->Scalar();
   if (text == "true") return true;
   if (text == "false") return false;
   fail(key, "'" + text + "'", "is not true or false");
 }
 
 std::optional<std::uint64_t> SectionReader::count(const std::string& key) {
-  const YAML::Node node = scalar(key, "a whole number");
+  const std::optional<YAML::Node> node = scalar(key, "a whole number");
   if (!node) return std::nullopt;
-  const std::string& text = node.Scalar();
+  const std::string& text = node->Scalar();
   std::uint64_t value = 0;
   const auto result = std::from_chars(text.data(), text.data() + text.size(), value);
   if (result.ec != std::errc() || result.ptr != text.data() + text.size()) {
@@ -102,7 +105,8 @@ std::optional<std::uint64_t> SectionReader::count(const std::string& key) {
 SectionReader SectionReader::child(const std::string& key) {
   read_.insert(key);
   if (!has(key)) return SectionReader(YAML::Node(), path_of(key));
-  return SectionReader(section_[key], path_of(key));
+  const YAML::Node& section = section_;
+  return SectionReader(section[key], path_of(key));
 }
 
 void SectionReader::finish() const {

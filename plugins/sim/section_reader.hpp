@@ -41,7 +41,7 @@ class SectionReader {
                          std::string_view problem) const;
 
  private:
-  YAML::Node scalar(const std::string& key, std::string_view expected);
+  std::optional<YAML::Node> scalar(const std::string& key, std::string_view expected);
 
   YAML::Node section_;
   std::string key_path_;

@@ -160,9 +160,10 @@ SimSettings parse_sim_settings(const YAML::Node& section, const SourceContext& c
 
   if (r.has("site")) {
     SectionReader site = r.child("site");
-    const auto lon = site.number("lon_deg");
-    const auto lat = site.number("lat_deg");
-    const double height = site.number("height_m").value_or(0.0);
+    const auto lon = number_in(site, "lon_deg", -180.0, 360.0, "[-180, 360] deg");
+    const auto lat = number_in(site, "lat_deg", -90.0, 90.0, "[-90, 90] deg");
+    const double height =
+        number_in(site, "height_m", -500.0, 20000.0, "[-500, 20000] m").value_or(0.0);
     if (!lon) site.fail("lon_deg", "(missing)", "is required in a site");
     if (!lat) site.fail("lat_deg", "(missing)", "is required in a site");
     site.finish();
@@ -177,10 +178,14 @@ SimSettings parse_sim_settings(const YAML::Node& section, const SourceContext& c
   }
 
   SectionReader weather = r.child("weather");
-  s.sequence.weather.pressure_hpa = weather.number("pressure_hpa").value_or(0.0);
-  s.sequence.weather.temperature_c = weather.number("temperature_c").value_or(10.0);
-  s.sequence.weather.relative_humidity = weather.number("relative_humidity").value_or(0.5);
-  s.sequence.weather.wavelength_um = weather.number("wavelength_um").value_or(0.55);
+  s.sequence.weather.pressure_hpa =
+      number_in(weather, "pressure_hpa", 0.0, 1200.0, "[0, 1200] hPa").value_or(0.0);
+  s.sequence.weather.temperature_c =
+      number_in(weather, "temperature_c", -90.0, 60.0, "[-90, 60] C").value_or(10.0);
+  s.sequence.weather.relative_humidity =
+      number_in(weather, "relative_humidity", 0.0, 1.0, "[0, 1]").value_or(0.5);
+  s.sequence.weather.wavelength_um =
+      number_in(weather, "wavelength_um", 0.3, 30.0, "[0.3, 30] um").value_or(0.55);
   weather.finish();
   astro::validate_weather(s.sequence.weather, weather.key_path());
 
