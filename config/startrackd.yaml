@@ -17,11 +17,11 @@ sensor_id: startrack
 log_level: info
 
 # Catalog, pattern database and calibrations. The unit file's StateDirectory= creates it.
+# `startrackd --state-dir DIR` overrides it (and what defaults to a path inside it).
 state_dir: /var/lib/startrack
-# Star catalog (`startrack catalog build`); default <state_dir>/catalog.stcat.
-catalog: /var/lib/startrack/catalog.stcat
-# Pattern database (`startrack db build`); default <state_dir>/patterns.stpdb.
-database: /var/lib/startrack/patterns.stpdb
+# Defaults inside the state directory (give them to put the files elsewhere):
+# catalog: <state_dir>/catalog.stcat      # star catalog (`startrack catalog build`)
+# database: <state_dir>/patterns.stpdb    # pattern database (`startrack db build`)
 
 dds:
   domain_id: 0        # 0..230; the network itself is CYCLONEDDS_URI's (deploy/cyclonedds.xml)
@@ -79,7 +79,7 @@ solver:
 
 # Remote calibration (CalibrationRequest on DDS): limits and acceptance.
 calibration:
-  dir: /var/lib/startrack/calibrations  # default <state_dir>/calibrations
+  # dir: <state_dir>/calibrations   # where calibrations are written (default)
   max_frames: 500          # largest frame count a request may ask for
   max_duration_s: 3600.0   # longest collection a request may ask for
   min_frames: 3            # fewer collected frames: the request fails

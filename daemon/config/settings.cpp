@@ -585,7 +585,8 @@ SourceSettings read_source(const Reader& r, const YAML::Node& root) {
 }  // namespace
 
 Settings parse_settings(const YAML::Node& root, const std::string& source_name,
-                        const std::filesystem::path& config_dir) {
+                        const std::filesystem::path& config_dir,
+                        const std::optional<std::filesystem::path>& state_dir_override) {
   const Reader r(source_name, config_dir);
   if (!root.IsDefined() || root.IsNull()) {
     throw InputError(source_name +
@@ -615,6 +616,10 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
   s.state_dir = "/var/lib/startrack";
   optional_key(root, "state_dir",
                [&](const YAML::Node& v) { s.state_dir = r.path(v, "state_dir"); });
+  if (state_dir_override) {
+    if (state_dir_override->empty()) throw InputError("the state directory override is empty");
+    s.state_dir = std::filesystem::absolute(*state_dir_override).lexically_normal();
+  }
   s.catalog = s.state_dir / "catalog.stcat";
   optional_key(root, "catalog", [&](const YAML::Node& v) { s.catalog = r.path(v, "catalog"); });
   s.database = s.state_dir / "patterns.stpdb";
@@ -650,7 +655,8 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
   return s;
 }
 
-Settings load_settings(const std::filesystem::path& file) {
+Settings load_settings(const std::filesystem::path& file,
+                       const std::optional<std::filesystem::path>& state_dir_override) {
   std::ifstream in(file, std::ios::binary);
   if (!in) {
     throw InputError("configuration file " + file.string() +
@@ -671,7 +677,7 @@ Settings load_settings(const std::filesystem::path& file) {
     throw InputError(where + ": not valid YAML: " + e.msg);
   }
   const std::filesystem::path absolute = std::filesystem::absolute(file).lexically_normal();
-  return parse_settings(root, file.string(), absolute.parent_path());
+  return parse_settings(root, file.string(), absolute.parent_path(), state_dir_override);
 }
 
 }  // namespace startrack::daemon

@@ -128,12 +128,16 @@ struct Settings {
 
 // Reads, parses and validates the configuration file. Throws InputError naming the file
 // (unreadable, not YAML with line and column, or any invalid setting as above).
-Settings load_settings(const std::filesystem::path& file);
+// `state_dir_override` (e.g. from `startrackd --state-dir`; a relative path resolves against
+// the working directory) replaces the configured state_dir, and so every default inside it.
+Settings load_settings(const std::filesystem::path& file,
+                       const std::optional<std::filesystem::path>& state_dir_override = {});
 
 // Validates a parsed document. `source_name` names it in messages (usually the file) and
 // `config_dir` is the folder relative paths resolve against. Reads the calibration file when
 // sensor_model.calibration_file is given.
 Settings parse_settings(const YAML::Node& root, const std::string& source_name,
-                        const std::filesystem::path& config_dir);
+                        const std::filesystem::path& config_dir,
+                        const std::optional<std::filesystem::path>& state_dir_override = {});
 
 }  // namespace startrack::daemon

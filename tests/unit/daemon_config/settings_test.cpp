@@ -283,6 +283,19 @@ source: {type: sim, sim: {sensor_file: sensors/x.yaml}}
   EXPECT_EQ(s.source.section["sensor_file"].as<std::string>(), "sensors/x.yaml");
 }
 
+TEST(Settings, StateDirOverrideMovesEveryDefaultInsideIt) {
+  TempDir dir;
+  const fs::path config =
+      dir.write("startrackd.yaml", std::string("state_dir: /nowhere\n") + kMinimal +
+                                       "database: /data/patterns.stpdb\n");
+  const Settings s = load_settings(config, dir.path() / "state");
+  EXPECT_EQ(s.state_dir, dir.path() / "state");
+  EXPECT_EQ(s.catalog, dir.path() / "state" / "catalog.stcat");
+  EXPECT_EQ(s.calibration.dir, dir.path() / "state" / "calibrations");
+  EXPECT_EQ(s.database, fs::path("/data/patterns.stpdb"));  // given explicitly: kept
+  EXPECT_EQ(load_settings(config).state_dir, fs::path("/nowhere"));
+}
+
 TEST(Settings, UnknownKeyIsNamedWithItsPathAndLine) {
   expect_error(std::string(kMinimal) + "pipeline: {wrokers: 2}\n",
                {"pipeline.wrokers", "not known", "workers", "test.yaml line 4"});

@@ -1,0 +1,46 @@
+// The shipped example config/startrackd.yaml: its `source.sim` section is accepted by the sim
+// plugin's own parser (keys, the sensor file relative to config/, the ship motion at the
+// seed's site), so the example stays runnable as the plugin evolves. The star catalog is
+// replaced by the synthetic sky here (the default catalog lives in /var/lib/startrack, which
+// a build machine does not have); every other key is checked as shipped.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/common/units.hpp"
+#include "daemon/config/settings.hpp"
+#include "plugins/sim/sim_settings.hpp"
+
+namespace startrack::daemon {
+namespace {
+
+TEST(ExampleConfig, SimSectionIsAcceptedByTheSimPlugin) {
+  const std::filesystem::path example =
+      std::filesystem::path(STARTRACK_SOURCE_DIR) / "config" / "startrackd.yaml";
+  const Settings s = load_settings(example);
+  ASSERT_EQ(s.source.type, "sim");
+  YAML::Node section = YAML::Clone(s.source.section);
+  ASSERT_FALSE(section["synthetic_sky"].IsDefined());
+  ASSERT_FALSE(section["catalog"].IsDefined());
+  section["synthetic_sky"] = true;
+  const plugins::SourceContext context{s.source.key_path, s.config_dir.string(),
+                                       s.state_dir.string()};
+  const plugins::SimSettings sim = plugins::parse_sim_settings(section, context);
+  EXPECT_EQ(sim.sensor_file,
+            std::filesystem::path(STARTRACK_SOURCE_DIR) / "config" / "sensors" / "wide-10deg.yaml");
+  // The daemon's nominal model has the simulated sensor's geometry.
+  EXPECT_EQ(sim.sensor.nominal_geometry().width_px, s.sensor_model.model.geometry().width_px);
+  EXPECT_EQ(sim.sensor.nominal_geometry().height_px, s.sensor_model.model.geometry().height_px);
+  EXPECT_NEAR(sim.sensor.nominal_geometry().focal_length_px,
+              s.sensor_model.model.geometry().focal_length_px,
+              1e-9 * s.sensor_model.model.geometry().focal_length_px);
+  // The simulated ship is at the daemon's site.
+  ASSERT_TRUE(sim.sequence.site.has_value());
+  ASSERT_TRUE(s.site.has_value());
+  EXPECT_EQ(sim.sequence.site->longitude_rad, s.site->longitude_rad);
+  EXPECT_EQ(sim.sequence.site->latitude_rad, s.site->latitude_rad);
+  EXPECT_EQ(sim.sequence.site->height_m, s.site->height_m);
+}
+
+}  // namespace
+}  // namespace startrack::daemon
