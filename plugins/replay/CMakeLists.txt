@@ -1,3 +1,7 @@
-# Placeholder until the 'replay' plugin is built: its factory refuses with a clear message.
-add_library(startrack_plugin_replay replay_source.cpp)
-target_link_libraries(startrack_plugin_replay PUBLIC startrack_frame_source PRIVATE startrack_warnings)
+# The 'replay' frame source: a folder of FITS/PNG/TIFF/JPEG frames with their times.
+add_library(startrack_plugin_replay STATIC
+  replay_settings.cpp
+  replay_source.cpp)
+target_link_libraries(startrack_plugin_replay
+  PUBLIC startrack_frame_source
+  PRIVATE startrack_sim_settings startrack_sim_sequence startrack_fits startrack_warnings)

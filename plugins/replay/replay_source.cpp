@@ -1,11 +1,234 @@
 #include "plugins/replay/replay_source.hpp"
 
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <optional>
+#include <utility>
+
+#include "adapters/fits/image_io.hpp"
 #include "core/common/input_error.hpp"
+#include "core/sim/sky_sequence.hpp"
+#include "plugins/replay/replay_settings.hpp"
 
 namespace startrack::plugins {
+namespace {
 
-std::unique_ptr<FrameSource> make_replay_source(const YAML::Node&, const SourceContext& context) {
-  throw InputError(context.key_path + ": the 'replay' frame source is not built yet");
+using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::optional<double> card_number(const adapters::LoadedImage& image, std::string_view name) {
+  const std::string text = image.card(name);
+  double value = 0.0;
+  const auto result = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || result.ec != std::errc() || !std::isfinite(value)) return std::nullopt;
+  return value;
+}
+
+// A frame read from its file, with its time when the file (or the times file) gives one.
+struct ReadFrame {
+  Frame frame;
+  bool has_time = false;
+};
+
+// Replays the files of a folder in name order (docs/frame-sources.md): paced at
+// frame_rate_hz (0 = as fast as the consumer takes them), looped or finished at the end.
+// Frame k (counting every file read, over all passes) is the file k mod N. Times: the times
+// file, else FITS DATE-AVG (mid-exposure), else DATE-OBS (start) + EXPTIME / 2, else
+// start_time + k / frame_rate_hz (k seconds when unpaced). A file that cannot be read is
+// counted in dropped_other (its slot and sequence number are used up), never thrown.
+class ReplaySource final : public FrameSource {
+ public:
+  explicit ReplaySource(ReplaySettings settings) : settings_(std::move(settings)) {
+    health_.state = CameraState::kConnecting;
+    health_.detail = "not started";
+    health_.exposure_s = kNaN;
+    health_.gain = kNaN;
+    health_.sensor_temperature_c = kNaN;
+    health_.other["files"] = settings_.files.size();
+    health_.other["passes"] = 0;
+    health_.other["late_resyncs"] = 0;
+  }
+
+  std::string name() const override { return "replay"; }
+
+  std::optional<Frame> next_frame(std::chrono::milliseconds timeout) override {
+    const Clock::time_point deadline = Clock::now() + timeout;
+    if (stopped()) return std::nullopt;
+    if (!started_) start();
+    while (true) {
+      if (stopped()) return std::nullopt;
+      if (!pending_) {
+        if (finished()) return std::nullopt;
+        pending_ = read(next_index_);
+        if (!pending_) {
+          ++next_index_;  // counted in read(); the slot is used up
+          mark_finished_if_done();
+          continue;
+        }
+      }
+      if (settings_.frame_rate_hz > 0.0) {
+        const Clock::time_point now = Clock::now();
+        if (now > due(next_index_) + period()) {
+          // Late by more than a period: restart the schedule here rather than burst.
+          start_steady_ = now - std::chrono::duration_cast<Clock::duration>(
+                                    period() * static_cast<double>(next_index_));
+          std::lock_guard lock(mutex_);
+          ++health_.other["late_resyncs"];
+        }
+        const Clock::time_point due_at = due(next_index_);
+        std::unique_lock lock(mutex_);
+        wake_.wait_until(lock, std::min(due_at, deadline), [&] { return stopped_; });
+        if (stopped_) return std::nullopt;
+        if (Clock::now() < due_at) return std::nullopt;  // timeout: the frame waits
+      }
+      break;
+    }
+    Frame frame = std::move(pending_->frame);
+    if (!pending_->has_time) {
+      frame.utc_mid_exposure_ns =
+          start_utc_ns_ + static_cast<std::int64_t>(
+                              std::llround(static_cast<double>(next_index_) * 1e9 * interval_s()));
+      frame.time_source = FrameTimeSource::kSimulated;
+    }
+    pending_.reset();
+    frame.source_sequence = next_index_++;
+    frame.received = Clock::now();
+    std::lock_guard lock(mutex_);
+    ++health_.frames_delivered;
+    health_.exposure_s = frame.exposure_s;
+    health_.gain = frame.gain;
+    health_.detail = "replaying " + frame.origin;
+    mark_finished_locked();
+    return frame;
+  }
+
+  void stop() override {
+    {
+      std::lock_guard lock(mutex_);
+      stopped_ = true;
+    }
+    wake_.notify_all();
+  }
+
+  SourceHealth health() const override {
+    std::lock_guard lock(mutex_);
+    return health_;
+  }
+
+ private:
+  std::size_t file_count() const { return settings_.files.size(); }
+  bool finished() const { return !settings_.loop && next_index_ >= file_count(); }
+  bool stopped() const {
+    std::lock_guard lock(mutex_);
+    return stopped_;
+  }
+  void mark_finished_locked() {
+    health_.other["passes"] = next_index_ / file_count();
+    if (finished()) {
+      health_.state = CameraState::kFinished;
+      health_.detail = "end of the replay: " + std::to_string(file_count()) + " files, " +
+                       std::to_string(health_.frames_delivered) + " frames delivered, " +
+                       std::to_string(health_.dropped_other) + " unreadable";
+      if (!last_drop_.empty()) health_.detail += " (last: " + last_drop_ + ")";
+    }
+  }
+  void mark_finished_if_done() {
+    std::lock_guard lock(mutex_);
+    mark_finished_locked();
+  }
+
+  std::chrono::duration<double> period() const {
+    return std::chrono::duration<double>(1.0 / settings_.frame_rate_hz);
+  }
+  double interval_s() const {
+    return settings_.frame_rate_hz > 0.0 ? 1.0 / settings_.frame_rate_hz : 1.0;
+  }
+  Clock::time_point due(std::uint64_t index) const {
+    return start_steady_ +
+           std::chrono::duration_cast<Clock::duration>(period() * static_cast<double>(index));
+  }
+
+  void start() {
+    started_ = true;
+    start_steady_ = Clock::now();
+    start_utc_ns_ =
+        settings_.start_utc_ns.value_or(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                            std::chrono::system_clock::now().time_since_epoch())
+                                            .count());
+    std::lock_guard lock(mutex_);
+    health_.state = CameraState::kStreaming;
+    health_.detail = "streaming";
+  }
+
+  // Reads frame `index`; nullopt (counted, reason in detail) when the file is unusable.
+  std::optional<ReadFrame> read(std::uint64_t index) {
+    const std::filesystem::path& path = settings_.files[index % file_count()];
+    const std::string name = path.filename().string();
+    try {
+      adapters::LoadedImage image = adapters::read_image(path);
+      if (image.pixels.type() != CV_8UC1 && image.pixels.type() != CV_16UC1) {
+        throw InputError(path.string() + ": " + std::to_string(image.bit_depth) +
+                         "-bit floating-point pixels are not supported (8 or 16-bit only)");
+      }
+      ReadFrame r;
+      r.frame.pixels = std::move(image.pixels);
+      r.frame.bit_depth = image.bit_depth;
+      r.frame.origin = name;
+      r.frame.time_source = FrameTimeSource::kFile;
+      r.frame.time_sigma_s = 0.0;  // the file does not say (docs/frame-sources.md)
+      const std::optional<double> exposure = card_number(image, "EXPTIME");
+      r.frame.exposure_s = exposure.value_or(kNaN);
+      r.frame.gain =
+          card_number(image, "EGAIN").value_or(card_number(image, "GAIN").value_or(kNaN));
+      if (settings_.times_file) {
+        r.frame.utc_mid_exposure_ns = settings_.file_times_ns.at(name);
+        r.has_time = true;
+      } else if (const std::string avg = image.card("DATE-AVG"); !avg.empty()) {
+        r.frame.utc_mid_exposure_ns = sim::posix_ns_from_iso8601(avg, path.string() + " DATE-AVG");
+        r.has_time = true;
+      } else if (const std::string obs = image.card("DATE-OBS"); !obs.empty()) {
+        r.frame.utc_mid_exposure_ns =
+            sim::posix_ns_from_iso8601(obs, path.string() + " DATE-OBS") +
+            (exposure ? static_cast<std::int64_t>(std::llround(*exposure * 0.5e9)) : 0);
+        r.has_time = true;
+      }
+      return r;
+    } catch (const std::exception& e) {
+      std::lock_guard lock(mutex_);
+      ++health_.dropped_other;
+      last_drop_ = name + " skipped: " + e.what();
+      health_.detail = last_drop_;
+      return std::nullopt;
+    }
+  }
+
+  const ReplaySettings settings_;
+
+  // Acquisition thread only.
+  bool started_ = false;
+  Clock::time_point start_steady_;
+  std::int64_t start_utc_ns_ = 0;
+  std::uint64_t next_index_ = 0;
+  std::optional<ReadFrame> pending_;
+
+  // Shared with stop() and health().
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stopped_ = false;
+  SourceHealth health_;
+  std::string last_drop_;
+};
+
+}  // namespace
+
+std::unique_ptr<FrameSource> make_replay_source(const YAML::Node& section,
+                                                const SourceContext& context) {
+  return std::make_unique<ReplaySource>(parse_replay_settings(section, context));
 }
 
 }  // namespace startrack::plugins
