@@ -1,7 +1,8 @@
 # daemon/config: startrackd's typed settings, validated from one YAML document
-# (docs/operations.md is the reference of every key).
+# (docs/operations.md is the reference of every key), and the solver options they give.
 add_library(startrack_daemon_config STATIC
-  settings.cpp)
+  settings.cpp
+  solver_options.cpp)
 target_link_libraries(startrack_daemon_config
-  PUBLIC startrack_calib startrack_astro yaml-cpp
+  PUBLIC startrack_calib startrack_astro startrack_solve yaml-cpp
   PRIVATE startrack_calib_fit startrack_warnings)

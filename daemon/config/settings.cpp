@@ -667,7 +667,12 @@ Settings load_settings(const std::filesystem::path& file,
   text << in.rdbuf();
   YAML::Node root;
   try {
-    root = YAML::Load(text.str());
+    const std::vector<YAML::Node> documents = YAML::LoadAll(text.str());
+    if (documents.size() > 1) {
+      throw InputError(file.string() + " holds " + std::to_string(documents.size()) +
+                       " YAML documents (separated by ---): one configuration is expected");
+    }
+    if (!documents.empty()) root = documents.front();
   } catch (const YAML::Exception& e) {
     std::string where = file.string();
     if (!e.mark.is_null()) {

@@ -14,6 +14,7 @@
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "daemon/config/settings.hpp"
+#include "daemon/config/solver_options.hpp"
 
 namespace startrack::daemon {
 namespace {
@@ -216,6 +217,38 @@ source:
   EXPECT_EQ(s.source.section["folder"].as<std::string>(), "frames");
   EXPECT_EQ(s.source.section["rate_hz"].as<double>(), 2.0);
   EXPECT_TRUE(s.source.section["nested"]["kept"].as<bool>());
+}
+
+TEST(Settings, SolverOptionsCarryEverySolverKey) {
+  const Settings s = parse(std::string(kMinimal) + R"(
+pipeline: {tracking: false}
+solver: {fov_deg: 12, fov_tolerance: 0.3, match_radius_px: 2, false_match_bound: 1.0e-6,
+         max_stars: 33, min_snr: 8, max_fwhm_ratio: 4, pattern_stars: 9, max_verifications: 50,
+         centroid_sigma_px: 0.4, degraded_residual_ratio: 6}
+)");
+  const solve::SolverOptions o = solver_options(s);
+  EXPECT_NEAR(o.identify.fov_estimate_rad, deg_to_rad(12.0), 1e-15);
+  EXPECT_EQ(o.identify.fov_tolerance, 0.3);
+  EXPECT_EQ(o.identify.match_radius_px, 2.0);
+  EXPECT_EQ(o.track.match_radius_px, 2.0);
+  EXPECT_EQ(o.identify.false_match_bound, 1.0e-6);
+  EXPECT_EQ(o.track.false_match_bound, 1.0e-6);
+  EXPECT_EQ(o.points.max_stars, 33);
+  EXPECT_EQ(o.points.min_snr, 8.0);
+  EXPECT_EQ(o.points.max_fwhm_ratio, 4.0);
+  EXPECT_EQ(o.identify.pattern_image_stars, 9);
+  EXPECT_EQ(o.identify.max_verifications, 50);
+  EXPECT_EQ(o.centroid_sigma_px, 0.4);
+  EXPECT_EQ(o.degraded_residual_ratio, 6.0);
+  EXPECT_FALSE(o.tracking);
+  // The defaults of the settings give the solver's own defaults where they agree.
+  const solve::SolverOptions d = solver_options(parse(kMinimal));
+  const solve::SolverOptions solver_default;
+  EXPECT_EQ(d.identify.fov_estimate_rad, 0.0);
+  EXPECT_EQ(d.points.max_stars, solver_default.points.max_stars);
+  EXPECT_EQ(d.points.min_snr, solver_default.points.min_snr);
+  EXPECT_EQ(d.degraded_residual_ratio, solver_default.degraded_residual_ratio);
+  EXPECT_TRUE(d.tracking);
 }
 
 TEST(Settings, PrincipalPointOfTheNormalisedModelsMapsToTheBoresight) {
@@ -431,6 +464,16 @@ TEST(Settings, YamlSyntaxErrorNamesFileLineAndColumn) {
     EXPECT_NE(std::string(e.what()).find("line 3"), std::string::npos) << e.what();
   }
   EXPECT_THROW(load_settings(dir.path() / "missing.yaml"), InputError);
+  // A second document would be ignored silently by a plain YAML load.
+  const fs::path two = dir.write("two.yaml", std::string(kMinimal) + "---\nsensor_id: b\n");
+  try {
+    load_settings(two);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("2 YAML documents"), std::string::npos) << e.what();
+  }
+  const fs::path empty = dir.write("empty.yaml", "# nothing\n");
+  EXPECT_THROW(load_settings(empty), InputError);
 }
 
 TEST(Settings, MissingCalibrationOrIersFileIsNamed) {
