@@ -26,7 +26,8 @@ state_dir: /var/lib/startrack
 dds:
   domain_id: 0        # 0..230; the network itself is CYCLONEDDS_URI's (deploy/cyclonedds.xml)
 
-# The sensor model the attitude is computed with at start-up (required). Either
+# The sensor model until a calibration is applied (required; at start-up
+# <calibration.dir>/current.json, when present, takes precedence). Either
 #   sensor_model: {calibration_file: /var/lib/startrack/calibrations/current.json}
 # (a calibration written by `startrack calibrate` or the calibration manager), or a model type
 # with its nominal geometry and parameters (core/calib/sensor_models.hpp):
