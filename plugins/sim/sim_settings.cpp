@@ -1,5 +1,6 @@
 #include "plugins/sim/sim_settings.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <utility>
@@ -93,6 +94,12 @@ void parse_motion(SectionReader m, sim::MotionSpec& motion) {
 
 }  // namespace
 
+double real_sky_stars_per_sq_deg(double magnitude_limit) {
+  // log10 N(<V) per sq deg through ~0.12 at V = 6 (about 5000 naked-eye stars) and ~12 at
+  // V = 10.5 (Tycho-2 / Hipparcos-era star counts, averaged over the sky).
+  return std::pow(10.0, 0.444 * magnitude_limit - 3.59);
+}
+
 SimSettings parse_sim_settings(const YAML::Node& section, const SourceContext& context) {
   SectionReader r(section, context.key_path);
   SimSettings s;
@@ -115,7 +122,9 @@ SimSettings parse_sim_settings(const YAML::Node& section, const SourceContext& c
   if (s.synthetic_sky) {
     if (catalog)
       r.fail("catalog", "'" + *catalog + "'", "and synthetic_sky: true exclude each other");
-    s.synthetic_stars_per_sq_deg = positive(r, "synthetic_stars_per_sq_deg", 60.0);
+    s.synthetic_stars_per_sq_deg =
+        positive(r, "synthetic_stars_per_sq_deg",
+                 real_sky_stars_per_sq_deg(s.sensor.optics.magnitude_limit));
     if (s.synthetic_stars_per_sq_deg > 10000.0) {
       r.fail("synthetic_stars_per_sq_deg", number_text(s.synthetic_stars_per_sq_deg),
              "is above 10000 stars per square degree");
@@ -205,7 +214,8 @@ SimSettings parse_sim_settings(const YAML::Node& section, const SourceContext& c
 
 sim::StarSource make_star_source(const SimSettings& settings, const SourceContext& context) {
   if (settings.synthetic_sky) {
-    return sim::synthetic_sky({settings.synthetic_stars_per_sq_deg, 3.0,
+    const double limit = settings.sensor.optics.magnitude_limit;
+    return sim::synthetic_sky({settings.synthetic_stars_per_sq_deg, std::min(3.0, limit - 1.0),
                                settings.sensor.optics.magnitude_limit, settings.sequence.seed});
   }
   try {

@@ -22,7 +22,8 @@ struct SimSettings {
   // synthetic sky (core/sim/synthetic_sky.hpp) when synthetic_sky is true.
   std::filesystem::path catalog;
   bool synthetic_sky = false;
-  double synthetic_stars_per_sq_deg = 60.0;  // V in [3, sensor magnitude limit]
+  // V uniform in [min(3, limit - 1), limit]; default: real_sky_stars_per_sq_deg(limit).
+  double synthetic_stars_per_sq_deg = 0.0;
   double frame_rate_hz = 2.0;                // > 0
   std::optional<std::int64_t> start_utc_ns;  // nullopt = "now" (when the source starts)
   std::uint64_t frames = 0;                  // frame slots before the end; 0 = unlimited
@@ -41,6 +42,10 @@ struct SimSettings {
 // profile (leading, ship) without a site, an impossible site or weather, |dut1_s| > 0.9,
 // an unwritable truth_file folder.
 SimSettings parse_sim_settings(const YAML::Node& section, const SourceContext& context);
+
+// About the number of real stars per square degree down to V = magnitude_limit (the sky
+// average): the default density of the synthetic sky, 0.33 at V 7, 12 at V 10.5.
+double real_sky_stars_per_sq_deg(double magnitude_limit);
 
 // The star source of the settings: opens the catalog (InputError naming
 // context.key_path + ".catalog" when it cannot) or builds the synthetic sky.

@@ -94,6 +94,8 @@ TEST_F(SimSourceTest, ParsesEveryKey) {
   EXPECT_EQ(defaults.exposure_s, 0.1);  // the sensor file's
   EXPECT_EQ(defaults.frames, 0u);
   EXPECT_EQ(defaults.sequence.weather.pressure_hpa, 0.0);
+  // The real sky has about 12 stars per square degree to V = 10.5 (the sensor limit).
+  EXPECT_NEAR(defaults.synthetic_stars_per_sq_deg, 12.0, 1.5);
   EXPECT_FALSE(parse_sim_settings(YAML::Load("sensor_file: sensor.yaml\nsynthetic_sky: true\n"
                                              "motion: {ra_deg: 1, dec_deg: 2}\n"),
                                   context_)
