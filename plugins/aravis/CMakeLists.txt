@@ -1,3 +1,10 @@
-# Placeholder until the 'aravis' plugin is built: its factory refuses with a clear message.
-add_library(startrack_plugin_aravis aravis_source.cpp)
-target_link_libraries(startrack_plugin_aravis PUBLIC startrack_frame_source PRIVATE startrack_warnings)
+# The 'aravis' frame source: GigE Vision cameras through libaravis 0.8 (docs/camera.md).
+add_library(startrack_plugin_aravis
+  aravis_settings.cpp
+  pixel_copy.cpp
+  frame_time.cpp
+  camera_session.cpp
+  aravis_source.cpp)
+target_link_libraries(startrack_plugin_aravis
+  PUBLIC startrack_frame_source
+  PRIVATE PkgConfig::ARAVIS startrack_astro startrack_warnings)

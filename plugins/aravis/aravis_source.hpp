@@ -9,6 +9,6 @@ namespace startrack::plugins {
 // Builds the source from its configuration section (docs/daemon.md). Throws InputError naming
 // context.key_path + the key and the bad value.
 std::unique_ptr<FrameSource> make_aravis_source(const YAML::Node& section,
-                                              const SourceContext& context);
+                                                const SourceContext& context);
 
 }  // namespace startrack::plugins
