@@ -186,9 +186,13 @@ CalibrationStatusUpdate CalibrationManager::base_status_locked(const Calibration
   return u;
 }
 
-void CalibrationManager::publish_locked(CalibrationStatusUpdate update) {
-  update.time = std::chrono::system_clock::now();
+void CalibrationManager::publish_locked(CalibrationStatusUpdate update, bool keep_time) {
+  if (!keep_time) update.time = std::chrono::system_clock::now();
   update.calibration_id_in_use = calibration_id_;
+  const bool running = update.state == CalibrationState::kCollecting ||
+                       update.state == CalibrationState::kFitting ||
+                       update.state == CalibrationState::kValidating;
+  if (running && active_ && update.request_id == active_->spec.request_id) active_last_ = update;
   last_status_ = update;
   status_queue_.push_back(std::move(update));
   status_cv_.notify_one();
@@ -205,6 +209,8 @@ bool CalibrationManager::submit(const CalibrationRequestSpec& spec) {
     CalibrationStatusUpdate u = base_status_locked(spec, CalibrationState::kRejected);
     u.reason = reason;
     publish_locked(std::move(u));
+    // The status topic keeps the last sample per sensor: end on the running request's state.
+    if (active_ && active_last_) publish_locked(*active_last_, true);
     return false;
   };
   if (stopping_) return reject("the calibration manager is stopping");
@@ -285,6 +291,7 @@ void CalibrationManager::worker_loop() {
         u.frames_collected = static_cast<std::uint32_t>(active_->frames.size());
         u.reason = "cancelled: the daemon is stopping";
         active_.reset();
+        active_last_.reset();
         publish_locked(std::move(u));
       }
       return;
@@ -309,6 +316,7 @@ void CalibrationManager::worker_loop() {
       }
       u.reason = m.str();
       active_.reset();
+      active_last_.reset();
       publish_locked(std::move(u));
       continue;
     }
@@ -319,6 +327,7 @@ void CalibrationManager::worker_loop() {
     CalibrationStatusUpdate final_state = process(spec, std::move(frames));
     lock.lock();
     active_.reset();  // before the final state is out: a client may send the next request then
+    active_last_.reset();
     publish_locked(std::move(final_state));
   }
 }

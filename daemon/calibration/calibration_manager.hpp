@@ -94,7 +94,8 @@ class CalibrationManager {
                                   std::vector<CollectedFrame> frames);
   CalibrationStatusUpdate base_status_locked(const CalibrationRequestSpec& spec,
                                              CalibrationState state) const;
-  void publish_locked(CalibrationStatusUpdate update);
+  // keep_time: a re-publication of a state (its time stays when it was entered).
+  void publish_locked(CalibrationStatusUpdate update, bool keep_time = false);
   void publish(CalibrationStatusUpdate update);
   void publish_progress_locked(const Active& active);
 
@@ -109,6 +110,7 @@ class CalibrationManager {
   bool stopping_ = false;
   bool status_done_ = false;
   std::optional<Active> active_;
+  std::optional<CalibrationStatusUpdate> active_last_;  // last published state of active_
   std::deque<std::chrono::steady_clock::time_point> request_times_;
   std::deque<CalibrationStatusUpdate> status_queue_;
   CalibrationStatusUpdate last_status_;

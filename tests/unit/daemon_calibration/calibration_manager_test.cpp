@@ -79,7 +79,9 @@ struct SimFrame {
 
 // Frame k: 5 minutes apart from 2013-12-14 09:00 UTC (night at the site), so the zenith field
 // moves through new stars.
-std::vector<SimFrame> make_frames(int count, std::uint64_t seed) {
+// optical = true: random pointings over the sky (any roll) instead of the leveled base.
+std::vector<SimFrame> make_frames(int count, std::uint64_t seed, double spacing_s = 300.0,
+                                  bool optical = false) {
   const sim::SensorDescription sensor = seed_sensor();
   const sim::StarSource stars = sim::synthetic_sky({});
   const calib::SensorModel truth_model = sensor.true_model();
@@ -88,13 +90,23 @@ std::vector<SimFrame> make_frames(int count, std::uint64_t seed) {
   std::vector<SimFrame> out;
   for (int k = 0; k < count; ++k) {
     astro::TwoPartJd utc = astro::utc_from_calendar(2013, 12, 14, 9, 0, 0.0, "test");
-    utc.jd2 += k * 300.0 / 86400.0;
-    sim::SitePointing p;
-    p.site = seed_site();
-    p.utc = utc;
-    p.weather = kWeather;
+    utc.jd2 += k * spacing_s / 86400.0;
     sim::SceneSpec spec;
-    spec.pointing = p;
+    if (optical) {
+      std::uniform_real_distribution<double> u01(0.0, 1.0);
+      sim::IcrsPointing p;
+      p.sky.ra_rad = kTwoPi * u01(rng);
+      p.sky.dec_rad = std::asin(2.0 * u01(rng) - 1.0);
+      p.sky.roll_rad = kTwoPi * u01(rng);
+      p.utc = utc;
+      spec.pointing = p;
+    } else {
+      sim::SitePointing p;
+      p.site = seed_site();
+      p.utc = utc;
+      p.weather = kWeather;
+      spec.pointing = p;
+    }
     const sim::SceneTruth truth = sim::compute_scene(sensor, spec, stars);
     const Eigen::Vector3d centre =
         truth.base_from_icrs.transpose() *
@@ -253,6 +265,13 @@ double floor_total_arcsec() {
   return std::sqrt(2.0) * kSigmaPx * rad_to_arcsec(1.0 / seed_sensor().focal_length_px());
 }
 
+// Model error bound of a fit: p free parameters from n stars (2n equations) of per-axis noise
+// s are uncertain by about s sqrt(p / n) per axis at the stars; both axes, and 3 times that
+// for the field corners where fewer stars constrain the fit.
+double fit_tolerance_arcsec(std::uint32_t stars_used, int free_params = 9) {
+  return 3.0 * floor_total_arcsec() * std::sqrt(static_cast<double>(free_params) / stars_used);
+}
+
 TEST(CalibrationManager, LeadingRequestCollectsFitsValidatesAndApplies) {
   Harness h("leading");
   (void)frames();  // simulated before the clock starts
@@ -292,9 +311,7 @@ TEST(CalibrationManager, LeadingRequestCollectsFitsValidatesAndApplies) {
   std::lock_guard lock(h.apply_mutex);
   ASSERT_EQ(h.apply_calls, 1);
   ASSERT_TRUE(h.applied_model);
-  const double s_arcsec = floor_total_arcsec() / std::sqrt(2.0);
-  const double tolerance_arcsec =
-      3.0 * s_arcsec * std::sqrt(9.0 / final->stars_used) * std::sqrt(2.0);
+  const double tolerance_arcsec = fit_tolerance_arcsec(final->stars_used);
   const auto error = calib::model_error_over_field(*h.applied_model, seed_sensor().true_model());
   EXPECT_LT(error.rms_arcsec, tolerance_arcsec);
   const auto error_before =
@@ -322,6 +339,54 @@ TEST(CalibrationManager, LeadingRequestCollectsFitsValidatesAndApplies) {
   EXPECT_EQ(current->id, h.applied_id);
   EXPECT_TRUE(fs::is_symlink(h.dir / kCurrentCalibrationName));
   EXPECT_FALSE(h.manager.busy());
+}
+
+TEST(CalibrationManager, LiveRateFramesOfOneFieldCalibrate) {
+  // The daemon's case: frames a fraction of a second apart, the same ~20 stars in each.
+  const std::vector<SimFrame> live = make_frames(40, 5, 0.5);
+  Harness h("live");
+  ASSERT_TRUE(h.manager.submit(leading_request("live-1", 40)));
+  for (const auto& f : live) h.manager.on_frame(f.solution, f.info);
+  const auto final = h.log.wait_final("live-1");
+  ASSERT_TRUE(final.has_value());
+  ASSERT_EQ(final->state, CalibrationState::kApplied) << final->reason;
+  // The held-out frames hold the same stars here (independent noise only).
+  EXPECT_LT(rad_to_arcsec(final->rms_out_of_sample_rad), 1.2 * floor_total_arcsec());
+  std::lock_guard lock(h.apply_mutex);
+  ASSERT_TRUE(h.applied_model);
+  const auto error = calib::model_error_over_field(*h.applied_model, seed_sensor().true_model());
+  EXPECT_LT(error.rms_arcsec, fit_tolerance_arcsec(final->stars_used));
+  std::printf(
+      "one field, 40 frames 0.5 s apart: held-out %.3f\", model error %.3f\" rms, "
+      "%.3f\" max\n",
+      rad_to_arcsec(final->rms_out_of_sample_rad), error.rms_arcsec, error.max_arcsec);
+}
+
+TEST(CalibrationManager, OpticalRequestFitsRandomPointings) {
+  // Apparent (GCRS) references, one attitude per frame; the physical model's rotation and
+  // principal point are the gauge (held), so the model error is taken modulo a rotation.
+  const std::vector<SimFrame> sky = make_frames(24, 9, 60.0, true);
+  Harness h("optical");
+  CalibrationRequestSpec r = leading_request("opt-1", 24);
+  r.mode = calib::CalibrationMode::kOptical;
+  ASSERT_TRUE(h.manager.submit(r));
+  for (const auto& f : sky) h.manager.on_frame(f.solution, f.info);
+  const auto final = h.log.wait_final("opt-1");
+  ASSERT_TRUE(final.has_value());
+  ASSERT_EQ(final->state, CalibrationState::kApplied) << final->reason;
+  const double oos_arcsec = rad_to_arcsec(final->rms_out_of_sample_rad);
+  EXPECT_LT(oos_arcsec, 1.2 * floor_total_arcsec());
+  EXPECT_LT(final->rms_out_of_sample_rad, final->rms_before_rad);
+  std::lock_guard lock(h.apply_mutex);
+  ASSERT_TRUE(h.applied_model);
+  const auto error =
+      calib::model_error_over_field(*h.applied_model, seed_sensor().true_model(), 33, true);
+  // 24 attitudes (3 each) besides the 9 model parameters: p = 9 + 3 x 18 per the fitted frames.
+  EXPECT_LT(error.rms_arcsec, fit_tolerance_arcsec(final->stars_used, 9 + 3 * 18));
+  std::printf(
+      "optical, 24 random pointings: held-out %.3f\" (before %.3f\"), model error "
+      "(rotation removed) %.3f\" rms, %.3f\" max\n",
+      oos_arcsec, rad_to_arcsec(final->rms_before_rad), error.rms_arcsec, error.max_arcsec);
 }
 
 TEST(CalibrationManager, DryRunFitsAndValidatesWithoutApplying) {
@@ -403,6 +468,9 @@ TEST(CalibrationManager, SecondRequestWhileOneRunsIsRejectedAndTheFirstCompletes
   EXPECT_EQ(second->state, CalibrationState::kRejected);
   EXPECT_NE(second->reason.find("busy with request 'first'"), std::string::npos) << second->reason;
   EXPECT_NE(second->reason.find("not queued"), std::string::npos);
+  // The last state published is the running request's again (the topic keeps one sample).
+  EXPECT_EQ(h.manager.last_status().request_id, "first");
+  EXPECT_EQ(h.manager.last_status().state, CalibrationState::kCollecting);
   // Frames 5.. go on to the first request.
   for (std::size_t k = 5; k < frames().size(); ++k) {
     h.manager.on_frame(frames()[k].solution, frames()[k].info);
