@@ -10,8 +10,10 @@
 #include <opencv2/core.hpp>
 
 #include "adapters/fits/image_io.hpp"
+#include "adapters/sim_output/sim_fits.hpp"
 #include "core/common/input_error.hpp"
 #include "core/sim/sky_sequence.hpp"
+#include "core/sim/synthetic_sky.hpp"
 #include "plugins/replay/replay_source.hpp"
 #include "tests/unit/plugins/plugin_test_support.hpp"
 
@@ -172,6 +174,36 @@ TEST_F(ReplaySourceTest, StopUnblocks) {
   EXPECT_LT(std::chrono::steady_clock::now() - before, 1s);
   stopper.join();
   EXPECT_FALSE(source->next_frame(10s));
+}
+
+// Frames written by `startrack simulate` (adapters/sim_output: DATE-OBS = start, DATE-AVG =
+// mid-exposure, 3 decimals) replay with the truth's mid-exposure time and the same pixels.
+TEST_F(ReplaySourceTest, ReplaysSimulatedFitsAtTheirTruthTime) {
+  sim::SequenceSpec spec;
+  spec.motion.ra_rad = 1.0;
+  spec.motion.dec_rad = 0.5;
+  const sim::SensorDescription sensor = testing::small_sensor();
+  const sim::SkySequence sequence(sensor, sim::synthetic_sky({20.0, 3.0, 10.5, 1}), spec);
+  const std::filesystem::path folder = dir_.path() / "simulated";
+  std::filesystem::create_directories(folder);
+  std::vector<sim::SequenceFrame> written;
+  for (std::uint64_t i = 0; i < 2; ++i) {
+    written.push_back(sequence.render(
+        i, testing::seed_utc_ns() + 250'000'000 + static_cast<std::int64_t>(i) * 500'000'000, 0.2));
+    const std::string name = "frame_000" + std::to_string(i);
+    sim_output::write_sim_fits(folder / (name + ".fits"), written.back().pixels, sensor,
+                               written.back().scene, name + ".truth.json");
+  }
+  const std::unique_ptr<FrameSource> source =
+      make_replay_source(YAML::Load("folder: simulated\n"), context_);
+  for (const sim::SequenceFrame& truth : written) {
+    const auto frame = source->next_frame(1s);
+    ASSERT_TRUE(frame);
+    EXPECT_EQ(frame->utc_mid_exposure_ns, truth.utc_mid_exposure_ns);  // ms in the file
+    EXPECT_EQ(frame->time_source, FrameTimeSource::kFile);
+    EXPECT_EQ(frame->exposure_s, 0.2);
+    EXPECT_EQ(cv::norm(frame->pixels, truth.pixels, cv::NORM_INF), 0.0);
+  }
 }
 
 TEST_F(ReplaySourceTest, ErrorsNameTheKeyPathAndTheValue) {
