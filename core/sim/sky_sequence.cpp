@@ -106,6 +106,9 @@ SkySequence::SkySequence(SensorDescription sensor, StarSource stars, SequenceSpe
   }
   if (spec_.site) astro::validate_site(*spec_.site, "sky sequence site");
   astro::validate_weather(spec_.weather, "sky sequence weather");
+  if (spec_.smear_steps < 1 || spec_.smear_steps > 64) {
+    throw_bad_value("smear steps", spec_.smear_steps, "sky sequence", "must be in [1, 64]");
+  }
   if (!(std::abs(spec_.earth_orientation.dut1_s) <= astro::kMaxAbsDut1_s)) {
     throw_bad_value("DUT1 (s)", spec_.earth_orientation.dut1_s, "sky sequence",
                     "is outside [-0.9, 0.9] s");
@@ -196,7 +199,29 @@ SequenceFrame SkySequence::render(std::uint64_t frame_index, std::int64_t utc_mi
   }
   DetectorSpec detector = sensor_.detector;
   detector.gain_e_per_adu /= gain_factor;
-  frame.pixels = render_frame(detector, point_sources(frame.scene), exposure_spec(frame.scene));
+  std::vector<PointSource> sources;
+  if (spec_.smear_steps == 1) {
+    sources = point_sources(frame.scene);
+  } else {
+    // The stars along their trail: n sub-exposure scenes with 1/n of the flux each. False
+    // objects (random per frame) are taken from the mid-exposure scene, unsmeared.
+    const int n = spec_.smear_steps;
+    for (int k = 0; k < n; ++k) {
+      const double offset_s = ((k + 0.5) / n - 0.5) * exposure_s;
+      const std::int64_t t_ns =
+          utc_mid_exposure_ns + static_cast<std::int64_t>(std::llround(offset_s * 1e9));
+      SceneTruth part = scene(frame_index, t_ns, exposure_s);
+      part.false_objects.clear();
+      for (PointSource p : point_sources(part)) {
+        p.flux_e /= n;
+        sources.push_back(p);
+      }
+    }
+    SceneTruth extras_only = frame.scene;
+    extras_only.stars.clear();
+    for (const PointSource& p : point_sources(extras_only)) sources.push_back(p);
+  }
+  frame.pixels = render_frame(detector, sources, exposure_spec(frame.scene));
   frame.bit_depth = detector.bit_depth;
   return frame;
 }

@@ -17,8 +17,11 @@
 // Site profiles image the stars' observed places (diurnal aberration, Earth rotation, polar
 // motion, refraction from the weather when its pressure > 0; default 0 = vacuum).
 //
-// The motion WITHIN an exposure is ignored: every frame is rendered at its mid-exposure
-// attitude (no smear). The truth attitude is therefore exact for the whole frame.
+// The motion WITHIN an exposure is ignored by default (smear_steps = 1): every frame is
+// rendered at its mid-exposure attitude, and the truth attitude is exact for the whole frame.
+// With smear_steps = n > 1 the exposure is split into n equal parts and each star is rendered
+// n times with 1/n of its flux, at the attitude of the middle of each part (a trail sampled at
+// n points); the truth stays the mid-exposure attitude and the mid-exposure star positions.
 //
 // The truth attitude base_from_icrs is the rotation of the base from ICRS (GCRS) axes, in the
 // sense the solver reports it: against geocentric apparent star directions, i.e. with annual
@@ -80,6 +83,7 @@ struct SequenceSpec {
   std::int64_t epoch_utc_ns = 0;              // t = 0 of the motion, UTC as POSIX nanoseconds
   std::uint64_t seed = 1;  // frame i uses seed + i (noise, missing stars, extras)
   FalseObjectSpec extras;  // false objects per frame (none by default)
+  int smear_steps = 1;     // samples of the motion within an exposure, [1, 64] (1 = none)
 };
 
 // One rendered frame and its exact truth.

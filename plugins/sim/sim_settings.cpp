@@ -165,6 +165,11 @@ SimSettings parse_sim_settings(const YAML::Node& section, const SourceContext& c
       number_in(r, "dut1_s", -astro::kMaxAbsDut1_s, astro::kMaxAbsDut1_s, "[-0.9, 0.9] s")
           .value_or(0.0);
 
+  if (const auto steps = r.count("smear_steps")) {
+    if (*steps < 1 || *steps > 64)
+      r.fail("smear_steps", std::to_string(*steps), "is outside [1, 64]");
+    s.sequence.smear_steps = static_cast<int>(*steps);
+  }
   parse_motion(r.child("motion"), s.sequence.motion);
 
   if (r.has("site")) {

@@ -64,6 +64,7 @@ TEST_F(SimSourceTest, ParsesEveryKey) {
                  "seed: 9\n"
                  "exposure_s: 0.05\n"
                  "dut1_s: 0.1\n"
+                 "smear_steps: 4\n"
                  "motion: {profile: ship, heading_deg: 90, heading_rate_deg_s: 0.1,\n"
                  "         roll_amplitude_deg: 8, roll_period_s: 12, pitch_amplitude_deg: 3,\n"
                  "         pitch_period_s: 7, yaw_amplitude_deg: 1, yaw_period_s: 40}\n"
@@ -81,6 +82,7 @@ TEST_F(SimSourceTest, ParsesEveryKey) {
   EXPECT_EQ(s.sequence.seed, 9u);
   EXPECT_EQ(s.exposure_s, 0.05);
   EXPECT_EQ(s.sequence.earth_orientation.dut1_s, 0.1);
+  EXPECT_EQ(s.sequence.smear_steps, 4);
   EXPECT_EQ(s.sequence.motion.profile, sim::MotionProfile::kShip);
   EXPECT_NEAR(s.sequence.motion.heading_rad, kPi / 2.0, 1e-15);
   EXPECT_EQ(s.sequence.motion.yaw_period_s, 40.0);
@@ -138,6 +140,7 @@ TEST_F(SimSourceTest, ErrorsNameTheKeyPathAndTheValue) {
                {"source.sim.site.altitude"});
   expect_error(section("weather: {pressure_hpa: -5}\n"), {"source.sim.weather.pressure_hpa", "-5"});
   expect_error(section("dut1_s: 2\n"), {"source.sim.dut1_s", "2"});
+  expect_error(section("smear_steps: 0\n"), {"source.sim.smear_steps", "0"});
   expect_error(section("truth_file: no/such/folder/t.jsonl\n"),
                {"source.sim.truth_file", "no/such/folder"});
   expect_error(YAML::Load("synthetic_sky: true\nmotion: {ra_deg: 1, dec_deg: 2}\n"),

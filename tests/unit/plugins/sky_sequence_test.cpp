@@ -209,6 +209,86 @@ TEST(SkySequence, GainFactorScalesTheSignal) {
             0.0);
 }
 
+// Smear: a star of a rolling ship is rendered along its trail. Its light's second moment
+// along the trail is the PSF's sigma^2 plus that of n equally spaced points spanning
+// L (n - 1) / n: L^2 (n^2 - 1) / (12 n^2), with L the trail length over the exposure from
+// the truth positions at its start and end; its centroid is the trail's middle.
+TEST(SkySequence, SmearSpreadsStarsAlongTheirTrail) {
+  SequenceSpec spec;
+  spec.motion.profile = MotionProfile::kShip;
+  spec.motion.roll_amplitude_rad = deg_to_rad(1.0);
+  spec.motion.roll_period_s = 12.0;  // 0.52 deg/s at t = 0
+  spec.site = seed_site();
+  spec.epoch_utc_ns = seed_utc_ns();
+  spec.smear_steps = 16;
+  const SensorDescription sensor = small_sensor();
+  const StarSource stars = synthetic_sky({20.0, 3.0, 10.5, 5});
+  const SkySequence sequence(sensor, stars, spec);
+  const double exposure_s = 0.2;  // trail ~13 px at 28"/px
+  const SequenceFrame frame = sequence.render(0, seed_utc_ns(), exposure_s);
+  const SceneTruth start = sequence.scene(0, seed_utc_ns() - 100'000'000, exposure_s);
+  const SceneTruth end = sequence.scene(0, seed_utc_ns() + 100'000'000, exposure_s);
+  const auto find = [](const SceneTruth& t, std::uint32_t id) -> const TruthStar* {
+    for (const TruthStar& s : t.stars)
+      if (s.id == id) return &s;
+    return nullptr;
+  };
+  cv::Mat pixels;
+  frame.pixels.convertTo(pixels, CV_64F);
+  const auto& det = sensor.detector;
+  const double background =
+      det.bias_adu +
+      (frame.scene.sky_e_per_px + det.dark_current_e_per_s * exposure_s) / det.gain_e_per_adu;
+  int checked = 0;
+  for (const TruthStar& t : frame.scene.stars) {
+    const TruthStar* a = find(start, t.id);
+    const TruthStar* b = find(end, t.id);
+    if (a == nullptr || b == nullptr || t.flux_e < 3e4 || t.flux_e > 2e5) continue;
+    const double dx = b->x_px - a->x_px, dy = b->y_px - a->y_px;
+    const double length = std::hypot(dx, dy);
+    const int half = static_cast<int>(length / 2.0) + 6;
+    const int cx = static_cast<int>(std::lround(t.x_px)),
+              cy = static_cast<int>(std::lround(t.y_px));
+    if (cx - half < 0 || cy - half < 0 || cx + half >= det.width_px || cy + half >= det.height_px)
+      continue;
+    const bool isolated =
+        std::none_of(frame.scene.stars.begin(), frame.scene.stars.end(), [&](const TruthStar& o) {
+          return o.id != t.id && std::abs(o.x_px - t.x_px) < half + 8 &&
+                 std::abs(o.y_px - t.y_px) < half + 8;
+        });
+    if (!isolated) continue;
+    double sum = 0.0, sx = 0.0, sy = 0.0;
+    for (int y = cy - half; y <= cy + half; ++y)
+      for (int x = cx - half; x <= cx + half; ++x) {
+        const double v = pixels.at<double>(y, x) - background;
+        sum += v;
+        sx += v * x;
+        sy += v * y;
+      }
+    const double mx = sx / sum, my = sy / sum;
+    double along = 0.0;
+    const double ux = dx / length, uy = dy / length;
+    for (int y = cy - half; y <= cy + half; ++y)
+      for (int x = cx - half; x <= cx + half; ++x) {
+        const double v = pixels.at<double>(y, x) - background;
+        const double d = (x - mx) * ux + (y - my) * uy;
+        along += v * d * d;
+      }
+    along /= sum;
+    const double n = spec.smear_steps;
+    const double expected =
+        det.psf_sigma_px * det.psf_sigma_px + length * length * (n * n - 1.0) / (12.0 * n * n);
+    EXPECT_GT(length, 8.0);
+    // Noise: >= 3e4 e- against ~600 px of ~35 e-^2 each weighted by d^4 (d <= 12 px): the
+    // second moment is good to ~2 %; the trail's curvature over 0.2 s is negligible.
+    EXPECT_NEAR(along, expected, 0.1 * expected) << t.id;
+    EXPECT_NEAR(mx, 0.5 * (a->x_px + b->x_px), 0.3) << t.id;
+    EXPECT_NEAR(my, 0.5 * (a->y_px + b->y_px), 0.3) << t.id;
+    ++checked;
+  }
+  EXPECT_GE(checked, 3);
+}
+
 TEST(SkySequence, RefusesSiteProfilesWithoutSite) {
   SequenceSpec spec;
   spec.motion.profile = MotionProfile::kLeading;
