@@ -27,7 +27,7 @@ dds:
   domain_id: 0        # 0..230; the network itself is CYCLONEDDS_URI's (deploy/cyclonedds.xml)
 
 # The sensor model until a calibration is applied (required; at start-up
-# <calibration.dir>/current.json, when present, takes precedence). Either
+# <calibration.dir>/current.json, when present, takes precedence over a model by type). Either
 #   sensor_model: {calibration_file: /var/lib/startrack/calibrations/current.json}
 # (a calibration written by `startrack calibrate` or the calibration manager), or a model type
 # with its nominal geometry and parameters (core/calib/sensor_models.hpp):
@@ -83,7 +83,7 @@ calibration:
   # dir: <state_dir>/calibrations   # where calibrations are written (default)
   max_frames: 500          # largest frame count a request may ask for
   max_duration_s: 3600.0   # longest collection a request may ask for
-  min_frames: 3            # fewer collected frames: the request fails
+  min_frames: 4            # fewer collected frames: the request fails; >= holdout_every
   holdout_every: 4         # every k-th collected frame is held out for validation
   accept_max_rms_out_of_sample_arcsec: 5.0  # the new model's out-of-sample RMS must be below
   accept_max_rms_ratio: 1.0  # ... and below this times the old model's on the same frames

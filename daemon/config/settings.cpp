@@ -544,6 +544,14 @@ CalibrationSettings read_calibration(const Reader& r, const YAML::Node& node,
   optional_key(node, "max_requests_per_minute", [&](const YAML::Node& v) {
     s.max_requests_per_minute = r.int_in(v, p + "max_requests_per_minute", 1, 600);
   });
+  if (s.min_frames < s.holdout_every) {
+    const bool given = node["min_frames"].IsDefined();
+    const YAML::Node v = given ? node["min_frames"] : node["holdout_every"];
+    r.fail(given ? p + "min_frames" : p + "holdout_every", v,
+           "must satisfy calibration.min_frames (" + std::to_string(s.min_frames) +
+               ") >= calibration.holdout_every (" + std::to_string(s.holdout_every) +
+               "): at least one collected frame is held out for validation");
+  }
   if (s.min_frames > s.max_frames) {
     const YAML::Node v = node["min_frames"].IsDefined() ? node["min_frames"] : node["max_frames"];
     r.fail(node["min_frames"].IsDefined() ? p + "min_frames" : p + "max_frames", v,

@@ -78,8 +78,10 @@ struct CalibrationSettings {
   std::filesystem::path dir;  // where calibrations are written; default <state_dir>/calibrations
   int max_frames = 500;       // upper bound on frames a request may collect
   double max_duration_s = 3600.0;  // upper bound on a request's collection time, s
-  int min_frames = 3;              // fewer collected (fit) frames than this: the request fails
-  int holdout_every = 4;           // every k-th collected frame is held out for validation, >= 2
+  // Fewer collected frames than this: the request fails. >= holdout_every, so that at least
+  // one frame is held out for validation (daemon/calibration validate_limits).
+  int min_frames = 4;
+  int holdout_every = 4;  // every k-th collected frame is held out for validation, >= 2
   double accept_max_rms_out_of_sample_arcsec = 5.0;  // acceptance: out-of-sample RMS, arcsec
   // Acceptance: the new model's out-of-sample RMS must be below this times the model in
   // use's RMS on the same held-out frames.

@@ -97,7 +97,7 @@ TEST(Settings, MinimalDocumentGivesTheDefaults) {
   EXPECT_EQ(s.solver.centroid_sigma_px, 0.0);
   EXPECT_EQ(s.solver.degraded_residual_ratio, 3.0);
   EXPECT_EQ(s.calibration.max_frames, 500);
-  EXPECT_EQ(s.calibration.min_frames, 3);
+  EXPECT_EQ(s.calibration.min_frames, 4);
   EXPECT_EQ(s.calibration.holdout_every, 4);
   EXPECT_EQ(s.calibration.max_requests_per_minute, 10);
   EXPECT_EQ(s.health.period_s, 1.0);
@@ -371,6 +371,10 @@ TEST(Settings, OutOfRangeNamesKeyValueAndAllowedRange) {
                {"weather.relative_humidity", "1.5", "[0, 1]"});
   expect_error(std::string(kMinimal) + "calibration: {min_frames: 600}\n",
                {"calibration.min_frames", "600", "max_frames (500)"});
+  expect_error(std::string(kMinimal) + "calibration: {min_frames: 3}\n",
+               {"calibration.min_frames", "'3'", "holdout_every (4)", "held out"});
+  expect_error(std::string(kMinimal) + "calibration: {holdout_every: 5}\n",
+               {"calibration.holdout_every", "'5'", "min_frames (4)"});
   expect_error(std::string(kMinimal) + "health: {period_s: 0}\n", {"health.period_s", "'0'"});
   expect_error(R"(
 sensor_model: {type: physical, width_px: 1024, height_px: 1024, fov_deg: 150}
