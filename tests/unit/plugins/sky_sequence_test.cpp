@@ -111,6 +111,32 @@ TEST(SkySequence, ShipAnglesFollowTheProfile) {
   }
 }
 
+// Static profile seen from a site: the attitude stays the inertial one asked for, and the
+// base angles to NED at each instant agree with core/attitude's local-level code.
+TEST(SkySequence, StaticFromASiteKeepsTheInertialAttitude) {
+  SequenceSpec spec;
+  spec.motion.ra_rad = deg_to_rad(40.0);
+  spec.motion.dec_rad = deg_to_rad(89.0);
+  spec.site = seed_site();
+  spec.epoch_utc_ns = seed_utc_ns();
+  const SkySequence sequence(small_sensor(), synthetic_sky({20.0, 3.0, 10.5, 1}), spec);
+  const Eigen::Matrix3d asked =
+      frames::base_from_icrs_of({spec.motion.ra_rad, spec.motion.dec_rad, 0.0});
+  for (const std::int64_t dt_ns : {0LL, 600'000'000'000LL}) {
+    const std::int64_t ns = seed_utc_ns() + dt_ns;
+    const SceneTruth truth = sequence.scene(0, ns, 0.1);
+    EXPECT_EQ(truth.place, PlaceKind::kObserved);
+    EXPECT_LT((truth.base_from_icrs - asked).norm(), 1e-15);
+    ASSERT_TRUE(truth.base_angles);
+    const auto t = astro::time_scales_from_utc(utc_from_posix_ns(ns), 0.0, "test");
+    const attitude::YawPitchRoll ypr =
+        attitude::yaw_pitch_roll_of(attitude::ned_from_gcrs(t, *spec.site, {}) * asked.transpose());
+    EXPECT_NEAR(truth.base_angles->yaw_rad, ypr.yaw_rad, 1e-12);
+    EXPECT_NEAR(truth.base_angles->pitch_rad, ypr.pitch_rad, 1e-12);
+    EXPECT_NEAR(truth.base_angles->roll_rad, ypr.roll_rad, 1e-12);
+  }
+}
+
 // Static profile: bright isolated stars found in the rendered PIXELS (a background-subtracted
 // centroid) map back through the true model and the truth attitude to their geocentric
 // apparent directions, recomputed here from the catalog astrometry.
