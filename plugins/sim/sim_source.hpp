@@ -6,8 +6,8 @@
 
 namespace startrack::plugins {
 
-// Builds the source from its configuration section (docs/daemon.md). Throws InputError naming
-// context.key_path + the key and the bad value.
+// Builds the source from its configuration section (docs/frame-sources.md). Throws InputError
+// naming context.key_path + the key and the bad value.
 std::unique_ptr<FrameSource> make_sim_source(const YAML::Node& section,
                                              const SourceContext& context);
 
