@@ -38,8 +38,12 @@ sensor_model:
   fov_deg: 10.0       # field of view across the width; or focal_px: nominal focal length, px
   # cx_px: 511.5      # boresight pixel (principal point); default the detector centre
   # cy_px: 511.5
-  params: {}          # by name, e.g. {k1: -0.05, rz_arcsec: -90}; *_rad may be *_arcsec;
-                      # unnamed parameters keep their nominal (perfect-sensor) value
+  # Parameters by name (core/calib/sensor_models.hpp); *_rad may be given as *_arcsec;
+  # unnamed ones keep their nominal (perfect-sensor) value; {} = the nominal model. Here: the
+  # simulated sensor's true model (true_model of sensors/wide-10deg.yaml), so the attitude is
+  # valid from the first frame. With {} about half the frames come out DEGRADED (the lens
+  # distortion is not modelled) until a remote calibration fixes it.
+  params: {k1: -0.05, p1: 1.0e-5, rx_arcsec: 60.0, ry_arcsec: 30.0, rz_arcsec: -90.0}
 
 # A static site: enables yaw/pitch/roll to local level (optional; default none).
 site: &site

@@ -5,6 +5,7 @@
 // a build machine does not have); every other key is checked as shipped.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "core/common/units.hpp"
@@ -34,6 +35,14 @@ TEST(ExampleConfig, SimSectionIsAcceptedByTheSimPlugin) {
   EXPECT_NEAR(sim.sensor.nominal_geometry().focal_length_px,
               s.sensor_model.model.geometry().focal_length_px,
               1e-9 * s.sensor_model.model.geometry().focal_length_px);
+  // ... and the simulated sensor's true model, so the example's attitude is valid at once.
+  ASSERT_EQ(sim.sensor.true_model_type, s.sensor_model.model.type());
+  ASSERT_EQ(sim.sensor.true_model_params.size(), s.sensor_model.model.params().size());
+  for (std::size_t i = 0; i < sim.sensor.true_model_params.size(); ++i) {
+    EXPECT_NEAR(sim.sensor.true_model_params[i], s.sensor_model.model.params()[i],
+                1e-12 * (1.0 + std::fabs(sim.sensor.true_model_params[i])))
+        << "parameter " << calib::param_names(s.sensor_model.model.type())[i];
+  }
   // The simulated ship is at the daemon's site.
   ASSERT_TRUE(sim.sequence.site.has_value());
   ASSERT_TRUE(s.site.has_value());
