@@ -74,6 +74,13 @@ class Writer {
   Entity entity_;
 };
 
+// The QoS of `topic` with history keep-last `depth`.
+inline Qos deeper_history(TopicId topic, std::int32_t depth) {
+  Qos qos = topic_qos(topic);
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, depth);
+  return qos;
+}
+
 template <TopicType T>
 class Reader {
  public:
@@ -81,6 +88,19 @@ class Reader {
       : entity_(check(dds_create_reader(participant.handle(), topic.handle(),
                                         topic_qos(TopicTraits<T>::kId).get(), nullptr),
                       std::string("dds_create_reader(") + TopicTraits<T>::kName + ")")),
+        waitset_(check(dds_create_waitset(participant.handle()), "dds_create_waitset")),
+        condition_(check(dds_create_readcondition(entity_.handle(), DDS_ANY_STATE),
+                         "dds_create_readcondition")) {
+    check(dds_waitset_attach(waitset_.handle(), condition_.handle(), 0), "dds_waitset_attach");
+  }
+  // The same with a deeper reader history (keep last `history_depth` per instance), for a
+  // reader that must see every state change of a keep-last-1 topic (tests, the monitor).
+  // History is not a request-offered QoS, so it still matches every startrack writer.
+  Reader(const Participant& participant, const Topic<T>& topic, std::int32_t history_depth)
+      : entity_(check(
+            dds_create_reader(participant.handle(), topic.handle(),
+                              deeper_history(TopicTraits<T>::kId, history_depth).get(), nullptr),
+            std::string("dds_create_reader(") + TopicTraits<T>::kName + ")")),
         waitset_(check(dds_create_waitset(participant.handle()), "dds_create_waitset")),
         condition_(check(dds_create_readcondition(entity_.handle(), DDS_ANY_STATE),
                          "dds_create_readcondition")) {

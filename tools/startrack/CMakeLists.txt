@@ -8,6 +8,7 @@ add_executable(startrack
   cmd_solve.cpp
   cmd_calibrate.cpp
   cmd_monitor.cpp
+  cmd_calibrate_remote.cpp
   cmd_fakecam.cpp)
 target_link_libraries(startrack PRIVATE startrack_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(startrack PRIVATE

@@ -14,6 +14,8 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -29,6 +31,12 @@
 #include "tools/startrack/commands.hpp"
 
 namespace startrack::cli {
+
+// cmd_calibrate_remote.cpp: adds --remote (a request to a running startrackd over DDS) and
+// sets the callback, which runs `offline` without --remote.
+void add_calibrate_remote_options(CLI::App& c, std::shared_ptr<const std::string> mode,
+                                  std::shared_ptr<const std::string> model,
+                                  std::function<void()> offline);
 
 namespace {
 
@@ -330,7 +338,9 @@ void add_calibrate_command(CLI::App& app) {
   c->add_option("--validate", args->validate,
                 "only load and validate a calibration file; names what is wrong");
   c->add_flag("--json", args->json, "print the calibration as one JSON object");
-  c->callback([args] { run(*args); });
+  add_calibrate_remote_options(*c, std::shared_ptr<const std::string>(args, &args->mode),
+                               std::shared_ptr<const std::string>(args, &args->model),
+                               [args] { run(*args); });
 }
 
 }  // namespace startrack::cli
