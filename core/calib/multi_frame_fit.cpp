@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <sstream>
 #include <type_traits>
@@ -139,6 +140,18 @@ Eigen::Matrix3d matrix_of(const std::array<double, 3>& aa) {
   return r;
 }
 
+// Stops the solver when the caller's cancellation predicate turns true.
+class CancelCallback : public ceres::IterationCallback {
+ public:
+  explicit CancelCallback(const std::function<bool()>& cancelled) : cancelled_(cancelled) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    return cancelled_ && cancelled_() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const std::function<bool()>& cancelled_;
+};
+
 template <class Model>
 MultiFrameResult fit_typed(std::span<const CalibrationFrame> frames,
                            const MultiFrameOptions& options) {
@@ -271,9 +284,14 @@ MultiFrameResult fit_typed(std::span<const CalibrationFrame> frames,
     so.gradient_tolerance = 1e-14;
     so.parameter_tolerance = 1e-14;
     so.num_threads = 1;
+    if (options.max_solver_time_s > 0.0) so.max_solver_time_in_seconds = options.max_solver_time_s;
+    CancelCallback cancel_callback(options.cancelled);
+    if (options.cancelled) so.callbacks.push_back(&cancel_callback);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
+    if (options.cancelled && options.cancelled()) throw InputError("calibration: cancelled");
     result.solver_iterations += static_cast<int>(summary.iterations.size());
+    result.converged = summary.termination_type == ceres::CONVERGENCE;
     if (!summary.IsSolutionUsable()) {
       throw InputError("calibration: the solver failed: " + summary.message);
     }

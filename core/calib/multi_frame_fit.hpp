@@ -28,6 +28,7 @@
 // removed and the fit repeated. Covariance: ceres::Covariance (sparse QR) of the free
 // parameters, scaled by the reduced chi-square when it exceeds 1.
 
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -60,6 +61,12 @@ struct MultiFrameOptions {
   int min_stars_per_frame = 3;  // optical mode; fewer: the frame is dropped with a warning
   bool compute_covariance = true;
   double unobservable_px = 1.0;  // warn when a parameter's 1-sigma effect exceeds this
+  // Wall-clock bound of each Ceres solve (one per rejection round), s; 0 = none. A solve
+  // stopped by it leaves MultiFrameResult::converged false.
+  double max_solver_time_s = 0.0;
+  // Polled between solver iterations and rounds; true = stop: fit_multi_frame throws
+  // InputError "calibration: cancelled". Empty = never.
+  std::function<bool()> cancelled;
 };
 
 struct FrameFit {
@@ -85,6 +92,7 @@ struct MultiFrameResult {
   double chi_square = 0.0;  // of the inliers, with the given sigmas
   int degrees_of_freedom = 0;
   int solver_iterations = 0;
+  bool converged = true;  // the last Ceres solve met a convergence tolerance
   std::vector<std::string> warnings;
 };
 
