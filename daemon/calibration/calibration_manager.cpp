@@ -96,9 +96,12 @@ calib::Table1Statistics held_out_statistics(const std::vector<calib::Calibration
   return calib::table1_statistics(all);
 }
 
-bool matters(const std::string& warning) {
-  return warning.find("is not observable") != std::string::npos ||
-         warning.find("rank deficient") != std::string::npos;
+// The parameter name of a fit warning "parameter X is not observable ..." ("" for others).
+std::string unobservable_parameter(const std::string& warning) {
+  const std::string head = "parameter ";
+  const std::size_t end = warning.find(" is not observable");
+  if (warning.rfind(head, 0) != 0 || end == std::string::npos || end <= head.size()) return "";
+  return warning.substr(head.size(), end - head.size());
 }
 
 }  // namespace
@@ -146,6 +149,7 @@ void CalibrationManager::stop() {
     std::lock_guard lock(mutex_);
     stopping_ = true;
   }
+  cancel_fit_ = true;
   work_cv_.notify_all();
   if (worker_.joinable()) worker_.join();
   {
@@ -362,6 +366,8 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
     }
     calib::MultiFrameOptions options;
     options.mode = spec.mode;
+    options.max_solver_time_s = limits_.max_fit_time_s / (options.max_rejection_rounds + 1);
+    options.cancelled = [this] { return cancel_fit_.load(); };
     options.initial =
         before->type() == type ? *before : calib::SensorModel::nominal(type, before->geometry());
     const calib::MultiFrameResult fit = calib::fit_multi_frame(train, options);
@@ -398,6 +404,13 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
     std::vector<std::string> problems;
     std::ostringstream m;
     m.precision(3);
+    // Most important first: the DDS status reason holds 160 characters.
+    if (!fit.converged) {
+      m << "the fit did not converge (iteration limit, or max_fit_time_s " << limits_.max_fit_time_s
+        << " s)";
+      problems.push_back(m.str());
+      m.str("");
+    }
     if (t_out.count == 0) problems.push_back("no held-out stars to validate on");
     if (!(t_out.total_true_rms_arcsec <= limits_.accept_max_rms_out_of_sample_arcsec)) {
       m << "held-out RMS " << t_out.total_true_rms_arcsec << "\" above the bound "
@@ -420,9 +433,15 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
       problems.push_back(m.str());
       m.str("");
     }
-    if (!fit.covariance_ok) problems.push_back("parameter covariance not available");
+    if (!fit.covariance_ok) problems.push_back("parameter covariance rank deficient");
+    std::vector<std::string> unobservable;
     for (const std::string& w : fit.warnings) {
-      if (matters(w)) problems.push_back(w);
+      const std::string name = unobservable_parameter(w);
+      if (!name.empty()) unobservable.push_back(name);
+    }
+    if (!unobservable.empty()) {
+      problems.push_back("not observable from these data: " + join(unobservable, ", ") +
+                         " (collect frames over more of the sky, or hold them)");
     }
 
     calib::CalibrationRecord record;
@@ -501,7 +520,8 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
     return u;
   } catch (const std::exception& e) {
     u.state = CalibrationState::kFailed;
-    u.reason = e.what();
+    u.reason = cancel_fit_ ? std::string("cancelled: the daemon is stopping (") + e.what() + ")"
+                           : std::string(e.what());
     return u;
   }
 }

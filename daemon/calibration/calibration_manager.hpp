@@ -16,6 +16,7 @@
 // One request at a time: a request while another runs is REJECTED (not queued) with a reason
 // naming the running request; the running one is not disturbed.
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -62,8 +63,8 @@ class CalibrationManager {
   // Counts only VALID or DEGRADED solutions with a time and >= min_stars_per_frame stars.
   void on_frame(const solve::FrameSolution& solution, const FrameTimeInfo& info);
 
-  // Cancels a running collection (FAILED "cancelled"), waits for a running fit to end (its
-  // result is then discarded), publishes what is queued and joins the threads. Idempotent.
+  // Cancels a running collection or fit (FAILED "cancelled"; the Ceres solve is stopped at
+  // its next iteration), publishes what is queued and joins the threads. Idempotent.
   void stop();
 
   bool busy() const;  // a request is collecting, fitting or validating
@@ -108,6 +109,7 @@ class CalibrationManager {
   std::condition_variable work_cv_;
   std::condition_variable status_cv_;
   bool stopping_ = false;
+  std::atomic<bool> cancel_fit_{false};  // stop(): polled by the running Ceres solve
   bool status_done_ = false;
   std::optional<Active> active_;
   std::optional<CalibrationStatusUpdate> active_last_;  // last published state of active_

@@ -124,6 +124,7 @@ void validate_limits(const CalibrationLimits& limits) {
   positive("accept_max_rms_ratio", limits.accept_max_rms_ratio);
   positive("accept_max_installation_change_arcsec", limits.accept_max_installation_change_arcsec);
   positive("progress_max_rate_hz", limits.progress_max_rate_hz);
+  positive("max_fit_time_s", limits.max_fit_time_s);
   if (limits.max_requests_per_minute == 0) {
     throw_bad_value("max_requests_per_minute", limits.max_requests_per_minute, source,
                     "must be >= 1");

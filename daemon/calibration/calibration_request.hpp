@@ -79,6 +79,9 @@ struct CalibrationLimits {
   double accept_max_rms_ratio = 1.0;
   // Bound on the change of the installation (centre-ray tilt and roll) against the model in use.
   double accept_max_installation_change_arcsec = 600.0;
+  // Wall-clock bound of the whole fit (split over its rejection rounds); a fit stopped by it
+  // is rejected as not converged.
+  double max_fit_time_s = 60.0;
   std::uint32_t max_requests_per_minute = 6;  // more: rejected "flood"
   double progress_max_rate_hz = 5.0;          // collecting updates at most this often
   std::filesystem::path calibration_dir;      // where calibrations are written

@@ -17,6 +17,7 @@
 #include <mutex>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/calib/calibration_file.hpp"
@@ -591,6 +592,57 @@ TEST(CalibrationManager, StopDuringCollectionReturnsPromptly) {
   EXPECT_NE(final->reason.find("cancelled"), std::string::npos);
   EXPECT_FALSE(h.manager.submit(leading_request("after-stop")));
   h.manager.stop();  // idempotent
+}
+
+TEST(CalibrationManager, StopDuringTheFitReturnsPromptly) {
+  // 192 frames (the 24 simulated ones, 8 times): a fit of about a second on this machine.
+  Harness h("stopfit");
+  ASSERT_TRUE(h.manager.submit(leading_request("stopfit-1", 192)));
+  for (int round = 0; round < 8; ++round) h.feed(kFrames);
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (h.manager.last_status().state != CalibrationState::kFitting &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(1ms);
+  }
+  ASSERT_EQ(h.manager.last_status().state, CalibrationState::kFitting);
+  std::this_thread::sleep_for(20ms);  // into the Ceres iterations
+  const auto t0 = std::chrono::steady_clock::now();
+  h.manager.stop();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 300ms);
+  const auto final = h.log.wait_final("stopfit-1", 1s);
+  ASSERT_TRUE(final.has_value());
+  EXPECT_EQ(final->state, CalibrationState::kFailed) << final->reason;
+  EXPECT_NE(final->reason.find("cancelled"), std::string::npos) << final->reason;
+  EXPECT_EQ(h.apply_calls, 0);
+  std::printf("stop during the fit: %.1f ms: %s\n",
+              1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+              final->reason.c_str());
+}
+
+TEST(CalibrationManager, FitStoppedByItsTimeLimitIsRejected) {
+  const fs::path dir = temp_dir("timelimit");
+  CalibrationLimits limits = test_limits(dir);
+  limits.max_fit_time_s = 1e-6;  // every Ceres solve stops at its first check
+  StatusLog log;
+  int applied = 0;
+  CalibrationManager m(
+      limits, test_conditions(), nominal_model(), "cal-initial",
+      [&](const CalibrationStatusUpdate& u) { log.add(u); },
+      [&](std::shared_ptr<const calib::SensorModel>, const std::string&) { ++applied; });
+  ASSERT_TRUE(m.submit(leading_request("slow-1", 12)));
+  for (std::size_t k = 0; k < 12; ++k) m.on_frame(frames()[k].solution, frames()[k].info);
+  const auto final = log.wait_final("slow-1");
+  ASSERT_TRUE(final.has_value());
+  EXPECT_TRUE(final->state == CalibrationState::kRejected ||
+              final->state == CalibrationState::kFailed)
+      << to_string(final->state);
+  EXPECT_TRUE(final->reason.find("did not converge") != std::string::npos ||
+              final->reason.find("solver failed") != std::string::npos)
+      << final->reason;
+  std::printf("time limit: %s: %s\n", to_string(final->state), final->reason.c_str());
+  m.stop();
+  EXPECT_EQ(applied, 0);
+  fs::remove_all(dir);
 }
 
 TEST(CalibrationManager, AppliedCalibrationSurvivesARestart) {
