@@ -240,7 +240,7 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
         bar->update(s.frames_wanted > 0 ? s.frames_collected
                                         : static_cast<std::size_t>(std::lround(
                                               100.0 * static_cast<double>(s.progress))));
-      } else if (!last_state || *last_state != s.state) {
+      } else if (!dds::is_final(s.state) && (!last_state || *last_state != s.state)) {
         if (bar) bar->finish();
         std::fprintf(stderr, "%s ...\n", dds::to_string(s.state).c_str());
       }
