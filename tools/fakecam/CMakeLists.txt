@@ -6,5 +6,5 @@ add_library(startrack_fakecam STATIC
   scene_renderer.cpp
   fake_camera.cpp)
 target_link_libraries(startrack_fakecam
-  PUBLIC opencv_core startrack_sim_sequence PkgConfig::ARAVIS
-  PRIVATE opencv_imgcodecs opencv_imgproc startrack_warnings)
+  PUBLIC opencv_core startrack_sim_sequence nlohmann_json::nlohmann_json PkgConfig::ARAVIS
+  PRIVATE startrack_sim_settings opencv_imgcodecs opencv_imgproc startrack_warnings)

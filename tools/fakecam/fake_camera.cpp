@@ -71,7 +71,8 @@ FakeCamera::FakeCamera(FakeCameraOptions options, std::unique_ptr<SceneRenderer>
   check_options(options_);
   const std::uint32_t format = pixel_format_code(options_.pixel_format, "--pixel-format");
   if (!options_.truth_path.empty()) {
-    truth_.open(options_.truth_path, std::ios::out | std::ios::trunc);
+    truth_.open(options_.truth_path,
+                std::ios::out | (options_.truth_append ? std::ios::app : std::ios::trunc));
     if (!truth_) throw InputError("--truth " + options_.truth_path.string() + ": cannot write");
   }
   genicam_path_ = write_temp_xml(genicam_xml(options_.genicam));
@@ -156,9 +157,12 @@ void FakeCamera::fill_frame(ArvBuffer* buffer, std::uint32_t exposure_us,
   request.exposure_s = exposure_us * 1e-6;
   const double gain_db = gain_centi_db / 100.0;
   request.gain_factor = std::pow(10.0, gain_db / 20.0);
+  // The exposure "ends" when the frame goes on the wire, i.e. after rendering: the render
+  // time is predicted from the previous frames, so the truth time is what a host sees
+  // (minus the transfer), not the time rendering began.
   request.utc_mid_exposure_ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count() -
-      static_cast<std::int64_t>(exposure_us) * 500;
+      std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count() +
+      render_estimate_ns_ - static_cast<std::int64_t>(exposure_us) * 500;
   if (significant_bits(pixel_format) == 0 || request.width <= 0 || request.height <= 0) return;
   // Aravis reports size 0 for a buffer inside the fill callback (platform notes): the data
   // pointer is valid and the buffer was sized from the same registers.
@@ -174,7 +178,13 @@ void FakeCamera::fill_frame(ArvBuffer* buffer, std::uint32_t exposure_us,
   // The GVSP block id of this frame, set before the callback (Aravis' fake camera starts
   // numbering at 65401, so the 16-bit wrap 65535 -> 1 comes after 135 frames).
   request.frame_id = static_cast<std::uint16_t>(arv_buffer_get_frame_id(buffer));
+  const auto render_start = std::chrono::steady_clock::now();
   RenderedScene scene = renderer_->render(request);
+  const auto render_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::steady_clock::now() - render_start)
+                             .count();
+  render_estimate_ns_ =
+      render_estimate_ns_ == 0 ? render_ns : (render_estimate_ns_ * 3 + render_ns) / 4;
   const cv::Mat values = to_format_values(scene.full_scale, pixel_format);
   if (pixel_format == ARV_PIXEL_FORMAT_MONO_8 || pixel_format == ARV_PIXEL_FORMAT_MONO_16 ||
       pixel_format == ARV_PIXEL_FORMAT_MONO_12 || values.cols % 2 == 0) {
@@ -190,15 +200,21 @@ void FakeCamera::fill_frame(ArvBuffer* buffer, std::uint32_t exposure_us,
     }
   }
   if (truth_.is_open()) {
-    truth_.precision(9);
-    truth_ << "{\"frame_id\":" << request.frame_id << ",\"frame_index\":" << index
-           << ",\"utc_mid_exposure_ns\":" << request.utc_mid_exposure_ns
-           << ",\"exposure_s\":" << request.exposure_s << ",\"gain_db\":" << gain_db
-           << ",\"pixel_format\":\"" << pixel_format_name(pixel_format)
-           << "\",\"width\":" << request.width << ",\"height\":" << request.height
-           << ",\"offset_x\":" << request.offset_x << ",\"offset_y\":" << request.offset_y;
-    if (!scene.truth_fields.empty()) truth_ << "," << scene.truth_fields;
-    truth_ << "}\n" << std::flush;
+    nlohmann::json line = {{"frame_id", request.frame_id},
+                           {"frame_index", index},
+                           {"source_sequence", index + 1},
+                           {"utc_posix_ns", request.utc_mid_exposure_ns},
+                           {"exposure_s", request.exposure_s},
+                           {"gain_db", gain_db},
+                           {"gain_factor", request.gain_factor},
+                           {"pixel_format", pixel_format_name(pixel_format)},
+                           {"width", request.width},
+                           {"height", request.height},
+                           {"offset_x", request.offset_x},
+                           {"offset_y", request.offset_y}};
+    line.update(scene.truth);
+    line["frame_id"] = request.frame_id;  // the camera's own numbering wins
+    truth_ << line.dump() << '\n' << std::flush;
   }
 }
 

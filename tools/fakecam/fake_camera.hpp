@@ -39,6 +39,7 @@ struct FakeCameraOptions {
   double gain_db = 0.0;
   double packet_loss_fraction = 0.0;  // of GVSP packets, dropped at random in [0, 1)
   std::filesystem::path truth_path;   // JSON lines, one per frame; empty: none
+  bool truth_append = false;          // append (a restarted camera) instead of truncating
   int history_frames = 0;             // last frames kept for sent_frame() (tests)
 };
 
@@ -83,6 +84,7 @@ class FakeCamera {
   std::uint64_t frames_produced_ = 0;
   std::map<std::uint64_t, SentFrame> history_;  // by frame index
   std::ofstream truth_;
+  std::int64_t render_estimate_ns_ = 0;  // fill thread only
 };
 
 }  // namespace startrack::fakecam

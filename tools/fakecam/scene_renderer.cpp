@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/common/input_error.hpp"
+#include "plugins/sim/truth_lines.hpp"
 
 namespace startrack::fakecam {
 namespace {
@@ -92,7 +92,7 @@ class FolderRenderer final : public SceneRenderer {
       }
       scene.full_scale = scaled(window, r.exposure_s / reference_s_ * r.gain_factor);
     }
-    scene.truth_fields = "\"file\":\"" + file.filename().string() + "\"";
+    scene.truth["file"] = file.filename().string();
     return scene;
   }
   std::string describe() const override {
@@ -105,15 +105,14 @@ class FolderRenderer final : public SceneRenderer {
   std::vector<std::filesystem::path> files_;
 };
 
-constexpr double kRadToDeg = 57.29577951308232;
-
 class SkyRenderer final : public SceneRenderer {
  public:
-  explicit SkyRenderer(std::shared_ptr<const sim::SkySequence> sky) : sky_(std::move(sky)) {}
+  SkyRenderer(std::shared_ptr<const sim::SkySequence> sky, std::int64_t utc_offset_ns)
+      : sky_(std::move(sky)), offset_ns_(utc_offset_ns) {}
 
   RenderedScene render(const RenderRequest& r) override {
-    const auto frame =
-        sky_->render(r.frame_index, r.utc_mid_exposure_ns, r.exposure_s, r.gain_factor);
+    const auto frame = sky_->render(r.frame_index, r.utc_mid_exposure_ns + offset_ns_, r.exposure_s,
+                                    r.gain_factor);
     RenderedScene scene;
     cv::Mat full = frame.pixels;
     if (full.type() == CV_8UC1) {
@@ -128,28 +127,15 @@ class SkyRenderer final : public SceneRenderer {
       full(have).copyTo(scene.full_scale(
           cv::Rect(have.x - r.offset_x, have.y - r.offset_y, have.width, have.height)));
     }
-    std::ostringstream truth;
-    truth.precision(12);
-    truth << "\"ra_deg\":" << frame.pointing.ra_rad * kRadToDeg
-          << ",\"dec_deg\":" << frame.pointing.dec_rad * kRadToDeg
-          << ",\"roll_deg\":" << frame.pointing.roll_rad * kRadToDeg
-          << ",\"stars_rendered\":" << frame.stars_rendered << ",\"base_from_icrs\":[";
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) truth << (i + j > 0 ? "," : "") << frame.base_from_icrs(i, j);
-    }
-    truth << "]";
-    if (frame.base_angles) {
-      truth << ",\"yaw_deg\":" << frame.base_angles->yaw_rad * kRadToDeg
-            << ",\"pitch_deg\":" << frame.base_angles->pitch_rad * kRadToDeg
-            << ",\"roll_to_ned_deg\":" << frame.base_angles->roll_rad * kRadToDeg;
-    }
-    scene.truth_fields = truth.str();
+    // source_sequence: what the aravis source numbers this frame in a fresh session.
+    scene.truth = plugins::truth_line(frame, r.frame_index + 1);
     return scene;
   }
   std::string describe() const override { return "sky of sensor " + sky_->sensor().name; }
 
  private:
   std::shared_ptr<const sim::SkySequence> sky_;
+  std::int64_t offset_ns_;
 };
 
 }  // namespace
@@ -172,8 +158,9 @@ std::unique_ptr<SceneRenderer> make_folder_renderer(const std::filesystem::path&
                                                     double reference_exposure_s) {
   return std::make_unique<FolderRenderer>(folder, reference_exposure_s);
 }
-std::unique_ptr<SceneRenderer> make_sky_renderer(std::shared_ptr<const sim::SkySequence> sky) {
-  return std::make_unique<SkyRenderer>(std::move(sky));
+std::unique_ptr<SceneRenderer> make_sky_renderer(std::shared_ptr<const sim::SkySequence> sky,
+                                                 std::int64_t utc_offset_ns) {
+  return std::make_unique<SkyRenderer>(std::move(sky), utc_offset_ns);
 }
 
 }  // namespace startrack::fakecam

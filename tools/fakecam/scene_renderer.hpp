@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include "core/sim/sky_sequence.hpp"
@@ -30,9 +31,9 @@ struct RenderRequest {
 };
 
 struct RenderedScene {
-  cv::Mat full_scale;        // CV_16UC1, width x height
-  std::string truth_fields;  // JSON object members without braces, e.g. "\"ra_deg\":1.0", or ""
-  bool cacheable = false;    // same request (apart from frame id) -> same pixels
+  cv::Mat full_scale;                               // CV_16UC1, width x height
+  nlohmann::json truth = nlohmann::json::object();  // merged into the frame's truth line
+  bool cacheable = false;  // same request (apart from frame id) -> same pixels
 };
 
 class SceneRenderer {
@@ -47,7 +48,10 @@ std::unique_ptr<SceneRenderer> make_test_pattern(double reference_exposure_s);
 // Throws InputError naming the folder when it holds no readable image.
 std::unique_ptr<SceneRenderer> make_folder_renderer(const std::filesystem::path& folder,
                                                     double reference_exposure_s);
-std::unique_ptr<SceneRenderer> make_sky_renderer(std::shared_ptr<const sim::SkySequence> sky);
+// The sky: truth in the sim source's format (plugins/sim/truth_lines.hpp). Frame times are
+// the camera's wall-clock times shifted by `utc_offset_ns` (0: truth UTC = system clock).
+std::unique_ptr<SceneRenderer> make_sky_renderer(std::shared_ptr<const sim::SkySequence> sky,
+                                                 std::int64_t utc_offset_ns);
 
 // The test pattern's value at (x, y) of the sensor (offsets applied by the caller), for
 // exposure scale 1 (before the frame-id stamp): exported so a test can predict pixels.

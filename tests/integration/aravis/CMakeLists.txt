@@ -7,3 +7,11 @@ foreach(name aravis_frames aravis_features aravis_network)
     LIBS startrack_plugin_aravis startrack_fakecam yaml-cpp)
   set_tests_properties(${name}_test PROPERTIES RESOURCE_LOCK gige_127_0_0_1)
 endforeach()
+
+# `startrack fakecam` as a process (sky from config/sensors/seed-2deg.yaml, synthetic stars).
+startrack_add_test(NAME fakecam_cli_test LABEL integration TIMEOUT 60
+  SOURCES fakecam_cli_test.cpp
+  LIBS startrack_plugin_aravis startrack_fakecam yaml-cpp nlohmann_json::nlohmann_json)
+target_compile_definitions(fakecam_cli_test PRIVATE STARTRACK_CLI="$<TARGET_FILE:startrack>")
+add_dependencies(fakecam_cli_test startrack)
+set_tests_properties(fakecam_cli_test PROPERTIES RESOURCE_LOCK gige_127_0_0_1)
