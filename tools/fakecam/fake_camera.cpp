@@ -148,6 +148,7 @@ void FakeCamera::fill(ArvBuffer* buffer, void* self, std::uint32_t exposure_us, 
 void FakeCamera::fill_frame(ArvBuffer* buffer, std::uint32_t exposure_us,
                             std::uint32_t gain_centi_db, std::uint32_t pixel_format) {
   const auto now = std::chrono::system_clock::now();
+  const auto fill_start = std::chrono::steady_clock::now();
   ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(camera_);
   RenderRequest request;
   request.width = static_cast<int>(read_register(fake, ARV_FAKE_CAMERA_REGISTER_WIDTH));
@@ -160,9 +161,10 @@ void FakeCamera::fill_frame(ArvBuffer* buffer, std::uint32_t exposure_us,
   // The exposure "ends" when the frame goes on the wire, i.e. after rendering: the render
   // time is predicted from the previous frames, so the truth time is what a host sees
   // (minus the transfer), not the time rendering began.
+  const std::int64_t predicted_ns = render_estimate_ns_;
   request.utc_mid_exposure_ns =
       std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count() +
-      render_estimate_ns_ - static_cast<std::int64_t>(exposure_us) * 500;
+      predicted_ns - static_cast<std::int64_t>(exposure_us) * 500;
   if (significant_bits(pixel_format) == 0 || request.width <= 0 || request.height <= 0) return;
   // Aravis reports size 0 for a buffer inside the fill callback (platform notes): the data
   // pointer is valid and the buffer was sized from the same registers.
@@ -178,18 +180,18 @@ void FakeCamera::fill_frame(ArvBuffer* buffer, std::uint32_t exposure_us,
   // The GVSP block id of this frame, set before the callback (Aravis' fake camera starts
   // numbering at 65401, so the 16-bit wrap 65535 -> 1 comes after 135 frames).
   request.frame_id = static_cast<std::uint16_t>(arv_buffer_get_frame_id(buffer));
-  const auto render_start = std::chrono::steady_clock::now();
   RenderedScene scene = renderer_->render(request);
-  const auto render_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                             std::chrono::steady_clock::now() - render_start)
-                             .count();
-  render_estimate_ns_ =
-      render_estimate_ns_ == 0 ? render_ns : (render_estimate_ns_ * 3 + render_ns) / 4;
   const cv::Mat values = to_format_values(scene.full_scale, pixel_format);
   if (pixel_format == ARV_PIXEL_FORMAT_MONO_8 || pixel_format == ARV_PIXEL_FORMAT_MONO_16 ||
       pixel_format == ARV_PIXEL_FORMAT_MONO_12 || values.cols % 2 == 0) {
     pack(values, pixel_format, data);
   }
+  // Rendering + packing: the frame leaves now.
+  const auto render_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::steady_clock::now() - fill_start)
+                             .count();
+  render_estimate_ns_ =
+      render_estimate_ns_ == 0 ? render_ns : (render_estimate_ns_ * 3 + render_ns) / 4;
 
   std::lock_guard lock(mutex_);
   if (options_.history_frames > 0) {
@@ -213,6 +215,10 @@ void FakeCamera::fill_frame(ArvBuffer* buffer, std::uint32_t exposure_us,
                            {"offset_x", request.offset_x},
                            {"offset_y", request.offset_y}};
     line.update(scene.truth);
+    // How long rendering took, and how far off its prediction was (the truth time's error
+    // against a host clock that sees the frame leave now).
+    line["render_s"] = static_cast<double>(render_ns) * 1e-9;
+    line["render_prediction_error_s"] = static_cast<double>(render_ns - predicted_ns) * 1e-9;
     line["frame_id"] = request.frame_id;  // the camera's own numbering wins
     truth_ << line.dump() << '\n' << std::flush;
   }

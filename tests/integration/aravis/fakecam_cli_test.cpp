@@ -136,11 +136,11 @@ TEST(FakecamCli, SkyFramesWithTruthThenKillAndRestart) {
     std::cout << "frame " << frame->source_sequence
               << ": host-corrected time - truth time = " << dt_s * 1e3
               << " ms (rendering + transfer)\n";
-    // The first frame has no render-time prediction yet; later ones are off by the render
-    // time's jitter and the loopback transfer only.
-    if (frames > 1) {
-      EXPECT_LT(std::abs(dt_s), 0.1);
-    }
+    // The truth time assumes the frame leaves when rendering ends, predicting the render
+    // time from the previous frames: the host-corrected time differs by that prediction's
+    // error (in the truth line) plus the loopback transfer (a few ms).
+    const double prediction_error_s = it->second["render_prediction_error_s"].get<double>();
+    EXPECT_NEAR(dt_s, prediction_error_s, 0.05);
   }
   ASSERT_EQ(frames, 3) << source->health().detail;
 
