@@ -72,6 +72,31 @@ TEST(AravisFeatures, CameraWithoutExposureFeatureWarnsAndStreams) {
   EXPECT_EQ(health.other.at("warnings"), 1u);
 }
 
+TEST(AravisFeatures, UnsupportedPixelFormatAfterReconnectionIsCountedNotFatal) {
+  // No camera at start: the factory returns (connecting); then a camera without Mono12 appears.
+  auto source =
+      plugins::make_aravis_source(test::camera_section("pixel_format: Mono12\n"), test::context());
+  EXPECT_EQ(source->health().state, plugins::CameraState::kConnecting);
+  auto options = test::small_camera("Mono8");
+  options.genicam.pixel_formats = {"Mono8", "Mono16"};
+  auto camera = test::start_camera(options);
+  struct SourceFirst {
+    std::unique_ptr<plugins::FrameSource>& source;
+    ~SourceFirst() { source.reset(); }
+  } source_first{source};
+  const auto end = std::chrono::steady_clock::now() + 4s;
+  while (std::chrono::steady_clock::now() < end &&
+         source->health().other.count("config_errors") == 0) {
+    EXPECT_FALSE(source->next_frame(100ms).has_value());
+  }
+  const auto health = source->health();
+  ASSERT_EQ(health.other.count("config_errors"), 1u) << health.detail;
+  EXPECT_GE(health.other.at("config_errors"), 1u);
+  EXPECT_NE(health.detail.find("PixelFormat has no entry Mono12"), std::string::npos)
+      << health.detail;
+  EXPECT_NE(health.state, plugins::CameraState::kStreaming);
+}
+
 TEST(AravisFeatures, InvalidConfigurationIsRefusedBeforeAnyNetwork) {
   const auto refused = [](const std::string& yaml) {
     try {
