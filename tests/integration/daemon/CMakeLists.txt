@@ -1,1 +1,17 @@
-# integration tests: daemon
+# startrackd end to end: real processes (startrackd, startrack calibrate --remote) on loopback
+# DDS, checked against the simulator's truth. Need the catalog (fixture catalog_file) and the
+# 10 deg pattern database (fixture wide_database, built here with the CLI).
+add_test(NAME integration_daemon_database_build
+  COMMAND startrack db build --catalog ${STARTRACK_STATE_DIR}/catalog.stcat
+          --fov-min 8 --fov-max 12 --mag-limit 7 --out ${STARTRACK_STATE_DIR}/wide-10deg.stpdb)
+set_tests_properties(integration_daemon_database_build PROPERTIES
+  FIXTURES_SETUP wide_database FIXTURES_REQUIRED catalog_file LABELS integration TIMEOUT 300)
+
+foreach(name attitude_stream lifecycle remote_calibration)
+  startrack_add_test(NAME integration_daemon_${name} LABEL integration
+    SOURCES ${name}_test.cpp LIBS startrack_dds startrack_attitude nlohmann_json::nlohmann_json
+    FIXTURES "catalog_file;wide_database" TIMEOUT 300)
+  target_compile_definitions(integration_daemon_${name} PRIVATE
+    STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
+  add_dependencies(integration_daemon_${name} startrackd startrack)
+endforeach()
