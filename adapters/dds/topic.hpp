@@ -45,6 +45,13 @@ class Topic {
   Entity entity_;
 };
 
+// The QoS of `topic` with history keep-last `depth`.
+inline Qos deeper_history(TopicId topic, std::int32_t depth) {
+  Qos qos = topic_qos(topic);
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, depth);
+  return qos;
+}
+
 template <TopicType T>
 class Writer {
  public:
@@ -52,6 +59,15 @@ class Writer {
       : entity_(check(dds_create_writer(participant.handle(), topic.handle(),
                                         topic_qos(TopicTraits<T>::kId).get(), nullptr),
                       std::string("dds_create_writer(") + TopicTraits<T>::kName + ")")) {}
+
+  // The same with a deeper writer history (keep last `history_depth` per instance): every
+  // sample of a burst reaches a live reliable reader instead of the latest replacing the
+  // unacknowledged ones; a late joiner then gets up to that many per instance, last = current.
+  Writer(const Participant& participant, const Topic<T>& topic, std::int32_t history_depth)
+      : entity_(check(
+            dds_create_writer(participant.handle(), topic.handle(),
+                              deeper_history(TopicTraits<T>::kId, history_depth).get(), nullptr),
+            std::string("dds_create_writer(") + TopicTraits<T>::kName + ")")) {}
 
   // Publishes one sample (a reliable topic may block up to kReliableMaxBlocking when a
   // reader is behind, then throws DdsError "Timeout").
@@ -73,13 +89,6 @@ class Writer {
  private:
   Entity entity_;
 };
-
-// The QoS of `topic` with history keep-last `depth`.
-inline Qos deeper_history(TopicId topic, std::int32_t depth) {
-  Qos qos = topic_qos(topic);
-  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, depth);
-  return qos;
-}
 
 template <TopicType T>
 class Reader {

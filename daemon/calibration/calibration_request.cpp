@@ -32,14 +32,21 @@ const char* to_string(CalibrationState state) {
 
 namespace {
 
-bool finite_site(const astro::Site& s) {
-  return std::isfinite(s.longitude_rad) && std::isfinite(s.latitude_rad) &&
-         std::isfinite(s.height_m);
+// The first non-finite field of a site or weather override, named as on the wire ("" = all
+// finite).
+std::string non_finite_site_field(const astro::Site& s) {
+  if (!std::isfinite(s.longitude_rad)) return "site_lon_rad";
+  if (!std::isfinite(s.latitude_rad)) return "site_lat_rad";
+  if (!std::isfinite(s.height_m)) return "site_height_m";
+  return "";
 }
 
-bool finite_weather(const astro::Weather& w) {
-  return std::isfinite(w.pressure_hpa) && std::isfinite(w.temperature_c) &&
-         std::isfinite(w.relative_humidity) && std::isfinite(w.wavelength_um);
+std::string non_finite_weather_field(const astro::Weather& w) {
+  if (!std::isfinite(w.pressure_hpa)) return "pressure_hpa";
+  if (!std::isfinite(w.temperature_c)) return "temperature_c";
+  if (!std::isfinite(w.relative_humidity)) return "relative_humidity";
+  if (!std::isfinite(w.wavelength_um)) return "wavelength_um";
+  return "";
 }
 
 }  // namespace
@@ -74,7 +81,9 @@ std::string request_problem(const CalibrationRequestSpec& spec, const Calibratio
     return m.str();
   }
   if (spec.site) {
-    if (!finite_site(*spec.site)) return "site override is not finite";
+    if (const std::string f = non_finite_site_field(*spec.site); !f.empty()) {
+      return "site override: " + f + " is not finite";
+    }
     try {
       astro::validate_site(*spec.site, "the request's site override");
     } catch (const InputError& e) {
@@ -82,7 +91,9 @@ std::string request_problem(const CalibrationRequestSpec& spec, const Calibratio
     }
   }
   if (spec.weather) {
-    if (!finite_weather(*spec.weather)) return "weather override is not finite";
+    if (const std::string f = non_finite_weather_field(*spec.weather); !f.empty()) {
+      return "weather override: " + f + " is not finite";
+    }
     try {
       astro::validate_weather(*spec.weather, "the request's weather override");
     } catch (const InputError& e) {

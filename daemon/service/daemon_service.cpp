@@ -21,6 +21,7 @@
 #include "core/common/units.hpp"
 #include "core/ident/pattern_database.hpp"
 #include "daemon/calibration/calibration_manager.hpp"
+#include "daemon/config/solver_options.hpp"
 #include "daemon/pipeline/pipeline.hpp"
 #include "daemon/service/health_report.hpp"
 #include "daemon/service/messages.hpp"
@@ -31,25 +32,6 @@ namespace startrack::daemon {
 namespace {
 
 using namespace std::chrono_literals;
-
-solve::SolverOptions solver_options_of(const SolverSettings& s, bool tracking) {
-  solve::SolverOptions o;
-  o.identify.fov_estimate_rad = deg_to_rad(s.fov_deg);
-  o.identify.fov_tolerance = s.fov_tolerance;
-  o.identify.match_radius_px = s.match_radius_px;
-  o.identify.false_match_bound = s.false_match_bound;
-  o.identify.pattern_image_stars = s.pattern_stars;
-  o.identify.max_verifications = s.max_verifications;
-  o.track.match_radius_px = s.match_radius_px;
-  o.track.false_match_bound = s.false_match_bound;
-  o.points.max_stars = s.max_stars;
-  o.points.min_snr = s.min_snr;
-  o.points.max_fwhm_ratio = s.max_fwhm_ratio;
-  o.centroid_sigma_px = s.centroid_sigma_px;
-  o.degraded_residual_ratio = s.degraded_residual_ratio;
-  o.tracking = tracking;
-  return o;
-}
 
 CalibrationLimits limits_of(const CalibrationSettings& c) {
   CalibrationLimits l;
@@ -150,13 +132,15 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   dds::Topic<dds::CalibrationRequest> request_topic(participant);
   dds::Writer<dds::Attitude> attitude_writer(participant, attitude_topic);
   dds::Writer<dds::SensorHealth> health_writer(participant, health_topic);
-  dds::Writer<dds::CalibrationStatus> status_writer(participant, status_topic);
-  dds::Reader<dds::CalibrationRequest> request_reader(participant, request_topic);
+  // Every state of every request reaches a live subscriber (a burst of rejections must not
+  // overwrite each other); requests are never lost in the reader's cache before they are
+  // answered (a flood is rejected one by one).
+  dds::Writer<dds::CalibrationStatus> status_writer(participant, status_topic, 64);
+  dds::Reader<dds::CalibrationRequest> request_reader(participant, request_topic, 1024);
   spdlog::info("DDS domain {} up; publishing as sensor '{}'", participant.domain_id(),
                settings.sensor_id);
 
-  const solve::SolverOptions solver_options =
-      solver_options_of(settings.solver, settings.pipeline.tracking);
+  const solve::SolverOptions options_of_solver = solver_options(settings);
   PipelineOptions pipeline_options;
   pipeline_options.workers = settings.pipeline.worker_count();
   pipeline_options.queue_capacity = static_cast<std::size_t>(settings.pipeline.queue_capacity);
@@ -208,7 +192,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   HealthReport health(settings.sensor_id);
   std::atomic<std::uint64_t> attitude_write_errors{0};
   Pipeline pipeline(
-      *source, db, solver_options, pipeline_options, initial, conditions,
+      *source, db, options_of_solver, pipeline_options, initial, conditions,
       [&](const ProcessedFrame& frame) {
         health.record(frame);
         try {

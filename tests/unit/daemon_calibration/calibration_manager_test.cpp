@@ -512,7 +512,7 @@ TEST(CalibrationManager, BadRequestsAreRejectedWithTheirReason) {
   expect_rejected(h, r, "duration_s");
   r = leading_request("nan-site");
   r.site = astro::Site{std::nan(""), 0.5, 0.0};
-  expect_rejected(h, r, "site override is not finite");
+  expect_rejected(h, r, "site override: site_lon_rad is not finite");
   r = leading_request("bad-latitude");
   r.site = astro::Site{2.0, 2.0, 0.0};
   expect_rejected(h, r, "latitude");
@@ -521,7 +521,7 @@ TEST(CalibrationManager, BadRequestsAreRejectedWithTheirReason) {
   expect_rejected(h, r, "pressure");
   r = leading_request("inf-weather");
   r.weather = astro::Weather{1000.0, INFINITY, 0.5, 0.55};
-  expect_rejected(h, r, "weather override is not finite");
+  expect_rejected(h, r, "weather override: temperature_c is not finite");
   r = leading_request("bad-dut1");
   r.dut1_s = 1.5;
   expect_rejected(h, r, "dut1_s");
