@@ -1,0 +1,189 @@
+// Load benchmark of startrackd: the real daemon (sim source) driven at increasing frame
+// rates and frame sizes, observed over loopback DDS. Prints, per run: frames per second
+// processed, drops (queue full, stale), daemon CPU use, and latency percentiles (frame
+// mid-exposure to publication, as the daemon stamps it, and to arrival at this subscriber).
+//
+//   build/bench/daemon/bench_daemon_load [--seconds 12] [--sizes 1024,2048] [--rates 2,4,8,16]
+//       [--workers 0] [--database build/state/wide-10deg.stpdb]
+//
+// Every run is a 10 deg field of view (so one pattern database serves every size; the pixel
+// scale changes), a ship rolling at the seed's site, and the 10 deg sensor's true model.
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "adapters/dds/bounded_string.hpp"
+#include "adapters/dds/participant.hpp"
+#include "adapters/dds/timestamp.hpp"
+#include "adapters/dds/topic.hpp"
+#include "tests/integration/support/child_process.hpp"
+
+namespace {
+
+using namespace std::chrono_literals;
+
+std::vector<int> parse_list(const std::string& text) {
+  std::vector<int> out;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ',')) out.push_back(std::stoi(item));
+  return out;
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto rank =
+      static_cast<std::size_t>(std::max(1.0, std::ceil(p * static_cast<double>(v.size()))));
+  return v[std::min(v.size(), rank) - 1];
+}
+
+double process_cpu_s(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto close = text.rfind(')');
+  if (close == std::string::npos) return 0.0;
+  std::stringstream s(text.substr(close + 2));
+  std::string field;
+  std::vector<std::string> fields;
+  while (s >> field) fields.push_back(field);
+  // After the command: state is field 3; utime and stime are fields 14 and 15 (1-based).
+  if (fields.size() < 13) return 0.0;
+  const double ticks = static_cast<double>(sysconf(_SC_CLK_TCK));
+  return (std::stod(fields[11]) + std::stod(fields[12])) / ticks;
+}
+
+std::string sensor_file(const std::string& dir, int size_px) {
+  const std::string path = dir + "/sensor-" + std::to_string(size_px) + ".yaml";
+  std::ofstream out(path);
+  out << "name: bench-" << size_px << "\n"
+      << "detector: {width_px: " << size_px << ", height_px: " << size_px
+      << ", pixel_pitch_um: 5.5, bit_depth: 16, gain_e_per_adu: 0.5, read_noise_e: 5.0,"
+      << " dark_current_e_per_s: 2.0, full_well_e: 30000, bias_adu: 200, psf_sigma_px: 1.0,"
+      << " hot_pixel_fraction: 2.0e-5}\n"
+      << "optics: {fov_deg: 10.0, zero_point_e_per_s: 2.0e6, magnitude_limit: 7.0}\n"
+      << "sky: {mag_per_arcsec2: 20.5}\nexposure_s: 0.1\n"
+      << "true_model: {type: physical, k1: -0.05, rx_arcsec: 60.0, ry_arcsec: 30.0,"
+      << " rz_arcsec: -90.0}\n";
+  return path;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"startrackd load benchmark: frame rate x frame size through the real daemon"};
+  double seconds = 12.0;
+  std::string sizes_text = "1024,2048";
+  std::string rates_text = "2,4,8,16";
+  int workers = 0;
+  std::string state = STARTRACK_STATE_DIR;
+  std::string database = state + "/wide-10deg.stpdb";
+  app.add_option("--seconds", seconds, "run time per point")->capture_default_str();
+  app.add_option("--sizes", sizes_text, "frame sizes, px (square)")->capture_default_str();
+  app.add_option("--rates", rates_text, "frame rates, Hz")->capture_default_str();
+  app.add_option("--workers", workers, "daemon workers (0 = cores)")->capture_default_str();
+  app.add_option("--database", database, "10 deg pattern database")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  if (getenv("CYCLONEDDS_URI") == nullptr) {
+    setenv(
+        "CYCLONEDDS_URI",
+        (std::string("file://") + STARTRACK_SOURCE_DIR + "/config/cyclonedds-loopback.xml").c_str(),
+        1);
+  }
+  char dir_template[] = "/tmp/startrack-bench-XXXXXX";
+  const std::string dir = mkdtemp(dir_template);
+  startrack::dds::Participant participant;
+  startrack::dds::Topic<startrack::dds::Attitude> attitude_topic(participant);
+  startrack::dds::Topic<startrack::dds::SensorHealth> health_topic(participant);
+  startrack::dds::Reader<startrack::dds::Attitude> attitudes(participant, attitude_topic, 256);
+  startrack::dds::Reader<startrack::dds::SensorHealth> health(participant, health_topic);
+
+  std::printf("startrackd load (%.0f s per point, workers %s, %u cores)\n", seconds,
+              workers == 0 ? "= cores" : std::to_string(workers).c_str(),
+              std::thread::hardware_concurrency());
+  std::printf("%6s %6s | %8s %8s %6s %6s | %6s | %9s %9s %9s | %9s %9s\n", "size", "rate", "recv/s",
+              "publ/s", "dropQ", "dropS", "CPU%", "lat p50", "lat p95", "lat p99", "e2e p50",
+              "e2e p99");
+  for (const int size : parse_list(sizes_text)) {
+    const std::string sensor = sensor_file(dir, size);
+    for (const int rate : parse_list(rates_text)) {
+      const std::string sensor_id = "bench-" + std::to_string(size) + "-" + std::to_string(rate);
+      const std::string config = dir + "/" + sensor_id + ".yaml";
+      {
+        std::ofstream out(config);
+        out << "sensor_id: " << sensor_id << "\nlog_level: warn\nstate_dir: " << dir
+            << "\ncatalog: " << state << "/catalog.stcat\ndatabase: " << database
+            << "\nsensor_model: {type: physical, width_px: " << size << ", height_px: " << size
+            << ", fov_deg: 10.0, params: {k1: -0.05, rx_arcsec: 60.0, ry_arcsec: 30.0,"
+            << " rz_arcsec: -90.0}}\n"
+            << "site: {lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}\n"
+            << "pipeline: {workers: " << workers << ", queue_capacity: 4}\n"
+            << "source:\n  type: sim\n  sim:\n    sensor_file: " << sensor
+            << "\n    catalog: " << state << "/catalog.stcat\n    frame_rate_hz: " << rate
+            << "\n    site: {lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}\n"
+            << "    motion: {profile: ship, heading_deg: 30.0, roll_amplitude_deg: 3.0,"
+            << " roll_period_s: 12.0, pitch_amplitude_deg: 1.5, pitch_period_s: 9.0}\n";
+      }
+      startrack::testing::ChildProcess daemon({STARTRACKD_BIN, "--config", config}, {},
+                                              dir + "/" + sensor_id);
+      // Wait for the first attitude, then measure a steady window.
+      std::vector<double> latency_s, e2e_s;
+      const auto t_start = std::chrono::steady_clock::now();
+      bool first = false;
+      while (!first && std::chrono::steady_clock::now() - t_start < 60s && daemon.running()) {
+        attitudes.wait(100ms);
+        for (const auto& a : attitudes.take())
+          first = first || startrack::dds::to_string(a.sensor_id) == sensor_id;
+      }
+      if (!first) {
+        std::printf("%6d %6d | no attitude within 60 s: %s\n", size, rate,
+                    daemon.stderr_text().c_str());
+        continue;
+      }
+      const double cpu0 = process_cpu_s(daemon.pid());
+      startrack::dds::SensorHealth h0{}, h1{};
+      for (const auto& h : health.take()) h0 = h;
+      const auto t0 = std::chrono::steady_clock::now();
+      while (std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(seconds)) {
+        attitudes.wait(100ms);
+        const std::int64_t now_ns = startrack::dds::utc_posix_ns_now();
+        for (const auto& a : attitudes.take()) {
+          if (startrack::dds::to_string(a.sensor_id) != sensor_id) continue;
+          latency_s.push_back(1e-9 * static_cast<double>(a.latency_ns));
+          e2e_s.push_back(1e-9 * static_cast<double>(now_ns - a.frame_time.utc_posix_ns));
+        }
+        for (const auto& h : health.take()) {
+          if (startrack::dds::to_string(h.sensor_id) == sensor_id) h1 = h;
+        }
+      }
+      const double elapsed_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double cpu1 = process_cpu_s(daemon.pid());
+      daemon.signal(SIGTERM);
+      daemon.wait(10s);
+      if (startrack::dds::to_string(h0.sensor_id) != sensor_id) h0 = {};
+      const double dt = elapsed_s;
+      std::printf(
+          "%6d %6d | %8.2f %8.2f %6llu %6llu | %6.0f | %7.1fms %7.1fms %7.1fms | %7.1fms %7.1fms\n",
+          size, rate, static_cast<double>(h1.frames_received - h0.frames_received) / dt,
+          static_cast<double>(latency_s.size()) / dt,
+          static_cast<unsigned long long>(h1.dropped_queue_full - h0.dropped_queue_full),
+          static_cast<unsigned long long>(h1.dropped_other - h0.dropped_other),
+          100.0 * (cpu1 - cpu0) / dt, 1e3 * percentile(latency_s, 0.5),
+          1e3 * percentile(latency_s, 0.95), 1e3 * percentile(latency_s, 0.99),
+          1e3 * percentile(e2e_s, 0.5), 1e3 * percentile(e2e_s, 0.99));
+      std::fflush(stdout);
+    }
+  }
+  return 0;
+}
