@@ -15,3 +15,14 @@ foreach(name attitude_stream lifecycle remote_calibration)
     STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
   add_dependencies(integration_daemon_${name} startrackd startrack)
 endforeach()
+
+# The daemon's Attitude through Fast DDS (the independent subscriber of tests/integration/fastdds).
+if(TARGET fastdds_attitude_subscriber)
+  startrack_add_test(NAME integration_daemon_fastdds_reader LABEL integration
+    SOURCES fastdds_reader_test.cpp LIBS startrack_dds startrack_attitude nlohmann_json::nlohmann_json
+    FIXTURES "catalog_file;wide_database" TIMEOUT 200)
+  target_compile_definitions(integration_daemon_fastdds_reader PRIVATE
+    STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>"
+    FASTDDS_SUBSCRIBER="$<TARGET_FILE:fastdds_attitude_subscriber>")
+  add_dependencies(integration_daemon_fastdds_reader startrackd fastdds_attitude_subscriber)
+endif()
