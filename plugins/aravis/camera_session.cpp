@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <tuple>
@@ -240,14 +241,17 @@ void CameraSession::configure(const AravisSettings& s, const std::string& path) 
   GError* error = nullptr;
   AppliedSettings& a = applied_;
   {
-    const char* vendor = arv_camera_get_vendor_name(camera_, &error);
-    g_clear_error(&error);
-    const char* model = arv_camera_get_model_name(camera_, &error);
-    g_clear_error(&error);
-    const char* serial = arv_camera_get_device_serial_number(camera_, &error);
-    g_clear_error(&error);
-    a.camera_id = std::string(vendor ? vendor : "?") + " " + (model ? model : "?") + " " +
-                  (serial ? serial : "?") + " (" + s.camera_name() + ")";
+    // A string feature's text only when the read succeeded (after a failed read Aravis'
+    // buffer is not terminated), at most the GigE Vision bootstrap field's length.
+    const auto text = [&](const char* value, std::size_t max_length) {
+      const bool ok = error == nullptr && value != nullptr;
+      g_clear_error(&error);
+      return ok ? std::string(value, strnlen(value, max_length)) : std::string("?");
+    };
+    const std::string vendor = text(arv_camera_get_vendor_name(camera_, &error), 32);
+    const std::string model = text(arv_camera_get_model_name(camera_, &error), 32);
+    const std::string serial = text(arv_camera_get_device_serial_number(camera_, &error), 16);
+    a.camera_id = vendor + " " + model + " " + serial + " (" + s.camera_name() + ")";
   }
 
   // Pixel format: the one asked for; Mono12 falls back to a packed 12-bit format the camera
