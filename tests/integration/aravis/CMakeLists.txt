@@ -4,7 +4,7 @@
 foreach(name aravis_frames aravis_features aravis_network)
   startrack_add_test(NAME ${name}_test LABEL integration TIMEOUT 60
     SOURCES ${name}_test.cpp
-    LIBS startrack_plugin_aravis startrack_fakecam yaml-cpp)
+    LIBS startrack_plugin_aravis startrack_fakecam yaml-cpp opencv_imgcodecs)
   set_tests_properties(${name}_test PROPERTIES RESOURCE_LOCK gige_127_0_0_1)
 endforeach()
 

@@ -4,6 +4,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+
+#include <unistd.h>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/common/input_error.hpp"
 #include "tests/integration/aravis/fakecam_fixture.hpp"
@@ -101,6 +106,27 @@ TEST(AravisFrames, RegionIsAppliedAndReadBack) {
   // The test pattern at sensor (32 + 10, 16 + 5), exposure 0.01 s of reference 0.05 s, Mono8.
   const double expected = std::round(fakecam::test_pattern_value(42, 21) * 0.2) / 256.0;
   EXPECT_EQ(frame->pixels.at<std::uint8_t>(5, 10), static_cast<std::uint8_t>(expected));
+}
+
+TEST(AravisFrames, FramesFromAFolderArriveUnchanged) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("fakecam-folder-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  cv::Mat image(240, 320, CV_16UC1);
+  cv::randu(image, 0, 65536);
+  ASSERT_TRUE(cv::imwrite((dir / "a.png").string(), image));
+  auto options = test::small_camera("Mono16");
+  options.exposure_s = 0.1;  // the folder's reference exposure: no scaling
+  auto camera =
+      std::make_unique<fakecam::FakeCamera>(options, fakecam::make_folder_renderer(dir, 0.1));
+  auto source =
+      plugins::make_aravis_source(test::camera_section("pixel_format: Mono16\n"), test::context());
+  const auto frame = test::wait_frame(*source, 3s);
+  ASSERT_TRUE(frame.has_value()) << source->health().detail;
+  EXPECT_EQ(cv::countNonZero(frame->pixels != image), 0);
+  source.reset();
+  camera.reset();
+  std::filesystem::remove_all(dir);
 }
 
 TEST(AravisFrames, SoftwareTriggerPacesFrames) {
