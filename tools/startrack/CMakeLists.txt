@@ -23,3 +23,4 @@ target_link_libraries(startrack PRIVATE startrack_ident startrack_attitude)
 target_link_libraries(startrack PRIVATE startrack_calib_fit)
 target_link_libraries(startrack PRIVATE startrack_dds)      # monitor, calibrate --remote
 target_link_libraries(startrack PRIVATE startrack_fakecam)  # fakecam
+target_link_libraries(startrack PRIVATE startrack_solve)

@@ -31,12 +31,14 @@
 #include "core/attitude/frames.hpp"
 #include "core/attitude/local_level.hpp"
 #include "core/attitude/wahba.hpp"
+#include "core/calib/calibration_file.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/ident/identifier.hpp"
 #include "core/ident/pattern_database.hpp"
 #include "core/ident/point_sources.hpp"
 #include "core/image/extract.hpp"
+#include "core/solve/frame_solver.hpp"
 #include "tools/startrack/commands.hpp"
 
 namespace startrack::cli {
@@ -67,6 +69,7 @@ struct SolveArgs {
   bool track = false;
   bool json = false;
   std::string wcs_dir;
+  std::string calibration;  // calibration file: solve through its sensor model (core/solve)
 };
 
 double round_to(double value, double scale) {
@@ -151,7 +154,72 @@ struct Context {
   std::unique_ptr<attitude::ApparentDirections> apparent;
   // Tracking state (--track): the previous solution.
   std::optional<ident::Identification> previous;
+  // --calibration: the calibrated model, its id, and the solver that uses it.
+  std::optional<calib::CalibrationRecord> calibration;
+  std::unique_ptr<solve::FrameSolver> solver;
+  std::optional<solve::FrameSolution> previous_solution;
 };
+
+// With --calibration: the frame through core/solve and the calibrated sensor model, so the
+// attitude is the BASE's (the mounting is in the model) and the model and its id travel
+// with the solution.
+nlohmann::json solve_one_calibrated(Context& ctx, const std::string& file) {
+  const SolveArgs& a = *ctx.args;
+  nlohmann::json out{{"file", file}};
+  const auto t0 = std::chrono::steady_clock::now();
+  const adapters::LoadedImage loaded = adapters::read_image(file);
+  const auto t1 = std::chrono::steady_clock::now();
+  solve::FrameConditions conditions;
+  conditions.time = ctx.time;
+  conditions.site = ctx.site;
+  const calib::SensorModel& model = ctx.calibration->model;
+  const solve::FrameSolution s = ctx.solver->solve(
+      image::view_of(loaded.pixels), loaded.bit_depth <= 16 ? loaded.bit_depth : 16, model,
+      conditions, a.track && ctx.previous_solution ? &*ctx.previous_solution : nullptr);
+  out["calibration_id"] = ctx.calibration->id;
+  out["sensor_model"] = model.name();
+  out["status"] = solve::to_string(s.status);
+  out["mode"] = s.mode.empty() ? "lost-in-space" : s.mode;
+  out["stars"] = s.stars_extracted;
+  const bool solved =
+      s.status == solve::SolveStatus::kValid || s.status == solve::SolveStatus::kDegraded;
+  out["solved"] = solved;
+  if (!s.reason.empty()) out["reason"] = s.reason;
+  out["t_load_ms"] = round_to(ms_between(t0, t1), 1e3);
+  out["t_extract_ms"] = round_to(s.t_extract_ms, 1e3);
+  out["t_solve_ms"] = round_to(s.t_identify_ms + s.t_attitude_ms, 1e3);
+  if (!solved) {
+    ctx.previous_solution.reset();
+    return out;
+  }
+  out["frame"] = s.true_attitude
+                     ? "icrs (true attitude: apparent places, aberration removed)"
+                     : "icrs catalog (J2000 astrometric; no --time, aberration not removed)";
+  out["ra_deg"] = round_to(rad_to_deg(s.pointing.ra_rad), 1e7);
+  out["dec_deg"] = round_to(rad_to_deg(s.pointing.dec_rad), 1e7);
+  out["roll_deg"] = round_to(rad_to_deg(s.pointing.roll_rad), 1e6);
+  out["fov_deg"] = round_to(
+      rad_to_deg(2.0 *
+                 std::atan(0.5 * std::max(model.geometry().width_px, model.geometry().height_px) /
+                           model.geometry().focal_length_px)),
+      1e5);
+  out["matched"] = s.matched.size();
+  out["residual_rms_arcsec"] = round_to(s.residual_rms_arcsec, 1e3);
+  out["false_match_probability"] = s.false_match_probability;
+  out["attitude_sigma_arcsec"] = {
+      {"cross_boresight", round_to(rad_to_arcsec(s.sigma_cross_boresight_rad), 1e4)},
+      {"roll", round_to(rad_to_arcsec(s.sigma_roll_rad), 1e4)}};
+  const auto q = frames::scalar_first(frames::attitude_quaternion(s.base_from_icrs));
+  out["quaternion_base_from_icrs"] = {round_to(q[0], 1e12), round_to(q[1], 1e12),
+                                      round_to(q[2], 1e12), round_to(q[3], 1e12)};
+  if (s.base_angles) {
+    out["yaw_deg"] = round_to(rad_to_deg(s.base_angles->yaw_rad), 1e6);
+    out["pitch_deg"] = round_to(rad_to_deg(s.base_angles->pitch_rad), 1e6);
+    out["roll_base_deg"] = round_to(rad_to_deg(s.base_angles->roll_rad), 1e6);
+  }
+  ctx.previous_solution = s;
+  return out;
+}
 
 nlohmann::json solve_one(Context& ctx, const std::string& file) {
   const SolveArgs& a = *ctx.args;
@@ -359,6 +427,27 @@ void run_solve(const SolveArgs& a) {
     ctx.site = astro::make_site_deg(*a.lon_deg, *a.lat_deg, a.height_m, "--lon/--lat/--height");
     if (!ctx.time) throw InputError("site given without --time: yaw/pitch/roll need the time");
   }
+  if (!a.calibration.empty()) {
+    if (!a.wcs_dir.empty()) {
+      throw InputError("--wcs-dir writes a pinhole TAN WCS: not with --calibration");
+    }
+    ctx.calibration = calib::read_calibration_file(a.calibration);
+    solve::SolverOptions options;
+    options.identify.fov_estimate_rad = deg_to_rad(a.fov_deg);
+    options.identify.fov_tolerance = a.fov_tolerance;
+    options.identify.match_radius_px = a.match_radius_px;
+    options.identify.false_match_bound = a.false_match_bound;
+    options.identify.pattern_image_stars = a.pattern_stars;
+    options.identify.max_verifications = a.max_verifications;
+    options.track.match_radius_px = a.match_radius_px;
+    options.track.false_match_bound = a.false_match_bound;
+    options.points.max_stars = a.max_stars;
+    options.points.min_snr = a.min_snr;
+    options.points.max_fwhm_ratio = a.max_fwhm_ratio;
+    options.centroid_sigma_px = a.centroid_sigma_px;
+    options.tracking = a.track;
+    ctx.solver = std::make_unique<solve::FrameSolver>(db, options);
+  }
   astro::Weather weather;
   weather.pressure_hpa = a.pressure_hpa;
   weather.temperature_c = a.temperature_c;
@@ -367,7 +456,7 @@ void run_solve(const SolveArgs& a) {
   for (const std::string& file : a.images) {
     nlohmann::json j;
     try {
-      j = solve_one(ctx, file);
+      j = ctx.solver ? solve_one_calibrated(ctx, file) : solve_one(ctx, file);
     } catch (const InputError& e) {
       ++failed;
       j = {{"file", file}, {"solved", false}, {"error", e.what()}};
@@ -459,6 +548,10 @@ void add_solve_command(CLI::App& app) {
                   "treat the images as a sequence: track from the previous solution, "
                   "falling back to lost-in-space");
   solve->add_flag("--json", a->json, "one JSON object per image per line");
+  solve->add_option("--calibration", a->calibration,
+                    "calibration file (startrack calibrate, or the daemon's calibrations/): "
+                    "solve through its sensor model; the output then gives the base attitude, "
+                    "status (valid/degraded), sensor_model and calibration_id");
   solve->add_option("--wcs-dir", a->wcs_dir,
                     "write a FITS TAN WCS header per solved image into DIR");
   solve->callback([a] { run_solve(*a); });

@@ -118,6 +118,37 @@ TEST(DaemonRemoteCalibration, LeadingRefitBringsTheWrongModelToTheNoiseFloor) {
     worst_gap_s = std::max(worst_gap_s, gap_s);
   }
   EXPECT_LE(worst_gap_s, 2.0 * period_s + 1e-6) << "a gap in the attitude stream";
+
+  // The calibration the daemon wrote serves `startrack solve --calibration` offline: a
+  // leveled, north-aligned frame of the same sensor reads yaw/pitch/roll 0 within 3 sigma.
+  const auto current = dir / "calibrations" / "current.json";
+  ASSERT_TRUE(std::filesystem::exists(current));
+  ChildProcess simulate(
+      {STARTRACK_BIN, "simulate", "--sensor",
+       std::string(STARTRACK_SOURCE_DIR) + "/config/sensors/wide-10deg.yaml", "--out",
+       (dir / "offline").string(), "--zenith", "--lon", "121.394444", "--lat", "38.522222",
+       "--height", "50", "--time", "2026-12-13T20:00:00Z", "--catalog",
+       std::string(STARTRACK_STATE_DIR) + "/catalog.stcat", "--no-png"},
+      {}, dir / "simulate");
+  ASSERT_EQ(simulate.wait(60s).value_or(-1), 0) << simulate.stderr_text();
+  ChildProcess solve({STARTRACK_BIN, "solve", (dir / "offline" / "frame_0000.fits").string(),
+                      "--db", std::string(STARTRACK_STATE_DIR) + "/wide-10deg.stpdb",
+                      "--calibration", current.string(), "--time", "2026-12-13T20:00:00Z", "--lon",
+                      "121.394444", "--lat", "38.522222", "--height", "50", "--json"},
+                     {}, dir / "solve");
+  ASSERT_EQ(solve.wait(60s).value_or(-1), 0) << solve.stderr_text();
+  const nlohmann::json j = nlohmann::json::parse(solve.stdout_text());
+  EXPECT_EQ(j.at("calibration_id").get<std::string>(), new_id);
+  EXPECT_EQ(j.at("status").get<std::string>(), "valid");
+  const double cross_arcsec = j.at("attitude_sigma_arcsec").at("cross_boresight").get<double>();
+  const double roll_arcsec = j.at("attitude_sigma_arcsec").at("roll").get<double>();
+  const double yaw_deg = std::remainder(j.at("yaw_deg").get<double>(), 360.0);
+  std::printf("offline solve with %s: yaw %.2f\" pitch %.2f\" roll %.2f\" (sigma %.2f\"/%.2f\")\n",
+              new_id.c_str(), 3600.0 * yaw_deg, 3600.0 * j.at("pitch_deg").get<double>(),
+              3600.0 * j.at("roll_base_deg").get<double>(), cross_arcsec, roll_arcsec);
+  EXPECT_LE(std::abs(3600.0 * j.at("pitch_deg").get<double>()), 3.0 * cross_arcsec + 0.3);
+  EXPECT_LE(std::abs(3600.0 * j.at("roll_base_deg").get<double>()), 3.0 * cross_arcsec + 0.3);
+  EXPECT_LE(std::abs(3600.0 * yaw_deg), 3.0 * roll_arcsec + 0.3);
 }
 
 dds::CalibrationRequest request(const std::string& sensor, const std::string& id) {
