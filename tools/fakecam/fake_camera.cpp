@@ -84,6 +84,9 @@ FakeCamera::FakeCamera(FakeCameraOptions options, std::unique_ptr<SceneRenderer>
     throw InputError("fakecam: cannot serve GigE Vision on " + options_.address +
                      " (from --address): is another camera on its GVCP port 3956?");
   }
+  // Aravis read the description at construction: the file can go now (so that a killed
+  // process leaves nothing behind).
+  std::filesystem::remove(genicam_path_);
   if (options_.packet_loss_fraction > 0.0) {
     g_object_set(camera_, "gvsp-lost-ratio", options_.packet_loss_fraction, nullptr);
   }
