@@ -3,11 +3,15 @@
 // processed, drops (queue full, stale), daemon CPU use, and latency percentiles (frame
 // mid-exposure to publication, as the daemon stamps it, and to arrival at this subscriber).
 //
-//   build/bench/daemon/bench_daemon_load [--seconds 12] [--sizes 1024,2048] [--rates 2,4,8,16]
-//       [--workers 0] [--database build/state/wide-10deg.stpdb]
+//   build/bench/daemon/bench_daemon_load [--source sim|replay] [--seconds 12]
+//       [--sizes 1024,2048] [--rates 2,4,8,16] [--workers 0]
+//       [--database build/state/wide-10deg.stpdb]
 //
 // Every run is a 10 deg field of view (so one pattern database serves every size; the pixel
 // scale changes), a ship rolling at the seed's site, and the 10 deg sensor's true model.
+// `sim` renders every frame live inside the daemon (rendering then costs more CPU than
+// solving); `replay` serves 12 frames rendered beforehand (`startrack simulate`) in a loop,
+// so the figures are the pipeline's own.
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -88,11 +92,15 @@ int main(int argc, char** argv) {
   int workers = 0;
   std::string state = STARTRACK_STATE_DIR;
   std::string database = state + "/wide-10deg.stpdb";
+  std::string source = "sim";
   app.add_option("--seconds", seconds, "run time per point")->capture_default_str();
   app.add_option("--sizes", sizes_text, "frame sizes, px (square)")->capture_default_str();
   app.add_option("--rates", rates_text, "frame rates, Hz")->capture_default_str();
   app.add_option("--workers", workers, "daemon workers (0 = cores)")->capture_default_str();
   app.add_option("--database", database, "10 deg pattern database")->capture_default_str();
+  app.add_option("--source", source, "sim (live rendering) or replay (pre-rendered frames)")
+      ->check(CLI::IsMember({"sim", "replay"}))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (getenv("CYCLONEDDS_URI") == nullptr) {
     setenv(
@@ -108,14 +116,26 @@ int main(int argc, char** argv) {
   startrack::dds::Reader<startrack::dds::Attitude> attitudes(participant, attitude_topic, 256);
   startrack::dds::Reader<startrack::dds::SensorHealth> health(participant, health_topic);
 
-  std::printf("startrackd load (%.0f s per point, workers %s, %u cores)\n", seconds,
-              workers == 0 ? "= cores" : std::to_string(workers).c_str(),
+  std::printf("startrackd load, %s source (%.0f s per point, workers %s, %u cores)\n",
+              source.c_str(), seconds, workers == 0 ? "= cores" : std::to_string(workers).c_str(),
               std::thread::hardware_concurrency());
   std::printf("%6s %6s | %8s %8s %6s %6s | %6s | %9s %9s %9s | %9s %9s\n", "size", "rate", "recv/s",
               "publ/s", "dropQ", "dropS", "CPU%", "lat p50", "lat p95", "lat p99", "e2e p50",
               "e2e p99");
   for (const int size : parse_list(sizes_text)) {
     const std::string sensor = sensor_file(dir, size);
+    const std::string frames_dir = dir + "/frames-" + std::to_string(size);
+    if (source == "replay") {
+      startrack::testing::ChildProcess simulate(
+          {STARTRACK_BIN, "simulate", "--sensor", sensor, "--out", frames_dir, "--count", "12",
+           "--motion", "random", "--time", "2026-12-13T20:00:00Z", "--catalog",
+           state + "/catalog.stcat", "--no-png"},
+          {}, dir + "/simulate-" + std::to_string(size));
+      if (simulate.wait(600s).value_or(-1) != 0) {
+        std::printf("simulate failed: %s\n", simulate.stderr_text().c_str());
+        return 1;
+      }
+    }
     for (const int rate : parse_list(rates_text)) {
       const std::string sensor_id = "bench-" + std::to_string(size) + "-" + std::to_string(rate);
       const std::string config = dir + "/" + sensor_id + ".yaml";
@@ -127,17 +147,23 @@ int main(int argc, char** argv) {
             << ", fov_deg: 10.0, params: {k1: -0.05, rx_arcsec: 60.0, ry_arcsec: 30.0,"
             << " rz_arcsec: -90.0}}\n"
             << "site: {lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}\n"
-            << "pipeline: {workers: " << workers << ", queue_capacity: 4}\n"
-            << "source:\n  type: sim\n  sim:\n    sensor_file: " << sensor
-            << "\n    catalog: " << state << "/catalog.stcat\n    frame_rate_hz: " << rate
-            << "\n    site: {lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}\n"
-            << "    motion: {profile: ship, heading_deg: 30.0, roll_amplitude_deg: 3.0,"
-            << " roll_period_s: 12.0, pitch_amplitude_deg: 1.5, pitch_period_s: 9.0}\n";
+            << "pipeline: {workers: " << workers << ", queue_capacity: 4}\n";
+        if (source == "replay") {
+          out << "source:\n  type: replay\n  replay:\n    folder: " << frames_dir
+              << "\n    pattern: '*.fits'\n    loop: true\n    frame_rate_hz: " << rate << "\n";
+        } else {
+          out << "source:\n  type: sim\n  sim:\n    sensor_file: " << sensor
+              << "\n    catalog: " << state << "/catalog.stcat\n    frame_rate_hz: " << rate
+              << "\n    site: {lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}\n"
+              << "    motion: {profile: ship, heading_deg: 30.0, roll_amplitude_deg: 3.0,"
+              << " roll_period_s: 12.0, pitch_amplitude_deg: 1.5, pitch_period_s: 9.0}\n";
+        }
       }
       startrack::testing::ChildProcess daemon({STARTRACKD_BIN, "--config", config}, {},
                                               dir + "/" + sensor_id);
       // Wait for the first attitude, then measure a steady window.
       std::vector<double> latency_s, e2e_s;
+      std::size_t valid = 0;
       const auto t_start = std::chrono::steady_clock::now();
       bool first = false;
       while (!first && std::chrono::steady_clock::now() - t_start < 60s && daemon.running()) {
@@ -160,7 +186,11 @@ int main(int argc, char** argv) {
         for (const auto& a : attitudes.take()) {
           if (startrack::dds::to_string(a.sensor_id) != sensor_id) continue;
           latency_s.push_back(1e-9 * static_cast<double>(a.latency_ns));
-          e2e_s.push_back(1e-9 * static_cast<double>(now_ns - a.frame_time.utc_posix_ns));
+          if (a.status == startrack_ATTITUDE_VALID) ++valid;
+          // Arrival here minus frame time: only meaningful when the frame time is now (sim).
+          if (source == "sim") {
+            e2e_s.push_back(1e-9 * static_cast<double>(now_ns - a.frame_time.utc_posix_ns));
+          }
         }
         for (const auto& h : health.take()) {
           if (startrack::dds::to_string(h.sensor_id) == sensor_id) h1 = h;
@@ -174,9 +204,10 @@ int main(int argc, char** argv) {
       if (startrack::dds::to_string(h0.sensor_id) != sensor_id) h0 = {};
       const double dt = elapsed_s;
       std::printf(
-          "%6d %6d | %8.2f %8.2f %6llu %6llu | %6.0f | %7.1fms %7.1fms %7.1fms | %7.1fms %7.1fms\n",
+          "%6d %6d | %8.2f %8.2f %8.2f %6llu %6llu | %6.0f | %7.1fms %7.1fms %7.1fms | %7.1fms "
+          "%7.1fms\n",
           size, rate, static_cast<double>(h1.frames_received - h0.frames_received) / dt,
-          static_cast<double>(latency_s.size()) / dt,
+          static_cast<double>(latency_s.size()) / dt, static_cast<double>(valid) / dt,
           static_cast<unsigned long long>(h1.dropped_queue_full - h0.dropped_queue_full),
           static_cast<unsigned long long>(h1.dropped_other - h0.dropped_other),
           100.0 * (cpu1 - cpu0) / dt, 1e3 * percentile(latency_s, 0.5),
