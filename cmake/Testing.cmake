@@ -1,6 +1,10 @@
 # startrack_add_test(NAME name LABEL unit|integration|accuracy SOURCES ... LIBS ...)
 # One GoogleTest executable per call, registered with ctest under its label, so that
 # `ctest -L unit` runs the unit layer alone (the sanitizer build does exactly that).
+# Every unit-labelled test executable, so the sanitizer build of .ci/run can build the unit
+# layer alone (`cmake --build ... --target startrack_unit_tests`).
+add_custom_target(startrack_unit_tests)
+
 function(startrack_add_test)
   cmake_parse_arguments(ARG "" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS;FIXTURES" ${ARGN})
   add_executable(${ARG_NAME} ${ARG_SOURCES})
@@ -11,6 +15,9 @@ function(startrack_add_test)
     STARTRACK_STATE_DIR="${STARTRACK_STATE_DIR}"
     STARTRACK_STELLARIUM_STARS_DIR="${STARTRACK_STELLARIUM_STARS_DIR}")
   add_test(NAME ${ARG_NAME} COMMAND ${ARG_NAME})
+  if(ARG_LABEL STREQUAL "unit")
+    add_dependencies(startrack_unit_tests ${ARG_NAME})
+  endif()
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()

@@ -5,7 +5,7 @@ foreach(name aravis_frames aravis_features aravis_network)
   startrack_add_test(NAME ${name}_test LABEL integration TIMEOUT 60
     SOURCES ${name}_test.cpp
     LIBS startrack_plugin_aravis startrack_fakecam yaml-cpp opencv_imgcodecs)
-  set_tests_properties(${name}_test PROPERTIES RESOURCE_LOCK gige_127_0_0_1)
+  set_tests_properties(${name}_test PROPERTIES RESOURCE_LOCK gige_127_0_0_1 RUN_SERIAL TRUE)
 endforeach()
 
 # `startrack fakecam` as a process (sky from config/sensors/seed-2deg.yaml, synthetic stars).
@@ -14,4 +14,4 @@ startrack_add_test(NAME fakecam_cli_test LABEL integration TIMEOUT 60
   LIBS startrack_plugin_aravis startrack_fakecam yaml-cpp nlohmann_json::nlohmann_json)
 target_compile_definitions(fakecam_cli_test PRIVATE STARTRACK_CLI="$<TARGET_FILE:startrack>")
 add_dependencies(fakecam_cli_test startrack)
-set_tests_properties(fakecam_cli_test PROPERTIES RESOURCE_LOCK gige_127_0_0_1)
+set_tests_properties(fakecam_cli_test PROPERTIES RESOURCE_LOCK gige_127_0_0_1 RUN_SERIAL TRUE)

@@ -49,7 +49,10 @@ TEST(AravisNetwork, PacketLossEveryFrameDeliveredOrCounted) {
   // Every frame the camera produced is delivered or counted with its cause, and the source
   // sequence (from the frame ids) agrees.
   EXPECT_EQ(delivered + counted, produced);
-  EXPECT_EQ(h.other.at("last_sequence"), produced);
+  // The last sequence seen: the camera's last frame, unless that very frame was lost whole
+  // (then no id of it ever arrived and it is counted by the drain instead).
+  EXPECT_LE(h.other.at("last_sequence"), produced);
+  EXPECT_GE(h.other.at("last_sequence") + 1, produced);
   std::cout << "delivered " << delivered << ", incomplete " << h.dropped_incomplete << ", timeout "
             << h.dropped_timeout << ", other " << h.dropped_other << " ("
             << (h.other.count("frame_id_gap") ? h.other.at("frame_id_gap") : 0)

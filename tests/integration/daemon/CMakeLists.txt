@@ -28,14 +28,15 @@ if(TARGET fastdds_attitude_subscriber)
 endif()
 
 # Over GigE Vision on loopback: startrack fakecam -> the aravis plugin. GVCP port 3956 on
-# 127.0.0.1 is shared with tests/integration/aravis: RESOURCE_LOCK gige_127_0_0_1.
+# 127.0.0.1 is shared with tests/integration/aravis: RESOURCE_LOCK gige_127_0_0_1; and it
+# runs alone (RUN_SERIAL): GVCP timeouts under a loaded 2-core machine are not what it tests.
 startrack_add_test(NAME integration_daemon_gige_camera LABEL integration
   SOURCES gige_camera_test.cpp LIBS startrack_dds startrack_attitude nlohmann_json::nlohmann_json
   FIXTURES "catalog_file;wide_database" TIMEOUT 300)
 target_compile_definitions(integration_daemon_gige_camera PRIVATE
   STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
 add_dependencies(integration_daemon_gige_camera startrackd startrack)
-set_tests_properties(integration_daemon_gige_camera PROPERTIES RESOURCE_LOCK gige_127_0_0_1)
+set_tests_properties(integration_daemon_gige_camera PROPERTIES RESOURCE_LOCK gige_127_0_0_1 RUN_SERIAL TRUE)
 # The remote calibration checks the attitude never pauses while the fit runs: alone on the
 # machine, so another test's load does not make the simulator skip frames.
 set_tests_properties(integration_daemon_remote_calibration PROPERTIES RUN_SERIAL TRUE)
