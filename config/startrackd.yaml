@@ -51,6 +51,12 @@ site: &site
   lat_deg: 38.522222   # geodetic (WGS84)
   height_m: 50.0       # above the ellipsoid
 
+# A moving ship's position from the navigation system on DDS (topic startrack/ShipPosition):
+# used while younger than max_age_s, else the static site above serves.
+position:
+  from_dds: false
+  max_age_s: 5.0
+
 time:
   dut1_s: 0.0          # UT1 - UTC, s, |dut1_s| < 0.9
   # iers_file: finals2000A.all   # IERS table: UT1 - UTC and polar motion per frame instead

@@ -21,6 +21,7 @@ Qos topic_qos(TopicId topic) {
       break;
     case TopicId::kCalibrationStatus:
     case TopicId::kSensorHealth:
+    case TopicId::kShipPosition:
       // State: a late subscriber gets the current state of each sensor at once.
       dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, kReliableMaxBlocking);
       dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);

@@ -6,6 +6,7 @@
 //   startrack/CalibrationRequest  reliable     volatile         keep last kRequestDepth
 //   startrack/CalibrationStatus   reliable     transient-local  keep last 1 (per sensor)
 //   startrack/SensorHealth        reliable     transient-local  keep last 1 (per sensor)
+//   startrack/ShipPosition        reliable     transient-local  keep last 1 (per sensor)
 //
 // The same QoS is set on the topic, on every writer and on every reader, so any startrack
 // writer matches any startrack reader; a subscriber built on another DDS implementation
@@ -17,7 +18,13 @@
 
 namespace startrack::dds {
 
-enum class TopicId { kAttitude, kCalibrationRequest, kCalibrationStatus, kSensorHealth };
+enum class TopicId {
+  kAttitude,
+  kCalibrationRequest,
+  kCalibrationStatus,
+  kSensorHealth,
+  kShipPosition
+};
 
 inline constexpr std::int32_t kAttitudeDepth = 8;  // samples kept per sensor for a slow reader
 inline constexpr std::int32_t kRequestDepth = 16;  // requests kept per sensor (a burst)

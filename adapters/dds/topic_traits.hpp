@@ -14,9 +14,10 @@ using CalibrationRequest = startrack_CalibrationRequest;
 using CalibrationStatus = startrack_CalibrationStatus;
 using SensorHealth = startrack_SensorHealth;
 using Timestamp = startrack_Timestamp;
+using ShipPosition = startrack_ShipPosition;
 
 template <typename T>
-struct TopicTraits;  // only the four types below have topics
+struct TopicTraits;  // only the types below have topics
 
 template <>
 struct TopicTraits<Attitude> {
@@ -44,6 +45,13 @@ struct TopicTraits<SensorHealth> {
   static constexpr const char* kName = "startrack/SensorHealth";
   static constexpr TopicId kId = TopicId::kSensorHealth;
   static const dds_topic_descriptor_t* descriptor() { return &startrack_SensorHealth_desc; }
+};
+
+template <>
+struct TopicTraits<ShipPosition> {
+  static constexpr const char* kName = "startrack/ShipPosition";
+  static constexpr TopicId kId = TopicId::kShipPosition;
+  static const dds_topic_descriptor_t* descriptor() { return &startrack_ShipPosition_desc; }
 };
 
 // The generated structs hold bounded strings inline and no sequences: a sample is plain data,

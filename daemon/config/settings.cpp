@@ -601,10 +601,10 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
                      ": the configuration is empty (source and sensor_model are "
                      "required)");
   }
-  r.only_keys(
-      root, "",
-      {"sensor_id", "log_level", "state_dir", "catalog", "database", "dds", "sensor_model", "site",
-       "time", "weather", "pipeline", "solver", "calibration", "health", "systemd", "source"});
+  r.only_keys(root, "",
+              {"sensor_id", "log_level", "state_dir", "catalog", "database", "dds", "sensor_model",
+               "site", "position", "time", "weather", "pipeline", "solver", "calibration", "health",
+               "systemd", "source"});
   Settings s;
   s.source_name = source_name;
   s.config_dir = config_dir;
@@ -641,6 +641,15 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
   s.sensor_model = read_sensor_model(r, root);
   optional_key(root, "site", [&](const YAML::Node& v) {
     if (!v.IsNull()) s.site = read_site(r, v);
+  });
+  optional_key(root, "position", [&](const YAML::Node& v) {
+    r.only_keys(v, "position", {"from_dds", "max_age_s"});
+    optional_key(v, "from_dds", [&](const YAML::Node& d) {
+      s.position.from_dds = r.boolean(d, "position.from_dds");
+    });
+    optional_key(v, "max_age_s", [&](const YAML::Node& d) {
+      s.position.max_age_s = r.real_in(d, "position.max_age_s", 0.1, 86400.0, "s");
+    });
   });
   optional_key(root, "time", [&](const YAML::Node& v) { s.time = read_time(r, v); });
   optional_key(root, "weather", [&](const YAML::Node& v) { s.weather = read_weather(r, v); });

@@ -47,6 +47,13 @@ struct TimeSettings {
   std::optional<std::filesystem::path> iers_file;
 };
 
+// A moving ship's position from DDS (topic startrack/ShipPosition, idl/startrack.idl).
+struct PositionSettings {
+  bool from_dds = false;   // take the site from ShipPosition samples for this sensor
+  double max_age_s = 5.0;  // a position older than this (receive time) is not used; then the
+                           // static `site` (if any) serves, and yaw/pitch/roll say so
+};
+
 struct PipelineSettings {
   int workers = 0;  // worker threads as configured, 0..64; 0 = one per core
   // The worker count to start: `workers`, or std::thread::hardware_concurrency() (at least 1)
@@ -118,6 +125,7 @@ struct Settings {
   DdsSettings dds;
   SensorModelSettings sensor_model;  // required key
   std::optional<astro::Site> site;   // a static site (yaw/pitch/roll to local level)
+  PositionSettings position;         // or a moving ship's position from DDS
   TimeSettings time;
   astro::Weather weather;  // defaults of core/astro/site.hpp (pressure 0 = no refraction)
   PipelineSettings pipeline;

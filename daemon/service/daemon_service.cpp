@@ -12,6 +12,7 @@
 #include <optional>
 #include <thread>
 
+#include "adapters/dds/bounded_string.hpp"
 #include "adapters/dds/participant.hpp"
 #include "adapters/dds/topic.hpp"
 #include "adapters/systemd/service_notifier.hpp"
@@ -137,6 +138,8 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   // answered (a flood is rejected one by one).
   dds::Writer<dds::CalibrationStatus> status_writer(participant, status_topic, 64);
   dds::Reader<dds::CalibrationRequest> request_reader(participant, request_topic, 1024);
+  dds::Topic<dds::ShipPosition> position_topic(participant);
+  dds::Reader<dds::ShipPosition> position_reader(participant, position_topic);
   spdlog::info("DDS domain {} up; publishing as sensor '{}'", participant.domain_id(),
                settings.sensor_id);
 
@@ -146,7 +149,22 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   pipeline_options.queue_capacity = static_cast<std::size_t>(settings.pipeline.queue_capacity);
   pipeline_options.max_frame_age_s = settings.pipeline.max_frame_age_s;
 
-  const auto conditions = [&settings, &iers](std::int64_t utc_posix_ns) {
+  // The newest ShipPosition for this sensor (position.from_dds), and when it arrived.
+  std::mutex position_mutex;
+  std::optional<astro::Site> dds_site;
+  std::chrono::steady_clock::time_point dds_site_received;
+  const auto current_site = [&]() -> std::optional<astro::Site> {
+    if (settings.position.from_dds) {
+      std::lock_guard lock(position_mutex);
+      if (dds_site &&
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - dds_site_received)
+                  .count() <= settings.position.max_age_s) {
+        return dds_site;
+      }
+    }
+    return settings.site;
+  };
+  const auto conditions = [&settings, &iers, &current_site](std::int64_t utc_posix_ns) {
     solve::FrameConditions c;
     const astro::TwoPartJd utc = utc_of_posix_ns(utc_posix_ns);
     if (iers) {
@@ -155,7 +173,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
     } else {
       c.time = astro::time_scales_from_utc(utc, settings.time.dut1_s, "time.dut1_s");
     }
-    c.site = settings.site;
+    c.site = current_site();
     return c;
   };
 
@@ -224,6 +242,23 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   std::thread requests([&] {
     while (!stopping) {
       try {
+        for (const dds::ShipPosition& p : position_reader.take()) {
+          if (!settings.position.from_dds || dds::to_string(p.sensor_id) != settings.sensor_id) {
+            continue;
+          }
+          try {
+            astro::Site site{p.lon_rad, p.lat_rad, p.height_m};
+            astro::validate_site(site, "ShipPosition");
+            std::lock_guard lock(position_mutex);
+            if (!dds_site)
+              spdlog::info("ship position from DDS: {:.6f} {:.6f} deg, {:.1f} m",
+                           rad_to_deg(p.lon_rad), rad_to_deg(p.lat_rad), p.height_m);
+            dds_site = site;
+            dds_site_received = std::chrono::steady_clock::now();
+          } catch (const InputError& e) {
+            spdlog::warn("ShipPosition refused: {}", e.what());
+          }
+        }
         if (!request_reader.wait(200ms)) continue;
         for (const dds::CalibrationRequest& m : request_reader.take()) {
           const WireRequest w = request_from_message(m);

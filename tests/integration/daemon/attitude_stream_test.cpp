@@ -3,6 +3,9 @@
 // counts equal to what arrived, SIGTERM exits 0 within 2 s.
 #include <signal.h>
 
+#include <atomic>
+
+#include "adapters/dds/timestamp.hpp"
 #include "tests/integration/daemon/daemon_test_support.hpp"
 
 namespace startrack::testing {
@@ -74,6 +77,73 @@ TEST(DaemonAttitudeStream, EveryAttitudeOnTruthAndEveryFrameAccountedFor) {
             last.frames_processed + last.dropped_queue_full + last.dropped_other);
   EXPECT_EQ(last.frames_valid, static_cast<std::uint64_t>(valid));
   EXPECT_EQ(last.camera_state, startrack_CAMERA_STREAMING);
+}
+
+// A moving ship's position on DDS: the daemon's static site is wrong (0 N, 0 E); the ship's
+// navigation publishes the real one on startrack/ShipPosition; the yaw/pitch/roll to local
+// level then agree with the simulator's truth within 3 sigma.
+TEST(DaemonAttitudeStream, ShipPositionFromDdsGivesTheLocalLevel) {
+  const auto dir = scratch_dir("position");
+  DaemonConfig config;
+  config.sensor_id = "it-position";
+  config.site = "{lon_deg: 0.0, lat_deg: 0.0, height_m: 0.0}";
+  config.extra = "position: {from_dds: true, max_age_s: 3.0}\n";
+  const auto config_file = write_config(dir, config);
+  Subscriber subscriber(config.sensor_id);
+  dds::Topic<dds::ShipPosition> topic(subscriber.participant());
+  dds::Writer<dds::ShipPosition> writer(subscriber.participant(), topic);
+  dds::ShipPosition p{};
+  dds::copy_bounded(p.sensor_id, config.sensor_id);
+  p.lon_rad = deg_to_rad(121.394444);
+  p.lat_rad = deg_to_rad(38.522222);
+  p.height_m = 50.0;
+  p.time = dds::timestamp_now();
+  writer.write(p);  // transient-local: the daemon gets it when it joins
+  ChildProcess daemon(daemon_argv(config_file), loopback_env(), dir / "startrackd");
+  std::atomic<bool> stop{false};
+  std::thread navigation([&] {
+    while (!stop) {
+      std::this_thread::sleep_for(500ms);
+      p.time = dds::timestamp_now();
+      writer.write(p);
+    }
+  });
+  const bool enough =
+      subscriber.wait_until([](const auto& r) { return r.attitudes.size() >= 16; }, 60s);
+  stop = true;
+  navigation.join();
+  ASSERT_TRUE(enough) << daemon.stderr_text();
+  daemon.signal(SIGTERM);
+  EXPECT_EQ(daemon.wait(5s).value_or(-1), 0) << daemon.stderr_text();
+
+  std::map<std::int64_t, nlohmann::json> truth;
+  {
+    std::ifstream in(dir / "truth.jsonl");
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      const auto j = nlohmann::json::parse(line);
+      truth[j.at("utc_posix_ns").get<std::int64_t>()] = j;
+    }
+  }
+  int checked = 0;
+  for (const dds::Attitude& a : subscriber.snapshot().attitudes) {
+    ASSERT_EQ(a.status, startrack_ATTITUDE_VALID) << dds::to_string(a.reason);
+    ASSERT_TRUE(a.local_level_valid);
+    const auto t = truth.find(a.frame_time.utc_posix_ns);
+    ASSERT_NE(t, truth.end());
+    const double allowance_rad = arcsec_to_rad(0.3);  // diurnal aberration (see support)
+    const double dyaw =
+        std::remainder(a.yaw_rad - deg_to_rad(t->second.at("yaw_deg").get<double>()), 2.0 * kPi);
+    const double dpitch = a.pitch_rad - deg_to_rad(t->second.at("pitch_deg").get<double>());
+    const double droll = a.roll_rad - deg_to_rad(t->second.at("roll_base_deg").get<double>());
+    EXPECT_LE(std::abs(dyaw), 3.0 * a.sigma_yaw_rad + allowance_rad) << "frame " << a.sequence;
+    EXPECT_LE(std::abs(dpitch), 3.0 * a.sigma_pitch_rad + allowance_rad) << "frame " << a.sequence;
+    EXPECT_LE(std::abs(droll), 3.0 * a.sigma_roll_level_rad + allowance_rad)
+        << "frame " << a.sequence;
+    ++checked;
+  }
+  EXPECT_GE(checked, 16);
 }
 
 }  // namespace

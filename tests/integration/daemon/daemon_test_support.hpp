@@ -41,7 +41,8 @@ struct DaemonConfig {
   int workers = 2;
   std::string model_params =
       "{k1: -0.05, p1: 1.0e-5, rx_arcsec: 60.0, ry_arcsec: 30.0, rz_arcsec: -90.0}";
-  std::string extra;  // appended YAML
+  std::string site = "{lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}";  // daemon's
+  std::string extra;                                                               // appended YAML
 };
 
 // The configuration of a daemon on the sim source with the 10 deg sensor
@@ -56,7 +57,7 @@ inline std::filesystem::path write_config(const std::filesystem::path& dir, cons
       << "database: " << state << "/wide-10deg.stpdb\n"
       << "sensor_model:\n  type: physical\n  width_px: 1024\n  height_px: 1024\n  fov_deg: 10.0\n"
       << "  params: " << c.model_params << "\n"
-      << "site: {lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}\n"
+      << "site: " << c.site << "\n"
       << "pipeline: {workers: " << c.workers << ", queue_capacity: 4}\n"
       << "health: {period_s: 0.5}\n"
       << "source:\n  type: sim\n  sim:\n"
