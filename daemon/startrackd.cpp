@@ -7,6 +7,8 @@
 
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <optional>
 #include <string>
 
 #include "adapters/systemd/service_notifier.hpp"
@@ -52,7 +54,8 @@ int main(int argc, char** argv) {
       "startrackd: star-sensor attitude service. Publishes the attitude of the ship's base in\n"
       "ICRS (quaternion, covariance, boresight, yaw/pitch/roll to local level) on DDS topics\n"
       "startrack/Attitude, SensorHealth and CalibrationStatus, and refits its sensor model on a\n"
-      "startrack/CalibrationRequest (`startrack calibrate --remote`). Watch it with\n"
+      "startrack/CalibrationRequest (`startrack calibrate --remote`); a moving ship's position\n"
+      "comes on startrack/ShipPosition (position.from_dds). Watch it with\n"
       "`startrack monitor`. The DDS network is Cyclone's: set CYCLONEDDS_URI.\n"
       "Configuration reference: docs/operations.md; example: config/startrackd.yaml.\n"
       "Exit codes: 0 stopped cleanly (SIGTERM/SIGINT, or a replay ended), 2 bad configuration\n"
@@ -61,7 +64,11 @@ int main(int argc, char** argv) {
   std::string config_file = "/etc/startrack/startrackd.yaml";
   bool check_only = false;
   std::string log_level;
+  std::string state_dir;
   app.add_option("-c,--config", config_file, "configuration file (YAML)")->capture_default_str();
+  app.add_option("--state-dir", state_dir,
+                 "override state_dir (and every default path inside it: catalog, database, "
+                 "calibrations)");
   app.add_flag("--check-config", check_only,
                "validate the configuration (and the files it names) and exit");
   app.add_option("--log-level", log_level, "override log_level: trace|debug|info|warn|error");
@@ -73,11 +80,11 @@ int main(int argc, char** argv) {
   }
   set_up_logging();
   try {
-    startrack::daemon::Settings settings = startrack::daemon::load_settings(config_file);
+    startrack::daemon::Settings settings = startrack::daemon::load_settings(
+        config_file,
+        state_dir.empty() ? std::nullopt : std::optional<std::filesystem::path>(state_dir));
     if (!log_level.empty()) {
-      YAML::Node n;
-      n["log_level"] = log_level;
-      // Validate through the same parser rules: only the five names are accepted.
+      // Only the five names of log_level are accepted.
       const std::string names[] = {"trace", "debug", "info", "warn", "error"};
       bool known = false;
       for (int i = 0; i < 5; ++i) {
