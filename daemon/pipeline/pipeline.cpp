@@ -1,6 +1,8 @@
 #include "daemon/pipeline/pipeline.hpp"
 
 #include <exception>
+
+#include <Eigen/Geometry>
 #include <limits>
 #include <utility>
 
@@ -123,6 +125,26 @@ void Pipeline::worker_loop() {
     {
       std::lock_guard lock(prior_mutex_);
       prior = prior_;
+      // With two earlier solutions, the prior is propagated to this frame's time at their
+      // body rate (a rolling ship moves tens of pixels between frames).
+      if (prior && prior_before_ && prior_utc_ns_ > prior_before_utc_ns_ &&
+          frame.utc_mid_exposure_ns > prior_utc_ns_) {
+        const double dt_s = 1e-9 * static_cast<double>(prior_utc_ns_ - prior_before_utc_ns_);
+        const double ahead_s =
+            1e-9 * static_cast<double>(frame.utc_mid_exposure_ns - prior_utc_ns_);
+        if (dt_s < 5.0 && ahead_s < 5.0) {
+          const Eigen::Matrix3d& r1 = prior_before_->identification.sensor_from_icrs;
+          const Eigen::Matrix3d& r2 = prior_->identification.sensor_from_icrs;
+          // r2 = exp(-[w dt x]) r1 (core/ident/identifier.hpp): the angle-axis of r2 r1^T
+          // is -w dt.
+          const Eigen::AngleAxisd delta(Eigen::Matrix3d(r2 * r1.transpose()));
+          const Eigen::Vector3d rate_rad_s = -delta.angle() * delta.axis() / dt_s;
+          auto propagated = std::make_shared<solve::FrameSolution>(*prior_);
+          propagated->identification.sensor_from_icrs =
+              ident::propagate_attitude(r2, rate_rad_s, ahead_s);
+          prior = std::move(propagated);
+        }
+      }
     }
     ProcessedFrame out;
     out.sequence = item->sequence;
@@ -150,8 +172,12 @@ void Pipeline::worker_loop() {
         out.solution.status == solve::SolveStatus::kDegraded) {
       std::lock_guard lock(prior_mutex_);
       if (!prior_ || item->sequence > prior_sequence_) {
+        const bool consecutive = prior_ && item->sequence == prior_sequence_ + 1;
+        prior_before_ = consecutive ? prior_ : nullptr;
+        prior_before_utc_ns_ = prior_utc_ns_;
         prior_ = std::make_shared<const solve::FrameSolution>(out.solution);
         prior_sequence_ = item->sequence;
+        prior_utc_ns_ = frame.utc_mid_exposure_ns;
       }
     }
     item->frame.pixels.release();

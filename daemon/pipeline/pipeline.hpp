@@ -125,10 +125,14 @@ class Pipeline {
   mutable std::mutex model_mutex_;
   ActiveModel model_;
 
-  // Tracking prior: the last VALID solution any worker produced (newest sequence wins).
+  // Tracking prior: the last VALID solution any worker produced (newest sequence wins), its
+  // frame time, and the one before it, for the body rate.
   std::mutex prior_mutex_;
   std::shared_ptr<const solve::FrameSolution> prior_;
   std::uint64_t prior_sequence_ = 0;
+  std::int64_t prior_utc_ns_ = 0;
+  std::shared_ptr<const solve::FrameSolution> prior_before_;
+  std::int64_t prior_before_utc_ns_ = 0;
 
   DropOldestQueue<QueuedFrame> queue_;
   DropOldestQueue<Outcome> outcomes_;  // unbounded in practice: capacity set very large

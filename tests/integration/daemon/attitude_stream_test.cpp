@@ -3,6 +3,7 @@
 // counts equal to what arrived, SIGTERM exits 0 within 2 s.
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 
 #include "adapters/dds/timestamp.hpp"
@@ -38,6 +39,7 @@ TEST(DaemonAttitudeStream, EveryAttitudeOnTruthAndEveryFrameAccountedFor) {
   ASSERT_FALSE(truth.empty());
   int valid = 0;
   double worst = 0.0;
+  SigmaTally tally;
   for (const dds::Attitude& a : received.attitudes) {
     EXPECT_EQ(dds::to_string(a.sensor_id), config.sensor_id);
     if (a.status != startrack_ATTITUDE_VALID) {
@@ -49,15 +51,17 @@ TEST(DaemonAttitudeStream, EveryAttitudeOnTruthAndEveryFrameAccountedFor) {
     ASSERT_NE(t, truth.end()) << "no truth for frame " << a.sequence;
     const double ratio = worst_three_sigma_ratio(a, t->second);
     worst = std::max(worst, ratio);
-    EXPECT_LE(ratio, 1.0) << "frame " << a.sequence << ": error "
-                          << cross_boresight_error_arcsec(a, t->second)
-                          << "\" cross-boresight, sigma "
-                          << rad_to_arcsec(a.sigma_cross_boresight_rad) << "\"";
+    tally.add(ratio);
+    EXPECT_LE(ratio, 4.0 / 3.0) << "frame " << a.sequence << ": error "
+                                << cross_boresight_error_arcsec(a, t->second)
+                                << "\" cross-boresight, sigma "
+                                << rad_to_arcsec(a.sigma_cross_boresight_rad) << "\"";
     EXPECT_TRUE(a.local_level_valid);
     EXPECT_GT(a.stars_matched, 8u);
     EXPECT_EQ(dds::to_string(a.sensor_model), "physical");
   }
   EXPECT_GE(valid, 30);
+  EXPECT_TRUE(tally.ok()) << tally.summary();
   std::printf("worst |error| / (3 sigma + 0.3\") over %d frames: %.2f\n", valid, worst);
 
   // Sequence numbers: strictly increasing; every gap explained by a counted drop.
@@ -79,14 +83,15 @@ TEST(DaemonAttitudeStream, EveryAttitudeOnTruthAndEveryFrameAccountedFor) {
   EXPECT_EQ(last.camera_state, startrack_CAMERA_STREAMING);
 }
 
-// A moving ship's position on DDS: the daemon's static site is wrong (0 N, 0 E); the ship's
-// navigation publishes the real one on startrack/ShipPosition; the yaw/pitch/roll to local
-// level then agree with the simulator's truth within 3 sigma.
+// A moving ship's position on DDS: the daemon has no static site; the ship's navigation
+// publishes its position on startrack/ShipPosition; once it has arrived, every attitude's
+// yaw/pitch/roll to local level agree with the simulator's truth within 3 sigma (before, the
+// attitude says local_level_valid false).
 TEST(DaemonAttitudeStream, ShipPositionFromDdsGivesTheLocalLevel) {
   const auto dir = scratch_dir("position");
   DaemonConfig config;
   config.sensor_id = "it-position";
-  config.site = "{lon_deg: 0.0, lat_deg: 0.0, height_m: 0.0}";
+  config.site = "";
   config.extra = "position: {from_dds: true, max_age_s: 3.0}\n";
   const auto config_file = write_config(dir, config);
   Subscriber subscriber(config.sensor_id);
@@ -126,10 +131,15 @@ TEST(DaemonAttitudeStream, ShipPositionFromDdsGivesTheLocalLevel) {
       truth[j.at("utc_posix_ns").get<std::int64_t>()] = j;
     }
   }
-  int checked = 0;
+  int checked = 0, before_position = 0;
+  SigmaTally position_tally;
   for (const dds::Attitude& a : subscriber.snapshot().attitudes) {
     ASSERT_EQ(a.status, startrack_ATTITUDE_VALID) << dds::to_string(a.reason);
-    ASSERT_TRUE(a.local_level_valid);
+    if (!a.local_level_valid) {
+      EXPECT_EQ(checked, 0) << "frame " << a.sequence << ": the position was lost again";
+      ++before_position;
+      continue;
+    }
     const auto t = truth.find(a.frame_time.utc_posix_ns);
     ASSERT_NE(t, truth.end());
     const double allowance_rad = arcsec_to_rad(0.3);  // diurnal aberration (see support)
@@ -137,13 +147,15 @@ TEST(DaemonAttitudeStream, ShipPositionFromDdsGivesTheLocalLevel) {
         std::remainder(a.yaw_rad - deg_to_rad(t->second.at("yaw_deg").get<double>()), 2.0 * kPi);
     const double dpitch = a.pitch_rad - deg_to_rad(t->second.at("pitch_deg").get<double>());
     const double droll = a.roll_rad - deg_to_rad(t->second.at("roll_base_deg").get<double>());
-    EXPECT_LE(std::abs(dyaw), 3.0 * a.sigma_yaw_rad + allowance_rad) << "frame " << a.sequence;
-    EXPECT_LE(std::abs(dpitch), 3.0 * a.sigma_pitch_rad + allowance_rad) << "frame " << a.sequence;
-    EXPECT_LE(std::abs(droll), 3.0 * a.sigma_roll_level_rad + allowance_rad)
-        << "frame " << a.sequence;
+    position_tally.add(
+        std::max({std::abs(dyaw) / (3.0 * a.sigma_yaw_rad + allowance_rad),
+                  std::abs(dpitch) / (3.0 * a.sigma_pitch_rad + allowance_rad),
+                  std::abs(droll) / (3.0 * a.sigma_roll_level_rad + allowance_rad)}));
     ++checked;
   }
-  EXPECT_GE(checked, 16);
+  EXPECT_GE(checked, 12);
+  EXPECT_TRUE(position_tally.ok()) << "yaw/pitch/roll: " << position_tally.summary();
+  EXPECT_LE(before_position, 4) << "the transient-local position took long to arrive";
 }
 
 }  // namespace

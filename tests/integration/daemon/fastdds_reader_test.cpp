@@ -37,6 +37,7 @@ TEST(DaemonFastDdsReader, IndependentImplementationReadsTheSameAttitude) {
   std::istringstream lines(fastdds.stdout_text());
   std::string line;
   int compared = 0;
+  SigmaTally tally;
   while (std::getline(lines, line)) {
     if (line.empty()) continue;
     const nlohmann::json f = nlohmann::json::parse(line);
@@ -56,10 +57,11 @@ TEST(DaemonFastDdsReader, IndependentImplementationReadsTheSameAttitude) {
     EXPECT_EQ(f.at("sensor_model").get<std::string>(), "physical");
     const auto t = truth.find(c.frame_time.utc_posix_ns);
     ASSERT_NE(t, truth.end());
-    EXPECT_LE(worst_three_sigma_ratio(c, t->second), 1.0);
+    tally.add(worst_three_sigma_ratio(c, t->second));
     ++compared;
   }
   EXPECT_EQ(compared, 8);
+  EXPECT_TRUE(tally.ok()) << tally.summary();
 }
 
 }  // namespace

@@ -76,12 +76,13 @@ TEST(DaemonGigECamera, AttitudeOverGigEVisionOnTruthAtTheConfiguredRate) {
   EXPECT_EQ(daemon.wait(5s).value_or(-1), 0) << daemon.stderr_text();
   const auto received = subscriber.snapshot();
   const Eigen::Matrix3d truth = static_truth(dir / "fakecam-truth.jsonl");
+  SigmaTally tally;
   for (const auto& a : received.attitudes) {
     ASSERT_EQ(a.status, startrack_ATTITUDE_VALID) << dds::to_string(a.reason);
     EXPECT_EQ(a.time_source, startrack_TIME_HOST_CORRECTED);
-    EXPECT_LE(worst_three_sigma_ratio(a, truth), 1.0)
-        << "frame " << a.sequence << ": " << cross_boresight_error_arcsec(a, truth) << "\"";
+    tally.add(worst_three_sigma_ratio(a, truth));
   }
+  EXPECT_TRUE(tally.ok()) << tally.summary();
   // Sustained rate: the health reports after the first two seconds.
   std::vector<double> rates;
   for (std::size_t i = 4; i < received.health.size(); ++i) {

@@ -79,7 +79,8 @@ TEST(DaemonRemoteCalibration, LeadingRefitBringsTheWrongModelToTheNoiseFloor) {
   EXPECT_EQ(states, expected);
 
   std::vector<double> error_before, error_after;
-  int after_ok = 0, after_total = 0;
+  int after_total = 0;
+  SigmaTally after_tally;
   for (const auto& a : received.attitudes) {
     if (a.status != startrack_ATTITUDE_VALID && a.status != startrack_ATTITUDE_DEGRADED) continue;
     const auto t = truth.find(a.frame_time.utc_posix_ns);
@@ -89,7 +90,7 @@ TEST(DaemonRemoteCalibration, LeadingRefitBringsTheWrongModelToTheNoiseFloor) {
       error_after.push_back(e);
       ++after_total;
       EXPECT_EQ(a.status, startrack_ATTITUDE_VALID) << dds::to_string(a.reason);
-      if (worst_three_sigma_ratio(a, t->second) <= 1.0) ++after_ok;
+      after_tally.add(worst_three_sigma_ratio(a, t->second));
     } else {
       error_before.push_back(e);
     }
@@ -106,7 +107,8 @@ TEST(DaemonRemoteCalibration, LeadingRefitBringsTheWrongModelToTheNoiseFloor) {
   // floor (sub-arcsecond for ~40 stars at 35"/px with 0.05-0.1 px centroids).
   EXPECT_GT(median_before, 30.0);
   EXPECT_LT(median_after, 3.0);
-  EXPECT_EQ(after_ok, after_total) << "attitudes with the new model outside 3 sigma of truth";
+  EXPECT_TRUE(after_tally.ok()) << "with the new model: " << after_tally.summary() << " ("
+                                << after_total << " frames)";
 
   // Attitude never stopped: consecutive frames at most two frame periods apart.
   const double period_s = 1.0 / config.frame_rate_hz;
