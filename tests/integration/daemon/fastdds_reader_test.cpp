@@ -61,7 +61,9 @@ TEST(DaemonFastDdsReader, IndependentImplementationReadsTheSameAttitude) {
     ++compared;
   }
   EXPECT_EQ(compared, 8);
-  EXPECT_TRUE(tally.ok()) << tally.summary();
+  // Eight frames are too few to test how often 3 sigma is exceeded (attitude_stream does
+  // that over 30); here each must lie within 4 sigma of truth.
+  EXPECT_LE(tally.worst(), 4.0 / 3.0) << tally.summary();
 }
 
 }  // namespace
