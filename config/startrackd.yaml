@@ -61,7 +61,8 @@ time:
   dut1_s: 0.0          # UT1 - UTC, s, |dut1_s| < 0.9
   # iers_file: finals2000A.all   # IERS table: UT1 - UTC and polar motion per frame instead
 
-# Refraction (pressure_hpa 0 = off). Used when the site is known.
+# Refraction (pressure_hpa 0 = off). Used when the site is known: yaw/pitch/roll are solved
+# against the stars' observed places (diurnal aberration, refraction from this weather).
 weather:
   pressure_hpa: 0.0
   temperature_c: 10.0

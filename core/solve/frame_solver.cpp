@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "core/astro/places.hpp"
 #include "core/attitude/apparent_directions.hpp"
 #include "core/attitude/local_level.hpp"
 #include "core/attitude/wahba.hpp"
@@ -49,16 +50,15 @@ double wrap_pi(double angle_rad) {
 
 // 1-sigma of yaw, pitch, roll from the attitude covariance (base frame), by a numerical
 // Jacobian of the Euler angles with respect to the attitude error.
-Eigen::Vector3d base_angles_sigma(const Eigen::Matrix3d& ned_from_icrs,
-                                  const Eigen::Matrix3d& base_from_icrs,
+Eigen::Vector3d base_angles_sigma(const Eigen::Matrix3d& base_from_ned,
                                   const Eigen::Matrix3d& covariance_rad2) {
-  const frames::BaseAngles a0 = frames::base_angles_of(ned_from_icrs * base_from_icrs.transpose());
+  const frames::BaseAngles a0 = frames::base_angles_of(base_from_ned.transpose());
   constexpr double kStep = 1e-6;
   Eigen::Matrix3d jacobian;
   for (int k = 0; k < 3; ++k) {
     const Eigen::Matrix3d perturbed =
-        error_rotation(kStep * Eigen::Vector3d::Unit(k)) * base_from_icrs;
-    const frames::BaseAngles a = frames::base_angles_of(ned_from_icrs * perturbed.transpose());
+        error_rotation(kStep * Eigen::Vector3d::Unit(k)) * base_from_ned;
+    const frames::BaseAngles a = frames::base_angles_of(perturbed.transpose());
     jacobian(0, k) = wrap_pi(a.yaw_rad - a0.yaw_rad) / kStep;
     jacobian(1, k) = wrap_pi(a.pitch_rad - a0.pitch_rad) / kStep;
     jacobian(2, k) = wrap_pi(a.roll_rad - a0.roll_rad) / kStep;
@@ -66,6 +66,12 @@ Eigen::Vector3d base_angles_sigma(const Eigen::Matrix3d& ned_from_icrs,
   const Eigen::Matrix3d c = jacobian * covariance_rad2 * jacobian.transpose();
   return Eigen::Vector3d(std::sqrt(std::max(0.0, c(0, 0))), std::sqrt(std::max(0.0, c(1, 1))),
                          std::sqrt(std::max(0.0, c(2, 2))));
+}
+
+// North-east-down unit vector of an observed place.
+Eigen::Vector3d ned_of(const astro::ObservedPlace& place) {
+  const Eigen::Vector3d enu = astro::east_north_up(place);
+  return {enu.y(), enu.x(), -enu.z()};
 }
 
 }  // namespace
@@ -180,13 +186,16 @@ FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
   out.true_attitude = apparent != nullptr;
 
   std::vector<attitude::VectorObservation> observations;
+  std::vector<std::size_t> matched_match;  // index into id.matches of each observation
   observations.reserve(id.matches.size());
   const double sigma_rad = sigma_px / focal;
-  for (const auto& m : id.matches) {
+  for (std::size_t k = 0; k < id.matches.size(); ++k) {
+    const ident::StarMatch& m = id.matches[k];
     const ident::ImageStar& s = points.stars[static_cast<std::size_t>(
         measured_index[static_cast<std::size_t>(m.image_index)])];
     const auto body = model.pixel_to_base_direction({s.x_px, s.y_px});
     if (!body) continue;
+    matched_match.push_back(k);
     const astro::CatalogAstrometry astrometry = db_.star_astrometry(m.db_star);
     const Eigen::Vector3d reference =
         apparent ? apparent->apparent(astrometry) : db_.star_unit(m.db_star);
@@ -230,11 +239,22 @@ FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
       std::sqrt(0.5 * (out.covariance_rad2(0, 0) + out.covariance_rad2(1, 1)));
   out.sigma_roll_rad = std::sqrt(out.covariance_rad2(2, 2));
   if (conditions.time && conditions.site) {
-    const Eigen::Matrix3d ned_from_icrs =
-        attitude::ned_from_gcrs(*conditions.time, *conditions.site, conditions.eop);
-    out.base_angles = frames::base_angles_of(ned_from_icrs * out.base_from_icrs.transpose());
-    out.base_angles_sigma_rad =
-        base_angles_sigma(ned_from_icrs, out.base_from_icrs, out.covariance_rad2);
+    // The same measured directions against the observed places: base_from_ned directly.
+    const astro::Weather weather = conditions.weather.value_or(astro::Weather{});
+    const astro::ObservedPlaces places(*conditions.time, *conditions.site, weather, conditions.eop,
+                                       "frame conditions");
+    std::vector<attitude::VectorObservation> local = observations;
+    for (std::size_t i = 0; i < local.size(); ++i) {
+      local[i].reference =
+          ned_of(places.observe(db_.star_astrometry(id.matches[matched_match[i]].db_star)));
+    }
+    const attitude::AttitudeSolution level = attitude::solve_wahba(local);
+    const double level_dof = 2.0 * static_cast<double>(local.size()) - 3.0;
+    const double level_factor = level_dof > 0 ? level.chi_square / level_dof : 1.0;
+    out.base_angles = frames::base_angles_of(level.sensor_from_reference.transpose());
+    out.base_angles_sigma_rad = base_angles_sigma(
+        level.sensor_from_reference, level.covariance_rad2 * std::max(1.0, level_factor));
+    out.refraction_applied = weather.pressure_hpa > 0.0;
   }
   const double rms_ratio = std::sqrt(std::max(0.0, variance_factor));
   if (rms_ratio > options_.degraded_residual_ratio) {

@@ -12,6 +12,10 @@
 //
 // Reference directions: with the time known, the stars' geocentric apparent directions (the
 // true attitude, aberration removed); without it, the catalog (J2000 astrometric) ones.
+// Yaw/pitch/roll to local level (time and site known) come from a second Wahba solution
+// against the stars' OBSERVED places at the site (diurnal aberration, polar motion and, with
+// the weather, refraction), the frame the leading calibration fits the installation in: off
+// the zenith, refraction (33" at 30 deg zenith distance) would otherwise tilt the base.
 
 #include <cstdint>
 #include <optional>
@@ -54,6 +58,8 @@ struct FrameConditions {
   std::optional<astro::TimeScales> time;  // mid-exposure
   std::optional<astro::Site> site;        // gives yaw/pitch/roll to local level
   astro::EarthOrientation eop;            // polar motion (zero by default)
+  // Refraction for yaw/pitch/roll; nullopt or pressure 0 = none (vacuum).
+  std::optional<astro::Weather> weather;
 };
 
 // One identified star of a solved frame.
@@ -84,7 +90,10 @@ struct FrameSolution {
   frames::SkyPointing pointing;  // boresight = base -z, roll = PA of base +x
   double sigma_cross_boresight_rad = 0.0;
   double sigma_roll_rad = 0.0;
-  std::optional<frames::BaseAngles> base_angles;                    // with the site and time
+  // With the site and time: the base relative to local north-east-down, solved against the
+  // observed places (refraction applied when the weather is given: refraction_applied).
+  std::optional<frames::BaseAngles> base_angles;
+  bool refraction_applied = false;
   Eigen::Vector3d base_angles_sigma_rad = Eigen::Vector3d::Zero();  // yaw, pitch, roll
   int stars_extracted = 0;
   std::vector<SolvedStar> matched;

@@ -174,6 +174,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
       c.time = astro::time_scales_from_utc(utc, settings.time.dut1_s, "time.dut1_s");
     }
     c.site = current_site();
+    c.weather = settings.weather;  // yaw/pitch/roll against observed places (refraction)
     return c;
   };
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "core/astro/places.hpp"
@@ -98,6 +99,67 @@ TEST(FrameSolver, TrackingFromThePreviousFrame) {
   ASSERT_EQ(sb.status, SolveStatus::kValid) << sb.reason;
   EXPECT_EQ(sb.mode, "tracking");
   EXPECT_LT(error_chi_square(sb, b.truth.base_from_icrs), 16.3);
+}
+
+// A base pitched 30 deg at a site, imaged through 1013 hPa of air: the stars sit about 33"
+// (refraction, A tan z) nearer the zenith than in vacuum. Given the weather, the solver's
+// yaw/pitch/roll (against observed places) are the truth within their sigma; without it, the
+// pitch is off by the refraction, far beyond the sigma.
+TEST(FrameSolver, BaseAnglesRemoveRefractionWhenTheWeatherIsGiven) {
+  const sim::SensorDescription sensor = wide_sensor();
+  const calib::SensorModel model = sensor.true_model();
+  sim::SitePointing pointing;
+  pointing.site = astro::make_site_deg(121.3944, 38.5222, 50.0, "test");
+  pointing.utc = astro::utc_from_calendar(2026, 12, 13, 14, 0, 0.0, "test");
+  pointing.weather.pressure_hpa = 1013.0;
+  pointing.weather.temperature_c = 5.0;
+  pointing.weather.relative_humidity = 0.6;
+  pointing.base = {deg_to_rad(40.0), deg_to_rad(30.0), deg_to_rad(-2.0)};
+  sim::SceneSpec spec;
+  spec.pointing = pointing;
+  spec.seed = 5;
+  const sim::SceneTruth truth = sim::compute_scene(sensor, spec, testing::sky());
+  const cv::Mat pixels = sim::render_scene(sensor, truth);
+
+  FrameSolver solver(database(), {});
+  FrameConditions c;
+  c.time = astro::time_scales_from_utc(pointing.utc, 0.0, "test");
+  c.site = pointing.site;
+  c.weather = pointing.weather;
+  const FrameSolution with = solver.solve(image::view_of(pixels), 16, model, c);
+  ASSERT_EQ(with.status, SolveStatus::kValid) << with.reason;
+  ASSERT_TRUE(with.base_angles.has_value());
+  EXPECT_TRUE(with.refraction_applied);
+  const double truth_angles[3] = {pointing.base.yaw_rad, pointing.base.pitch_rad,
+                                  pointing.base.roll_rad};
+  const double solved[3] = {with.base_angles->yaw_rad, with.base_angles->pitch_rad,
+                            with.base_angles->roll_rad};
+  for (int k = 0; k < 3; ++k) {
+    const double error_rad = std::remainder(solved[k] - truth_angles[k], 2.0 * kPi);
+    EXPECT_LT(std::abs(error_rad), 4.0 * with.base_angles_sigma_rad[k])
+        << "angle " << k << ": error " << rad_to_arcsec(error_rad) << "\", sigma "
+        << rad_to_arcsec(with.base_angles_sigma_rad[k]) << "\"";
+  }
+  EXPECT_LT(rad_to_arcsec(with.base_angles_sigma_rad[1]), 3.0);
+
+  c.weather.reset();
+  const FrameSolution without = solver.solve(image::view_of(pixels), 16, model, c);
+  ASSERT_EQ(without.status, SolveStatus::kValid) << without.reason;
+  EXPECT_FALSE(without.refraction_applied);
+  const double pitch_error_arcsec = rad_to_arcsec(
+      std::remainder(without.base_angles->pitch_rad - pointing.base.pitch_rad, 2.0 * kPi));
+  std::printf("pitch error with the weather %.2f\" (sigma %.2f\"), without %.2f\"\n",
+              rad_to_arcsec(
+                  std::remainder(with.base_angles->pitch_rad - pointing.base.pitch_rad, 2.0 * kPi)),
+              rad_to_arcsec(with.base_angles_sigma_rad[1]), pitch_error_arcsec);
+  // 58" x tan 30 deg x (1013/1010) x (283/278) = 34"; the field's mean zenith distance
+  // varies a little around 30 deg.
+  EXPECT_GT(std::abs(pitch_error_arcsec), 28.0);
+  EXPECT_LT(std::abs(pitch_error_arcsec), 40.0);
+  // The geocentric (true ICRS) attitude is the same in both: refraction is local.
+  EXPECT_LT(rad_to_arcsec(frames::angle_between_rad(with.base_from_icrs.row(2).transpose(),
+                                                    without.base_from_icrs.row(2).transpose())),
+            1e-6);
 }
 
 TEST(FrameSolver, DarkAndNoiseFramesAreReportedNotThrown) {
