@@ -1,25 +1,44 @@
 // ident_report: accuracy and speed of lost-in-space identification, tracking and attitude
-// on synthetic star lists (issue 4's "must show" report).
+// (issue 4's "must show" report), in two modes:
 //
-// IMPORTANT: the frames are star LISTS generated directly from the catalog (pinhole
-// projection of the true attitude, Gaussian centroid noise, magnitude noise, 10 % missing
-// stars, 2 false stars), NOT rendered and extracted images: pixel rendering and extraction
-// (core/sim, core/image) are bypassed, so this measures identification and attitude alone.
+//   --frames-from stars (default): star LISTS generated directly from the catalog (pinhole
+//     projection of the true attitude, Gaussian centroid noise, magnitude noise, 10 % missing
+//     stars, 2 false stars). Pixel rendering and extraction (core/sim, core/image) are
+//     bypassed, so this measures identification and attitude alone.
+//   --frames-from render: every frame is RENDERED by the simulator (core/sim compute_scene +
+//     render_scene with the sensor file config/sensors/<sensor>.yaml: PSF, photon, read and
+//     dark noise, sky background, the sensor's fixed hot pixels; 10 % of the catalog stars
+//     dropped before rendering, 2 false stars rendered as point sources through the PSF at
+//     random positions, V in [limit - 4, limit - 0.5]) and solved by core/solve's FrameSolver
+//     (extraction, point-source selection, identification, attitude: the path of
+//     `startrack solve --calibration`) with the simulator's TRUE sensor model (a perfect
+//     calibration), against the simulator's truth attitude (base_from_icrs). The covariance
+//     is FrameSolver's: the median extractor centroid error of the matched stars times the
+//     a-posteriori variance factor (>= 1).
 //
 // usage: ident_report --catalog build/state/catalog.stcat [--frames 1000] [--config all|2|10|20]
 //                     [--db-dir DIR] [--seed N] [--centroid-sigma-px 0.2]
+//                     [--frames-from stars|render] [--threads T] [--sensor-dir DIR]
+//                     [--gain-known]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <mutex>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <Eigen/Dense>
+#include <opencv2/core.hpp>
 
+#include "adapters/sim_output/sensor_file.hpp"
 #include "core/attitude/boresight.hpp"
 #include "core/attitude/wahba.hpp"
 #include "core/catalog/star_catalog.hpp"
@@ -29,6 +48,10 @@
 #include "core/ident/identifier.hpp"
 #include "core/ident/pattern_database.hpp"
 #include "core/ident/star_list_simulation.hpp"
+#include "core/image/extract.hpp"
+#include "core/image/image_view.hpp"
+#include "core/sim/sky_scene.hpp"
+#include "core/solve/frame_solver.hpp"
 
 using namespace startrack;
 
@@ -38,6 +61,7 @@ struct Config {
   const char* name;
   int width, height;
   double fov_deg, mag_limit, db_fov_min_deg, db_fov_max_deg, ratio_tolerance;
+  const char* sensor_file;  // config/sensors/ file of --frames-from render
 };
 
 double percentile(std::vector<double> v, double q) {
@@ -221,11 +245,447 @@ void run(const Config& c, const catalog::StarCatalog& catalog, const std::filesy
   for (const auto& s : failures) std::printf("  failure: %s\n", s.c_str());
 }
 
+// ---- --frames-from render ------------------------------------------------------------------
+
+struct RenderedFrame {
+  sim::SceneTruth truth;
+  cv::Mat pixels;
+  double t_render_ms = 0.0;
+  std::string error;  // a rendering failure (reported by the consumer)
+};
+
+// Frame `index` of sensor `config_index`: a pointing uniform on the sphere with a uniform
+// roll, 2 false stars, 10 % missing stars; its own seed, so frames do not depend on the order
+// (or thread) they are rendered in.
+RenderedFrame render_frame(const sim::SensorDescription& sensor, const sim::StarSource& stars,
+                           std::uint64_t seed, int config_index, int index) {
+  RenderedFrame out;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
+                      static_cast<std::uint32_t>(config_index), static_cast<std::uint32_t>(index)};
+    std::mt19937_64 rng(seq);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    sim::IcrsPointing pointing;
+    pointing.sky.ra_rad = 2.0 * kPi * unit(rng);
+    pointing.sky.dec_rad = std::asin(2.0 * unit(rng) - 1.0);
+    pointing.sky.roll_rad = 2.0 * kPi * unit(rng);
+    sim::SceneSpec spec;
+    spec.pointing = pointing;
+    spec.extras.false_stars = 2;
+    spec.extras.missing_fraction = 0.1;
+    spec.seed = rng();
+    out.truth = sim::compute_scene(sensor, spec, stars);
+    out.pixels = sim::render_scene(sensor, out.truth);
+  } catch (const std::exception& e) {
+    out.error = e.what();
+  }
+  out.t_render_ms = ms_since(t0);
+  return out;
+}
+
+// Renders frames 0..count-1 on `threads` worker threads (at most 2 * threads frames ahead of
+// the consumer) and hands them out in order. threads <= 0: rendered by the caller on take().
+class FramePipeline {
+ public:
+  FramePipeline(const sim::SensorDescription& sensor, const sim::StarSource& stars,
+                std::uint64_t seed, int config_index, int count, int threads)
+      : sensor_(sensor),
+        stars_(stars),
+        seed_(seed),
+        config_index_(config_index),
+        count_(count),
+        ahead_(2 * std::max(1, threads)) {
+    for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { work(); });
+  }
+  ~FramePipeline() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    changed_.notify_all();
+    for (auto& w : workers_) w.join();
+  }
+  FramePipeline(const FramePipeline&) = delete;
+  FramePipeline& operator=(const FramePipeline&) = delete;
+
+  RenderedFrame take(int index) {
+    if (workers_.empty()) return render_frame(sensor_, stars_, seed_, config_index_, index);
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [&] { return ready_.count(index) > 0; });
+    RenderedFrame f = std::move(ready_[index]);
+    ready_.erase(index);
+    consumed_ = index + 1;
+    changed_.notify_all();
+    return f;
+  }
+
+ private:
+  void work() {
+    for (;;) {
+      int index = 0;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait(lock, [&] { return stop_ || next_ - consumed_ < ahead_; });
+        if (stop_ || next_ >= count_) return;
+        index = next_++;
+      }
+      RenderedFrame f = render_frame(sensor_, stars_, seed_, config_index_, index);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ready_[index] = std::move(f);
+      }
+      changed_.notify_all();
+    }
+  }
+
+  const sim::SensorDescription& sensor_;
+  const sim::StarSource& stars_;
+  std::uint64_t seed_;
+  int config_index_, count_, ahead_;
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::map<int, RenderedFrame> ready_;
+  int next_ = 0, consumed_ = 0;
+  bool stop_ = false;
+};
+
+// Sum of e^T P^-1 e over frames -> z of the chi-square with 3 dof per frame.
+struct ChiSquare {
+  double sum = 0.0;
+  int frames = 0;
+  void add(const Eigen::Vector3d& e, const Eigen::Matrix3d& p) {
+    sum += e.dot(p.inverse() * e);
+    ++frames;
+  }
+  double dof() const { return 3.0 * frames; }
+  double z() const { return frames > 0 ? (sum - dof()) / std::sqrt(2.0 * dof()) : std::nan(""); }
+};
+
+// Centroid errors of the matched stars against the truth, normalised by a stated sigma.
+struct CentroidErrors {
+  std::vector<double> error_px;    // per axis
+  std::vector<double> normalised;  // per axis, by the extractor's own error
+  std::vector<double> by_median;   // per axis, by the sigma the solver used (frame median)
+  void add(double dx_px, double dy_px, double x_err_px, double y_err_px, double used_px) {
+    error_px.push_back(dx_px);
+    error_px.push_back(dy_px);
+    if (x_err_px > 0.0 && y_err_px > 0.0) {
+      normalised.push_back(dx_px / x_err_px);
+      normalised.push_back(dy_px / y_err_px);
+    }
+    by_median.push_back(dx_px / used_px);
+    by_median.push_back(dy_px / used_px);
+  }
+  static double rms(const std::vector<double>& v) {
+    if (v.empty()) return std::nan("");
+    double s = 0.0;
+    for (double x : v) s += x * x;
+    return std::sqrt(s / static_cast<double>(v.size()));
+  }
+  // A robust sigma (1.4826 x the median absolute value): tells outliers from a scale error.
+  static double robust(const std::vector<double>& v) {
+    std::vector<double> a;
+    a.reserve(v.size());
+    for (double x : v) a.push_back(std::fabs(x));
+    return 1.4826 * percentile(a, 0.5);
+  }
+  void print(const char* label) const {
+    if (error_px.empty()) return;
+    std::printf(
+        "    %-32s %6zu stars: error RMS %.3f px (robust %.3f); / extractor sigma: RMS %.2f "
+        "(robust %.2f); / solver sigma: RMS %.2f (robust %.2f)\n",
+        label, error_px.size() / 2, rms(error_px), robust(error_px), rms(normalised),
+        robust(normalised), rms(by_median), robust(by_median));
+  }
+};
+
+void run_rendered(const Config& c, int config_index, const catalog::StarCatalog& catalog,
+                  const std::filesystem::path& dir, const std::filesystem::path& sensor_file,
+                  int frames, unsigned seed, int threads, bool gain_known) {
+  const sim::SensorDescription sensor = sim_output::load_sensor_description(sensor_file);
+  const calib::NominalGeometry geometry = sensor.nominal_geometry();
+  std::printf(
+      "\n== %s: sensor %s (%s): %dx%d px, FOV %.2f deg, V <= %.1f, PSF sigma %.2f px, "
+      "exposure %.3f s; database FOV %.1f-%.1f deg ==\n",
+      c.name, sensor.name.c_str(), sensor_file.c_str(), sensor.detector.width_px,
+      sensor.detector.height_px,
+      rad_to_deg(2.0 * std::atan(0.5 * sensor.detector.width_px / geometry.focal_length_px)),
+      sensor.optics.magnitude_limit, sensor.detector.psf_sigma_px, sensor.exposure_s,
+      c.db_fov_min_deg, c.db_fov_max_deg);
+  const auto db = database_for(c, catalog, dir);
+  std::printf("  database: %u stars, %u patterns, %.1f MB\n", db.header().star_count,
+              db.header().pattern_count, static_cast<double>(db.file_bytes()) / 1e6);
+  const sim::StarSource stars = [&catalog](const Eigen::Vector3d& centre, double radius_rad,
+                                           double mag_limit) {
+    std::vector<std::uint32_t> indices;
+    catalog.cone(centre, radius_rad, mag_limit, indices);
+    std::vector<sim::SkyStar> out;
+    out.reserve(indices.size());
+    for (const std::uint32_t i : indices) {
+      const catalog::CatalogStar& s = catalog[i];
+      out.push_back({s.id, static_cast<double>(s.vmag), catalog::to_astrometry(s)});
+    }
+    return out;
+  };
+  // The options of `startrack solve --calibration` with its defaults (tools/startrack).
+  solve::SolverOptions options;
+  options.identify.fov_tolerance = 0.1;
+  // `startrack solve` does not know the gain: the fit then leaves the stars' photon noise out
+  // of its weights and its errors. --gain-known gives the extractor the detector's gain.
+  if (gain_known) options.extract.gain_e_per_adu = sensor.detector.gain_e_per_adu;
+  std::printf("  extractor gain: %s\n",
+              gain_known ? "the detector's (--gain-known)" : "unknown (as startrack solve)");
+  options.tracking = true;  // used only when a previous solution is passed
+  const solve::FrameSolver solver(db, options);
+  image::ExtractOptions extract_options = options.extract;  // for the centroid diagnostics
+  extract_options.bit_depth = sensor.detector.bit_depth;
+  extract_options.max_stars = std::max(4 * options.points.max_stars, 300);
+
+  int solved = 0, degraded = 0, wrong_frames = 0, gross = 0, tracked = 0, tracked_wrong = 0;
+  int wrong_stars = 0, false_object_matches = 0;
+  std::vector<double> t_render, t_extract, t_solve, t_track, cross_err, roll_err, cross_sigma,
+      roll_sigma, stars_used, stars_rendered, matched_count, variance_factor, centroid_sigma;
+  std::vector<double> cross_err_w, roll_err_w, cross_sigma_w, roll_sigma_w;
+  ChiSquare chi, chi_raw, chi_weighted;
+  CentroidErrors all, isolated, blended, faint, middle, bright;
+  std::vector<std::string> failures;
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::mt19937_64 track_rng(seed + 7u * static_cast<unsigned>(config_index));
+  const auto start = std::chrono::steady_clock::now();
+  FramePipeline pipeline(sensor, stars, seed, config_index, frames, threads > 1 ? threads : 0);
+  for (int f = 0; f < frames; ++f) {
+    RenderedFrame frame = pipeline.take(f);
+    if (!frame.error.empty())
+      throw InputError("rendering frame " + std::to_string(f) + ": " + frame.error);
+    t_render.push_back(frame.t_render_ms);
+    const sim::SceneTruth& truth = frame.truth;
+    int rendered_on_detector = 0;
+    for (const auto& s : truth.stars) rendered_on_detector += s.rendered && s.on_detector;
+    stars_rendered.push_back(rendered_on_detector);
+    const calib::SensorModel model = truth.model();
+    const image::ImageView view = image::view_of(frame.pixels);
+
+    const solve::FrameSolution sol =
+        solver.solve(view, sensor.detector.bit_depth, model, solve::FrameConditions{}, nullptr);
+    t_extract.push_back(sol.t_extract_ms);
+    t_solve.push_back(sol.t_identify_ms + sol.t_attitude_ms);
+    stars_used.push_back(sol.stars_extracted);
+    const bool ok =
+        sol.status == solve::SolveStatus::kValid || sol.status == solve::SolveStatus::kDegraded;
+    if (f % 10 == 9 || f + 1 == frames) {
+      const double elapsed_s = ms_since(start) / 1000.0;
+      std::fprintf(stderr,
+                   "\r  [%s deg] frame %d/%d  solved %d  wrong %d  render %.0f ms  extract %.1f ms"
+                   "  %.0f s left   ",
+                   c.name, f + 1, frames, solved + ok, wrong_frames, percentile(t_render, 0.5),
+                   percentile(t_extract, 0.5), elapsed_s / (f + 1) * (frames - f - 1));
+      if (f + 1 == frames) std::fprintf(stderr, "\n");
+    }
+    if (!ok) {
+      if (failures.size() < 8) {
+        failures.push_back("frame " + std::to_string(f) + ", " +
+                           std::to_string(sol.stars_extracted) + " stars (" +
+                           std::to_string(rendered_on_detector) +
+                           " rendered): " + solve::to_string(sol.status) + ": " + sol.reason);
+      }
+      continue;
+    }
+    ++solved;
+    if (sol.status == solve::SolveStatus::kDegraded) ++degraded;
+    matched_count.push_back(static_cast<double>(sol.matched.size()));
+
+    // Right: every named star has a rendered star of that id within the match radius (3 px)
+    // of its measured centroid.
+    bool right = true;
+    for (const auto& m : sol.matched) {
+      bool found = false;
+      for (const auto& t : truth.stars) {
+        if (t.rendered && t.id == m.catalog_id &&
+            std::hypot(t.x_px - m.x_px, t.y_px - m.y_px) < 3.0)
+          found = true;
+      }
+      if (!found) {
+        right = false;
+        ++wrong_stars;
+        for (const auto& o : truth.false_objects) {
+          if (std::hypot(o.x_px - m.x_px, o.y_px - m.y_px) < 3.0) ++false_object_matches;
+        }
+      }
+    }
+    const Eigen::Vector3d e =
+        attitude::attitude_error_rad(sol.base_from_icrs, truth.base_from_icrs);
+    const Eigen::Vector3d z = e.cwiseQuotient(sol.covariance_rad2.diagonal().cwiseSqrt());
+    if (!right) {
+      ++wrong_frames;
+      continue;
+    }
+    if (z.cwiseAbs().maxCoeff() > 10.0) ++gross;
+    cross_err.push_back(rad_to_arcsec(std::fabs(e.x())));
+    cross_err.push_back(rad_to_arcsec(std::fabs(e.y())));
+    roll_err.push_back(rad_to_arcsec(std::fabs(e.z())));
+    cross_sigma.push_back(rad_to_arcsec(sol.sigma_cross_boresight_rad));
+    roll_sigma.push_back(rad_to_arcsec(sol.sigma_roll_rad));
+    chi.add(e, sol.covariance_rad2);
+
+    // Diagnostics: the covariance before the variance factor, the centroid errors against
+    // the truth, and an attitude weighted star by star with the extractor's own errors.
+    const double sigma_px = sol.matched.empty() ? 0.0 : sol.matched.front().sigma_px;
+    centroid_sigma.push_back(sigma_px);
+    const image::ExtractionResult extracted = image::extract_stars(view, extract_options);
+    std::vector<attitude::VectorObservation> equal, weighted;
+    for (const auto& m : sol.matched) {
+      const auto body = model.pixel_to_base_direction({m.x_px, m.y_px});
+      if (!body) continue;
+      const image::Star* star = nullptr;
+      for (const auto& s : extracted.stars) {
+        if (s.x_px == m.x_px && s.y_px == m.y_px) star = &s;
+      }
+      const sim::TruthStar* t = nullptr;
+      for (const auto& s : truth.stars) {
+        if (s.rendered && s.id == m.catalog_id) t = &s;
+      }
+      equal.push_back({*body, m.reference_unit, sigma_px / geometry.focal_length_px});
+      if (star == nullptr || t == nullptr) continue;
+      const double star_sigma_px =
+          std::sqrt(0.5 * (star->x_err_px * star->x_err_px + star->y_err_px * star->y_err_px));
+      weighted.push_back(
+          {*body, m.reference_unit,
+           std::max(star_sigma_px, options.min_centroid_sigma_px) / geometry.focal_length_px});
+      // A neighbour (another rendered star or a false object) within 4 PSF sigma plus 2 px
+      // pulls the centroid: "blended".
+      const double near_px = 4.0 * sensor.detector.psf_sigma_px + 2.0;
+      bool near = false;
+      for (const auto& s : truth.stars) {
+        if (&s != t && s.rendered && std::hypot(s.x_px - t->x_px, s.y_px - t->y_px) < near_px)
+          near = true;
+      }
+      for (const auto& o : truth.false_objects) {
+        if (std::hypot(o.x_px - t->x_px, o.y_px - t->y_px) < near_px) near = true;
+      }
+      const double dx = m.x_px - t->x_px, dy = m.y_px - t->y_px;
+      all.add(dx, dy, star->x_err_px, star->y_err_px, sigma_px);
+      (near ? blended : isolated).add(dx, dy, star->x_err_px, star->y_err_px, sigma_px);
+      (star->snr < 30.0    ? faint
+       : star->snr < 300.0 ? middle
+                           : bright)
+          .add(dx, dy, star->x_err_px, star->y_err_px, sigma_px);
+    }
+    if (equal.size() >= 3) {
+      const Eigen::Matrix3d raw = attitude::wahba_covariance_rad2(equal);
+      variance_factor.push_back(sol.covariance_rad2.trace() / raw.trace());
+      chi_raw.add(e, raw);
+    }
+    if (weighted.size() >= 3) {
+      const attitude::AttitudeSolution w = attitude::solve_wahba(weighted);
+      const Eigen::Vector3d ew =
+          attitude::attitude_error_rad(w.sensor_from_reference, truth.base_from_icrs);
+      cross_err_w.push_back(rad_to_arcsec(std::fabs(ew.x())));
+      cross_err_w.push_back(rad_to_arcsec(std::fabs(ew.y())));
+      roll_err_w.push_back(rad_to_arcsec(std::fabs(ew.z())));
+      const auto sw = attitude::attitude_sigma(w.covariance_rad2);
+      cross_sigma_w.push_back(rad_to_arcsec(sw.cross_boresight_rad));
+      roll_sigma_w.push_back(rad_to_arcsec(sw.roll_rad));
+      chi_weighted.add(ew, w.covariance_rad2);
+    }
+
+    // Tracking: the same frame again with a prior 1 % of the FOV off about a random axis (a
+    // propagated previous attitude with an imperfect rate); time = identification + attitude.
+    solve::FrameSolution previous = sol;
+    const Eigen::Vector3d axis =
+        Eigen::Vector3d(normal(track_rng), normal(track_rng), normal(track_rng)).normalized();
+    previous.identification.sensor_from_icrs = ident::propagate_attitude(
+        sol.identification.sensor_from_icrs, axis * deg_to_rad(0.01 * c.fov_deg), 1.0);
+    const solve::FrameSolution tr =
+        solver.solve(view, sensor.detector.bit_depth, model, solve::FrameConditions{}, &previous);
+    if (tr.mode == "tracking" &&
+        (tr.status == solve::SolveStatus::kValid || tr.status == solve::SolveStatus::kDegraded)) {
+      ++tracked;
+      t_track.push_back(tr.t_identify_ms + tr.t_attitude_ms);
+      for (const auto& m : tr.matched) {
+        bool found = false;
+        for (const auto& t : truth.stars) {
+          if (t.rendered && t.id == m.catalog_id &&
+              std::hypot(t.x_px - m.x_px, t.y_px - m.y_px) < 3.0)
+            found = true;
+        }
+        if (!found) {
+          ++tracked_wrong;
+          break;
+        }
+      }
+    }
+  }
+  std::printf(
+      "  frames %d rendered by core/sim and solved by core/solve FrameSolver (true sensor "
+      "model); 2 false stars (PSF point sources), 10%% missing, the sensor's hot pixels\n",
+      frames);
+  std::printf(
+      "  stars per frame: rendered on the detector median %.0f (min %.0f); point sources used "
+      "median %.0f (min %.0f); matched median %.0f (min %.0f)\n",
+      percentile(stars_rendered, 0.5), percentile(stars_rendered, 0.0), percentile(stars_used, 0.5),
+      percentile(stars_used, 0.0), percentile(matched_count, 0.5), percentile(matched_count, 0.0));
+  std::printf(
+      "  lost-in-space solved %d / %d = %.2f %% (%d of them DEGRADED), wrong accepted %d "
+      "(%d stars misnamed, %d of them false objects); right but > 10 sigma off: %d\n",
+      solved, frames, 100.0 * solved / frames, degraded, wrong_frames, wrong_stars,
+      false_object_matches, gross);
+  std::printf("  render time (not part of the solve): median %.0f ms, p99 %.0f ms\n",
+              percentile(t_render, 0.5), percentile(t_render, 0.99));
+  std::printf("  extraction time (one core): median %.3f ms, p99 %.3f ms, max %.3f ms\n",
+              percentile(t_extract, 0.5), percentile(t_extract, 0.99), percentile(t_extract, 1.0));
+  std::printf(
+      "  solve time after extraction (point selection + identification + attitude, one core): "
+      "median %.3f ms, p99 %.3f ms, max %.3f ms\n",
+      percentile(t_solve, 0.5), percentile(t_solve, 0.99), percentile(t_solve, 1.0));
+  std::printf(
+      "  attitude error, cross-boresight per axis: median %.3f\", p99 %.3f\"  (predicted sigma "
+      "median %.3f\": expected median 0.674 sigma = %.3f\", p99 2.576 sigma = %.3f\")\n",
+      percentile(cross_err, 0.5), percentile(cross_err, 0.99), percentile(cross_sigma, 0.5),
+      0.674 * percentile(cross_sigma, 0.5), 2.576 * percentile(cross_sigma, 0.5));
+  std::printf(
+      "  attitude error, roll about boresight:      median %.3f\", p99 %.3f\"  (predicted sigma "
+      "median %.3f\": expected median %.3f\", p99 %.3f\")\n",
+      percentile(roll_err, 0.5), percentile(roll_err, 0.99), percentile(roll_sigma, 0.5),
+      0.674 * percentile(roll_sigma, 0.5), 2.576 * percentile(roll_sigma, 0.5));
+  std::printf(
+      "  chi-square of errors against FrameSolver's covariance: %.1f for %.0f dof (z = %.2f): %s\n",
+      chi.sum, chi.dof(), chi.z(), std::fabs(chi.z()) < 3.0 ? "PASS (|z| < 3)" : "FAIL");
+  std::printf(
+      "  tracking (prior 1 %% of the FOV off): %d / %d, wrong %d, time after extraction median "
+      "%.3f ms, p99 %.3f ms\n",
+      tracked, solved - wrong_frames, tracked_wrong, percentile(t_track, 0.5),
+      percentile(t_track, 0.99));
+  std::printf("  diagnostics:\n");
+  std::printf(
+      "    centroid sigma used by the solver (median extractor error of the matched stars): "
+      "median %.3f px; variance factor applied: median %.2f, p90 %.2f\n",
+      percentile(centroid_sigma, 0.5), percentile(variance_factor, 0.5),
+      percentile(variance_factor, 0.9));
+  std::printf("    chi-square without the variance factor: z = %.2f\n", chi_raw.z());
+  all.print("centroid vs truth, all matched:");
+  isolated.print("  isolated:");
+  blended.print("  blended (neighbour < 4 sigma+2 px):");
+  faint.print("  SNR < 30:");
+  middle.print("  SNR 30-300:");
+  bright.print("  SNR >= 300:");
+  std::printf(
+      "    per-star weights (each star's extractor sigma, no variance factor): cross-boresight "
+      "median %.3f\" (sigma %.3f\"), roll median %.3f\" (sigma %.3f\"), chi-square z = %.2f\n",
+      percentile(cross_err_w, 0.5), percentile(cross_sigma_w, 0.5), percentile(roll_err_w, 0.5),
+      percentile(roll_sigma_w, 0.5), chi_weighted.z());
+  for (const auto& s : failures) std::printf("  failure: %s\n", s.c_str());
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string catalog_path, config = "all", db_dir;
-  int frames = 1000;
+  std::string catalog_path, config = "all", db_dir, frames_from = "stars",
+                            sensor_dir = STARTRACK_SENSOR_DIR;
+  int frames = 1000, threads = 1;
+  bool gain_known = false;
   unsigned seed = 20261213;
   double sigma = 0.2;
   for (int i = 1; i < argc; ++i) {
@@ -249,28 +709,68 @@ int main(int argc, char** argv) {
       seed = static_cast<unsigned>(std::stoul(next()));
     else if (a == "--centroid-sigma-px")
       sigma = std::stod(next());
+    else if (a == "--frames-from")
+      frames_from = next();
+    else if (a == "--threads")
+      threads = std::stoi(next());
+    else if (a == "--sensor-dir")
+      sensor_dir = next();
+    else if (a == "--gain-known")
+      gain_known = true;
     else {
-      std::fprintf(stderr,
-                   "usage: ident_report --catalog FILE [--frames N] [--config all|2|10|20] "
-                   "[--db-dir DIR] [--seed N] [--centroid-sigma-px S]\n");
+      std::fprintf(
+          stderr,
+          "usage: ident_report --catalog FILE [--frames N] [--config all|2|10|20] "
+          "[--db-dir DIR] [--seed N] [--centroid-sigma-px S] [--frames-from "
+          "stars|render] [--threads T] [--sensor-dir DIR] [--gain-known]\n"
+          "  --frames-from stars: star lists from the catalog (no pixels; default)\n"
+          "  --frames-from render: frames rendered by core/sim, solved by core/solve "
+          "(--threads: rendering threads; each solve is timed on its own; --gain-known: the "
+          "extractor is given the detector's gain, which startrack solve does not do)\n");
       return 2;
     }
+  }
+  if (frames_from != "stars" && frames_from != "render") {
+    std::fprintf(stderr, "ident_report: --frames-from %s: expected stars or render\n",
+                 frames_from.c_str());
+    return 2;
+  }
+  if (frames < 1 || threads < 1 || threads > 64) {
+    std::fprintf(stderr, "ident_report: --frames must be >= 1 and --threads in 1..64\n");
+    return 2;
   }
   try {
     if (catalog_path.empty()) catalog_path = std::string(STARTRACK_STATE_DIR) + "/catalog.stcat";
     if (db_dir.empty()) db_dir = STARTRACK_STATE_DIR;
     const auto catalog = catalog::StarCatalog::open(catalog_path);
-    std::printf(
-        "ident_report: %d frames per sensor, seed %u; star lists from the catalog (pixel rendering "
-        "and extraction BYPASSED)\n",
-        frames, seed);
+    const bool render = frames_from == "render";
+    if (render) {
+      std::printf(
+          "ident_report: %d frames per sensor, seed %u; frames RENDERED by core/sim and solved "
+          "by core/solve (extraction included), %d rendering thread(s)\n",
+          frames, seed, threads);
+    } else {
+      std::printf(
+          "ident_report: %d frames per sensor, seed %u; star lists from the catalog (pixel "
+          "rendering and extraction BYPASSED)\n",
+          frames, seed);
+    }
     const Config configs[] = {
-        {"2", 1024, 1024, 2.0, 10.5, 1.8, 2.4, 0.005},
-        {"10", 1024, 1024, 10.0, 7.0, 8.0, 12.0, 0.01},
-        {"20", 1024, 1024, 20.0, 6.0, 16.0, 24.0, 0.01},
+        {"2", 1024, 1024, 2.0, 10.5, 1.8, 2.4, 0.005, "seed-2deg.yaml"},
+        {"10", 1024, 1024, 10.0, 7.0, 8.0, 12.0, 0.01, "wide-10deg.yaml"},
+        {"20", 1024, 1024, 20.0, 6.0, 16.0, 24.0, 0.01, "wide-20deg.yaml"},
     };
+    int index = 0;
     for (const auto& c : configs) {
-      if (config == "all" || config == c.name) run(c, catalog, db_dir, frames, seed, sigma);
+      if (config == "all" || config == c.name) {
+        if (render) {
+          run_rendered(c, index, catalog, db_dir, std::filesystem::path(sensor_dir) / c.sensor_file,
+                       frames, seed, threads, gain_known);
+        } else {
+          run(c, catalog, db_dir, frames, seed, sigma);
+        }
+      }
+      ++index;
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ident_report: %s\n", e.what());
