@@ -4,3 +4,10 @@ add_library(startrack_solve STATIC frame_solver.cpp)
 target_link_libraries(startrack_solve
   PUBLIC startrack_image startrack_ident startrack_attitude startrack_calib Eigen3::Eigen
   PRIVATE startrack_warnings)
+
+# Solved frames -> calibration frames (reference places of the matched stars): shared by the
+# daemon's remote calibration and `startrack calibrate` on images (calibration helper).
+add_library(startrack_calibration_frames STATIC calibration_frames.cpp)
+target_link_libraries(startrack_calibration_frames
+  PUBLIC startrack_solve startrack_calib_fit startrack_astro startrack_attitude Eigen3::Eigen
+  PRIVATE startrack_warnings)

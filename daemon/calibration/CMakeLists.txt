@@ -1,15 +1,14 @@
 # ---- startrack_calibration_manager (calibration helper): remote calibration in startrackd --
-# DDS-free: request/status types, reference places of the collected stars, the calibration
-# directory (current.json), and the manager thread (docs/calibration.md, "Remote calibration
-# in the daemon"). Uses only the FrameSolution structs of core/solve/frame_solver.hpp.
+# DDS-free: request/status types, the calibration directory (current.json), and the manager
+# thread (docs/calibration.md, "Remote calibration in the daemon"). The reference places of
+# the collected stars: core/solve/calibration_frames.hpp (shared with `startrack calibrate`).
 add_library(startrack_calibration_manager STATIC
   calibration_request.cpp
-  reference_frames.cpp
   calibration_store.cpp
   calibration_manager.cpp)
 target_link_libraries(startrack_calibration_manager
-  PUBLIC startrack_calib_fit startrack_attitude startrack_astro startrack_ident startrack_image
-         Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC startrack_calibration_frames startrack_calib_fit startrack_attitude startrack_astro
+         startrack_ident startrack_image Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE startrack_warnings)
 target_compile_definitions(startrack_calibration_manager PRIVATE
   STARTRACK_VERSION="${PROJECT_VERSION}")

@@ -270,7 +270,7 @@ void CalibrationManager::on_frame(const solve::FrameSolution& solution, const Fr
   const astro::TwoPartJd tai = info.time->tai;
   if (a.frames.empty()) a.first_tai = tai;
   a.elapsed_s = ((tai.jd1 - a.first_tai.jd1) + (tai.jd2 - a.first_tai.jd2)) * kSecondsPerDay;
-  a.frames.push_back(CollectedFrame{info.name, *info.time, solution.matched});
+  a.frames.push_back(solve::MatchedFrame{info.name, *info.time, solution.matched});
   const std::size_t n = a.frames.size();
   a.collection_done =
       (a.spec.frames > 0 && n >= a.spec.frames) ||
@@ -326,7 +326,7 @@ void CalibrationManager::worker_loop() {
     }
     a.state = CalibrationState::kFitting;
     const CalibrationRequestSpec spec = a.spec;
-    std::vector<CollectedFrame> frames = std::move(a.frames);
+    std::vector<solve::MatchedFrame> frames = std::move(a.frames);
     lock.unlock();
     CalibrationStatusUpdate final_state = process(spec, std::move(frames));
     lock.lock();
@@ -337,7 +337,7 @@ void CalibrationManager::worker_loop() {
 }
 
 CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec& spec,
-                                                    std::vector<CollectedFrame> frames) {
+                                                    std::vector<solve::MatchedFrame> frames) {
   std::shared_ptr<const calib::SensorModel> before;
   std::string id_before;
   CalibrationStatusUpdate u;
@@ -358,9 +358,10 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
     const std::optional<astro::Site> site = spec.site ? spec.site : conditions_.site;
     std::vector<calib::CalibrationFrame> train, test;
     for (std::size_t k = 0; k < frames.size(); ++k) {
-      calib::CalibrationFrame f = spec.mode == calib::CalibrationMode::kLeading
-                                      ? leading_calibration_frame(frames[k], *site, weather, dut1_s)
-                                      : optical_calibration_frame(frames[k], dut1_s);
+      calib::CalibrationFrame f =
+          spec.mode == calib::CalibrationMode::kLeading
+              ? solve::leading_calibration_frame(frames[k], *site, weather, dut1_s)
+              : solve::optical_calibration_frame(frames[k], dut1_s);
       (k % limits_.holdout_every == limits_.holdout_every - 1 ? test : train)
           .push_back(std::move(f));
     }

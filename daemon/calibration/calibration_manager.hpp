@@ -31,10 +31,10 @@
 #include <vector>
 
 #include "core/calib/sensor_model.hpp"
+#include "core/solve/calibration_frames.hpp"
 #include "core/solve/frame_solver.hpp"
 #include "daemon/calibration/calibration_request.hpp"
 #include "daemon/calibration/calibration_store.hpp"
-#include "daemon/calibration/reference_frames.hpp"
 
 namespace startrack::daemon {
 
@@ -79,7 +79,7 @@ class CalibrationManager {
   struct Active {
     CalibrationRequestSpec spec;
     CalibrationState state = CalibrationState::kCollecting;
-    std::vector<CollectedFrame> frames;
+    std::vector<solve::MatchedFrame> frames;
     astro::TwoPartJd first_tai;
     double elapsed_s = 0.0;
     bool collection_done = false;
@@ -92,7 +92,7 @@ class CalibrationManager {
   // Fit, validate, persist, apply; publishes fitting and validating and returns the final
   // state (the worker publishes it). Runs on the worker, no lock held.
   CalibrationStatusUpdate process(const CalibrationRequestSpec& spec,
-                                  std::vector<CollectedFrame> frames);
+                                  std::vector<solve::MatchedFrame> frames);
   CalibrationStatusUpdate base_status_locked(const CalibrationRequestSpec& spec,
                                              CalibrationState state) const;
   // keep_time: a re-publication of a state (its time stays when it was entered).
