@@ -3,3 +3,10 @@ add_library(startrack_fits STATIC image_io.cpp)
 target_link_libraries(startrack_fits
   PUBLIC opencv_core
   PRIVATE PkgConfig::CFITSIO opencv_imgcodecs opencv_imgproc startrack_warnings)
+
+# Observation metadata from FITS keywords (time, site, weather, DUT1) for calibrate/solve
+# (calibration helper).
+add_library(startrack_fits_observation STATIC observation_keywords.cpp)
+target_link_libraries(startrack_fits_observation
+  PUBLIC startrack_fits startrack_astro
+  PRIVATE startrack_warnings)
