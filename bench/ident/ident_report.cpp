@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -71,6 +72,13 @@ double percentile(std::vector<double> v, double q) {
   const auto i = static_cast<std::size_t>(std::floor(pos));
   const std::size_t j = std::min(v.size() - 1, i + 1);
   return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
+}
+
+// CPU time of the calling thread, ms (unaffected by other processes taking the cores).
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
 }
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
@@ -444,10 +452,13 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   extract_options.max_stars = std::max(4 * options.points.max_stars, 300);
 
   int solved = 0, degraded = 0, wrong_frames = 0, gross = 0, tracked = 0, tracked_wrong = 0;
-  int wrong_stars = 0, false_object_matches = 0;
+  int wrong_stars = 0, false_object_matches = 0, wrong_valid = 0;
   std::vector<double> t_render, t_extract, t_solve, t_track, cross_err, roll_err, cross_sigma,
       roll_sigma, stars_used, stars_rendered, matched_count, variance_factor, centroid_sigma;
   std::vector<double> cross_err_w, roll_err_w, cross_sigma_w, roll_sigma_w;
+  std::vector<double> cross_norm, roll_norm;
+  std::vector<double> t_cpu;  // thread CPU time of the whole solve call (extraction included)  //
+                              // |error| / the frame's own sigma
   ChiSquare chi, chi_raw, chi_weighted;
   CentroidErrors all, isolated, blended, faint, middle, bright;
   std::vector<std::string> failures;
@@ -467,8 +478,10 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
     const calib::SensorModel model = truth.model();
     const image::ImageView view = image::view_of(frame.pixels);
 
+    const double cpu0 = thread_cpu_ms();
     const solve::FrameSolution sol =
         solver.solve(view, sensor.detector.bit_depth, model, solve::FrameConditions{}, nullptr);
+    t_cpu.push_back(thread_cpu_ms() - cpu0);
     t_extract.push_back(sol.t_extract_ms);
     t_solve.push_back(sol.t_identify_ms + sol.t_attitude_ms);
     stars_used.push_back(sol.stars_extracted);
@@ -490,6 +503,36 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
                            std::to_string(rendered_on_detector) +
                            " rendered): " + solve::to_string(sol.status) + ": " + sol.reason);
       }
+      if (std::getenv("IDENT_DEBUG") != nullptr) {
+        // The brightest point sources as the solver saw them, against the truth.
+        const image::ExtractionResult ex = image::extract_stars(view, extract_options);
+        std::vector<ident::Detection> detections;
+        for (const auto& s : ex.stars) {
+          detections.push_back({s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px});
+        }
+        const ident::PointSources points = ident::select_point_sources(detections, options.points);
+        std::printf("  not solved: frame %d, %zu point sources (rejected wide %d, faint %d):\n", f,
+                    points.stars.size(), points.rejected_wide, points.rejected_faint);
+        for (std::size_t i = 0; i < points.stars.size() && i < 16; ++i) {
+          const auto& d = ex.stars[static_cast<std::size_t>(points.detection_index[i])];
+          const sim::TruthStar* nearest = nullptr;
+          double nearest_px = 1e9;
+          for (const auto& t : truth.stars) {
+            const double dist = std::hypot(t.x_px - d.x_px, t.y_px - d.y_px);
+            if (t.rendered && dist < nearest_px) {
+              nearest_px = dist;
+              nearest = &t;
+            }
+          }
+          std::printf(
+              "    (%7.2f, %7.2f) flux %8.0f snr %5.0f fwhm %.2f %s: nearest star %u V %.2f at "
+              "%.1f px\n",
+              d.x_px, d.y_px, d.flux_adu, d.snr, d.fwhm_px, image::describe_flags(d.flags).c_str(),
+              nearest ? nearest->id : 0u, nearest ? nearest->vmag : 0.0, nearest_px);
+        }
+        for (const auto& o : truth.false_objects)
+          std::printf("    false object %s at (%.1f, %.1f)\n", o.kind.c_str(), o.x_px, o.y_px);
+      }
       continue;
     }
     ++solved;
@@ -499,6 +542,7 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
     // Right: every named star has a rendered star of that id within the match radius (3 px)
     // of its measured centroid.
     bool right = true;
+    std::vector<std::pair<double, double>> misnamed_at;
     for (const auto& m : sol.matched) {
       bool found = false;
       for (const auto& t : truth.stars) {
@@ -509,9 +553,36 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       if (!found) {
         right = false;
         ++wrong_stars;
+        misnamed_at.emplace_back(m.x_px, m.y_px);
         for (const auto& o : truth.false_objects) {
           if (std::hypot(o.x_px - m.x_px, o.y_px - m.y_px) < 3.0) ++false_object_matches;
         }
+        // What was there: the named star's truth, and the nearest rendered truth star.
+        const sim::TruthStar* named = nullptr;
+        const sim::TruthStar* nearest = nullptr;
+        double nearest_px = 1e9;
+        for (const auto& t : truth.stars) {
+          if (t.id == m.catalog_id) named = &t;
+          const double d = std::hypot(t.x_px - m.x_px, t.y_px - m.y_px);
+          if (t.rendered && d < nearest_px) {
+            nearest_px = d;
+            nearest = &t;
+          }
+        }
+        std::printf(
+            "  misnamed: frame %d, %s, %zu matched, P(false) %.2g: star %u (V %.2f) at (%.1f, "
+            "%.1f) residual %.1f\": its truth %s; nearest rendered star %u (V %.2f) %.1f px "
+            "away\n",
+            f, sol.mode.c_str(), sol.matched.size(), sol.false_match_probability, m.catalog_id,
+            m.vmag, m.x_px, m.y_px, m.residual_arcsec,
+            named == nullptr ? "not in the scene"
+            : named->rendered
+                ? ("rendered at " +
+                   std::to_string(std::hypot(named->x_px - m.x_px, named->y_px - m.y_px)) + " px")
+                      .c_str()
+                : "NOT rendered (a missing star)",
+            nearest != nullptr ? nearest->id : 0u, nearest != nullptr ? nearest->vmag : 0.0,
+            nearest_px);
       }
     }
     const Eigen::Vector3d e =
@@ -519,6 +590,44 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
     const Eigen::Vector3d z = e.cwiseQuotient(sol.covariance_rad2.diagonal().cwiseSqrt());
     if (!right) {
       ++wrong_frames;
+      if (sol.status == solve::SolveStatus::kValid) ++wrong_valid;
+      std::printf(
+          "  wrong frame %d: status %s (%s), attitude error (%.1f\", %.1f\", %.1f\") = (%.1f, "
+          "%.1f, %.1f) sigma, residual RMS %.2f\", ident focal %.2f px (nominal %.2f)\n",
+          f, solve::to_string(sol.status), sol.reason.c_str(), rad_to_arcsec(e.x()),
+          rad_to_arcsec(e.y()), rad_to_arcsec(e.z()), z.x(), z.y(), z.z(), sol.residual_rms_arcsec,
+          sol.identification.camera.focal_px, geometry.focal_length_px);
+      if (std::getenv("IDENT_DEBUG") != nullptr) {
+        for (const auto& m : sol.matched) {
+          const sim::TruthStar* t = nullptr;
+          for (const auto& ts : truth.stars) {
+            if (ts.id == m.catalog_id) t = &ts;
+          }
+          std::printf(
+              "    matched %6u V %5.2f at (%7.2f, %7.2f) residual %7.1f\" truth %s (%7.2f, "
+              "%7.2f)\n",
+              m.catalog_id, m.vmag, m.x_px, m.y_px, m.residual_arcsec,
+              t == nullptr  ? "none"
+              : t->rendered ? "rendered"
+                            : "MISSING",
+              t ? t->x_px : 0.0, t ? t->y_px : 0.0);
+        }
+        const image::ExtractionResult ex = image::extract_stars(view, extract_options);
+        for (const auto& [mx, my] : misnamed_at) {
+          std::printf("    around the misnamed star at (%.1f, %.1f):\n", mx, my);
+          for (const auto& ts : truth.stars) {
+            if (std::hypot(ts.x_px - mx, ts.y_px - my) < 40.0)
+              std::printf("    truth %6u V %5.2f at (%7.2f, %7.2f) %s\n", ts.id, ts.vmag, ts.x_px,
+                          ts.y_px, ts.rendered ? "rendered" : "MISSING");
+          }
+          for (const auto& s : ex.stars) {
+            if (std::hypot(s.x_px - mx, s.y_px - my) < 40.0)
+              std::printf("    extracted (%7.2f, %7.2f) flux %.0f snr %.0f fwhm %.2f flags %s\n",
+                          s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px,
+                          image::describe_flags(s.flags).c_str());
+          }
+        }
+      }
       continue;
     }
     if (z.cwiseAbs().maxCoeff() > 10.0) ++gross;
@@ -527,6 +636,9 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
     roll_err.push_back(rad_to_arcsec(std::fabs(e.z())));
     cross_sigma.push_back(rad_to_arcsec(sol.sigma_cross_boresight_rad));
     roll_sigma.push_back(rad_to_arcsec(sol.sigma_roll_rad));
+    cross_norm.push_back(std::fabs(z.x()));
+    cross_norm.push_back(std::fabs(z.y()));
+    roll_norm.push_back(std::fabs(z.z()));
     chi.add(e, sol.covariance_rad2);
 
     // Diagnostics: the covariance before the variance factor, the centroid errors against
@@ -628,8 +740,9 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       percentile(stars_used, 0.0), percentile(matched_count, 0.5), percentile(matched_count, 0.0));
   std::printf(
       "  lost-in-space solved %d / %d = %.2f %% (%d of them DEGRADED), wrong accepted %d "
-      "(%d stars misnamed, %d of them false objects); right but > 10 sigma off: %d\n",
-      solved, frames, 100.0 * solved / frames, degraded, wrong_frames, wrong_stars,
+      "(%d of them VALID, the others DEGRADED; %d stars misnamed, %d of them on false objects); "
+      "right but > 10 sigma off: %d\n",
+      solved, frames, 100.0 * solved / frames, degraded, wrong_frames, wrong_valid, wrong_stars,
       false_object_matches, gross);
   std::printf("  render time (not part of the solve): median %.0f ms, p99 %.0f ms\n",
               percentile(t_render, 0.5), percentile(t_render, 0.99));
@@ -640,6 +753,10 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       "median %.3f ms, p99 %.3f ms, max %.3f ms\n",
       percentile(t_solve, 0.5), percentile(t_solve, 0.99), percentile(t_solve, 1.0));
   std::printf(
+      "  CPU time of the whole solve call (extraction + solve, this thread's CPU clock, so not "
+      "inflated by other processes): median %.3f ms, p99 %.3f ms\n",
+      percentile(t_cpu, 0.5), percentile(t_cpu, 0.99));
+  std::printf(
       "  attitude error, cross-boresight per axis: median %.3f\", p99 %.3f\"  (predicted sigma "
       "median %.3f\": expected median 0.674 sigma = %.3f\", p99 2.576 sigma = %.3f\")\n",
       percentile(cross_err, 0.5), percentile(cross_err, 0.99), percentile(cross_sigma, 0.5),
@@ -649,6 +766,11 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       "median %.3f\": expected median %.3f\", p99 %.3f\")\n",
       percentile(roll_err, 0.5), percentile(roll_err, 0.99), percentile(roll_sigma, 0.5),
       0.674 * percentile(roll_sigma, 0.5), 2.576 * percentile(roll_sigma, 0.5));
+  std::printf(
+      "  |error| / the frame's own sigma: cross-boresight median %.3f, p99 %.3f; roll median "
+      "%.3f, p99 %.3f  (Gaussian: median 0.674, p99 2.576)\n",
+      percentile(cross_norm, 0.5), percentile(cross_norm, 0.99), percentile(roll_norm, 0.5),
+      percentile(roll_norm, 0.99));
   std::printf(
       "  chi-square of errors against FrameSolver's covariance: %.1f for %.0f dof (z = %.2f): %s\n",
       chi.sum, chi.dof(), chi.z(), std::fabs(chi.z()) < 3.0 ? "PASS (|z| < 3)" : "FAIL");
@@ -671,7 +793,8 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   middle.print("  SNR 30-300:");
   bright.print("  SNR >= 300:");
   std::printf(
-      "    per-star weights (each star's extractor sigma, no variance factor): cross-boresight "
+      "    per-star weights (each star's extractor sigma, floor 0.01 px, no variance factor): "
+      "cross-boresight "
       "median %.3f\" (sigma %.3f\"), roll median %.3f\" (sigma %.3f\"), chi-square z = %.2f\n",
       percentile(cross_err_w, 0.5), percentile(cross_sigma_w, 0.5), percentile(roll_err_w, 0.5),
       percentile(roll_sigma_w, 0.5), chi_weighted.z());
