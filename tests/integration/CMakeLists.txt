@@ -2,3 +2,4 @@
 add_subdirectory(fastdds)
 add_subdirectory(aravis)
 add_subdirectory(daemon)
+add_subdirectory(calibrate)

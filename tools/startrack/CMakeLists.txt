@@ -20,7 +20,7 @@ target_link_libraries(startrack PRIVATE startrack_catalog)
 target_link_libraries(startrack PRIVATE startrack_image startrack_fits)
 target_link_libraries(startrack PRIVATE startrack_sim_output startrack_sim)
 target_link_libraries(startrack PRIVATE startrack_ident startrack_attitude)
-target_link_libraries(startrack PRIVATE startrack_calib_fit)
+target_link_libraries(startrack PRIVATE startrack_calib_fit startrack_calibration_frames startrack_fits_observation)
 target_link_libraries(startrack PRIVATE startrack_dds)      # monitor, calibrate --remote
 target_link_libraries(startrack PRIVATE startrack_fakecam)  # fakecam
 target_link_libraries(startrack PRIVATE startrack_solve)
