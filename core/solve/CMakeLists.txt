@@ -11,3 +11,10 @@ add_library(startrack_calibration_frames STATIC calibration_frames.cpp)
 target_link_libraries(startrack_calibration_frames
   PUBLIC startrack_solve startrack_calib_fit startrack_astro startrack_attitude Eigen3::Eigen
   PRIVATE startrack_warnings)
+
+# The FITS TAN / TAN-SIP WCS equivalent to a solved frame (pure fit; the header writer is
+# adapters/fits/wcs_file).
+add_library(startrack_sip_wcs STATIC sip_wcs.cpp)
+target_link_libraries(startrack_sip_wcs
+  PUBLIC startrack_calib Eigen3::Eigen
+  PRIVATE startrack_warnings)

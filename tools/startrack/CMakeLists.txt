@@ -24,3 +24,4 @@ target_link_libraries(startrack PRIVATE startrack_calib_fit startrack_calibratio
 target_link_libraries(startrack PRIVATE startrack_dds)      # monitor, calibrate --remote
 target_link_libraries(startrack PRIVATE startrack_fakecam)  # fakecam
 target_link_libraries(startrack PRIVATE startrack_solve)
+target_link_libraries(startrack PRIVATE startrack_fits_wcs)  # solve --wcs-dir

@@ -6,7 +6,8 @@
 //   focal_px, matched, stars, residual_rms_arcsec, false_match_probability,
 //   attitude_sigma_arcsec {cross_boresight, roll}, quaternion_base_from_icrs [w, x, y, z],
 //   t_load_ms, t_extract_ms, t_solve_ms, and with --time: ra_catalog_deg, dec_catalog_deg;
-//   with --time and the site: yaw_deg, pitch_deg, roll_base_deg; with --wcs-dir: wcs.
+//   with --time and the site: yaw_deg, pitch_deg, roll_base_deg; with --wcs-dir: wcs,
+//   wcs_type, wcs_max_error_px (or wcs_error when no SIP polynomial reaches the model).
 // Conventions (docs/attitude.md): boresight = direction of the principal point (the image
 // centre for the nominal pinhole); roll = position angle on the sky of the detector's +y axis
 // (towards increasing row index), from north through east.
@@ -15,6 +16,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -24,6 +26,7 @@
 #include <nlohmann/json.hpp>
 
 #include "adapters/fits/image_io.hpp"
+#include "adapters/fits/wcs_file.hpp"
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/attitude/apparent_directions.hpp"
@@ -39,6 +42,7 @@
 #include "core/ident/point_sources.hpp"
 #include "core/image/extract.hpp"
 #include "core/solve/frame_solver.hpp"
+#include "core/solve/sip_wcs.hpp"
 #include "tools/startrack/commands.hpp"
 
 namespace startrack::cli {
@@ -81,69 +85,46 @@ double ms_between(std::chrono::steady_clock::time_point a,
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-// A header-only FITS file with a TAN WCS (what astrometry.net writes as .wcs). The pinhole
-// maps exactly to TAN: pixel offsets (dx, dy) from the principal point are the tangent-plane
-// vector dx/f * x_sky + dy/f * y_sky, so CD = [[x.e, y.e], [x.n, y.n]] / f (rad -> deg).
-void write_wcs(const std::filesystem::path& path, const Eigen::Matrix3d& sensor_from_icrs,
-               const ident::PinholeCamera& camera, const std::string& source) {
-  const Eigen::Vector3d x = sensor_from_icrs.row(0).transpose();
-  const Eigen::Vector3d y = sensor_from_icrs.row(1).transpose();
-  const Eigen::Vector3d z = sensor_from_icrs.row(2).transpose();
-  Eigen::Vector3d north = Eigen::Vector3d::UnitZ() - z.z() * z;
-  if (north.norm() < 1e-12) north = Eigen::Vector3d::UnitX() - z.x() * z;
-  north.normalize();
-  const Eigen::Vector3d east = north.cross(z);
-  const attitude::Boresight b = attitude::boresight_of(sensor_from_icrs);
-  const double k = kDegPerRad / camera.focal_px;
-  std::vector<std::string> cards;
-  auto card = [&](const std::string& key, const std::string& value, const std::string& comment) {
-    char line[81];
-    std::snprintf(line, sizeof line, "%-8.8s= %20.20s / %-47.47s", key.c_str(), value.c_str(),
-                  comment.c_str());
-    cards.emplace_back(line);
-  };
-  auto number = [](double v) {
-    char s[32];
-    std::snprintf(s, sizeof s, "%.15G", v);
-    return std::string(s);
-  };
-  card("SIMPLE", "T", "header-only FITS with a WCS");
-  card("BITPIX", "8", "");
-  card("NAXIS", "0", "no data");
-  card("WCSAXES", "2", "");
-  card("CTYPE1", "'RA---TAN'", "gnomonic");
-  card("CTYPE2", "'DEC--TAN'", "gnomonic");
-  card("EQUINOX", "2000.0", "ICRS, catalog frame (J2000 astrometric)");
-  card("RADESYS", "'ICRS'", "");
-  card("CRVAL1", number(b.ra_rad * kDegPerRad), "RA of the principal point, deg");
-  card("CRVAL2", number(b.dec_rad * kDegPerRad), "Dec of the principal point, deg");
-  card("CRPIX1", number(camera.cx_px + 1.0), "principal point, FITS 1-based column");
-  card("CRPIX2", number(camera.cy_px + 1.0), "principal point, FITS 1-based row");
-  card("CUNIT1", "'deg'", "");
-  card("CUNIT2", "'deg'", "");
-  card("CD1_1", number(k * x.dot(east)), "deg per px");
-  card("CD1_2", number(k * y.dot(east)), "deg per px");
-  card("CD2_1", number(k * x.dot(north)), "deg per px");
-  card("CD2_2", number(k * y.dot(north)), "deg per px");
-  card("IMAGEW", std::to_string(camera.width_px), "image width, px");
-  card("IMAGEH", std::to_string(camera.height_px), "image height, px");
-  std::string text;
-  for (auto& c : cards) text += c.substr(0, 80);
-  {
-    char comment[81];
-    std::snprintf(comment, sizeof comment, "COMMENT startrack solve of %-53.53s", source.c_str());
-    text += std::string(comment).substr(0, 80);
-    text.append(80 - std::string(comment).substr(0, 80).size(), ' ');
+// --wcs-dir: the FITS WCS of a solved image (TAN for a distortion-free model, TAN-SIP
+// otherwise; core/solve/sip_wcs.hpp), fitted to the CATALOG-frame attitude, into
+// DIR/<image stem>.wcs. A model no SIP polynomial reaches within 0.05 px gives wcs_error
+// instead (the solution itself stands).
+void add_wcs(nlohmann::json& out, const SolveArgs& a, const std::string& file,
+             const std::function<solve::TanSipWcs()>& fit, const std::string& sensor_model) {
+  if (a.wcs_dir.empty()) return;
+  solve::TanSipWcs wcs;
+  try {
+    wcs = fit();
+  } catch (const InputError& e) {
+    out["wcs_error"] = e.what();
+    return;
   }
-  text += std::string("END") + std::string(77, ' ');
-  text.append((2880 - text.size() % 2880) % 2880, ' ');
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    if (!out) throw InputError("WCS file " + tmp.string() + ": write failed");
+  std::filesystem::create_directories(a.wcs_dir);
+  const auto path =
+      std::filesystem::path(a.wcs_dir) / (std::filesystem::path(file).stem().string() + ".wcs");
+  adapters::write_wcs_file(path, wcs, {file, sensor_model});
+  out["wcs"] = path.string();
+  out["wcs_type"] = wcs.is_sip() ? "TAN-SIP" : "TAN";
+  out["wcs_max_error_px"] = wcs.max_error_px;
+}
+
+// The catalog-frame (J2000 astrometric) base attitude of a calibrated solution: the solver's
+// own when it had no time, else Wahba's solution of the same stars against their catalog
+// directions (the solver's is then the true attitude, aberration removed).
+Eigen::Matrix3d catalog_base_from_icrs(const solve::FrameSolution& s,
+                                       const calib::SensorModel& model) {
+  if (!s.true_attitude) return s.base_from_icrs;
+  std::vector<attitude::VectorObservation> observations;
+  for (const solve::SolvedStar& star : s.matched) {
+    const auto body = model.pixel_to_base_direction({star.x_px, star.y_px});
+    if (!body) continue;
+    const Eigen::Vector3d reference(std::cos(star.dec_rad) * std::cos(star.ra_rad),
+                                    std::cos(star.dec_rad) * std::sin(star.ra_rad),
+                                    std::sin(star.dec_rad));
+    observations.push_back(
+        {*body, reference, std::max(star.sigma_px, 0.01) / model.geometry().focal_length_px});
   }
-  std::filesystem::rename(tmp, path);
+  return attitude::solve_wahba(observations).sensor_from_reference;
 }
 
 struct Context {
@@ -217,6 +198,9 @@ nlohmann::json solve_one_calibrated(Context& ctx, const std::string& file) {
     out["pitch_deg"] = round_to(rad_to_deg(s.base_angles->pitch_rad), 1e6);
     out["roll_base_deg"] = round_to(rad_to_deg(s.base_angles->roll_rad), 1e6);
   }
+  add_wcs(
+      out, a, file, [&] { return solve::fit_tan_sip(model, catalog_base_from_icrs(s, model)); },
+      std::string(model.name()) + " (calibration " + ctx.calibration->id + ")");
   ctx.previous_solution = s;
   return out;
 }
@@ -346,13 +330,10 @@ nlohmann::json solve_one(Context& ctx, const std::string& file) {
     out["pitch_deg"] = round_to(rad_to_deg(ypr.pitch_rad), 1e6);
     out["roll_base_deg"] = round_to(rad_to_deg(ypr.roll_rad), 1e6);
   }
-  if (!a.wcs_dir.empty()) {
-    std::filesystem::create_directories(a.wcs_dir);
-    const auto wcs =
-        std::filesystem::path(a.wcs_dir) / (std::filesystem::path(file).stem().string() + ".wcs");
-    write_wcs(wcs, catalog_frame.sensor_from_reference, id.camera, file);
-    out["wcs"] = wcs.string();
-  }
+  add_wcs(
+      out, a, file,
+      [&] { return solve::fit_tan_sip(id.camera, catalog_frame.sensor_from_reference); },
+      "pinhole (the identification's fitted focal length)");
   out["t_load_ms"] = round_to(ms_between(t0, t1), 1e3);
   out["t_extract_ms"] = round_to(ms_between(t1, t2), 1e3);
   out["t_solve_ms"] = round_to(ms_between(t2, t3), 1e3);
@@ -428,9 +409,6 @@ void run_solve(const SolveArgs& a) {
     if (!ctx.time) throw InputError("site given without --time: yaw/pitch/roll need the time");
   }
   if (!a.calibration.empty()) {
-    if (!a.wcs_dir.empty()) {
-      throw InputError("--wcs-dir writes a pinhole TAN WCS: not with --calibration");
-    }
     ctx.calibration = calib::read_calibration_file(a.calibration);
     solve::SolverOptions options;
     options.identify.fov_estimate_rad = deg_to_rad(a.fov_deg);
@@ -493,7 +471,9 @@ void add_solve_command(CLI::App& app) {
       "ra/dec/roll are ICRS: the true attitude (aberration removed) with --time, else the\n"
       "catalog-frame (J2000 astrometric) one that plate solvers report. With --json: one JSON\n"
       "object per image per line (fields in docs/attitude.md). Unsolvable frames give\n"
-      "solved: false with a reason, in bounded time.");
+      "solved: false with a reason and exit status 0, within 5 s per image (the search is\n"
+      "bounded by --pattern-stars and --max-verifications; docs/attitude.md \"Bad input\").\n"
+      "Exit status 2 when an image cannot be read or the database is corrupt.");
   solve->add_option("images", a->images, "image files")->required();
   solve->add_option("--db", a->db, "pattern database (default " + default_database_path() + ")");
   solve
@@ -553,7 +533,9 @@ void add_solve_command(CLI::App& app) {
                     "solve through its sensor model; the output then gives the base attitude, "
                     "status (valid/degraded), sensor_model and calibration_id");
   solve->add_option("--wcs-dir", a->wcs_dir,
-                    "write a FITS TAN WCS header per solved image into DIR");
+                    "write per solved image DIR/<stem>.wcs: a FITS WCS header (TAN, or TAN-SIP "
+                    "with the distortion of the --calibration model, within 0.01 px) mapping "
+                    "pixels to ICRS catalog places (J2000 astrometric, as plate solvers fit)");
   solve->callback([a] { run_solve(*a); });
 }
 

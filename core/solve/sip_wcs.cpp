@@ -1,0 +1,323 @@
+#include "core/solve/sip_wcs.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <Eigen/LU>
+#include <Eigen/QR>
+
+#include "core/common/input_error.hpp"
+
+namespace startrack::solve {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDegPerRad = 180.0 / kPi;
+
+// The tangent point and its east and north unit vectors (LONPOLE 180: the standard
+// coordinates xi, eta), from CRVAL so that writer and evaluator agree even at a pole.
+struct TangentFrame {
+  Eigen::Vector3d centre, east, north;
+};
+
+TangentFrame tangent_frame(double ra_deg, double dec_deg) {
+  const double a = ra_deg / kDegPerRad, d = dec_deg / kDegPerRad;
+  TangentFrame f;
+  f.centre = {std::cos(d) * std::cos(a), std::cos(d) * std::sin(a), std::sin(d)};
+  f.east = {-std::sin(a), std::cos(a), 0.0};
+  f.north = {-std::sin(d) * std::cos(a), -std::sin(d) * std::sin(a), std::cos(d)};
+  return f;
+}
+
+// Standard coordinates (xi, eta) in deg of a unit direction; nullopt behind the plane.
+std::optional<Eigen::Vector2d> standard_deg(const TangentFrame& f, const Eigen::Vector3d& d) {
+  const double depth = d.dot(f.centre);
+  if (!(depth > 1e-9)) return std::nullopt;
+  return Eigen::Vector2d(d.dot(f.east), d.dot(f.north)) * (kDegPerRad / depth);
+}
+
+// sum coef(p, q) u^p v^q over lo <= p + q <= order.
+double polynomial(const Eigen::MatrixXd& coef, int lo, int order, double u, double v) {
+  double sum = 0.0;
+  double up = 1.0;
+  for (int p = 0; p <= order; ++p) {
+    double vq = 1.0;
+    for (int q = 0; p + q <= order; ++q) {
+      if (p + q >= lo && p < coef.rows() && q < coef.cols()) sum += coef(p, q) * up * vq;
+      vq *= v;
+    }
+    up *= u;
+  }
+  return sum;
+}
+
+struct Term {
+  int p, q;
+};
+
+std::vector<Term> terms(int lo, int order) {
+  std::vector<Term> t;
+  for (int n = lo; n <= order; ++n) {
+    for (int p = n; p >= 0; --p) t.push_back({p, n - p});
+  }
+  return t;
+}
+
+// Least squares of `targets` (columns) on the monomials `t` of (u, v) / scale; returns the
+// coefficient of each term in unscaled units, one column per target.
+Eigen::MatrixXd fit_monomials(const std::vector<Term>& t, const std::vector<Eigen::Vector2d>& uv,
+                              const Eigen::MatrixXd& targets, double scale) {
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(uv.size()), static_cast<Eigen::Index>(t.size()));
+  for (std::size_t i = 0; i < uv.size(); ++i) {
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) =
+          std::pow(uv[i].x() / scale, t[k].p) * std::pow(uv[i].y() / scale, t[k].q);
+    }
+  }
+  Eigen::MatrixXd c = m.colPivHouseholderQr().solve(targets);
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    c.row(static_cast<Eigen::Index>(k)) /= std::pow(scale, t[k].p + t[k].q);
+  }
+  return c;
+}
+
+struct Sample {
+  Eigen::Vector2d uv;   // pixel offset from CRPIX, px
+  Eigen::Vector2d std;  // standard coordinates of the model's direction, deg
+};
+
+std::vector<Sample> sample_grid(const PixelToSky& sky, const TangentFrame& f, int width, int height,
+                                int per_axis, double cx, double cy, const std::string& what) {
+  std::vector<Sample> s;
+  s.reserve(static_cast<std::size_t>(per_axis * per_axis));
+  for (int j = 0; j < per_axis; ++j) {
+    const double y = -0.5 + height * static_cast<double>(j) / (per_axis - 1);
+    for (int i = 0; i < per_axis; ++i) {
+      const double x = -0.5 + width * static_cast<double>(i) / (per_axis - 1);
+      const auto d = sky(x, y);
+      const auto xi_eta = d ? standard_deg(f, *d) : std::nullopt;
+      if (!xi_eta) {
+        char msg[160];
+        std::snprintf(msg, sizeof msg, ": pixel (%.1f, %.1f) has no sky direction", x, y);
+        throw InputError(what + std::string(msg));
+      }
+      s.push_back({{x - cx, y - cy}, *xi_eta});
+    }
+  }
+  return s;
+}
+
+struct ForwardFit {
+  Eigen::Matrix2d cd;
+  Eigen::MatrixXd a, b;
+  double max_px = 0.0, rms_px = 0.0;
+};
+
+ForwardFit fit_forward(const std::vector<Sample>& fit, const std::vector<Sample>& check, int order,
+                       double scale) {
+  const std::vector<Term> t = terms(1, std::max(order, 1));
+  std::vector<Eigen::Vector2d> uv;
+  Eigen::MatrixXd targets(static_cast<Eigen::Index>(fit.size()), 2);
+  for (std::size_t i = 0; i < fit.size(); ++i) {
+    uv.push_back(fit[i].uv);
+    targets.row(static_cast<Eigen::Index>(i)) = fit[i].std.transpose();
+  }
+  const Eigen::MatrixXd c = fit_monomials(t, uv, targets, scale);
+  ForwardFit r;
+  r.cd << c(0, 0), c(1, 0), c(0, 1), c(1, 1);  // terms (1,0), (0,1)
+  const Eigen::Matrix2d cd_inv = r.cd.inverse();
+  const int n = std::max(order, 1) + 1;
+  r.a = Eigen::MatrixXd::Zero(n, n);
+  r.b = Eigen::MatrixXd::Zero(n, n);
+  for (std::size_t k = 2; k < t.size(); ++k) {
+    const Eigen::Vector2d ab = cd_inv * c.row(static_cast<Eigen::Index>(k)).transpose();
+    r.a(t[k].p, t[k].q) = ab.x();
+    r.b(t[k].p, t[k].q) = ab.y();
+  }
+  double sum2 = 0.0;
+  for (const Sample& s : check) {
+    const double u = s.uv.x(), v = s.uv.y();
+    const Eigen::Vector2d distorted(u + polynomial(r.a, 2, order, u, v),
+                                    v + polynomial(r.b, 2, order, u, v));
+    const double e = (cd_inv * (r.cd * distorted - s.std)).norm();
+    r.max_px = std::max(r.max_px, e);
+    sum2 += e * e;
+  }
+  r.rms_px = std::sqrt(sum2 / static_cast<double>(check.size()));
+  return r;
+}
+
+struct InverseFit {
+  Eigen::MatrixXd ap, bp;
+  double max_px = 0.0;
+};
+
+InverseFit fit_inverse(const std::vector<Sample>& fit, const std::vector<Sample>& check,
+                       const Eigen::Matrix2d& cd, int order, double scale) {
+  const Eigen::Matrix2d cd_inv = cd.inverse();
+  const std::vector<Term> t = terms(1, order);
+  std::vector<Eigen::Vector2d> uv;
+  Eigen::MatrixXd targets(static_cast<Eigen::Index>(fit.size()), 2);
+  for (std::size_t i = 0; i < fit.size(); ++i) {
+    const Eigen::Vector2d focal = cd_inv * fit[i].std;
+    uv.push_back(focal);
+    targets.row(static_cast<Eigen::Index>(i)) = (fit[i].uv - focal).transpose();
+  }
+  const Eigen::MatrixXd c = fit_monomials(t, uv, targets, scale);
+  InverseFit r;
+  r.ap = Eigen::MatrixXd::Zero(order + 1, order + 1);
+  r.bp = Eigen::MatrixXd::Zero(order + 1, order + 1);
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    r.ap(t[k].p, t[k].q) = c(static_cast<Eigen::Index>(k), 0);
+    r.bp(t[k].p, t[k].q) = c(static_cast<Eigen::Index>(k), 1);
+  }
+  for (const Sample& s : check) {
+    const Eigen::Vector2d focal = cd_inv * s.std;
+    const Eigen::Vector2d back(focal.x() + polynomial(r.ap, 1, order, focal.x(), focal.y()),
+                               focal.y() + polynomial(r.bp, 1, order, focal.x(), focal.y()));
+    r.max_px = std::max(r.max_px, (back - s.uv).norm());
+  }
+  return r;
+}
+
+std::string refusal(const std::string& what, const char* direction, double error_px, int order,
+                    const SipFitOptions& o) {
+  char msg[240];
+  std::snprintf(msg, sizeof msg,
+                ": the %s SIP polynomial reaches %.3g px at best (order %d), above the %.3g px "
+                "bound; no WCS written",
+                direction, error_px, order, o.refuse_error_px);
+  return what + msg;
+}
+
+}  // namespace
+
+Eigen::Vector3d TanSipWcs::pixel_to_direction(double x_px, double y_px) const {
+  const TangentFrame f = tangent_frame(crval1_deg, crval2_deg);
+  const double u = x_px + 1.0 - crpix1, v = y_px + 1.0 - crpix2;
+  Eigen::Vector2d distorted(u, v);
+  if (sip_order > 0) {
+    distorted.x() += polynomial(a, 2, sip_order, u, v);
+    distorted.y() += polynomial(b, 2, sip_order, u, v);
+  }
+  const Eigen::Vector2d std_rad = cd_deg_per_px * distorted / kDegPerRad;
+  return (f.centre + std_rad.x() * f.east + std_rad.y() * f.north).normalized();
+}
+
+std::optional<Eigen::Vector2d> TanSipWcs::direction_to_pixel(
+    const Eigen::Vector3d& direction) const {
+  const TangentFrame f = tangent_frame(crval1_deg, crval2_deg);
+  const auto xi_eta = standard_deg(f, direction.normalized());
+  if (!xi_eta) return std::nullopt;
+  Eigen::Vector2d uv = cd_deg_per_px.inverse() * *xi_eta;
+  if (inverse_order > 0) {
+    uv = Eigen::Vector2d(uv.x() + polynomial(ap, 1, inverse_order, uv.x(), uv.y()),
+                         uv.y() + polynomial(bp, 1, inverse_order, uv.x(), uv.y()));
+  }
+  return Eigen::Vector2d(uv.x() + crpix1 - 1.0, uv.y() + crpix2 - 1.0);
+}
+
+TanSipWcs fit_tan_sip(const PixelToSky& pixel_to_sky, int width_px, int height_px,
+                      const SipFitOptions& options, const char* what) {
+  const std::string name = what;
+  if (width_px < 2 || height_px < 2) {
+    throw InputError(name + ": detector " + std::to_string(width_px) + " x " +
+                     std::to_string(height_px) + " px is too small for a WCS");
+  }
+  if (options.max_order < 2 || options.max_order > 12 || options.fit_grid_per_axis < 4 ||
+      options.check_grid_per_axis < 4 || !(options.target_error_px > 0.0) ||
+      !(options.refuse_error_px >= options.target_error_px)) {
+    throw InputError(name +
+                     ": SIP fit options out of range (max_order 2..12, grids >= 4, "
+                     "0 < target_error_px <= refuse_error_px)");
+  }
+  TanSipWcs w;
+  w.width_px = width_px;
+  w.height_px = height_px;
+  const double cx = 0.5 * (width_px - 1), cy = 0.5 * (height_px - 1);
+  w.crpix1 = cx + 1.0;
+  w.crpix2 = cy + 1.0;
+  const auto centre = pixel_to_sky(cx, cy);
+  if (!centre) throw InputError(name + ": the detector centre has no sky direction");
+  const Eigen::Vector3d c = centre->normalized();
+  w.crval1_deg = std::atan2(c.y(), c.x()) * kDegPerRad;
+  if (w.crval1_deg < 0.0) w.crval1_deg += 360.0;
+  w.crval2_deg = std::asin(std::clamp(c.z(), -1.0, 1.0)) * kDegPerRad;
+  const TangentFrame f = tangent_frame(w.crval1_deg, w.crval2_deg);
+
+  const std::vector<Sample> fit =
+      sample_grid(pixel_to_sky, f, width_px, height_px, options.fit_grid_per_axis, cx, cy, name);
+  const std::vector<Sample> check =
+      sample_grid(pixel_to_sky, f, width_px, height_px, options.check_grid_per_axis, cx, cy, name);
+  const double scale = 0.5 * std::max(width_px, height_px);
+
+  // Forward: pure TAN (order 0), then SIP orders 2.. until the target is reached.
+  ForwardFit best = fit_forward(fit, check, 0, scale);
+  int best_order = 0;
+  for (int order = 2; best.max_px > options.target_error_px && order <= options.max_order;
+       ++order) {
+    ForwardFit trial = fit_forward(fit, check, order, scale);
+    if (trial.max_px < best.max_px) {
+      best = std::move(trial);
+      best_order = order;
+    }
+  }
+  if (best.max_px > options.refuse_error_px) {
+    throw InputError(refusal(name, "forward", best.max_px, best_order, options));
+  }
+  w.cd_deg_per_px = best.cd;
+  w.sip_order = best_order;
+  w.max_error_px = best.max_px;
+  w.rms_error_px = best.rms_px;
+  if (best_order > 0) {
+    w.a = best.a;
+    w.b = best.b;
+    InverseFit inv;
+    int inv_order = 0;
+    for (int order = 1; order <= options.max_order; ++order) {
+      InverseFit trial = fit_inverse(fit, check, best.cd, order, scale);
+      if (inv_order == 0 || trial.max_px < inv.max_px) {
+        inv = std::move(trial);
+        inv_order = order;
+      }
+      if (inv.max_px <= options.target_error_px) break;
+    }
+    if (inv.max_px > options.refuse_error_px) {
+      throw InputError(refusal(name, "inverse (AP/BP)", inv.max_px, inv_order, options));
+    }
+    w.inverse_order = inv_order;
+    w.ap = inv.ap;
+    w.bp = inv.bp;
+    w.inverse_max_error_px = inv.max_px;
+  }
+  return w;
+}
+
+TanSipWcs fit_tan_sip(const calib::SensorModel& model, const Eigen::Matrix3d& base_from_icrs,
+                      const SipFitOptions& options) {
+  const std::string what = std::string("TAN-SIP WCS of the ") + model.name() + " sensor model";
+  const Eigen::Matrix3d icrs_from_base = base_from_icrs.transpose();
+  const PixelToSky sky = [&](double x, double y) -> std::optional<Eigen::Vector3d> {
+    const auto d = model.pixel_to_base_direction({x, y});
+    if (!d) return std::nullopt;
+    return Eigen::Vector3d(icrs_from_base * *d);
+  };
+  return fit_tan_sip(sky, model.geometry().width_px, model.geometry().height_px, options,
+                     what.c_str());
+}
+
+TanSipWcs fit_tan_sip(const ident::PinholeCamera& camera, const Eigen::Matrix3d& sensor_from_icrs,
+                      const SipFitOptions& options) {
+  const Eigen::Matrix3d icrs_from_sensor = sensor_from_icrs.transpose();
+  const PixelToSky sky = [&](double x, double y) -> std::optional<Eigen::Vector3d> {
+    return Eigen::Vector3d(icrs_from_sensor * camera.direction(x, y));
+  };
+  return fit_tan_sip(sky, camera.width_px, camera.height_px, options,
+                     "TAN WCS of the pinhole camera");
+}
+
+}  // namespace startrack::solve

@@ -1,0 +1,15 @@
+# `startrack solve` as a real process: bad input (docs/attitude.md "Bad input") on the 10 deg
+# database of tests/integration/daemon (fixture wide_database), and its WCS read by
+# astropy and astrometry.net's wcsinfo.
+startrack_add_test(NAME integration_solve_bad_input LABEL integration
+  SOURCES bad_input_test.cpp LIBS nlohmann_json::nlohmann_json PkgConfig::CFITSIO
+  FIXTURES "catalog_file;wide_database" TIMEOUT 200)
+target_compile_definitions(integration_solve_bad_input PRIVATE
+  STARTRACK_BIN="$<TARGET_FILE:startrack>")
+add_dependencies(integration_solve_bad_input startrack)
+
+# The WCS headers read by astropy (skipped with a message when python3-astropy is absent)
+# and astrometry.net's wcsinfo.
+startrack_add_test(NAME integration_solve_wcs_readers LABEL integration
+  SOURCES wcs_readers_test.cpp LIBS startrack_fits_wcs nlohmann_json::nlohmann_json
+  TIMEOUT 120)
