@@ -1,4 +1,4 @@
-// FITS via cfitsio, other formats via OpenCV imgcodecs. See image_io.hpp.
+// FITS via cfitsio; JPEG, PNG, TIFF and PGM via raster_codecs.hpp. See image_io.hpp.
 #include "adapters/fits/image_io.hpp"
 
 #include <fitsio.h>
@@ -9,13 +9,25 @@
 #include <iterator>
 #include <system_error>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
+#include "adapters/fits/raster_codecs.hpp"
 #include "core/common/input_error.hpp"
 
 namespace startrack::adapters {
+
+void detail::check_dimensions(std::string_view name, long long width, long long height) {
+  if (width <= 0 || height <= 0) {
+    throw InputError(std::string(name) + ": image has no pixels (" + std::to_string(width) + " x " +
+                     std::to_string(height) + ")");
+  }
+  if (width > kMaxImagePixels || height > kMaxImagePixels || width * height > kMaxImagePixels) {
+    throw InputError(std::string(name) + ": image of " + std::to_string(width) + " x " +
+                     std::to_string(height) + " px exceeds the limit of 64 Mpixel");
+  }
+}
+
 namespace {
+
+using detail::check_dimensions;
 
 [[noreturn]] void throw_fits(std::string_view name, std::string_view what, int status) {
   char text[FLEN_STATUS] = {};
@@ -46,17 +58,6 @@ struct FitsHandle {
 bool looks_like_fits(std::span<const std::byte> head) {
   static constexpr char kMagic[] = "SIMPLE  =";
   return head.size() >= 9 && std::memcmp(head.data(), kMagic, 9) == 0;
-}
-
-void check_dimensions(std::string_view name, long long width, long long height) {
-  if (width <= 0 || height <= 0) {
-    throw InputError(std::string(name) + ": image has no pixels (" + std::to_string(width) + " x " +
-                     std::to_string(height) + ")");
-  }
-  if (width > kMaxImagePixels || height > kMaxImagePixels || width * height > kMaxImagePixels) {
-    throw InputError(std::string(name) + ": image of " + std::to_string(width) + " x " +
-                     std::to_string(height) + " px exceeds the limit of 64 Mpixel");
-  }
 }
 
 // disk_path: the file when reading from disk, which enables the direct path for unscaled
@@ -151,45 +152,13 @@ LoadedImage read_fits_handle(FitsHandle& fits, std::string_view name, LONGLONG a
   return image;
 }
 
-LoadedImage decode_with_opencv(const cv::Mat& raw, std::string_view name) {
-  // IMREAD_ANYDEPTH keeps 16-bit data; IMREAD_GRAYSCALE converts colour to grey.
-  cv::Mat decoded;
-  try {
-    decoded = cv::imdecode(raw, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
-  } catch (const cv::Exception& e) {
-    throw InputError(std::string(name) + ": cannot decode image (" + e.what() + ")");
-  }
-  if (decoded.empty()) {
-    throw InputError(std::string(name) +
-                     ": not a FITS file and not an image OpenCV can decode (PNG, TIFF, JPEG)");
-  }
-  check_dimensions(name, decoded.cols, decoded.rows);
-  LoadedImage image;
-  image.format = "image";
-  switch (decoded.depth()) {
-    case CV_8U:
-      image.bit_depth = 8;
-      break;
-    case CV_16U:
-      image.bit_depth = 16;
-      break;
-    case CV_32F:
-      image.bit_depth = 32;
-      break;
-    default:
-      decoded.convertTo(decoded, CV_32F);
-      image.bit_depth = 32;
-  }
-  image.pixels = decoded;
-  const auto* head = raw.data;
-  const auto size = raw.total();
-  if (size >= 8 && head[0] == 0x89 && head[1] == 'P')
-    image.format = "png";
-  else if (size >= 4 && (head[0] == 'I' || head[0] == 'M') && head[1] == head[0])
-    image.format = "tiff";
-  else if (size >= 3 && head[0] == 0xFF && head[1] == 0xD8)
-    image.format = "jpeg";
-  return image;
+LoadedImage decode_raster(std::span<const std::byte> bytes, std::string_view name) {
+  if (detail::looks_like_jpeg(bytes)) return detail::decode_jpeg(bytes, name);
+  if (detail::looks_like_png(bytes)) return detail::decode_png(bytes, name);
+  if (detail::looks_like_tiff(bytes)) return detail::decode_tiff(bytes, name);
+  if (detail::looks_like_pgm(bytes)) return detail::decode_pgm(bytes, name);
+  throw InputError(std::string(name) +
+                   ": not an image file startrack reads (FITS, PNG, TIFF, JPEG, binary PGM)");
 }
 
 }  // namespace
@@ -253,9 +222,7 @@ LoadedImage read_image_from_memory(std::span<const std::byte> bytes, std::string
     }
     return read_fits_handle(fits, name, static_cast<LONGLONG>(bytes.size()));
   }
-  const cv::Mat raw(1, static_cast<int>(std::min<std::size_t>(bytes.size(), INT32_MAX)), CV_8UC1,
-                    const_cast<std::byte*>(bytes.data()));
-  return decode_with_opencv(raw, name);
+  return decode_raster(bytes, name);
 }
 
 void write_fits(const std::filesystem::path& path, const cv::Mat& image,
@@ -327,18 +294,7 @@ void write_fits(const std::filesystem::path& path, const cv::Mat& image,
 }
 
 void write_png(const std::filesystem::path& path, const cv::Mat& image) {
-  const std::string name = path.string();
-  if (image.type() != CV_8UC1 && image.type() != CV_16UC1) {
-    throw InputError(name + ": PNG output needs an 8- or 16-bit single-channel image");
-  }
-  check_dimensions(name, image.cols, image.rows);
-  bool ok = false;
-  try {
-    ok = cv::imwrite(name, image);
-  } catch (const cv::Exception& e) {
-    throw InputError(name + ": cannot write PNG (" + e.what() + ")");
-  }
-  if (!ok) throw InputError(name + ": cannot write PNG");
+  detail::encode_png(path, image);
 }
 
 }  // namespace startrack::adapters

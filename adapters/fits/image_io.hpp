@@ -1,10 +1,12 @@
 #pragma once
-// Image files in and out: FITS (read and write, via cfitsio), PNG, TIFF and JPEG (read, via
-// OpenCV imgcodecs), PNG (write). Rows are kept in stored order: the first stored row of a
-// FITS file (FITS y = 1) becomes row y = 0 (project pixel convention, see
-// docs/image-and-extraction.md). Every failure (missing, truncated or malformed file,
-// unsupported pixel type, 0-sized or oversized image) throws startrack::InputError naming the
-// file.
+// Image files in and out: FITS (read and write, via cfitsio), JPEG (read, libjpeg-turbo),
+// PNG (read and write, libpng), TIFF (read, libtiff) and binary PGM (read). OpenCV is used for
+// the cv::Mat container only (opencv_core; never imgcodecs, whose dependencies cost a process
+// ~0.2 s of dynamic loading). Rows are kept in stored order: the first stored row of a FITS
+// file (FITS y = 1) becomes row y = 0 (project pixel convention, see
+// docs/image-and-extraction.md); EXIF orientation tags are not applied. Every failure
+// (missing, truncated or malformed file, unsupported pixel type, 0-sized or oversized image)
+// throws startrack::InputError naming the file.
 
 #include <cstddef>
 #include <filesystem>
@@ -35,7 +37,7 @@ struct FitsKeyword {
 struct LoadedImage {
   cv::Mat pixels;                // CV_8UC1, CV_16UC1 or CV_32FC1 (float FITS, may hold NaN)
   int bit_depth = 0;             // 8, 16 (or 32 for float data)
-  std::string format;            // "fits", "png", "tiff", "jpeg", ...
+  std::string format;            // "fits", "png", "tiff", "jpeg" or "pgm"
   std::vector<FitsCard> header;  // FITS only
 
   // The header value of `name`, or "" when absent.
@@ -45,8 +47,9 @@ struct LoadedImage {
 // Largest image accepted by the readers (64 Mpixel, any shape).
 inline constexpr long long kMaxImagePixels = 1LL << 26;
 
-// Reads FITS (recognised by its "SIMPLE  =" first card) or any format OpenCV decodes;
-// colour images are converted to grey.
+// Reads FITS (recognised by its "SIMPLE  =" first card), JPEG, PNG, TIFF or binary PGM (by
+// their signatures, not the file name); colour images are converted to grey with the BT.601
+// luma weights (0.299 R + 0.587 G + 0.114 B, as OpenCV's imread did).
 LoadedImage read_image(const std::filesystem::path& path);
 
 // The same from bytes in memory; `name` is used in error messages.

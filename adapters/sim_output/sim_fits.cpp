@@ -1,7 +1,5 @@
 #include "adapters/sim_output/sim_fits.hpp"
 
-#include <opencv2/imgcodecs.hpp>
-
 #include <string>
 #include <variant>
 #include <vector>
@@ -114,13 +112,7 @@ void write_quicklook_png(const std::filesystem::path& path, const cv::Mat& frame
   const double white = std::max(black + 1.0, static_cast<double>(percentile(0.999)));
   cv::Mat out;
   frame.convertTo(out, CV_8UC1, 255.0 / (white - black), -255.0 * black / (white - black));
-  bool ok = false;
-  try {
-    ok = cv::imwrite(path.string(), out);
-  } catch (const cv::Exception& e) {
-    throw InputError("PNG file " + path.string() + ": " + e.what());
-  }
-  if (!ok) throw InputError("PNG file " + path.string() + " cannot be written");
+  adapters::write_png(path, out);  // throws InputError naming the file
 }
 
 }  // namespace startrack::sim_output

@@ -7,4 +7,4 @@ add_library(startrack_fakecam STATIC
   fake_camera.cpp)
 target_link_libraries(startrack_fakecam
   PUBLIC opencv_core startrack_sim_sequence nlohmann_json::nlohmann_json PkgConfig::ARAVIS
-  PRIVATE startrack_sim_settings opencv_imgcodecs opencv_imgproc startrack_warnings)
+  PRIVATE startrack_sim_settings startrack_fits opencv_imgproc startrack_warnings)

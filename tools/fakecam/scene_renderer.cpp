@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "adapters/fits/image_io.hpp"
 #include "core/common/input_error.hpp"
 #include "plugins/sim/truth_lines.hpp"
 
@@ -77,7 +77,13 @@ class FolderRenderer final : public SceneRenderer {
 
   RenderedScene render(const RenderRequest& r) override {
     const auto& file = files_[r.frame_index % files_.size()];
-    cv::Mat image = cv::imread(file.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
+    cv::Mat image;
+    try {
+      image = adapters::read_image(file).pixels;
+    } catch (const InputError&) {
+      // An unreadable file streams as a black frame, as before.
+    }
+    if (image.type() == CV_32FC1) image.convertTo(image, CV_16UC1);  // float TIFF: saturated
     RenderedScene scene;
     if (image.empty()) {
       scene.full_scale = cv::Mat::zeros(r.height, r.width, CV_16UC1);

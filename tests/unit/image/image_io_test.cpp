@@ -134,7 +134,8 @@ TEST(ImageIo, PngRoundTrip16Bit) {
   EXPECT_THROW(write_png(temp_path("bad.png"), cv::Mat(4, 4, CV_32FC1)), InputError);
 }
 
-// TIFF and JPEG are read through OpenCV; a colour JPEG becomes grey.
+// TIFF (libtiff) and JPEG (libjpeg-turbo); a colour JPEG becomes grey. The codecs in detail:
+// raster_codecs_test.cpp.
 TEST(ImageIo, TiffAndJpegAreRead) {
   const cv::Mat image = ramp(CV_16UC1);
   const fs::path tiff = temp_path("frame.tif");
