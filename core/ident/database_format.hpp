@@ -1,6 +1,7 @@
 #pragma once
 // The on-disk layout of the pattern database (".stpdb", docs/identification.md). Little-endian,
-// every section 8-byte aligned, read in place through mmap. Version 1.
+// every section 8-byte aligned, read in place through mmap. Version 2 (written); version 1
+// (identical but for the checksum) is still read.
 //
 //   DbHeader (256 bytes)
 //   DbStar[star_count]                  verification stars, grouped by sky cell, bright to
@@ -10,14 +11,20 @@
 //   uint32 bucket_first_pattern[bucket_count+1]
 //   DbPattern[pattern_count]            grouped by bucket = bins_hash(ratio bins) % buckets
 //
-// The SHA-256 covers the whole file with the header's sha256 field set to zero.
+// The checksum covers the whole file with the header's checksum field set to zero. Version 2:
+// XXH3-128 (xxHash, canonical big-endian form) in the first 16 bytes of the field, the rest
+// zero; it detects corruption (any change of the file, with probability 1 - 2^-128 for random
+// damage), it is no protection against deliberate forgery, which an unsigned SHA-256 was not
+// either. It runs at memory speed (~1.3 ms for a 21 MB database; SHA-256 took ~14 ms even with
+// the CPU's SHA instructions, the largest part of opening the file). Version 1: SHA-256.
 
 #include <cstdint>
 
 namespace startrack::ident {
 
 inline constexpr char kDbMagic[8] = {'S', 'T', 'K', 'P', 'A', 'T', 'D', 'B'};
-inline constexpr std::uint32_t kDbVersion = 1;
+inline constexpr std::uint32_t kDbVersion = 2;        // written by build_pattern_database
+inline constexpr std::uint32_t kDbVersionSha256 = 1;  // still read (SHA-256 checksum)
 
 struct DbHeader {
   char magic[8];
@@ -43,7 +50,7 @@ struct DbHeader {
   std::uint64_t bucket_first_pattern_offset;
   std::uint64_t patterns_offset;
   char catalog_checksum[72];  // NUL-terminated hex SHA-256 (or other id) of the source catalog
-  std::uint8_t sha256[32];
+  std::uint8_t checksum[32];  // version 2: XXH3-128 + 16 zero bytes; version 1: SHA-256
   std::uint8_t reserved[16];
 };
 static_assert(sizeof(DbHeader) == 256);

@@ -6,6 +6,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+// xxHash compiled into this file (header only): no shared library to load at start-up.
+#define XXH_INLINE_ALL
+#include <xxhash.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -25,19 +29,36 @@ constexpr std::size_t align8(std::size_t n) {
   return (n + 7) & ~std::size_t{7};
 }
 
-void sha256_of_image(const std::byte* data, std::size_t size, std::uint8_t out[32]) {
-  // The header's sha256 field counts as zeros.
+// The checksum of a database image of `version`, into out[32]; the header's checksum field
+// counts as zeros.
+void checksum_of_image(const std::byte* data, std::size_t size, std::uint32_t version,
+                       std::uint8_t out[32]) {
   DbHeader header;
   std::memcpy(&header, data, sizeof header);
-  std::memset(header.sha256, 0, sizeof header.sha256);
-  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
-  unsigned int n = 0;
-  const bool ok = ctx != nullptr && EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) == 1 &&
-                  EVP_DigestUpdate(ctx, &header, sizeof header) == 1 &&
-                  EVP_DigestUpdate(ctx, data + sizeof header, size - sizeof header) == 1 &&
-                  EVP_DigestFinal_ex(ctx, out, &n) == 1 && n == 32;
-  EVP_MD_CTX_free(ctx);
-  if (!ok) throw std::runtime_error("OpenSSL SHA-256 failed");
+  std::memset(header.checksum, 0, sizeof header.checksum);
+  std::memset(out, 0, 32);
+  if (version == kDbVersionSha256) {
+    EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+    unsigned int n = 0;
+    const bool ok = ctx != nullptr && EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) == 1 &&
+                    EVP_DigestUpdate(ctx, &header, sizeof header) == 1 &&
+                    EVP_DigestUpdate(ctx, data + sizeof header, size - sizeof header) == 1 &&
+                    EVP_DigestFinal_ex(ctx, out, &n) == 1 && n == 32;
+    EVP_MD_CTX_free(ctx);
+    if (!ok) throw std::runtime_error("OpenSSL SHA-256 failed");
+    return;
+  }
+  XXH3_state_t state;
+  XXH3_INITSTATE(&state);
+  if (XXH3_128bits_reset(&state) != XXH_OK ||
+      XXH3_128bits_update(&state, &header, sizeof header) != XXH_OK ||
+      XXH3_128bits_update(&state, data + sizeof header, size - sizeof header) != XXH_OK) {
+    throw std::runtime_error("XXH3 checksum failed");
+  }
+  XXH128_canonical_t canonical;
+  XXH128_canonicalFromHash(&canonical, XXH3_128bits_digest(&state));
+  static_assert(sizeof canonical.digest == 16);
+  std::memcpy(out, canonical.digest, sizeof canonical.digest);
 }
 
 // Points spread evenly over the sphere (Fibonacci lattice), about `spacing_rad` apart.
@@ -283,7 +304,7 @@ std::vector<std::byte> build_pattern_database(std::span<const DatabaseStarInput>
   put(h.bucket_first_pattern_offset, bucket_first.data(), bucket_first.size() * 4);
   put(h.patterns_offset, sorted_patterns.data(), sorted_patterns.size() * sizeof(DbPattern));
   put(0, &h, sizeof h);
-  sha256_of_image(image.data(), image.size(), h.sha256);
+  checksum_of_image(image.data(), image.size(), h.version, h.checksum);
   put(0, &h, sizeof h);
   return image;
 }
@@ -368,9 +389,10 @@ void PatternDatabase::adopt(const std::byte* data, std::size_t size, const std::
   const auto* h = reinterpret_cast<const DbHeader*>(data);
   if (std::memcmp(h->magic, kDbMagic, sizeof kDbMagic) != 0)
     fail("not a startrack pattern database (bad magic)");
-  if (h->version != kDbVersion) {
-    fail("version " + std::to_string(h->version) + " is not the supported version " +
-         std::to_string(kDbVersion) + "; rebuild it with `startrack db build`");
+  if (h->version != kDbVersion && h->version != kDbVersionSha256) {
+    fail("version " + std::to_string(h->version) + " is not a supported version (" +
+         std::to_string(kDbVersionSha256) + " or " + std::to_string(kDbVersion) +
+         "); rebuild it with `startrack db build`");
   }
   if (h->header_bytes != sizeof(DbHeader)) fail("bad header size");
   if (h->file_bytes != size) {
@@ -378,8 +400,11 @@ void PatternDatabase::adopt(const std::byte* data, std::size_t size, const std::
          std::to_string(h->file_bytes) + " its header records (truncated or appended)");
   }
   std::uint8_t digest[32];
-  sha256_of_image(data, size, digest);
-  if (std::memcmp(digest, h->sha256, 32) != 0) fail("SHA-256 checksum mismatch (corrupted file)");
+  checksum_of_image(data, size, h->version, digest);
+  if (std::memcmp(digest, h->checksum, 32) != 0) {
+    fail(std::string(h->version == kDbVersionSha256 ? "SHA-256" : "XXH3-128") +
+         " checksum mismatch (corrupted file)");
+  }
   auto section = [&](std::uint64_t offset, std::uint64_t count, std::size_t element) {
     if (offset % 8 != 0 || offset > size || count > (size - offset) / element) {
       fail("section at offset " + std::to_string(offset) + " runs past the end of the file");

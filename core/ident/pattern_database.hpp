@@ -57,7 +57,8 @@ void write_database_file(const std::filesystem::path& path, std::span<const std:
 
 class PatternDatabase {
  public:
-  // Memory-maps and validates a database file (magic, version, sizes, offsets, SHA-256).
+  // Memory-maps and validates a database file (magic, version, sizes, offsets, checksum:
+  // XXH3-128 for version 2, SHA-256 for version 1; see database_format.hpp).
   // Throws InputError naming the file and the problem.
   static PatternDatabase open(const std::filesystem::path& path);
   // Validates and adopts an in-memory image (tests, and a just-built database).
