@@ -13,3 +13,12 @@ add_dependencies(integration_solve_bad_input startrack)
 startrack_add_test(NAME integration_solve_wcs_readers LABEL integration
   SOURCES wcs_readers_test.cpp LIBS startrack_fits_wcs nlohmann_json::nlohmann_json
   TIMEOUT 120)
+
+# solve --calibration --time --wcs-dir end to end: catalog places through the written
+# TAN-SIP header land on the rendered stars.
+startrack_add_test(NAME integration_solve_wcs_cli LABEL integration
+  SOURCES wcs_cli_test.cpp LIBS startrack_calib_fit nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 120)
+target_compile_definitions(integration_solve_wcs_cli PRIVATE
+  STARTRACK_BIN="$<TARGET_FILE:startrack>")
+add_dependencies(integration_solve_wcs_cli startrack)
