@@ -26,7 +26,6 @@
 #include <string>
 #include <vector>
 
-#include "core/astro/sidereal.hpp"
 #include "core/attitude/apparent_directions.hpp"
 #include "core/calib/calibration_data.hpp"
 #include "core/calib/frames_json.hpp"
@@ -38,6 +37,7 @@
 #include "core/common/units.hpp"
 #include "core/sim/sky_scene.hpp"
 #include "core/sim/synthetic_sky.hpp"
+#include "tests/accuracy/calib/seed_scenario.hpp"
 
 using namespace startrack;
 
@@ -45,48 +45,11 @@ namespace {
 
 constexpr double kCentroidSigmaPx = 0.1;
 
-// The seed's sensor, as config/sensors/seed-2deg.yaml, with a true model whose installation
-// tilt about the base can be set (channel mounted off the zenith).
 sim::SensorDescription seed_sensor(double design_tilt_rad) {
-  sim::SensorDescription s;
-  s.name = "seed-2deg";
-  s.detector.width_px = 1024;
-  s.detector.height_px = 1024;
-  s.detector.pixel_pitch_um = 5.5;
-  s.detector.bit_depth = 16;
-  s.detector.gain_e_per_adu = 0.5;
-  s.detector.read_noise_e = 5.0;
-  s.detector.full_well_e = 30000;
-  s.detector.psf_sigma_px = 1.0;
-  const double f_px = 512.0 / std::tan(deg_to_rad(1.0));
-  s.optics.focal_length_mm = f_px * s.detector.pixel_pitch_um / 1000.0;
-  s.optics.zero_point_e_per_s = 1.5e7;
-  s.optics.magnitude_limit = 10.5;
-  s.true_model_type = calib::SensorModelType::kPhysical;
-  // fx, fy: +0.08 % focal-length error; principal point 4 px off; k1 = 2 (0.9 px at the
-  // corners); p1, p2; installation: 120", -80" tilts, 200" about the boresight.
-  s.true_model_params = {29356.0,
-                         29358.0,
-                         515.3,
-                         508.1,
-                         2.0,
-                         0.0,
-                         0.0,
-                         2e-5,
-                         -3e-5,
-                         design_tilt_rad + arcsec_to_rad(120.0),
-                         arcsec_to_rad(-80.0),
-                         arcsec_to_rad(200.0)};
-  return s;
+  return calib::seed::seed_sensor(design_tilt_rad, 10.5);  // the limit is tuned below
 }
 
-// The model the engineer starts from: the design (nominal optics, channel tilt by design).
-calib::SensorModel design_model(const sim::SensorDescription& s, double design_tilt_rad) {
-  auto p = calib::Physical::nominal_params(s.nominal_geometry());
-  p[9] = design_tilt_rad;
-  return calib::SensorModel(calib::SensorModelType::kPhysical, s.nominal_geometry(),
-                            std::vector<double>(p.begin(), p.end()), "design");
-}
+using calib::seed::design_model;
 
 struct Experiment {
   sim::StarSource stars;
@@ -97,55 +60,13 @@ struct Experiment {
 };
 
 // One frame: simulate truth at `utc`, add centroid noise, compute references with
-// `fit_weather`.
+// `fit_weather` (tests/accuracy/calib/seed_scenario.hpp).
 calib::CalibrationFrame make_frame(Experiment& e, const sim::SensorDescription& sensor,
                                    astro::TwoPartJd utc, const astro::Weather& fit_weather,
                                    const std::string& name, sim::SceneTruth* truth_out = nullptr) {
-  sim::SitePointing pointing;
-  pointing.site = e.site;
-  pointing.utc = utc;
-  pointing.weather = e.weather;
-  sim::SceneSpec spec;
-  spec.pointing = pointing;
-  const sim::SceneTruth truth = sim::compute_scene(sensor, spec, e.stars);
-  if (truth_out) *truth_out = truth;
-  // The astrometry of the stars (the truth keeps ids and catalog positions only).
-  // Cone about the true centre ray (a channel may be mounted off the base's -z).
-  const calib::SensorModel model = sensor.true_model();
-  const auto centre_base = model.pixel_to_base_direction(
-      {model.geometry().centre_x_px(), model.geometry().centre_y_px()});
-  const Eigen::Vector3d centre = truth.base_from_icrs.transpose() * *centre_base;
-  std::map<std::uint32_t, sim::SkyStar> by_id;
-  std::map<std::uint32_t, int> id_count;
-  for (const sim::SkyStar& s : e.stars(centre, deg_to_rad(2.5), sensor.optics.magnitude_limit)) {
-    by_id[s.id] = s;
-    ++id_count[s.id];
-  }
-  const astro::TimeScales ts = astro::time_scales_from_utc(utc, 0.0, "DUT1");
-  const astro::ObservedPlaces places(ts, e.site, fit_weather);
-  calib::CalibrationFrame f;
-  f.name = name;
-  f.reference_frame = calib::ReferenceFrame::kObservedEnu;
-  f.utc = utc;
-  f.site = e.site;
-  f.weather = fit_weather;
-  f.ned_from_base = Eigen::Matrix3d::Identity();  // leveled, north-aligned
-  f.local_era_rad = astro::earth_rotation_angle_rad(ts) + e.site.longitude_rad;
-  std::normal_distribution<double> noise(0.0, kCentroidSigmaPx);
-  for (const sim::TruthStar& t : truth.stars) {
-    if (!t.on_detector) continue;
-    const auto it = by_id.find(t.id);
-    if (it == by_id.end() || id_count[t.id] != 1) continue;  // ambiguous id: not matched
-    calib::MatchedStar m;
-    m.catalog_id = t.id;
-    m.vmag = t.vmag;
-    m.x_px = t.x_px + noise(e.rng);
-    m.y_px = t.y_px + noise(e.rng);
-    m.sigma_px = kCentroidSigmaPx;
-    m.reference_unit = astro::east_north_up(places.observe(it->second.astrometry));
-    f.stars.push_back(m);
-  }
-  return f;
+  return calib::seed::leading_frame(e.stars, sensor,
+                                    {e.site, utc, e.weather, fit_weather, kCentroidSigmaPx, name},
+                                    e.rng, truth_out);
 }
 
 // An optical-mode frame: arbitrary ICRS pointing at `utc`, stars' apparent places (GCRS axes).
@@ -158,16 +79,8 @@ calib::CalibrationFrame make_optical_frame(Experiment& e, const sim::SensorDescr
   sim::SceneSpec spec;
   spec.pointing = pointing;
   const sim::SceneTruth truth = sim::compute_scene(sensor, spec, e.stars);
-  const calib::SensorModel model = sensor.true_model();
-  const auto centre_base = model.pixel_to_base_direction(
-      {model.geometry().centre_x_px(), model.geometry().centre_y_px()});
-  const Eigen::Vector3d centre = truth.base_from_icrs.transpose() * *centre_base;
-  std::map<std::uint32_t, sim::SkyStar> by_id;
-  std::map<std::uint32_t, int> id_count;
-  for (const sim::SkyStar& s : e.stars(centre, deg_to_rad(2.5), sensor.optics.magnitude_limit)) {
-    by_id[s.id] = s;
-    ++id_count[s.id];
-  }
+  const std::map<std::uint32_t, sim::SkyStar> by_id =
+      calib::seed::stars_about_centre(e.stars, sensor, truth);
   const attitude::ApparentDirections apparent(astro::time_scales_from_utc(utc, 0.0, "DUT1"));
   calib::CalibrationFrame f;
   f.name = name;
@@ -177,7 +90,7 @@ calib::CalibrationFrame make_optical_frame(Experiment& e, const sim::SensorDescr
   for (const sim::TruthStar& t : truth.stars) {
     if (!t.on_detector) continue;
     const auto it = by_id.find(t.id);
-    if (it == by_id.end() || id_count[t.id] != 1) continue;
+    if (it == by_id.end()) continue;
     calib::MatchedStar m;
     m.catalog_id = t.id;
     m.vmag = t.vmag;
@@ -210,9 +123,7 @@ std::vector<calib::StarComparison> compare_all(std::span<const calib::Calibratio
 }
 
 astro::TwoPartJd utc_at(double hours_after_12) {
-  astro::TwoPartJd t = astro::utc_from_calendar(2013, 12, 14, 12, 0, 0.0, "seed experiment");
-  t.jd2 += hours_after_12 / 24.0;
-  return t;
+  return calib::seed::seed_utc(hours_after_12);
 }
 
 struct ChannelResult {
@@ -268,8 +179,7 @@ int main(int argc, char** argv) {
     }
     Experiment e;
     e.rng.seed(seed);
-    e.site = astro::make_site_deg(121.0 + 23.0 / 60 + 40.0 / 3600, 38.0 + 31.0 / 60 + 20.0 / 3600,
-                                  50.0, "seed site");
+    e.site = calib::seed::seed_site();
     e.weather = {1013.0, 0.0, 0.6, 0.55};  // a December night at sea level
     std::unique_ptr<catalog::StarCatalog> cat;
     if (catalog_path && std::filesystem::exists(*catalog_path)) {

@@ -5,107 +5,37 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <map>
+#include <cstdio>
 #include <random>
 
-#include "core/astro/sidereal.hpp"
 #include "core/calib/multi_frame_fit.hpp"
 #include "core/calib/single_frame_fit.hpp"
 #include "core/calib/validation.hpp"
 #include "core/common/units.hpp"
-#include "core/sim/sky_scene.hpp"
 #include "core/sim/synthetic_sky.hpp"
+#include "tests/accuracy/calib/seed_scenario.hpp"
 
 namespace startrack::calib {
 namespace {
 
 constexpr double kSigmaPx = 0.1;
 
-// config/sensors/seed-2deg.yaml, with the channel tilted by design_tilt about base x.
-sim::SensorDescription seed_sensor(double design_tilt_rad) {
-  sim::SensorDescription s;
-  s.name = "seed-2deg";
-  s.detector.width_px = 1024;
-  s.detector.height_px = 1024;
-  s.detector.pixel_pitch_um = 5.5;
-  s.detector.bit_depth = 16;
-  s.detector.gain_e_per_adu = 0.5;
-  s.detector.read_noise_e = 5.0;
-  s.detector.full_well_e = 30000;
-  s.detector.psf_sigma_px = 1.0;
-  s.optics.focal_length_mm = 512.0 / std::tan(deg_to_rad(1.0)) * 5.5e-3;
-  s.optics.zero_point_e_per_s = 1.5e7;
-  s.optics.magnitude_limit = 4.7;  // synthetic sky (uniform V from 4): ~20 stars per frame
-  s.true_model_type = SensorModelType::kPhysical;
-  s.true_model_params = {29356.0,
-                         29358.0,
-                         515.3,
-                         508.1,
-                         2.0,
-                         0.0,
-                         0.0,
-                         2e-5,
-                         -3e-5,
-                         design_tilt_rad + arcsec_to_rad(120.0),
-                         arcsec_to_rad(-80.0),
-                         arcsec_to_rad(200.0)};
-  return s;
-}
-
 struct Experiment {
   sim::StarSource stars = sim::synthetic_sky({});
-  astro::Site site = astro::make_site_deg(121.0 + 23.0 / 60 + 40.0 / 3600,
-                                          38.0 + 31.0 / 60 + 20.0 / 3600, 50.0, "seed site");
+  astro::Site site = seed::seed_site();
   astro::Weather weather{1013.0, 0.0, 0.6, 0.55};
   std::mt19937_64 rng{7};
 };
 
-CalibrationFrame make_frame(Experiment& e, const sim::SensorDescription& sensor, double hours,
-                            const astro::Weather& fit_weather) {
-  astro::TwoPartJd utc = astro::utc_from_calendar(2013, 12, 14, 12, 0, 0.0, "test");
-  utc.jd2 += hours / 24.0;
-  sim::SitePointing p;
-  p.site = e.site;
-  p.utc = utc;
-  p.weather = e.weather;
-  sim::SceneSpec spec;
-  spec.pointing = p;
-  const sim::SceneTruth truth = sim::compute_scene(sensor, spec, e.stars);
-  const SensorModel model = sensor.true_model();
-  const Eigen::Vector3d centre = truth.base_from_icrs.transpose() *
-                                 *model.pixel_to_base_direction({model.geometry().centre_x_px(),
-                                                                 model.geometry().centre_y_px()});
-  std::map<std::uint32_t, sim::SkyStar> by_id;
-  for (const auto& s : e.stars(centre, deg_to_rad(2.5), sensor.optics.magnitude_limit))
-    by_id[s.id] = s;
-  const astro::TimeScales ts = astro::time_scales_from_utc(utc, 0.0, "DUT1");
-  const astro::ObservedPlaces places(ts, e.site, fit_weather);
-  CalibrationFrame f;
-  f.name = "sim";
-  f.reference_frame = ReferenceFrame::kObservedEnu;
-  f.utc = utc;
-  f.site = e.site;
-  f.weather = fit_weather;
-  f.ned_from_base = Eigen::Matrix3d::Identity();
-  f.local_era_rad = astro::earth_rotation_angle_rad(ts) + e.site.longitude_rad;
-  std::normal_distribution<double> noise(0.0, kSigmaPx);
-  for (const auto& t : truth.stars) {
-    if (!t.on_detector || !by_id.count(t.id)) continue;
-    MatchedStar m;
-    m.catalog_id = t.id;
-    m.x_px = t.x_px + noise(e.rng);
-    m.y_px = t.y_px + noise(e.rng);
-    m.sigma_px = kSigmaPx;
-    m.reference_unit = astro::east_north_up(places.observe(by_id[t.id].astrometry));
-    f.stars.push_back(m);
-  }
-  return f;
+// ~20 stars per frame on the synthetic sky (uniform V from 4).
+sim::SensorDescription seed_sensor(double design_tilt_rad) {
+  return seed::seed_sensor(design_tilt_rad, 4.7);
 }
 
-SensorModel design(const sim::SensorDescription& s, double tilt) {
-  auto p = Physical::nominal_params(s.nominal_geometry());
-  p[9] = tilt;
-  return SensorModel(SensorModelType::kPhysical, s.nominal_geometry(), {p.begin(), p.end()});
+CalibrationFrame make_frame(Experiment& e, const sim::SensorDescription& sensor, double hours,
+                            const astro::Weather& fit_weather) {
+  return seed::leading_frame(
+      e.stars, sensor, {e.site, seed::seed_utc(hours), e.weather, fit_weather, kSigmaPx}, e.rng);
 }
 
 struct Outcome {
@@ -125,7 +55,7 @@ Outcome run(Experiment& e, double tilt_deg, bool refraction_in_fit, int frames) 
     (k % 4 == 3 ? test : train).push_back(std::move(f));
   }
   MultiFrameOptions o;
-  o.initial = design(sensor, deg_to_rad(tilt_deg));
+  o.initial = seed::design_model(sensor, deg_to_rad(tilt_deg));
   Outcome r{fit_multi_frame(train, o), {}, {}, {}, Eigen::Matrix3d::Zero()};
   std::vector<StarComparison> c;
   for (const auto& f : test) {
@@ -136,6 +66,13 @@ Outcome run(Experiment& e, double tilt_deg, bool refraction_in_fit, int frames) 
   r.model_error = model_error_over_field(r.fit.model, sensor.true_model());
   r.install_error = installation_difference(r.fit.model, sensor.true_model());
   r.install_cov = installation_covariance(r.fit.model, r.fit.covariance);
+  std::printf(
+      "tilt %.0f deg, refraction in fit %d, %d frames: held-out total %.4f\" (%d stars), model "
+      "error %.4f\" rms, installation error %+.4f\" %+.4f\" roll %+.4f\" (sigma %.4f\")\n",
+      tilt_deg, refraction_in_fit ? 1 : 0, frames, r.oos.total_true_rms_arcsec, r.oos.count,
+      r.model_error.rms_arcsec, rad_to_arcsec(r.install_error.tilt_x_rad),
+      rad_to_arcsec(r.install_error.tilt_y_rad), rad_to_arcsec(r.install_error.roll_rad),
+      rad_to_arcsec(std::sqrt(r.install_cov(2, 2))));
   return r;
 }
 

@@ -26,6 +26,7 @@
 #include "core/sim/sky_scene.hpp"
 #include "core/sim/synthetic_sky.hpp"
 #include "daemon/calibration/calibration_manager.hpp"
+#include "tests/accuracy/calib/seed_scenario.hpp"
 
 namespace startrack::daemon {
 namespace {
@@ -36,39 +37,14 @@ using namespace std::chrono_literals;
 constexpr double kSigmaPx = 0.05;
 constexpr int kFrames = 24;  // 18 fitted, 6 held out (every 4th)
 
+// The seed's 2 deg sensor and site (tests/accuracy/calib/seed_scenario.hpp), ~20 stars per
+// frame on the synthetic sky.
 sim::SensorDescription seed_sensor() {
-  sim::SensorDescription s;
-  s.name = "seed-2deg";
-  s.detector.width_px = 1024;
-  s.detector.height_px = 1024;
-  s.detector.pixel_pitch_um = 5.5;
-  s.detector.bit_depth = 16;
-  s.detector.gain_e_per_adu = 0.5;
-  s.detector.read_noise_e = 5.0;
-  s.detector.full_well_e = 30000;
-  s.detector.psf_sigma_px = 1.0;
-  s.optics.focal_length_mm = 512.0 / std::tan(deg_to_rad(1.0)) * 5.5e-3;
-  s.optics.zero_point_e_per_s = 1.5e7;
-  s.optics.magnitude_limit = 4.7;  // ~20 stars per frame on the synthetic sky
-  s.true_model_type = calib::SensorModelType::kPhysical;
-  s.true_model_params = {29356.0,
-                         29358.0,
-                         515.3,
-                         508.1,
-                         2.0,
-                         0.0,
-                         0.0,
-                         2e-5,
-                         -3e-5,
-                         arcsec_to_rad(120.0),
-                         arcsec_to_rad(-80.0),
-                         arcsec_to_rad(200.0)};
-  return s;
+  return calib::seed::seed_sensor(0.0, 4.7);
 }
 
 astro::Site seed_site() {
-  return astro::make_site_deg(121.0 + 23.0 / 60 + 40.0 / 3600, 38.0 + 31.0 / 60 + 20.0 / 3600, 50.0,
-                              "seed site");
+  return calib::seed::seed_site();
 }
 
 const astro::Weather kWeather{1013.0, 0.0, 0.6, 0.55};
