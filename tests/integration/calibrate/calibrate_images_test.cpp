@@ -15,7 +15,8 @@
 //   - the report files; `startrack solve --calibration` on a held-out frame reads the base
 //     as leveled and north-aligned within 3 sigma (its own and the calibration's);
 //   - bad input: a frame whose site keyword contradicts its stars, a malformed DATE-OBS,
-//     --time with several images.
+//     --time with several images; a frame without stars is named and skipped, and too few
+//     solved frames for the hold-out is an error listing them.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -30,6 +31,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <opencv2/core.hpp>
+
+#include "adapters/fits/image_io.hpp"
 #include "core/calib/sensor_model.hpp"
 #include "core/calib/validation.hpp"
 #include "core/common/units.hpp"
@@ -360,6 +364,40 @@ TEST_F(CalibrateImages, AMalformedDateObsIsAnErrorNamingFileKeywordAndValue) {
   EXPECT_NE(r.err.find("DATE-OBS"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("2026-13-45T25:00:00"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(*dir_ / "bad-date-cal.json"));
+}
+
+TEST_F(CalibrateImages, AFrameThatDoesNotSolveIsNamedAndSkipped) {
+  // A flat frame (bias only) with the keywords of a real one: no stars to solve.
+  const auto blank = *dir_ / "blank.fits";
+  const cv::Mat flat(1024, 1024, CV_16UC1, cv::Scalar(200));
+  const std::vector<adapters::FitsKeyword> keywords = {
+      {"DATE-AVG", std::string("2026-12-13T10:10:00.000"), ""},
+      {"OBSGEO-B", 38.522222, ""},
+      {"OBSGEO-L", 121.394444, ""},
+      {"OBSGEO-H", 50.0, ""},
+      {"PRESSURE", 1013.25, ""}};
+  adapters::write_fits(blank, flat, keywords);
+  const RunResult ok = run(calibrate_argv({fits(0), fits(1), blank.string(), fits(2), fits(4),
+                                           "--json", "--out", (*dir_ / "skip-cal.json").string()}),
+                           *dir_ / "skip");
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  EXPECT_NE(ok.err.find(blank.string() + " not solved, skipped"), std::string::npos) << ok.err;
+  EXPECT_NE(ok.err.find("5 images, 4 solved, 1 skipped"), std::string::npos) << ok.err;
+  const nlohmann::json j = nlohmann::json::parse(ok.out);
+  ASSERT_EQ(j.at("provenance").at("images_skipped").size(), 1u);
+  EXPECT_EQ(j.at("provenance").at("images_skipped").at(0).at("file").get<std::string>(),
+            blank.string());
+  EXPECT_EQ(j.at("provenance").at("frames").size(), 4u);
+
+  // --holdout 4 needs at least 4 usable frames: 2 solved of 3 is an error naming the blank.
+  const RunResult few = run(calibrate_argv({fits(0), blank.string(), fits(1), "--holdout", "4",
+                                            "--out", (*dir_ / "few-cal.json").string()}),
+                            *dir_ / "few");
+  EXPECT_NE(few.code, 0);
+  EXPECT_NE(few.err.find("only 2 usable frames"), std::string::npos) << few.err;
+  EXPECT_NE(few.err.find(blank.string()), std::string::npos) << few.err;
+  EXPECT_NE(few.err.find("at least 4"), std::string::npos) << few.err;
+  EXPECT_FALSE(std::filesystem::exists(*dir_ / "few-cal.json"));
 }
 
 TEST_F(CalibrateImages, OneTimeForSeveralImagesIsRefused) {
