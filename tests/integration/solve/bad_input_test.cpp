@@ -30,8 +30,9 @@ namespace fs = std::filesystem;
 
 // Whole-process wall time bound of one unsolvable frame (docs/attitude.md "Bad input"): the
 // identifier's budgets (12 pattern stars, 20,000 screened candidates, 300 verifications)
-// bound the search; the worst measured case plus database open, image read and extraction
-// took 0.6 s alone on the 2-core development machine; 5 s leaves room for a loaded CI.
+// bound the search; measured 0.08-0.26 s whole process on the loaded 2-core development
+// machine (search <= 40 ms), about 0.5 s if the candidate budget were exhausted; 5 s leaves
+// room for a loaded CI machine.
 constexpr double kBoundS = 5.0;
 
 const std::string kDb = std::string(STARTRACK_STATE_DIR) + "/wide-10deg.stpdb";
@@ -203,9 +204,10 @@ TEST_F(SolveBadInput, UniformNoise) {
 }
 
 TEST_F(SolveBadInput, RandomStars) {
+  // Blind (the default, no FOV hint: every FOV hypothesis of the database is searched), and
+  // with the database's own 10 deg as the hint.
   expect_unsolved((dir_ / "random-stars.fits").string(), {});
-  // Blind (no FOV hint): every FOV hypothesis of the database is searched.
-  expect_unsolved((dir_ / "random-stars.fits").string(), {"--fov", "0"});
+  expect_unsolved((dir_ / "random-stars.fits").string(), {"--fov", "10"});
 }
 
 TEST_F(SolveBadInput, CloudyFrame) {
