@@ -31,7 +31,7 @@ namespace fs = std::filesystem;
 // Whole-process wall time bound of one unsolvable frame (docs/attitude.md "Bad input"): the
 // identifier's budgets (12 pattern stars, 20,000 screened candidates, 300 verifications)
 // bound the search; measured 0.08-0.26 s whole process on the loaded 2-core development
-// machine (search <= 40 ms), about 0.5 s if the candidate budget were exhausted; 5 s leaves
+// machine (search <= 40 ms), at most 3.2 s if the candidate budget were exhausted; 5 s leaves
 // room for a loaded CI machine.
 constexpr double kBoundS = 5.0;
 
