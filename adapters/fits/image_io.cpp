@@ -123,7 +123,7 @@ LoadedImage read_fits_handle(FitsHandle& fits, std::string_view name, LONGLONG a
       auto* words = reinterpret_cast<std::uint16_t*>(image.pixels.data);
       const auto n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
       for (std::size_t i = 0; i < n; ++i) {
-        const std::uint16_t w = words[i];
+        const unsigned w = words[i];
         words[i] = static_cast<std::uint16_t>(((w >> 8) | (w << 8)) ^ 0x8000u);
       }
     }

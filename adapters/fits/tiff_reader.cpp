@@ -69,7 +69,9 @@ struct Message {
   char text[512] = {};
 };
 
-int on_error(TIFF*, void* user, const char* module, const char* format, va_list args) {
+// libtiff's printf-style message (the attribute lets the compiler check the forwarding).
+__attribute__((format(printf, 4, 0))) int on_error(TIFF*, void* user, const char* module,
+                                                   const char* format, va_list args) {
   auto* m = static_cast<Message*>(user);
   if (m->text[0] != '\0') return 1;  // keep the first (root-cause) message
   char detail[400];
@@ -202,7 +204,7 @@ class TiffDecoder {
     if (format_ == SAMPLEFORMAT_IEEEFP) {
       float v;
       std::memcpy(&v, row + index * 4, 4);
-      return v;
+      return static_cast<double>(v);
     }
     if (bits_ == 8) {
       return format_ == SAMPLEFORMAT_INT ? static_cast<double>(static_cast<std::int8_t>(row[index]))

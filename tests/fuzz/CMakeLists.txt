@@ -18,6 +18,10 @@ target_link_libraries(make_fuzz_corpus PRIVATE startrack_fits startrack_warnings
 add_executable(fuzz_image_readers
   fuzz_image_readers.cpp
   ${PROJECT_SOURCE_DIR}/adapters/fits/image_io.cpp
+  ${PROJECT_SOURCE_DIR}/adapters/fits/jpeg_reader.cpp
+  ${PROJECT_SOURCE_DIR}/adapters/fits/png_codec.cpp
+  ${PROJECT_SOURCE_DIR}/adapters/fits/tiff_reader.cpp
+  ${PROJECT_SOURCE_DIR}/adapters/fits/pgm_reader.cpp
   ${PROJECT_SOURCE_DIR}/core/image/background.cpp
   ${PROJECT_SOURCE_DIR}/core/image/patch.cpp
   ${PROJECT_SOURCE_DIR}/core/image/centroid.cpp
@@ -25,18 +29,20 @@ add_executable(fuzz_image_readers
 target_compile_options(fuzz_image_readers PRIVATE -fsanitize=fuzzer,address,undefined
                        -fno-sanitize-recover=all)
 target_link_options(fuzz_image_readers PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_libraries(fuzz_image_readers PRIVATE PkgConfig::CFITSIO opencv_core
-                      opencv_imgcodecs opencv_imgproc Eigen3::Eigen startrack_warnings)
+find_package(JPEG REQUIRED)
+find_package(PNG REQUIRED)
+find_package(TIFF REQUIRED)
+target_link_libraries(fuzz_image_readers PRIVATE PkgConfig::CFITSIO JPEG::JPEG PNG::PNG TIFF::TIFF
+                      opencv_core Eigen3::Eigen startrack_warnings)
 
 set(corpus ${CMAKE_CURRENT_BINARY_DIR}/corpus_image_readers)
 add_test(NAME fuzz_image_readers_corpus COMMAND make_fuzz_corpus ${corpus})
 set_tests_properties(fuzz_image_readers_corpus PROPERTIES LABELS fuzz
                      FIXTURES_SETUP fuzz_image_corpus)
-# Bounded: -max_total_time seconds; OpenCV decoders capped at 64 Mpixel like our readers.
+# Bounded: -max_total_time seconds.
 add_test(NAME fuzz_image_readers
          COMMAND fuzz_image_readers -max_total_time=${STARTRACK_FUZZ_SECONDS} -rss_limit_mb=3072
                  -max_len=65536 ${corpus})
 set_tests_properties(fuzz_image_readers PROPERTIES LABELS fuzz
                      FIXTURES_REQUIRED fuzz_image_corpus
-                     TIMEOUT 600
-                     ENVIRONMENT "OPENCV_IO_MAX_IMAGE_PIXELS=67108864")
+                     TIMEOUT 600)

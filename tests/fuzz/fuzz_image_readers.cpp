@@ -1,7 +1,7 @@
-// libFuzzer target: arbitrary bytes into the image readers (FITS via cfitsio, PNG/TIFF/JPEG
-// via OpenCV), and every image they accept into the star extractor. The only acceptable
-// outcomes are a LoadedImage or startrack::InputError; anything else (crash, sanitizer report,
-// another exception) is a bug.
+// libFuzzer target: arbitrary bytes into the image readers (FITS via cfitsio; JPEG, PNG, TIFF
+// and PGM via libjpeg-turbo, libpng, libtiff and by hand), and every image they accept into
+// the star extractor. The only acceptable outcomes are a LoadedImage or startrack::InputError;
+// anything else (crash, sanitizer report, another exception) is a bug.
 #include <cstddef>
 #include <cstdint>
 #include <span>
