@@ -2,12 +2,14 @@
 // core/solve/sip_wcs) as the tools users trust read them: astropy (Debian python3-astropy)
 // and astrometry.net's wcsinfo. A strongly distorted lens (TAN-SIP) and a pinhole (TAN).
 // Bounds: astropy reproduces our own evaluation of the header within 0.05" (the header
-// carries the fit faithfully: 15 significant digits), and the sensor model within the fit's
-// 0.01 px target; wcsinfo's centre is CRVAL within 1".
+// carries the fit faithfully: 14-17 significant digits), and the sensor model within the
+// fit's 0.01 px target; wcsinfo's centre is CRVAL within 1"; wcs-xy2rd at the corners is the
+// model within 0.01 px.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +17,8 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
@@ -93,6 +97,38 @@ class WcsReaders : public ::testing::Test {
     }
     const Eigen::Vector3d centre = sky(0.5 * (width - 1), 0.5 * (height - 1));
     EXPECT_LT(rad_to_arcsec(angle_rad(unit_of(ra_c, dec_c), centre)), 1.0) << info.stdout_text();
+
+    // astrometry.net's wcs-xy2rd (FITS 1-based pixels) at the corners, where the distortion
+    // is largest: the model within 0.01 px; with -t (TAN only, SIP ignored) the distorted
+    // lens is pixels away, so the SIP terms are what it read.
+    double xy2rd_px = 0.0, tan_only_px = 0.0;
+    for (const auto& [x, y] : std::vector<std::pair<double, double>>{{-0.5, -0.5},
+                                                                     {width - 0.5, -0.5},
+                                                                     {-0.5, height - 0.5},
+                                                                     {width - 0.5, height - 0.5}}) {
+      const Eigen::Vector3d model = sky(x, y);
+      const double px_rad = angle_rad(model, sky(x + 1.0, y));
+      for (const bool tan_only : {false, true}) {
+        std::vector<std::string> argv{"/usr/bin/wcs-xy2rd",    "-w", header.string(),        "-x",
+                                      std::to_string(x + 1.0), "-y", std::to_string(y + 1.0)};
+        if (tan_only) argv.push_back("-t");
+        ChildProcess xy2rd(argv, {}, dir_ / (name + "-xy2rd"));
+        ASSERT_EQ(xy2rd.wait(30s).value_or(-1), 0) << xy2rd.stderr_text();
+        const std::string out = xy2rd.stdout_text();
+        double ra = NAN, dec = NAN;
+        const auto at = out.find("RA,Dec (");
+        ASSERT_NE(at, std::string::npos) << out;
+        ASSERT_EQ(std::sscanf(out.c_str() + at, "RA,Dec (%lf, %lf)", &ra, &dec), 2) << out;
+        const double e = angle_rad(unit_of(ra, dec), model) / px_rad;
+        (tan_only ? tan_only_px : xy2rd_px) = std::max(tan_only ? tan_only_px : xy2rd_px, e);
+      }
+    }
+    EXPECT_LE(xy2rd_px, 0.01) << name;
+    if (expect_sip) {
+      EXPECT_GT(tan_only_px, 1.0) << name;
+    }
+    std::printf("%s: wcs-xy2rd at the corners vs the model %.2e px (TAN only: %.2f px)\n",
+                name.c_str(), xy2rd_px, tan_only_px);
 
     if (!astropy_available()) {
       GTEST_SKIP() << "python3-astropy is not installed (apt-get install python3-astropy): "
