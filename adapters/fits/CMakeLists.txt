@@ -4,15 +4,30 @@
 find_package(JPEG REQUIRED)  # libjpeg62-turbo-dev
 find_package(PNG REQUIRED)   # libpng-dev
 find_package(TIFF REQUIRED)  # libtiff-dev
+# cfitsio is loaded with dlopen on the first FITS access (cfitsio_library.hpp: its libcurl
+# dependencies cost every process ~30 shared libraries otherwise); the soname to load is read
+# from the library found by pkg-config.
+find_library(STARTRACK_CFITSIO_LIBRARY NAMES cfitsio HINTS ${CFITSIO_LIBRARY_DIRS} REQUIRED)
+execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${STARTRACK_CFITSIO_LIBRARY}
+                OUTPUT_VARIABLE cfitsio_dump RESULT_VARIABLE cfitsio_dump_result)
+string(REGEX MATCH "SONAME[ \t]+([^ \t\n]+)" cfitsio_soname_line "${cfitsio_dump}")
+if(NOT cfitsio_dump_result EQUAL 0 OR NOT CMAKE_MATCH_1)
+  message(FATAL_ERROR "cannot read the SONAME of ${STARTRACK_CFITSIO_LIBRARY} with objdump")
+endif()
+set(STARTRACK_CFITSIO_SONAME "${CMAKE_MATCH_1}" CACHE INTERNAL "soname of cfitsio (dlopen)")
 add_library(startrack_fits STATIC
   image_io.cpp
+  cfitsio_library.cpp
   jpeg_reader.cpp
   png_codec.cpp
   tiff_reader.cpp
   pgm_reader.cpp)
+target_compile_definitions(startrack_fits PRIVATE
+  STARTRACK_CFITSIO_SONAME="${STARTRACK_CFITSIO_SONAME}")
+target_include_directories(startrack_fits PRIVATE ${CFITSIO_INCLUDE_DIRS})
 target_link_libraries(startrack_fits
   PUBLIC opencv_core
-  PRIVATE PkgConfig::CFITSIO JPEG::JPEG PNG::PNG TIFF::TIFF startrack_warnings)
+  PRIVATE JPEG::JPEG PNG::PNG TIFF::TIFF ${CMAKE_DL_LIBS} startrack_warnings)
 
 # Observation metadata from FITS keywords (time, site, weather, DUT1) for calibrate/solve
 # (calibration helper).

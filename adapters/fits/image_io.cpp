@@ -1,4 +1,5 @@
-// FITS via cfitsio; JPEG, PNG, TIFF and PGM via raster_codecs.hpp. See image_io.hpp.
+// FITS via cfitsio (loaded on first use, cfitsio_library.hpp); JPEG, PNG, TIFF and PGM via
+// raster_codecs.hpp. See image_io.hpp.
 #include "adapters/fits/image_io.hpp"
 
 #include <fitsio.h>
@@ -9,6 +10,7 @@
 #include <iterator>
 #include <system_error>
 
+#include "adapters/fits/cfitsio_library.hpp"
 #include "adapters/fits/raster_codecs.hpp"
 #include "core/common/input_error.hpp"
 
@@ -30,12 +32,13 @@ namespace {
 using detail::check_dimensions;
 
 [[noreturn]] void throw_fits(std::string_view name, std::string_view what, int status) {
+  const detail::Cfitsio& cf = detail::cfitsio(name);
   char text[FLEN_STATUS] = {};
-  fits_get_errstatus(status, text);
+  cf.get_errstatus(status, text);
   // cfitsio keeps a message stack; its messages are folded into ours, then cleared.
   std::string detail;
   char message[FLEN_ERRMSG] = {};
-  while (fits_read_errmsg(message) != 0) {
+  while (cf.read_errmsg(message) != 0) {
     if (!detail.empty()) detail += "; ";
     detail += message;
   }
@@ -44,13 +47,18 @@ using detail::check_dimensions;
                    ")");
 }
 
-// Closes the file on every path out.
+// The library (loaded here, InputError naming the file if it cannot be) and the open file,
+// closed on every path out.
 struct FitsHandle {
+  const detail::Cfitsio* api;
   fitsfile* file = nullptr;
+  explicit FitsHandle(std::string_view name) : api(&detail::cfitsio(name)) {}
+  FitsHandle(const FitsHandle&) = delete;
+  FitsHandle& operator=(const FitsHandle&) = delete;
   ~FitsHandle() {
     if (file != nullptr) {
       int status = 0;
-      fits_close_file(file, &status);
+      api->close_file(file, &status);
     }
   }
 };
@@ -68,7 +76,7 @@ LoadedImage read_fits_handle(FitsHandle& fits, std::string_view name, LONGLONG a
                              const std::filesystem::path* disk_path = nullptr) {
   int status = 0, bitpix = 0, naxis = 0;
   long naxes[3] = {0, 0, 0};
-  if (fits_get_img_param(fits.file, 3, &bitpix, &naxis, naxes, &status) != 0) {
+  if (fits.api->get_img_param(fits.file, 3, &bitpix, &naxis, naxes, &status) != 0) {
     throw_fits(name, "cannot read the image parameters", status);
   }
   if (naxis != 2 && !(naxis == 3 && naxes[2] == 1)) {
@@ -77,7 +85,7 @@ LoadedImage read_fits_handle(FitsHandle& fits, std::string_view name, LONGLONG a
   }
   check_dimensions(name, naxes[0], naxes[1]);
   int equivalent = 0;
-  if (fits_get_img_equivtype(fits.file, &equivalent, &status) != 0) {
+  if (fits.api->get_img_equivtype(fits.file, &equivalent, &status) != 0) {
     throw_fits(name, "cannot read the pixel type", status);
   }
   LoadedImage image;
@@ -85,7 +93,7 @@ LoadedImage read_fits_handle(FitsHandle& fits, std::string_view name, LONGLONG a
   const int width = static_cast<int>(naxes[0]), height = static_cast<int>(naxes[1]);
   // cfitsio reads a memory file past its end as zeros: check the data is all there.
   LONGLONG header_start = 0, data_start = 0, data_end = 0;
-  if (fits_get_hduaddrll(fits.file, &header_start, &data_start, &data_end, &status) != 0) {
+  if (fits.api->get_hduaddrll(fits.file, &header_start, &data_start, &data_end, &status) != 0) {
     throw_fits(name, "cannot locate the data unit", status);
   }
   const auto data_bytes =
@@ -131,16 +139,16 @@ LoadedImage read_fits_handle(FitsHandle& fits, std::string_view name, LONGLONG a
     long first[3] = {1, 1, 1};
     const auto count = static_cast<LONGLONG>(width) * height;
     int any_null = 0;
-    if (fits_read_pix(fits.file, datatype, first, count, nullptr, image.pixels.data, &any_null,
-                      &status) != 0) {
+    if (fits.api->read_pix(fits.file, datatype, first, count, nullptr, image.pixels.data, &any_null,
+                           &status) != 0) {
       throw_fits(name, "cannot read the pixels (truncated or corrupt file?)", status);
     }
   }
   int cards = 0;
-  if (fits_get_hdrspace(fits.file, &cards, nullptr, &status) == 0) {
+  if (fits.api->get_hdrspace(fits.file, &cards, nullptr, &status) == 0) {
     for (int k = 1; k <= cards; ++k) {
       char key[FLEN_KEYWORD] = {}, value[FLEN_VALUE] = {}, comment[FLEN_COMMENT] = {};
-      if (fits_read_keyn(fits.file, k, key, value, comment, &status) != 0) break;
+      if (fits.api->read_keyn(fits.file, k, key, value, comment, &status) != 0) break;
       std::string v = value;
       if (v.size() >= 2 && v.front() == '\'') {
         v = v.substr(1, v.rfind('\'') > 0 ? v.rfind('\'') - 1 : std::string::npos);
@@ -186,9 +194,9 @@ LoadedImage read_image(const std::filesystem::path& path) {
   if (looks_like_fits(
           std::as_bytes(std::span<const char>(head, static_cast<std::size_t>(in.gcount()))))) {
     // FITS from disk: cfitsio reads straight into the frame buffer (the one copy).
-    FitsHandle fits;
+    FitsHandle fits(name);
     int status = 0;
-    if (fits_open_diskfile(&fits.file, name.c_str(), READONLY, &status) != 0) {
+    if (fits.api->open_diskfile(&fits.file, name.c_str(), READONLY, &status) != 0) {
       fits.file = nullptr;
       throw_fits(name, "not a readable FITS file", status);
     }
@@ -213,10 +221,10 @@ LoadedImage read_image_from_memory(std::span<const std::byte> bytes, std::string
     copy.resize((copy.size() + 2879) / 2880 * 2880, std::byte{0});
     void* buffer = copy.data();
     std::size_t size = copy.size();
-    FitsHandle fits;
+    FitsHandle fits(name);
     int status = 0;
-    if (fits_open_memfile(&fits.file, "memory.fits", READONLY, &buffer, &size, 0, nullptr,
-                          &status) != 0) {
+    if (fits.api->open_memfile(&fits.file, "memory.fits", READONLY, &buffer, &size, 0, nullptr,
+                               &status) != 0) {
       fits.file = nullptr;
       throw_fits(name, "not a readable FITS file", status);
     }
@@ -249,40 +257,40 @@ void write_fits(const std::filesystem::path& path, const cv::Mat& image,
   const cv::Mat packed = image.isContinuous() ? image : image.clone();
   const std::filesystem::path temporary = path.string() + ".tmp";
   {
-    FitsHandle fits;
+    FitsHandle fits(name);
     int status = 0;
     const std::string clobber = "!" + temporary.string();
-    if (fits_create_file(&fits.file, clobber.c_str(), &status) != 0) {
+    if (fits.api->create_file(&fits.file, clobber.c_str(), &status) != 0) {
       fits.file = nullptr;
       throw_fits(name, "cannot create", status);
     }
     long naxes[2] = {image.cols, image.rows};
-    if (fits_create_img(fits.file, bitpix, 2, naxes, &status) != 0) {
+    if (fits.api->create_img(fits.file, bitpix, 2, naxes, &status) != 0) {
       throw_fits(name, "cannot create the image HDU", status);
     }
     for (const FitsKeyword& k : keywords) {
       char* comment = const_cast<char*>(k.comment.c_str());
       if (const auto* s = std::get_if<std::string>(&k.value)) {
-        fits_update_key(fits.file, TSTRING, k.name.c_str(), const_cast<char*>(s->c_str()), comment,
-                        &status);
+        fits.api->update_key(fits.file, TSTRING, k.name.c_str(), const_cast<char*>(s->c_str()),
+                             comment, &status);
       } else if (const auto* d = std::get_if<double>(&k.value)) {
         double v = *d;
-        fits_update_key(fits.file, TDOUBLE, k.name.c_str(), &v, comment, &status);
+        fits.api->update_key(fits.file, TDOUBLE, k.name.c_str(), &v, comment, &status);
       } else if (const auto* i = std::get_if<long long>(&k.value)) {
         LONGLONG v = *i;
-        fits_update_key(fits.file, TLONGLONG, k.name.c_str(), &v, comment, &status);
+        fits.api->update_key(fits.file, TLONGLONG, k.name.c_str(), &v, comment, &status);
       } else if (const auto* b = std::get_if<bool>(&k.value)) {
         int v = *b ? 1 : 0;
-        fits_update_key(fits.file, TLOGICAL, k.name.c_str(), &v, comment, &status);
+        fits.api->update_key(fits.file, TLOGICAL, k.name.c_str(), &v, comment, &status);
       }
       if (status != 0) throw_fits(name, "cannot write keyword " + k.name, status);
     }
     long first[2] = {1, 1};
-    if (fits_write_pix(fits.file, datatype, first, static_cast<LONGLONG>(packed.total()),
-                       packed.data, &status) != 0) {
+    if (fits.api->write_pix(fits.file, datatype, first, static_cast<LONGLONG>(packed.total()),
+                            packed.data, &status) != 0) {
       throw_fits(name, "cannot write the pixels", status);
     }
-    if (fits_close_file(fits.file, &status) != 0) {
+    if (fits.api->close_file(fits.file, &status) != 0) {
       fits.file = nullptr;
       throw_fits(name, "cannot close", status);
     }

@@ -18,6 +18,7 @@ target_link_libraries(make_fuzz_corpus PRIVATE startrack_fits startrack_warnings
 add_executable(fuzz_image_readers
   fuzz_image_readers.cpp
   ${PROJECT_SOURCE_DIR}/adapters/fits/image_io.cpp
+  ${PROJECT_SOURCE_DIR}/adapters/fits/cfitsio_library.cpp
   ${PROJECT_SOURCE_DIR}/adapters/fits/jpeg_reader.cpp
   ${PROJECT_SOURCE_DIR}/adapters/fits/png_codec.cpp
   ${PROJECT_SOURCE_DIR}/adapters/fits/tiff_reader.cpp
@@ -26,13 +27,15 @@ add_executable(fuzz_image_readers
   ${PROJECT_SOURCE_DIR}/core/image/patch.cpp
   ${PROJECT_SOURCE_DIR}/core/image/centroid.cpp
   ${PROJECT_SOURCE_DIR}/core/image/extract.cpp)
+target_compile_definitions(fuzz_image_readers PRIVATE
+  STARTRACK_CFITSIO_SONAME="${STARTRACK_CFITSIO_SONAME}")
 target_compile_options(fuzz_image_readers PRIVATE -fsanitize=fuzzer,address,undefined
                        -fno-sanitize-recover=all)
 target_link_options(fuzz_image_readers PRIVATE -fsanitize=fuzzer,address,undefined)
 find_package(JPEG REQUIRED)
 find_package(PNG REQUIRED)
 find_package(TIFF REQUIRED)
-target_link_libraries(fuzz_image_readers PRIVATE PkgConfig::CFITSIO JPEG::JPEG PNG::PNG TIFF::TIFF
+target_link_libraries(fuzz_image_readers PRIVATE JPEG::JPEG PNG::PNG TIFF::TIFF ${CMAKE_DL_LIBS}
                       opencv_core Eigen3::Eigen startrack_warnings)
 
 set(corpus ${CMAKE_CURRENT_BINARY_DIR}/corpus_image_readers)
