@@ -19,7 +19,7 @@
 // usage: ident_report --catalog build/state/catalog.stcat [--frames 1000] [--config all|2|10|20]
 //                     [--db-dir DIR] [--seed N] [--centroid-sigma-px 0.2]
 //                     [--frames-from stars|render] [--threads T] [--sensor-dir DIR]
-//                     [--gain-known]
+//                     [--gain-known] [--pattern-stars N] [--first-frame F]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -297,11 +297,12 @@ RenderedFrame render_frame(const sim::SensorDescription& sensor, const sim::Star
 class FramePipeline {
  public:
   FramePipeline(const sim::SensorDescription& sensor, const sim::StarSource& stars,
-                std::uint64_t seed, int config_index, int count, int threads)
+                std::uint64_t seed, int config_index, int first, int count, int threads)
       : sensor_(sensor),
         stars_(stars),
         seed_(seed),
         config_index_(config_index),
+        first_(first),
         count_(count),
         ahead_(2 * std::max(1, threads)) {
     for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { work(); });
@@ -318,7 +319,8 @@ class FramePipeline {
   FramePipeline& operator=(const FramePipeline&) = delete;
 
   RenderedFrame take(int index) {
-    if (workers_.empty()) return render_frame(sensor_, stars_, seed_, config_index_, index);
+    if (workers_.empty())
+      return render_frame(sensor_, stars_, seed_, config_index_, first_ + index);
     std::unique_lock<std::mutex> lock(mutex_);
     changed_.wait(lock, [&] { return ready_.count(index) > 0; });
     RenderedFrame f = std::move(ready_[index]);
@@ -338,7 +340,7 @@ class FramePipeline {
         if (stop_ || next_ >= count_) return;
         index = next_++;
       }
-      RenderedFrame f = render_frame(sensor_, stars_, seed_, config_index_, index);
+      RenderedFrame f = render_frame(sensor_, stars_, seed_, config_index_, first_ + index);
       {
         std::lock_guard<std::mutex> lock(mutex_);
         ready_[index] = std::move(f);
@@ -350,7 +352,7 @@ class FramePipeline {
   const sim::SensorDescription& sensor_;
   const sim::StarSource& stars_;
   std::uint64_t seed_;
-  int config_index_, count_, ahead_;
+  int config_index_, first_, count_, ahead_;
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable changed_;
@@ -409,9 +411,16 @@ struct CentroidErrors {
   }
 };
 
+struct RenderOptions {
+  int threads = 1;          // rendering threads
+  bool gain_known = false;  // give the extractor the detector's gain
+  int pattern_stars = 12;   // brightest image stars combined into LIS patterns (solve's default)
+  int first_frame = 0;      // frames first_frame .. first_frame + frames - 1 (debugging)
+};
+
 void run_rendered(const Config& c, int config_index, const catalog::StarCatalog& catalog,
                   const std::filesystem::path& dir, const std::filesystem::path& sensor_file,
-                  int frames, unsigned seed, int threads, bool gain_known) {
+                  int frames, unsigned seed, const RenderOptions& ro) {
   const sim::SensorDescription sensor = sim_output::load_sensor_description(sensor_file);
   const calib::NominalGeometry geometry = sensor.nominal_geometry();
   std::printf(
@@ -442,9 +451,14 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   options.identify.fov_tolerance = 0.1;
   // `startrack solve` does not know the gain: the fit then leaves the stars' photon noise out
   // of its weights and its errors. --gain-known gives the extractor the detector's gain.
-  if (gain_known) options.extract.gain_e_per_adu = sensor.detector.gain_e_per_adu;
+  if (ro.gain_known) options.extract.gain_e_per_adu = sensor.detector.gain_e_per_adu;
+  options.identify.pattern_image_stars = ro.pattern_stars;
   std::printf("  extractor gain: %s\n",
-              gain_known ? "the detector's (--gain-known)" : "unknown (as startrack solve)");
+              ro.gain_known ? "the detector's (--gain-known)" : "unknown (as startrack solve)");
+  if (ro.pattern_stars != 12 || ro.first_frame != 0) {
+    std::printf("  NOT the defaults: --pattern-stars %d, --first-frame %d\n", ro.pattern_stars,
+                ro.first_frame);
+  }
   options.tracking = true;  // used only when a previous solution is passed
   const solve::FrameSolver solver(db, options);
   image::ExtractOptions extract_options = options.extract;  // for the centroid diagnostics
@@ -465,9 +479,11 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   std::normal_distribution<double> normal(0.0, 1.0);
   std::mt19937_64 track_rng(seed + 7u * static_cast<unsigned>(config_index));
   const auto start = std::chrono::steady_clock::now();
-  FramePipeline pipeline(sensor, stars, seed, config_index, frames, threads > 1 ? threads : 0);
-  for (int f = 0; f < frames; ++f) {
-    RenderedFrame frame = pipeline.take(f);
+  FramePipeline pipeline(sensor, stars, seed, config_index, ro.first_frame, frames,
+                         ro.threads > 1 ? ro.threads : 0);
+  for (int k = 0; k < frames; ++k) {
+    const int f = ro.first_frame + k;  // the frame's number (its seed)
+    RenderedFrame frame = pipeline.take(k);
     if (!frame.error.empty())
       throw InputError("rendering frame " + std::to_string(f) + ": " + frame.error);
     t_render.push_back(frame.t_render_ms);
@@ -487,14 +503,14 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
     stars_used.push_back(sol.stars_extracted);
     const bool ok =
         sol.status == solve::SolveStatus::kValid || sol.status == solve::SolveStatus::kDegraded;
-    if (f % 10 == 9 || f + 1 == frames) {
+    if (k % 10 == 9 || k + 1 == frames) {
       const double elapsed_s = ms_since(start) / 1000.0;
       std::fprintf(stderr,
                    "\r  [%s deg] frame %d/%d  solved %d  wrong %d  render %.0f ms  extract %.1f ms"
                    "  %.0f s left   ",
-                   c.name, f + 1, frames, solved + ok, wrong_frames, percentile(t_render, 0.5),
-                   percentile(t_extract, 0.5), elapsed_s / (f + 1) * (frames - f - 1));
-      if (f + 1 == frames) std::fprintf(stderr, "\n");
+                   c.name, k + 1, frames, solved + ok, wrong_frames, percentile(t_render, 0.5),
+                   percentile(t_extract, 0.5), elapsed_s / (k + 1) * (frames - k - 1));
+      if (k + 1 == frames) std::fprintf(stderr, "\n");
     }
     if (!ok) {
       if (failures.size() < 8) {
@@ -807,8 +823,8 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
 int main(int argc, char** argv) {
   std::string catalog_path, config = "all", db_dir, frames_from = "stars",
                             sensor_dir = STARTRACK_SENSOR_DIR;
-  int frames = 1000, threads = 1;
-  bool gain_known = false;
+  int frames = 1000;
+  RenderOptions ro;
   unsigned seed = 20261213;
   double sigma = 0.2;
   for (int i = 1; i < argc; ++i) {
@@ -835,21 +851,28 @@ int main(int argc, char** argv) {
     else if (a == "--frames-from")
       frames_from = next();
     else if (a == "--threads")
-      threads = std::stoi(next());
+      ro.threads = std::stoi(next());
+    else if (a == "--pattern-stars")
+      ro.pattern_stars = std::stoi(next());
+    else if (a == "--first-frame")
+      ro.first_frame = std::stoi(next());
     else if (a == "--sensor-dir")
       sensor_dir = next();
     else if (a == "--gain-known")
-      gain_known = true;
+      ro.gain_known = true;
     else {
       std::fprintf(
           stderr,
           "usage: ident_report --catalog FILE [--frames N] [--config all|2|10|20] "
           "[--db-dir DIR] [--seed N] [--centroid-sigma-px S] [--frames-from "
-          "stars|render] [--threads T] [--sensor-dir DIR] [--gain-known]\n"
+          "stars|render] [--threads T] [--sensor-dir DIR] [--gain-known] [--pattern-stars N] "
+          "[--first-frame F]\n"
           "  --frames-from stars: star lists from the catalog (no pixels; default)\n"
           "  --frames-from render: frames rendered by core/sim, solved by core/solve "
           "(--threads: rendering threads; each solve is timed on its own; --gain-known: the "
-          "extractor is given the detector's gain, which startrack solve does not do)\n");
+          "extractor is given the detector's gain, which startrack solve does not do; "
+          "--pattern-stars: LIS pattern stars, default 12 as startrack solve; --first-frame: start "
+          "at frame F, for debugging one frame)\n");
       return 2;
     }
   }
@@ -858,8 +881,11 @@ int main(int argc, char** argv) {
                  frames_from.c_str());
     return 2;
   }
-  if (frames < 1 || threads < 1 || threads > 64) {
-    std::fprintf(stderr, "ident_report: --frames must be >= 1 and --threads in 1..64\n");
+  if (frames < 1 || ro.threads < 1 || ro.threads > 64 || ro.pattern_stars < 4 ||
+      ro.pattern_stars > 40 || ro.first_frame < 0) {
+    std::fprintf(stderr,
+                 "ident_report: --frames must be >= 1, --threads in 1..64, --pattern-stars in "
+                 "4..40, --first-frame >= 0\n");
     return 2;
   }
   try {
@@ -871,7 +897,7 @@ int main(int argc, char** argv) {
       std::printf(
           "ident_report: %d frames per sensor, seed %u; frames RENDERED by core/sim and solved "
           "by core/solve (extraction included), %d rendering thread(s)\n",
-          frames, seed, threads);
+          frames, seed, ro.threads);
     } else {
       std::printf(
           "ident_report: %d frames per sensor, seed %u; star lists from the catalog (pixel "
@@ -888,7 +914,7 @@ int main(int argc, char** argv) {
       if (config == "all" || config == c.name) {
         if (render) {
           run_rendered(c, index, catalog, db_dir, std::filesystem::path(sensor_dir) / c.sensor_file,
-                       frames, seed, threads, gain_known);
+                       frames, seed, ro);
         } else {
           run(c, catalog, db_dir, frames, seed, sigma);
         }
