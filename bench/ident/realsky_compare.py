@@ -7,8 +7,10 @@ Runs, in one go and on the same files, for every image:
   solve-field ... FILE                      (astrometry.net 0.93, Tycho-2 indexes, loose scale
                                             hint 3-45 deg width as in peers.jsonl, no plots)
 and prints per image: solved, centre separation from astrometry.net (this run's, else the
-recorded one in peers.jsonl), whole-process wall time of both, and medians. It also times one
-startrack process over all images (amortised per image).
+recorded one in peers.jsonl), whole-process wall time of both and their CPU time (user + sys
+of the process and the children it waited for: less sensitive to other load on the machine
+than wall time), and medians. It also times one startrack process over all images (amortised
+per image).
 
 usage: bench/ident/realsky_compare.py --startrack BUILD/tools/startrack/startrack --db DB
        [--data ../shared/data/real-sky] [--no-solve-field] [--cpulimit 60]
@@ -18,6 +20,7 @@ import argparse
 import json
 import math
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -47,6 +50,11 @@ def wcs_centre(wcs_path):
         return None
 
 
+def children_cpu_s():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def run_solve_field(path, workdir, cpulimit):
     base = os.path.join(workdir, "sf")
     for ext in (".wcs", ".solved"):
@@ -56,11 +64,13 @@ def run_solve_field(path, workdir, cpulimit):
            "--scale-units", "degwidth", "--scale-low", "3", "--scale-high", "45",
            "--cpulimit", str(cpulimit), "--new-fits", "none", "--index-xyls", "none",
            "--rdls", "none", "--match", "none", "--corr", "none", "--temp-axy", path]
+    c0 = children_cpu_s()
     t0 = time.perf_counter()
     subprocess.run(cmd, capture_output=True, text=True, timeout=cpulimit * 4 + 60)
     wall = time.perf_counter() - t0
+    cpu = children_cpu_s() - c0
     centre = wcs_centre(base + ".wcs") if os.path.exists(base + ".wcs") else None
-    return wall, centre
+    return wall, cpu, centre
 
 
 def main():
@@ -84,37 +94,47 @@ def main():
               "astrometry.net centres from peers.jsonl")
     workdir = tempfile.mkdtemp(prefix="realsky_compare_")
     rows = []
-    print(f"{'file':58s} {'startrack':>9s} {'sep_as':>7s} {'st_ms':>8s} {'sf_s':>7s} {'x':>6s}")
+    print(f"machine load average at the start: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"{'file':58s} {'startrack':>9s} {'sep_as':>7s} {'st_ms':>8s} {'st_cpu':>7s} "
+          f"{'sf_s':>7s} {'sf_cpu':>7s} {'x':>6s}")
     for peer in peers:
         path = os.path.join(args.data, peer["file"])
+        c0 = children_cpu_s()
         t0 = time.perf_counter()
         res = subprocess.run([args.startrack, "solve", "--json", "--db", args.db, path],
                              capture_output=True, text=True)
         st_wall = time.perf_counter() - t0
+        st_cpu = children_cpu_s() - c0
         try:
             st = json.loads(res.stdout.strip().splitlines()[-1])
         except (IndexError, json.JSONDecodeError):
             st = {"solved": False, "reason": res.stderr.strip()}
-        sf_wall, sf_centre = (run_solve_field(path, workdir, args.cpulimit) if use_sf else (None, None))
+        sf_wall, sf_cpu, sf_centre = (run_solve_field(path, workdir, args.cpulimit) if use_sf
+                                      else (None, None, None))
         ref = sf_centre
         if ref is None and peer["astrometry_net"]["solved"]:
             ref = (peer["astrometry_net"]["ra_deg"], peer["astrometry_net"]["dec_deg"])
         sep = (separation_arcsec(st["ra_deg"], st["dec_deg"], ref[0], ref[1])
                if st.get("solved") and ref else None)
         rows.append({"file": peer["file"], "solved": bool(st.get("solved")), "sep": sep,
-                     "st_s": st_wall, "sf_s": sf_wall, "sf_solved": sf_centre is not None,
+                     "st_s": st_wall, "st_cpu": st_cpu, "sf_s": sf_wall, "sf_cpu": sf_cpu,
+                     "sf_solved": sf_centre is not None,
                      "reason": st.get("reason", "")})
         speed = f"{sf_wall / st_wall:6.0f}" if sf_wall else "     -"
         print(f"{peer['file']:58s} {'yes' if st.get('solved') else 'NO':>9s} "
               f"{(f'{sep:7.1f}' if sep is not None else '      -')} {st_wall * 1000:8.1f} "
-              f"{(f'{sf_wall:7.2f}' if sf_wall else '      -')} {speed}"
+              f"{st_cpu * 1000:7.1f} "
+              f"{(f'{sf_wall:7.2f}' if sf_wall else '      -')} "
+              f"{(f'{sf_cpu:7.2f}' if sf_cpu is not None else '      -')} {speed}"
               + ("" if st.get("solved") else f"  ({st.get('reason', '')[:60]})"))
         sys.stdout.flush()
     # One startrack process over all images: amortised whole-process time per image.
     files = [os.path.join(args.data, p["file"]) for p in peers]
+    c0 = children_cpu_s()
     t0 = time.perf_counter()
     subprocess.run([args.startrack, "solve", "--json", "--db", args.db] + files, capture_output=True)
     batch = (time.perf_counter() - t0) / len(files)
+    batch_cpu = (children_cpu_s() - c0) / len(files)
     shutil.rmtree(workdir, ignore_errors=True)
     good = [r for r in rows if r["solved"] and r["sep"] is not None and r["sep"] <= 60.0]
     wrong = [r for r in rows if r["solved"] and r["sep"] is not None and r["sep"] > 60.0]
@@ -125,13 +145,19 @@ def main():
         seps = [r["sep"] for r in good]
         print(f"  centre separation: median {statistics.median(seps):.1f}\", max {max(seps):.1f}\"")
     st_med = statistics.median(r["st_s"] for r in rows)
-    print(f"  whole process per image (one process each): median {st_med * 1000:.1f} ms; "
-          f"one process for all {len(rows)}: {batch * 1000:.1f} ms per image")
+    st_cpu_med = statistics.median(r["st_cpu"] for r in rows)
+    print(f"  whole process per image (one process each): median {st_med * 1000:.1f} ms wall, "
+          f"{st_cpu_med * 1000:.1f} ms CPU; one process for all {len(rows)}: "
+          f"{batch * 1000:.1f} ms wall, {batch_cpu * 1000:.1f} ms CPU per image")
+    print(f"  machine load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     if use_sf:
         sf_med = statistics.median(r["sf_s"] for r in rows)
+        sf_cpu_med = statistics.median(r["sf_cpu"] for r in rows)
         print(f"solve-field: {sum(r['sf_solved'] for r in rows)} of {len(rows)} solved, median "
-              f"{sf_med:.2f} s per image (whole process)")
-        print(f"speed-up (medians): {sf_med / st_med:.0f}x per process, {sf_med / batch:.0f}x batched")
+              f"{sf_med:.2f} s wall, {sf_cpu_med:.2f} s CPU per image (whole process)")
+        print(f"speed-up (medians): {sf_med / st_med:.0f}x per process, {sf_med / batch:.0f}x batched "
+              f"(wall); {sf_cpu_med / st_cpu_med:.0f}x per process, {sf_cpu_med / batch_cpu:.0f}x "
+              f"batched (CPU)")
     return 0
 
 
