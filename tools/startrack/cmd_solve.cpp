@@ -6,7 +6,10 @@
 //   focal_px, matched, stars, residual_rms_arcsec, false_match_probability,
 //   attitude_sigma_arcsec {cross_boresight, roll}, quaternion_base_from_icrs [w, x, y, z],
 //   t_load_ms, t_extract_ms, t_solve_ms, and with --time: ra_catalog_deg, dec_catalog_deg;
-//   with --time and the site: yaw_deg, pitch_deg, roll_base_deg; with --wcs-dir: wcs,
+//   with --time and the site: yaw_deg, pitch_deg, roll_base_deg (against the stars' observed
+//   places: diurnal aberration, and refraction when the pressure is known), refraction;
+//   time_source, site_source, weather_source say where each came from (option or FITS
+//   keyword, adapters/fits/observation_keywords.hpp); with --wcs-dir: wcs,
 //   wcs_type, wcs_max_error_px (or wcs_error when no SIP polynomial reaches the model).
 // Conventions (docs/attitude.md): boresight = direction of the principal point (the image
 // centre for the nominal pinhole); roll = position angle on the sky of the detector's +y axis
@@ -26,7 +29,9 @@
 #include <nlohmann/json.hpp>
 
 #include "adapters/fits/image_io.hpp"
+#include "adapters/fits/observation_keywords.hpp"
 #include "adapters/fits/wcs_file.hpp"
+#include "core/astro/places.hpp"
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/attitude/apparent_directions.hpp"
@@ -57,11 +62,10 @@ struct SolveArgs {
   double fov_deg = 0.0;
   double fov_tolerance = 0.1;
   std::string time;
-  double dut1_s = 0.0;
+  std::optional<double> dut1_s;
   std::optional<double> lon_deg, lat_deg;
   double height_m = 0.0;
-  double pressure_hpa = 0.0;
-  double temperature_c = 10.0;
+  std::optional<double> pressure_hpa, temperature_c, humidity;
   double centroid_sigma_px = 0.0;
   double match_radius_px = 3.0;
   double false_match_bound = 1e-9;
@@ -127,12 +131,26 @@ Eigen::Matrix3d catalog_base_from_icrs(const solve::FrameSolution& s,
   return attitude::solve_wahba(observations).sensor_from_reference;
 }
 
+// Yaw, pitch, roll of the base relative to local NED: Wahba's solution of the measured
+// directions (base frame) against the stars' observed places at the site (diurnal
+// aberration, polar motion zero, refraction from the weather), as core/solve does.
+frames::BaseAngles base_angles_observed(const std::vector<attitude::VectorObservation>& base,
+                                        const std::vector<astro::CatalogAstrometry>& stars,
+                                        const adapters::Observation& obs) {
+  const astro::ObservedPlaces places(*obs.time, *obs.site, obs.weather, {},
+                                     obs.site_source.empty() ? "site" : obs.site_source);
+  std::vector<attitude::VectorObservation> local = base;
+  for (std::size_t i = 0; i < local.size(); ++i) {
+    const Eigen::Vector3d enu = astro::east_north_up(places.observe(stars[i]));
+    local[i].reference = Eigen::Vector3d(enu.y(), enu.x(), -enu.z());
+  }
+  return frames::base_angles_of(attitude::solve_wahba(local).sensor_from_reference.transpose());
+}
+
 struct Context {
   const SolveArgs* args = nullptr;
   const ident::PatternDatabase* db = nullptr;
-  std::optional<astro::TimeScales> time;
-  std::optional<astro::Site> site;
-  std::unique_ptr<attitude::ApparentDirections> apparent;
+  adapters::ObservationOverrides overrides;  // from the options; FITS keywords fill the rest
   // Tracking state (--track): the previous solution.
   std::optional<ident::Identification> previous;
   // --calibration: the calibrated model, its id, and the solver that uses it.
@@ -140,6 +158,22 @@ struct Context {
   std::unique_ptr<solve::FrameSolver> solver;
   std::optional<solve::FrameSolution> previous_solution;
 };
+
+// Time, site and weather of one image: the options, else its FITS keywords. A site without a
+// time is refused (yaw/pitch/roll need both).
+adapters::Observation observation_of(const Context& ctx, const adapters::LoadedImage& loaded,
+                                     const std::string& file, nlohmann::json& out) {
+  adapters::Observation obs = adapters::resolve_observation(
+      adapters::read_observation_keywords(loaded, file), ctx.overrides, file);
+  if (obs.site && !obs.time) {
+    throw InputError(file + ": site known (" + obs.site_source +
+                     ") but no time (--time or DATE-OBS): yaw/pitch/roll need the time");
+  }
+  if (obs.time) out["time_source"] = obs.time_source;
+  if (obs.site) out["site_source"] = obs.site_source;
+  if (obs.pressure_known) out["weather_source"] = obs.weather_source;
+  return obs;
+}
 
 // With --calibration: the frame through core/solve and the calibrated sensor model, so the
 // attitude is the BASE's (the mounting is in the model) and the model and its id travel
@@ -150,9 +184,11 @@ nlohmann::json solve_one_calibrated(Context& ctx, const std::string& file) {
   const auto t0 = std::chrono::steady_clock::now();
   const adapters::LoadedImage loaded = adapters::read_image(file);
   const auto t1 = std::chrono::steady_clock::now();
+  const adapters::Observation obs = observation_of(ctx, loaded, file, out);
   solve::FrameConditions conditions;
-  conditions.time = ctx.time;
-  conditions.site = ctx.site;
+  conditions.time = obs.time;
+  conditions.site = obs.site;
+  conditions.weather = obs.weather;
   const calib::SensorModel& model = ctx.calibration->model;
   const solve::FrameSolution s = ctx.solver->solve(
       image::view_of(loaded.pixels), loaded.bit_depth <= 16 ? loaded.bit_depth : 16, model,
@@ -197,6 +233,11 @@ nlohmann::json solve_one_calibrated(Context& ctx, const std::string& file) {
     out["yaw_deg"] = round_to(rad_to_deg(s.base_angles->yaw_rad), 1e6);
     out["pitch_deg"] = round_to(rad_to_deg(s.base_angles->pitch_rad), 1e6);
     out["roll_base_deg"] = round_to(rad_to_deg(s.base_angles->roll_rad), 1e6);
+    out["base_angles_sigma_arcsec"] = {
+        {"yaw", round_to(rad_to_arcsec(s.base_angles_sigma_rad[0]), 1e4)},
+        {"pitch", round_to(rad_to_arcsec(s.base_angles_sigma_rad[1]), 1e4)},
+        {"roll", round_to(rad_to_arcsec(s.base_angles_sigma_rad[2]), 1e4)}};
+    out["refraction"] = s.refraction_applied;
   }
   add_wcs(
       out, a, file, [&] { return solve::fit_tan_sip(model, catalog_base_from_icrs(s, model)); },
@@ -211,6 +252,9 @@ nlohmann::json solve_one(Context& ctx, const std::string& file) {
   const auto t0 = std::chrono::steady_clock::now();
   const adapters::LoadedImage loaded = adapters::read_image(file);
   const auto t1 = std::chrono::steady_clock::now();
+  const adapters::Observation obs = observation_of(ctx, loaded, file, out);
+  const std::unique_ptr<attitude::ApparentDirections> apparent =
+      obs.time ? std::make_unique<attitude::ApparentDirections>(*obs.time) : nullptr;
   image::ExtractOptions extract_options;
   if (loaded.bit_depth <= 16) extract_options.bit_depth = loaded.bit_depth;
   extract_options.max_stars = std::max(4 * a.max_stars, 300);
@@ -284,9 +328,8 @@ nlohmann::json solve_one(Context& ctx, const std::string& file) {
   attitude::AttitudeSolution catalog_frame =
       ident::solve_identified_attitude(*ctx.db, stars, id, sigma_px, nullptr);
   attitude::AttitudeSolution solution =
-      ctx.apparent
-          ? ident::solve_identified_attitude(*ctx.db, stars, id, sigma_px, ctx.apparent.get())
-          : catalog_frame;
+      apparent ? ident::solve_identified_attitude(*ctx.db, stars, id, sigma_px, apparent.get())
+               : catalog_frame;
   // A-posteriori variance factor: when the residuals exceed the stated noise (lens
   // distortion of an uncalibrated sensor, say), the covariance grows to match them.
   const double dof = 2.0 * static_cast<double>(id.matches.size()) - 3.0;
@@ -296,13 +339,12 @@ nlohmann::json solve_one(Context& ctx, const std::string& file) {
 
   const attitude::Boresight b = attitude::boresight_of(solution.sensor_from_reference);
   const attitude::AttitudeSigma sigma = attitude::attitude_sigma(covariance);
-  out["frame"] = ctx.apparent
-                     ? "icrs (true attitude: apparent places, aberration removed)"
-                     : "icrs catalog (J2000 astrometric; no --time, aberration not removed)";
+  out["frame"] = apparent ? "icrs (true attitude: apparent places, aberration removed)"
+                          : "icrs catalog (J2000 astrometric; no --time, aberration not removed)";
   out["ra_deg"] = round_to(rad_to_deg(b.ra_rad), 1e7);
   out["dec_deg"] = round_to(rad_to_deg(b.dec_rad), 1e7);
   out["roll_deg"] = round_to(rad_to_deg(b.roll_rad), 1e6);
-  if (ctx.apparent) {
+  if (apparent) {
     const attitude::Boresight c = attitude::boresight_of(catalog_frame.sensor_from_reference);
     out["ra_catalog_deg"] = round_to(rad_to_deg(c.ra_rad), 1e7);
     out["dec_catalog_deg"] = round_to(rad_to_deg(c.dec_rad), 1e7);
@@ -322,13 +364,23 @@ nlohmann::json solve_one(Context& ctx, const std::string& file) {
       frames::nominal_base_from_detector() * solution.sensor_from_reference));
   out["quaternion_base_from_icrs"] = {round_to(q[0], 1e12), round_to(q[1], 1e12),
                                       round_to(q[2], 1e12), round_to(q[3], 1e12)};
-  if (ctx.time && ctx.site) {
-    const attitude::YawPitchRoll ypr = attitude::base_yaw_pitch_roll(
-        solution.sensor_from_reference, attitude::nominal_base_from_sensor(), *ctx.time, *ctx.site,
-        astro::EarthOrientation{});
-    out["yaw_deg"] = round_to(rad_to_deg(ypr.yaw_rad), 1e6);
-    out["pitch_deg"] = round_to(rad_to_deg(ypr.pitch_rad), 1e6);
-    out["roll_base_deg"] = round_to(rad_to_deg(ypr.roll_rad), 1e6);
+  if (obs.time && obs.site) {
+    // The identification's pinhole directions, turned into the base frame by the nominal
+    // mounting, against the observed places.
+    const Eigen::Matrix3d base_from_sensor = attitude::nominal_base_from_sensor();
+    std::vector<attitude::VectorObservation> base;
+    std::vector<astro::CatalogAstrometry> astrometry;
+    for (const auto& m : id.matches) {
+      const ident::ImageStar& star = stars[static_cast<std::size_t>(m.image_index)];
+      base.push_back({base_from_sensor * id.camera.direction(star.x_px, star.y_px),
+                      Eigen::Vector3d::UnitZ(), sigma_px / id.camera.focal_px});
+      astrometry.push_back(ctx.db->star_astrometry(m.db_star));
+    }
+    const frames::BaseAngles angles = base_angles_observed(base, astrometry, obs);
+    out["yaw_deg"] = round_to(rad_to_deg(angles.yaw_rad), 1e6);
+    out["pitch_deg"] = round_to(rad_to_deg(angles.pitch_rad), 1e6);
+    out["roll_base_deg"] = round_to(rad_to_deg(angles.roll_rad), 1e6);
+    out["refraction"] = obs.weather.pressure_hpa > 0.0;
   }
   add_wcs(
       out, a, file,
@@ -396,18 +448,18 @@ void run_solve(const SolveArgs& a) {
   const ident::PatternDatabase db =
       ident::PatternDatabase::open(a.db.empty() ? default_database_path() : a.db);
   ctx.db = &db;
-  if (!a.time.empty()) {
-    ctx.time =
-        astro::time_scales_from_utc(astro::parse_utc_iso8601(a.time, "--time"), a.dut1_s, "--dut1");
-    ctx.apparent = std::make_unique<attitude::ApparentDirections>(*ctx.time);
-  }
+  if (!a.time.empty()) ctx.overrides.utc_mid = astro::parse_utc_iso8601(a.time, "--time");
+  ctx.overrides.dut1_s = a.dut1_s;
   if (a.lon_deg.has_value() != a.lat_deg.has_value()) {
     throw InputError("site: give both --lon and --lat (or neither)");
   }
   if (a.lon_deg) {
-    ctx.site = astro::make_site_deg(*a.lon_deg, *a.lat_deg, a.height_m, "--lon/--lat/--height");
-    if (!ctx.time) throw InputError("site given without --time: yaw/pitch/roll need the time");
+    ctx.overrides.site =
+        astro::make_site_deg(*a.lon_deg, *a.lat_deg, a.height_m, "--lon/--lat/--height");
   }
+  ctx.overrides.pressure_hpa = a.pressure_hpa;
+  ctx.overrides.temperature_c = a.temperature_c;
+  ctx.overrides.relative_humidity = a.humidity;
   if (!a.calibration.empty()) {
     ctx.calibration = calib::read_calibration_file(a.calibration);
     solve::SolverOptions options;
@@ -426,10 +478,6 @@ void run_solve(const SolveArgs& a) {
     options.tracking = a.track;
     ctx.solver = std::make_unique<solve::FrameSolver>(db, options);
   }
-  astro::Weather weather;
-  weather.pressure_hpa = a.pressure_hpa;
-  weather.temperature_c = a.temperature_c;
-  astro::validate_weather(weather, "--pressure/--temperature");
   int failed = 0;
   for (const std::string& file : a.images) {
     nlohmann::json j;
@@ -483,21 +531,22 @@ void add_solve_command(CLI::App& app) {
   solve->add_option("--fov-tolerance", a->fov_tolerance, "relative tolerance of --fov")
       ->capture_default_str();
   solve->add_option("--time", a->time,
-                    "UTC of the exposure, ISO 8601 (enables aberration removal)");
-  solve->add_option("--dut1", a->dut1_s, "UT1 - UTC, s")->capture_default_str();
+                    "UTC of mid-exposure, ISO 8601 (enables aberration removal); default: the "
+                    "FITS keywords DATE-AVG, or DATE-OBS + EXPTIME/2");
+  solve->add_option("--dut1", a->dut1_s, "UT1 - UTC, s (default: FITS DUT1, else 0)");
   solve->add_option("--lon", a->lon_deg,
-                    "site longitude, deg east (with --lat and --time: yaw/pitch/roll)");
+                    "site longitude, deg east (with --lat and the time: yaw/pitch/roll); "
+                    "default: FITS OBSGEO-L/B/H or SITELONG/SITELAT/SITEELEV");
   solve->add_option("--lat", a->lat_deg, "site geodetic latitude, deg");
   solve->add_option("--height", a->height_m, "site height above the ellipsoid, m")
       ->capture_default_str();
-  solve
-      ->add_option("--pressure", a->pressure_hpa,
-                   "air pressure, hPa (validated; refraction is not yet applied)")
-      ->capture_default_str();
-  solve
-      ->add_option("--temperature", a->temperature_c,
-                   "air temperature, C (validated; not yet applied)")
-      ->capture_default_str();
+  solve->add_option("--pressure", a->pressure_hpa,
+                    "air pressure, hPa: refraction in yaw/pitch/roll (default: FITS PRESSURE, "
+                    "else 0 = none)");
+  solve->add_option("--temperature", a->temperature_c,
+                    "air temperature, C (default: FITS TEMPERAT, else 10)");
+  solve->add_option("--humidity", a->humidity,
+                    "relative humidity, 0..1 (default: FITS RELHUM or HUMIDITY/100, else 0.5)");
   solve
       ->add_option("--centroid-sigma", a->centroid_sigma_px,
                    "centroid noise per axis, px (0 = the extractor's estimate)")

@@ -22,3 +22,11 @@ startrack_add_test(NAME integration_solve_wcs_cli LABEL integration
 target_compile_definitions(integration_solve_wcs_cli PRIVATE
   STARTRACK_BIN="$<TARGET_FILE:startrack>")
 add_dependencies(integration_solve_wcs_cli startrack)
+
+# Time, site and weather from the FITS keywords: refraction removed from yaw/pitch/roll.
+startrack_add_test(NAME integration_solve_refraction LABEL integration
+  SOURCES refraction_cli_test.cpp LIBS startrack_calib_fit nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 120)
+target_compile_definitions(integration_solve_refraction PRIVATE
+  STARTRACK_BIN="$<TARGET_FILE:startrack>")
+add_dependencies(integration_solve_refraction startrack)
