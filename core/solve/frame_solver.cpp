@@ -152,6 +152,30 @@ FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
           2.0 * std::atan(0.5 * std::max(geometry.width_px, geometry.height_px) / focal);
     }
     id = ident::identify_lost_in_space(db_, ideal, geometry.width_px, geometry.height_px, identify);
+    if (id.solved) {
+      // Lost-in-space fits its own focal length to the matched pattern; a pattern in one
+      // corner of a wide field can pull it by a percent, enough to pair a predicted star with
+      // its neighbour 600 px away (a Pleiades star named as its neighbour, 1 frame in 1000 at
+      // 20 deg). Confirm the match with the calibrated camera: predict every catalog star
+      // through the model's focal length from the lost-in-space attitude, re-associate and
+      // re-test the significance, as tracking does.
+      const ident::PinholeCamera calibrated{geometry.width_px, geometry.height_px, focal, cx, cy};
+      ident::Identification confirmed =
+          ident::track(db_, ideal, calibrated, id.sensor_from_icrs, options_.track);
+      if (confirmed.solved) {
+        confirmed.mode = "lost-in-space";
+        confirmed.false_match_probability =
+            std::max(confirmed.false_match_probability, id.false_match_probability);
+        confirmed.patterns_tried = id.patterns_tried;
+        confirmed.candidates_verified = id.candidates_verified;
+        confirmed.full_verifications = id.full_verifications;
+        id = std::move(confirmed);
+      } else {
+        id.solved = false;
+        id.reason = "lost-in-space match not confirmed through the sensor model's focal length (" +
+                    confirmed.reason + ")";
+      }
+    }
   }
   const auto t2 = Clock::now();
   out.t_identify_ms = ms_between(t1, t2);
@@ -222,7 +246,35 @@ FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
     out.identification = std::move(id);
     return out;
   }
-  const attitude::AttitudeSolution solution = attitude::solve_wahba(observations);
+  attitude::AttitudeSolution solution = attitude::solve_wahba(observations);
+  // Outliers: a blended star or a catalog position error (an epoch-suspect star) can sit tens
+  // of sigma off. Matches beyond 5 x the larger of the stated noise and the residuals' robust
+  // scale (median |residual| / 1.1774, the Rayleigh median) are dropped and the attitude
+  // re-solved once; a Gaussian star is beyond 5 sigma with probability exp(-12.5) = 4e-6.
+  {
+    std::vector<double> sorted = solution.residual_arcsec;
+    std::sort(sorted.begin(), sorted.end());
+    const double robust_arcsec = sorted[sorted.size() / 2] / 1.1774;
+    const double limit_arcsec = 5.0 * std::max(rad_to_arcsec(sigma_rad), robust_arcsec);
+    std::vector<attitude::VectorObservation> kept;
+    std::vector<SolvedStar> kept_stars;
+    std::vector<std::size_t> kept_match;
+    for (std::size_t i = 0; i < observations.size(); ++i) {
+      if (solution.residual_arcsec[i] <= limit_arcsec) {
+        kept.push_back(observations[i]);
+        kept_stars.push_back(out.matched[i]);
+        kept_match.push_back(matched_match[i]);
+      }
+    }
+    const std::size_t rejected = observations.size() - kept.size();
+    if (rejected > 0 && kept.size() >= 5) {
+      observations = std::move(kept);
+      out.matched = std::move(kept_stars);
+      matched_match = std::move(kept_match);
+      out.outliers_rejected = static_cast<int>(rejected);
+      solution = attitude::solve_wahba(observations);
+    }
+  }
   for (std::size_t i = 0; i < out.matched.size(); ++i) {
     out.matched[i].residual_arcsec = solution.residual_arcsec[i];
   }
