@@ -87,6 +87,7 @@ solver:
   pattern_stars: 12        # brightest image stars combined into patterns, 4..40
   max_verifications: 300   # bound on verifications per frame (bounds unsolvable frames' time)
   centroid_sigma_px: 0.0   # centroid noise per axis; 0 = the extractor's estimate
+  gain_e_per_adu: 0.0      # detector gain, e-/ADU: honest photon-noise centroid errors; 0 = unknown
   degraded_residual_ratio: 3.0  # status DEGRADED when residual RMS > this x the stated noise
 
 # Remote calibration (CalibrationRequest on DDS): limits and acceptance.

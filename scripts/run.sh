@@ -39,6 +39,9 @@ sensor_model:
   # The simulated lens and mounting (config/sensors/wide-10deg.yaml): as if calibrated.
   params: {k1: -0.05, p1: 1.0e-5, rx_arcsec: 60.0, ry_arcsec: 30.0, rz_arcsec: -90.0}
 site: {lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}
+# The air the simulated camera looks through: yaw/pitch/roll are corrected for its refraction.
+weather: {pressure_hpa: 1013.0, temperature_c: 5.0, relative_humidity: 0.6}
+solver: {gain_e_per_adu: 0.5}   # the simulated detector's gain (config/sensors/wide-10deg.yaml)
 source:
   type: sim
   sim:
@@ -47,6 +50,7 @@ source:
     frame_rate_hz: 2.0
     truth_file: $state/demo-truth.jsonl
     site: {lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}
+    weather: {pressure_hpa: 1013.0, temperature_c: 5.0, relative_humidity: 0.6}
     motion: {profile: ship, heading_deg: 30.0, roll_amplitude_deg: 3.0, roll_period_s: 12.0,
              pitch_amplitude_deg: 1.5, pitch_period_s: 9.0}
 YAML

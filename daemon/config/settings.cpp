@@ -467,7 +467,7 @@ SolverSettings read_solver(const Reader& r, const YAML::Node& node) {
   r.only_keys(node, "solver",
               {"fov_deg", "fov_tolerance", "match_radius_px", "false_match_bound", "max_stars",
                "min_snr", "max_fwhm_ratio", "pattern_stars", "max_verifications",
-               "centroid_sigma_px", "degraded_residual_ratio"});
+               "centroid_sigma_px", "gain_e_per_adu", "degraded_residual_ratio"});
   SolverSettings s;
   optional_key(node, "fov_deg", [&](const YAML::Node& v) {
     s.fov_deg =
@@ -500,6 +500,10 @@ SolverSettings read_solver(const Reader& r, const YAML::Node& node) {
   optional_key(node, "centroid_sigma_px", [&](const YAML::Node& v) {
     s.centroid_sigma_px = r.real_in(v, p + "centroid_sigma_px", 0.0, 10.0, "px", false, false,
                                     "0 = the extractor's estimate");
+  });
+  optional_key(node, "gain_e_per_adu", [&](const YAML::Node& v) {
+    s.gain_e_per_adu =
+        r.real_in(v, p + "gain_e_per_adu", 0.0, 1000.0, "e-/ADU", false, false, "0 = unknown");
   });
   optional_key(node, "degraded_residual_ratio", [&](const YAML::Node& v) {
     s.degraded_residual_ratio = r.real_in(v, p + "degraded_residual_ratio", 1.0, 1000.0, "");

@@ -77,6 +77,9 @@ struct SolverSettings {
   int pattern_stars = 12;           // brightest image stars combined into patterns, 4..40
   int max_verifications = 300;      // bound on verifications per frame (bounded time)
   double centroid_sigma_px = 0.0;   // centroid noise per axis, px; 0 = the extractor's estimate
+  // Detector gain, e-/ADU, for the extractor's photon-noise centroid errors; 0 = unknown (the
+  // errors then omit the stars' own photon noise and the solver leans on its variance factor).
+  double gain_e_per_adu = 0.0;
   // DEGRADED when the residual RMS exceeds the stated noise by this factor, >= 1.
   double degraded_residual_ratio = 3.0;
 };

@@ -20,6 +20,7 @@ solve::SolverOptions solver_options(const Settings& settings) {
   o.points.max_fwhm_ratio = s.max_fwhm_ratio;
   o.tracking = settings.pipeline.tracking;
   o.centroid_sigma_px = s.centroid_sigma_px;
+  o.extract.gain_e_per_adu = s.gain_e_per_adu;
   o.degraded_residual_ratio = s.degraded_residual_ratio;
   return o;
 }

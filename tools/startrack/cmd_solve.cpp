@@ -67,6 +67,7 @@ struct SolveArgs {
   double height_m = 0.0;
   std::optional<double> pressure_hpa, temperature_c, humidity;
   double centroid_sigma_px = 0.0;
+  double gain_e_per_adu = 0.0;
   double match_radius_px = 3.0;
   double false_match_bound = 1e-9;
   int max_stars = 60;
@@ -257,6 +258,7 @@ nlohmann::json solve_one(Context& ctx, const std::string& file) {
       obs.time ? std::make_unique<attitude::ApparentDirections>(*obs.time) : nullptr;
   image::ExtractOptions extract_options;
   if (loaded.bit_depth <= 16) extract_options.bit_depth = loaded.bit_depth;
+  extract_options.gain_e_per_adu = a.gain_e_per_adu;
   extract_options.max_stars = std::max(4 * a.max_stars, 300);
   const image::ExtractionResult extracted =
       image::extract_stars(image::view_of(loaded.pixels), extract_options);
@@ -439,6 +441,10 @@ void run_solve(const SolveArgs& a) {
   if (a.pattern_stars < 4 || a.pattern_stars > 40) {
     throw_bad_value("pattern stars", a.pattern_stars, "--pattern-stars", "must lie in 4..40");
   }
+  if (!(a.gain_e_per_adu >= 0.0 && a.gain_e_per_adu <= 1000.0)) {
+    throw_bad_value("gain", a.gain_e_per_adu, "--gain",
+                    "must lie in [0, 1000] e-/ADU (0 = unknown)");
+  }
   if (a.max_verifications < 1) {
     throw_bad_value("max verifications", a.max_verifications, "--max-verifications",
                     "must be >= 1");
@@ -475,6 +481,7 @@ void run_solve(const SolveArgs& a) {
     options.points.min_snr = a.min_snr;
     options.points.max_fwhm_ratio = a.max_fwhm_ratio;
     options.centroid_sigma_px = a.centroid_sigma_px;
+    options.extract.gain_e_per_adu = a.gain_e_per_adu;
     options.tracking = a.track;
     ctx.solver = std::make_unique<solve::FrameSolver>(db, options);
   }
@@ -550,6 +557,11 @@ void add_solve_command(CLI::App& app) {
   solve
       ->add_option("--centroid-sigma", a->centroid_sigma_px,
                    "centroid noise per axis, px (0 = the extractor's estimate)")
+      ->capture_default_str();
+  solve
+      ->add_option("--gain", a->gain_e_per_adu,
+                   "detector gain, e-/ADU: centroid errors with the stars' photon noise "
+                   "(0 = unknown)")
       ->capture_default_str();
   solve->add_option("--match-radius", a->match_radius_px, "largest star-to-prediction distance, px")
       ->capture_default_str();

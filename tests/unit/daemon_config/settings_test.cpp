@@ -224,7 +224,7 @@ TEST(Settings, SolverOptionsCarryEverySolverKey) {
 pipeline: {tracking: false}
 solver: {fov_deg: 12, fov_tolerance: 0.3, match_radius_px: 2, false_match_bound: 1.0e-6,
          max_stars: 33, min_snr: 8, max_fwhm_ratio: 4, pattern_stars: 9, max_verifications: 50,
-         centroid_sigma_px: 0.4, degraded_residual_ratio: 6}
+         centroid_sigma_px: 0.4, gain_e_per_adu: 0.5, degraded_residual_ratio: 6}
 )");
   const solve::SolverOptions o = solver_options(s);
   EXPECT_NEAR(o.identify.fov_estimate_rad, deg_to_rad(12.0), 1e-15);
@@ -239,6 +239,7 @@ solver: {fov_deg: 12, fov_tolerance: 0.3, match_radius_px: 2, false_match_bound:
   EXPECT_EQ(o.identify.pattern_image_stars, 9);
   EXPECT_EQ(o.identify.max_verifications, 50);
   EXPECT_EQ(o.centroid_sigma_px, 0.4);
+  EXPECT_EQ(o.extract.gain_e_per_adu, 0.5);
   EXPECT_EQ(o.degraded_residual_ratio, 6.0);
   EXPECT_FALSE(o.tracking);
   // The defaults of the settings give the solver's own defaults where they agree.
