@@ -246,35 +246,7 @@ FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
     out.identification = std::move(id);
     return out;
   }
-  attitude::AttitudeSolution solution = attitude::solve_wahba(observations);
-  // Outliers: a blended star or a catalog position error (an epoch-suspect star) can sit tens
-  // of sigma off. Matches beyond 5 x the larger of the stated noise and the residuals' robust
-  // scale (median |residual| / 1.1774, the Rayleigh median) are dropped and the attitude
-  // re-solved once; a Gaussian star is beyond 5 sigma with probability exp(-12.5) = 4e-6.
-  {
-    std::vector<double> sorted = solution.residual_arcsec;
-    std::sort(sorted.begin(), sorted.end());
-    const double robust_arcsec = sorted[sorted.size() / 2] / 1.1774;
-    const double limit_arcsec = 5.0 * std::max(rad_to_arcsec(sigma_rad), robust_arcsec);
-    std::vector<attitude::VectorObservation> kept;
-    std::vector<SolvedStar> kept_stars;
-    std::vector<std::size_t> kept_match;
-    for (std::size_t i = 0; i < observations.size(); ++i) {
-      if (solution.residual_arcsec[i] <= limit_arcsec) {
-        kept.push_back(observations[i]);
-        kept_stars.push_back(out.matched[i]);
-        kept_match.push_back(matched_match[i]);
-      }
-    }
-    const std::size_t rejected = observations.size() - kept.size();
-    if (rejected > 0 && kept.size() >= 5) {
-      observations = std::move(kept);
-      out.matched = std::move(kept_stars);
-      matched_match = std::move(kept_match);
-      out.outliers_rejected = static_cast<int>(rejected);
-      solution = attitude::solve_wahba(observations);
-    }
-  }
+  const attitude::AttitudeSolution solution = attitude::solve_wahba(observations);
   for (std::size_t i = 0; i < out.matched.size(); ++i) {
     out.matched[i].residual_arcsec = solution.residual_arcsec[i];
   }

@@ -97,7 +97,6 @@ struct FrameSolution {
   Eigen::Vector3d base_angles_sigma_rad = Eigen::Vector3d::Zero();  // yaw, pitch, roll
   int stars_extracted = 0;
   std::vector<SolvedStar> matched;
-  int outliers_rejected = 0;  // matches dropped beyond 5 sigma before the final solution
   double residual_rms_arcsec = 0.0;
   double false_match_probability = 1.0;
   double t_extract_ms = 0.0, t_identify_ms = 0.0, t_attitude_ms = 0.0;
