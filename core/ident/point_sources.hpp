@@ -19,7 +19,8 @@ struct Detection {
 };
 
 struct PointSourceOptions {
-  double max_fwhm_ratio = 2.5;  // drop FWHM > ratio * max(1 px, median FWHM)
+  double max_fwhm_ratio = 2.5;     // drop FWHM > ratio * max(1 px, reference FWHM)
+  double reference_fwhm_px = 0.0;  // the stars' width; 0 = the median FWHM of the detections
   double min_snr = 5.0;
   int max_stars = 60;  // keep the brightest N (input order = brightest first)
 };
@@ -31,8 +32,32 @@ struct PointSources {
   int rejected_faint = 0;
 };
 
+// The width of the compact population: the SNR-weighted mode of ln FWHM over the detections
+// with SNR >= min_snr (weights capped at SNR 100; bins of 0.1, about 10 %, smoothed over
+// three bins). Stars share one PSF and pile
+// up in a few bins; extended light (lit foliage, cloud edges) spreads over a decade. 0 when
+// fewer than 10 detections have a width.
+double compact_fwhm_px(const std::vector<Detection>& detections, double min_snr);
+
 // `detections` brightest first.
 PointSources select_point_sources(const std::vector<Detection>& detections,
                                   const PointSourceOptions& options = {});
+
+// Lost-in-space on the point sources, with one more attempt when it fails: extended light (a
+// lit tree, cloud edges) can own the median width and pass the first cut; the second attempt
+// keeps only detections within kCompactFwhmRatio x compact_fwhm_px, with half the search
+// budget (so an unsolvable frame stays within 1.5 x the one-pass time bound).
+inline constexpr double kCompactFwhmRatio = 1.3;
+struct PointSourceIdentification {
+  Identification identification;
+  PointSources points;         // the star list the identification indexes into
+  bool compact_retry = false;  // solved on the second attempt
+  double compact_fwhm_px = 0.0;
+};
+PointSourceIdentification identify_point_sources(const PatternDatabase& db,
+                                                 const std::vector<Detection>& detections,
+                                                 int width_px, int height_px,
+                                                 const PointSourceOptions& points,
+                                                 const IdentifyOptions& identify);
 
 }  // namespace startrack::ident

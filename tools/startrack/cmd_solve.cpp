@@ -271,16 +271,9 @@ nlohmann::json solve_one(Context& ctx, const std::string& file) {
   point_options.max_fwhm_ratio = a.max_fwhm_ratio;
   point_options.min_snr = a.min_snr;
   point_options.max_stars = a.max_stars;
-  const ident::PointSources points = ident::select_point_sources(detections, point_options);
-  const std::vector<ident::ImageStar>& stars = points.stars;
+  ident::PointSources points = ident::select_point_sources(detections, point_options);
+  const std::vector<ident::ImageStar>& stars = points.stars;  // follows `points`
   const int rejected_wide = points.rejected_wide;
-  std::vector<double> errors_px;
-  for (int i : points.detection_index) {
-    const auto& s = extracted.stars[static_cast<std::size_t>(i)];
-    if (s.x_err_px > 0.0 && s.y_err_px > 0.0) {
-      errors_px.push_back(std::sqrt(0.5 * (s.x_err_px * s.x_err_px + s.y_err_px * s.y_err_px)));
-    }
-  }
   const int width = extracted.width_px, height = extracted.height_px;
   out["width"] = width;
   out["height"] = height;
@@ -307,7 +300,25 @@ nlohmann::json solve_one(Context& ctx, const std::string& file) {
     if (stars.empty()) {
       id.reason = extracted.reason.empty() ? "no stars extracted" : "no stars: " + extracted.reason;
     } else {
-      id = ident::identify_lost_in_space(*ctx.db, stars, width, height, options);
+      // With a second attempt on the compact detections when the first fails
+      // (ident::identify_point_sources: a lit tree can own the median width).
+      ident::PointSourceIdentification found =
+          ident::identify_point_sources(*ctx.db, detections, width, height, point_options, options);
+      id = std::move(found.identification);
+      if (found.compact_retry) {
+        points = std::move(found.points);
+        out["stars"] = stars.size();
+        out["point_sources"] = "compact retry: FWHM <= " +
+                               std::to_string(ident::kCompactFwhmRatio * found.compact_fwhm_px) +
+                               " px";
+      }
+    }
+  }
+  std::vector<double> errors_px;
+  for (int i : points.detection_index) {
+    const auto& s = extracted.stars[static_cast<std::size_t>(i)];
+    if (s.x_err_px > 0.0 && s.y_err_px > 0.0) {
+      errors_px.push_back(std::sqrt(0.5 * (s.x_err_px * s.x_err_px + s.y_err_px * s.y_err_px)));
     }
   }
   out["mode"] = id.mode.empty() ? "lost-in-space" : id.mode;

@@ -54,9 +54,9 @@ TEST(RealSky, BlindSolvesAgreeWithAstrometryNet) {
     std::vector<Detection> detections;
     for (const auto& s : extracted.stars)
       detections.push_back({s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px});
-    const auto points = select_point_sources(detections);
-    const auto id =
-        identify_lost_in_space(db, points.stars, extracted.width_px, extracted.height_px);
+    const auto found =
+        identify_point_sources(db, detections, extracted.width_px, extracted.height_px, {}, {});
+    const Identification& id = found.identification;
     if (!id.solved) continue;
     ++solved;
     const auto b = attitude::boresight_of(id.sensor_from_icrs);
@@ -68,8 +68,8 @@ TEST(RealSky, BlindSolvesAgreeWithAstrometryNet) {
     EXPECT_LE(id.false_match_probability, 1e-9) << file;
   }
   EXPECT_EQ(images, 29);
-  // 28 of 29 at the time of writing (tree.jpg is not solved); cedar-solve solved 27.
-  EXPECT_GE(solved, 28);
+  // All 29 (tree.jpg on the second, compact attempt); cedar-solve solved 27, tetra3 19.
+  EXPECT_EQ(solved, 29);
 }
 
 }  // namespace

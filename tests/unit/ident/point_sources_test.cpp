@@ -1,0 +1,62 @@
+// core/ident point sources: the stars' width as the SNR-weighted mode of the detections'
+// widths, and the second, compact lost-in-space attempt it enables.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "core/ident/point_sources.hpp"
+
+namespace startrack::ident {
+namespace {
+
+// A frame like tree.jpg: 20 compact stars (FWHM 1.7 px +- 5 %, SNR 30-100) among 60 blobs of
+// lit foliage spread over a decade of width (2.5-20 px, SNR 5-12), which own the median.
+std::vector<Detection> tree_like_frame() {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Detection> d;
+  for (int i = 0; i < 60; ++i) {
+    d.push_back({u(rng) * 500, u(rng) * 500, 5000.0 - i, 5.0 + 7.0 * u(rng),
+                 2.5 * std::exp(u(rng) * std::log(8.0))});
+  }
+  for (int i = 0; i < 20; ++i) {
+    d.push_back({u(rng) * 500, u(rng) * 500, 1000.0 - i, 30.0 + 70.0 * u(rng),
+                 1.7 * (0.95 + 0.1 * u(rng))});
+  }
+  return d;
+}
+
+TEST(PointSources, CompactWidthIsTheStarsNotTheMedian) {
+  const std::vector<Detection> d = tree_like_frame();
+  std::vector<double> widths;
+  for (const auto& x : d) widths.push_back(x.fwhm_px);
+  std::sort(widths.begin(), widths.end());
+  ASSERT_GT(widths[widths.size() / 2], 2.5);  // the foliage owns the median
+  // Within one histogram bin (10 %) of the stars' 1.7 px.
+  EXPECT_NEAR(compact_fwhm_px(d, 5.0), 1.7, 0.17);
+  // The compact cut keeps the 20 stars and no foliage (all wider than 2.5 px > 1.3 x 1.87).
+  PointSourceOptions tight;
+  tight.reference_fwhm_px = compact_fwhm_px(d, 5.0);
+  tight.max_fwhm_ratio = kCompactFwhmRatio;
+  const PointSources kept = select_point_sources(d, tight);
+  EXPECT_EQ(kept.stars.size(), 20u);
+  // The default cut (2.5 x the median) lets the foliage through and fills the 60 slots with it.
+  const PointSources loose = select_point_sources(d, {});
+  int foliage = 0;
+  for (int i : loose.detection_index) foliage += i < 60 ? 1 : 0;
+  EXPECT_GT(foliage, 40);
+}
+
+TEST(PointSources, TooFewWidthsGiveNoCompactWidth) {
+  std::vector<Detection> d(5, Detection{1.0, 1.0, 100.0, 50.0, 1.8});
+  EXPECT_EQ(compact_fwhm_px(d, 5.0), 0.0);
+  // Faint detections do not count.
+  d.assign(30, Detection{1.0, 1.0, 100.0, 2.0, 1.8});
+  EXPECT_EQ(compact_fwhm_px(d, 5.0), 0.0);
+}
+
+}  // namespace
+}  // namespace startrack::ident
