@@ -131,10 +131,12 @@ TEST(DaemonGigECamera, OnePercentPacketLossEveryFrameSolvedOrCounted) {
       static_cast<unsigned long long>(h.dropped_other),
       static_cast<unsigned long long>(h.dropped_queue_full));
   ASSERT_GT(produced, 10u);
-  // Every frame the camera sent is either received or counted by cause; the one in flight
-  // when the camera stopped may be neither.
+  // Every frame the camera sent is either received or counted by cause. The one in flight
+  // when the camera stopped may be neither, or be counted (its stream cut off: a timeout or
+  // a frame-id gap) without a truth line, which fakecam writes only once a frame is rendered
+  // (seen once in a fresh-clone CI run: 30 produced, 31 counted). So within one, either way.
   EXPECT_GE(counted + 1, produced);
-  EXPECT_LE(counted, produced);
+  EXPECT_LE(counted, produced + 1);
   EXPECT_GT(h.dropped_incomplete + h.dropped_timeout, 0u) << "1% packet loss lost no frame?";
   // Every frame received is published or dropped by the pipeline with its cause.
   EXPECT_EQ(h.frames_received, h.frames_processed + h.dropped_queue_full);
