@@ -16,6 +16,24 @@ foreach(name attitude_stream lifecycle remote_calibration)
   add_dependencies(integration_daemon_${name} startrackd startrack)
 endforeach()
 
+# The daemon solves through the same FrameSolver as `startrack solve`: the 8 real-sky ESA
+# tetra3 frames replayed (skips without ../shared/data), and a rendered frame whose foreground
+# blobs own the median width, solved by the compact second attempt.
+startrack_add_test(NAME integration_daemon_realsky_replay LABEL integration
+  SOURCES realsky_replay_test.cpp
+  LIBS startrack_dds startrack_attitude startrack_astro nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 200)
+startrack_add_test(NAME integration_daemon_compact_retry LABEL integration
+  SOURCES compact_retry_test.cpp
+  LIBS startrack_dds startrack_attitude startrack_sim_sequence startrack_sim_output startrack_fits
+       startrack_ident startrack_image nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 200)
+foreach(name realsky_replay compact_retry)
+  target_compile_definitions(integration_daemon_${name} PRIVATE
+    STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
+  add_dependencies(integration_daemon_${name} startrackd)
+endforeach()
+
 # The daemon's Attitude through Fast DDS (the independent subscriber of tests/integration/fastdds).
 if(TARGET fastdds_attitude_subscriber)
   startrack_add_test(NAME integration_daemon_fastdds_reader LABEL integration
