@@ -17,6 +17,6 @@ add_library(startrack_dds STATIC
   json.cpp)
 target_link_libraries(startrack_dds
   PUBLIC CycloneDDS::ddsc nlohmann_json::nlohmann_json
-  PRIVATE startrack_dds_types PkgConfig::ERFA startrack_warnings)
+  PRIVATE startrack_dds_types startrack_astro startrack_warnings)
 target_include_directories(startrack_dds PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 add_dependencies(startrack_dds startrack_dds_types_generate)

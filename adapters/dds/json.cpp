@@ -5,6 +5,7 @@
 #include "adapters/dds/bounded_string.hpp"
 #include "adapters/dds/enum_names.hpp"
 #include "adapters/dds/timestamp.hpp"
+#include "core/astro/posix_time.hpp"
 #include "core/common/units.hpp"
 
 namespace startrack::dds {
@@ -25,7 +26,7 @@ nlohmann::json arcsec(double rad) {
 }  // namespace
 
 nlohmann::json timestamp_to_json(const Timestamp& t) {
-  return {{"utc", format_utc_posix_ns(t.utc_posix_ns, 6)},
+  return {{"utc", astro::format_utc_posix_ns(t.utc_posix_ns, 6)},
           {"utc_posix_ns", t.utc_posix_ns},
           {"tai_ns", t.tai_ns}};
 }

@@ -1,6 +1,7 @@
-# core/astro: time scales, sidereal time, apparent and observed places, gnomonic projection.
+# core/astro: time scales, POSIX time, sidereal time, apparent and observed places, gnomonic projection.
 add_library(startrack_astro STATIC
   time_scales.cpp
+  posix_time.cpp
   earth_orientation.cpp
   sidereal.cpp
   site.cpp

@@ -1,22 +1,16 @@
 #include "core/sim/sky_sequence.hpp"
 
-#include <erfa.h>
-
-#include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <utility>
 #include <vector>
 
+#include "core/astro/posix_time.hpp"
 #include "core/catalog/star_catalog.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 
 namespace startrack::sim {
 namespace {
-
-constexpr std::int64_t kNsPerSecond = 1'000'000'000;
-constexpr std::int64_t kNsPerDay = 86'400 * kNsPerSecond;
 
 void check_finite(double value, std::string_view what) {
   if (!std::isfinite(value)) throw_bad_value(what, value, "sky sequence", "must be finite");
@@ -32,32 +26,6 @@ void check_oscillation(double amplitude_rad, double period_s, std::string_view w
 
 double oscillation(double amplitude_rad, double period_s, double t_s) {
   return amplitude_rad == 0.0 ? 0.0 : amplitude_rad * std::sin(kTwoPi * t_s / period_s);
-}
-
-struct CivilTime {
-  int year = 0, month = 0, day = 0, hour = 0, minute = 0, second = 0;
-  std::int64_t nanosecond = 0;
-};
-
-CivilTime civil_of_posix_ns(std::int64_t ns) {
-  std::int64_t days = ns / kNsPerDay;
-  std::int64_t in_day = ns % kNsPerDay;
-  if (in_day < 0) {
-    in_day += kNsPerDay;
-    --days;
-  }
-  const std::chrono::year_month_day date{
-      std::chrono::sys_days{std::chrono::days{static_cast<int>(days)}}};
-  CivilTime c;
-  c.year = static_cast<int>(date.year());
-  c.month = static_cast<int>(static_cast<unsigned>(date.month()));
-  c.day = static_cast<int>(static_cast<unsigned>(date.day()));
-  const std::int64_t seconds = in_day / kNsPerSecond;
-  c.nanosecond = in_day % kNsPerSecond;
-  c.hour = static_cast<int>(seconds / 3600);
-  c.minute = static_cast<int>((seconds / 60) % 60);
-  c.second = static_cast<int>(seconds % 60);
-  return c;
 }
 
 }  // namespace
@@ -135,7 +103,7 @@ std::optional<frames::BaseAngles> SkySequence::base_angles_at(
       break;
   }
   // A fixed inertial attitude seen from the site: its angles to the NED frame of the instant.
-  const auto scales = astro::time_scales_from_utc(utc_from_posix_ns(utc_mid_exposure_ns),
+  const auto scales = astro::time_scales_from_utc(astro::utc_from_posix_ns(utc_mid_exposure_ns),
                                                   spec_.earth_orientation.dut1_s, "DUT1");
   const Eigen::Matrix3d ned_from_icrs =
       frames::ned_from_icrs(scales, *spec_.site, spec_.earth_orientation);
@@ -153,7 +121,7 @@ SceneTruth SkySequence::scene(std::uint64_t frame_index, std::int64_t utc_mid_ex
   scene_spec.exposure_s = exposure_s;
   scene_spec.extras = spec_.extras;
   scene_spec.seed = spec_.seed + frame_index;
-  const astro::TwoPartJd utc = utc_from_posix_ns(utc_mid_exposure_ns);
+  const astro::TwoPartJd utc = astro::utc_from_posix_ns(utc_mid_exposure_ns);
   if (spec_.site) {
     SitePointing p;
     p.site = *spec_.site;
@@ -244,47 +212,6 @@ StarSource catalog_star_source(std::shared_ptr<const catalog::StarCatalog> catal
 StarSource catalog_star_source(const std::filesystem::path& path) {
   return catalog_star_source(
       std::make_shared<const catalog::StarCatalog>(catalog::StarCatalog::open(path)));
-}
-
-astro::TwoPartJd utc_from_posix_ns(std::int64_t utc_posix_ns) {
-  const CivilTime c = civil_of_posix_ns(utc_posix_ns);
-  const double second = c.second + static_cast<double>(c.nanosecond) * 1e-9;
-  return astro::utc_from_calendar(c.year, c.month, c.day, c.hour, c.minute, second, "POSIX time");
-}
-
-std::int64_t posix_ns_from_utc(astro::TwoPartJd utc) {
-  int year = 0, month = 0, day = 0;
-  int hmsf[4] = {0, 0, 0, 0};
-  if (eraD2dtf("UTC", 9, utc.jd1, utc.jd2, &year, &month, &day, hmsf) != 0) {
-    throw_bad_value("UTC Julian date", utc.jd(), "", "cannot be converted to a calendar date");
-  }
-  const std::chrono::sys_days date{std::chrono::year{year} /
-                                   std::chrono::month{static_cast<unsigned>(month)} /
-                                   std::chrono::day{static_cast<unsigned>(day)}};
-  const std::int64_t days = date.time_since_epoch().count();
-  return days * kNsPerDay +
-         (static_cast<std::int64_t>(hmsf[0]) * 3600 + hmsf[1] * 60 + hmsf[2]) * kNsPerSecond +
-         hmsf[3];
-}
-
-std::string iso8601_of_posix_ns(std::int64_t utc_posix_ns, int decimals) {
-  const CivilTime c = civil_of_posix_ns(utc_posix_ns);
-  char text[64];
-  std::snprintf(text, sizeof text, "%04d-%02d-%02dT%02d:%02d:%02d", c.year, c.month, c.day, c.hour,
-                c.minute, c.second);
-  std::string out = text;
-  if (decimals > 0) {
-    if (decimals > 9) decimals = 9;
-    char fraction[16];
-    std::snprintf(fraction, sizeof fraction, "%09lld", static_cast<long long>(c.nanosecond));
-    out += '.';
-    out.append(fraction, static_cast<std::size_t>(decimals));
-  }
-  return out + "Z";
-}
-
-std::int64_t posix_ns_from_iso8601(std::string_view text, std::string_view source) {
-  return posix_ns_from_utc(astro::parse_utc_iso8601(text, source));
 }
 
 }  // namespace startrack::sim

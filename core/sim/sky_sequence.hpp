@@ -137,12 +137,4 @@ StarSource catalog_star_source(std::shared_ptr<const catalog::StarCatalog> catal
 // Opens `path` (throws InputError naming it when missing or invalid) and wraps it.
 StarSource catalog_star_source(const std::filesystem::path& path);
 
-// UTC as POSIX nanoseconds (leap seconds not counted, as the system clock) <-> ERFA quasi-JD
-// UTC, and ISO 8601 text ("YYYY-MM-DDThh:mm:ss.fffffffffZ", `decimals` digits of seconds).
-astro::TwoPartJd utc_from_posix_ns(std::int64_t utc_posix_ns);
-std::int64_t posix_ns_from_utc(astro::TwoPartJd utc);
-std::string iso8601_of_posix_ns(std::int64_t utc_posix_ns, int decimals = 6);
-// Parses ISO 8601 UTC (astro::parse_utc_iso8601's forms); throws InputError naming `source`.
-std::int64_t posix_ns_from_iso8601(std::string_view text, std::string_view source);
-
 }  // namespace startrack::sim

@@ -17,6 +17,7 @@
 #include "adapters/dds/topic.hpp"
 #include "adapters/systemd/service_notifier.hpp"
 #include "core/astro/earth_orientation.hpp"
+#include "core/astro/posix_time.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
@@ -46,14 +47,6 @@ CalibrationLimits limits_of(const CalibrationSettings& c) {
   l.max_requests_per_minute = static_cast<std::uint32_t>(c.max_requests_per_minute);
   l.calibration_dir = c.dir;
   return l;
-}
-
-astro::TwoPartJd utc_of_posix_ns(std::int64_t utc_posix_ns) {
-  // POSIX time counts UTC days of exactly 86400 s: JD = 2440587.5 + t / 86400.
-  const std::int64_t ns_per_day = 86'400'000'000'000LL;
-  const std::int64_t days = utc_posix_ns / ns_per_day;
-  const std::int64_t rest = utc_posix_ns % ns_per_day;
-  return {2440587.5 + static_cast<double>(days), static_cast<double>(rest) / 8.64e13};
 }
 
 plugins::SourceContext source_context_of(const Settings& s) {
@@ -166,7 +159,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   };
   const auto conditions = [&settings, &iers, &current_site](std::int64_t utc_posix_ns) {
     solve::FrameConditions c;
-    const astro::TwoPartJd utc = utc_of_posix_ns(utc_posix_ns);
+    const astro::TwoPartJd utc = astro::utc_from_posix_ns(utc_posix_ns);
     if (iers) {
       c.time = astro::time_scales_from_iers(utc, *iers);
       c.eop = iers->at(utc);

@@ -18,6 +18,7 @@
 #include <sstream>
 #include <thread>
 
+#include "core/astro/posix_time.hpp"
 #include "core/common/input_error.hpp"
 #include "plugins/aravis/aravis_settings.hpp"
 #include "plugins/aravis/camera_session.hpp"
@@ -315,7 +316,7 @@ class AravisSource final : public FrameSource {
       const auto now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                               std::chrono::system_clock::now().time_since_epoch())
                               .count();
-      tai_minus_utc_s_ = aravis::tai_minus_utc_at(now_ns);
+      tai_minus_utc_s_ = astro::tai_minus_utc_s(astro::utc_from_posix_ns(now_ns));
       ptp_offset_s_ = session.ptp_offset_from_master_s();
       std::ostringstream text;
       text << "; time: PTP " << (status.empty() ? "status unknown" : status);

@@ -2,15 +2,7 @@
 
 #include <cmath>
 
-#include "core/astro/time_scales.hpp"
-
 namespace startrack::plugins::aravis {
-
-double tai_minus_utc_at(std::int64_t utc_posix_ns) {
-  constexpr double kUnixEpochJd = 2440587.5;
-  const double days = static_cast<double>(utc_posix_ns / 1000000000) / 86400.0;
-  return astro::tai_minus_utc_s(astro::TwoPartJd{kUnixEpochJd, days});
-}
 
 std::int64_t utc_mid_exposure_from_ptp(std::uint64_t device_timestamp_ns, double exposure_s,
                                        double tai_minus_utc_s) {

@@ -9,9 +9,8 @@
 
 namespace startrack::plugins::aravis {
 
-// TAI - UTC in whole seconds at a UTC instant (POSIX ns), from ERFA's leap-second table.
-double tai_minus_utc_at(std::int64_t utc_posix_ns);
-
+// tai_minus_utc_s: TAI - UTC at the frame's time (astro::tai_minus_utc_s of
+// astro::utc_from_posix_ns, core/astro/posix_time.hpp).
 std::int64_t utc_mid_exposure_from_ptp(std::uint64_t device_timestamp_ns, double exposure_s,
                                        double tai_minus_utc_s);
 std::int64_t utc_mid_exposure_from_host(std::uint64_t host_receive_ns, double exposure_s,

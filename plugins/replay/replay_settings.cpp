@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/astro/posix_time.hpp"
 #include "core/common/input_error.hpp"
 #include "core/sim/sky_sequence.hpp"
 #include "plugins/sim/section_reader.hpp"
@@ -72,7 +73,7 @@ std::map<std::string, std::int64_t> read_times_file(const std::filesystem::path&
     if (!(fields >> time) || (fields >> extra)) {
       throw InputError(key_path + ": " + where + ": '" + line + "' is not 'NAME ISO8601-UTC-time'");
     }
-    times[name] = sim::posix_ns_from_iso8601(time, key_path + " (" + where + ")");
+    times[name] = astro::posix_ns_from_iso8601(time, key_path + " (" + where + ")");
   }
   return times;
 }
@@ -131,7 +132,7 @@ ReplaySettings parse_replay_settings(const YAML::Node& section, const SourceCont
   const std::string start = r.text("start_time").value_or("now");
   if (start != "now") {
     try {
-      s.start_utc_ns = sim::posix_ns_from_iso8601(start, r.path_of("start_time"));
+      s.start_utc_ns = astro::posix_ns_from_iso8601(start, r.path_of("start_time"));
     } catch (const InputError&) {
       r.fail("start_time", "'" + start + "'",
              "is neither 'now' nor an ISO 8601 UTC time (YYYY-MM-DDThh:mm:ss[.fff]Z)");

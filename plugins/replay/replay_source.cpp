@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "adapters/fits/image_io.hpp"
+#include "core/astro/posix_time.hpp"
 #include "core/common/input_error.hpp"
 #include "core/sim/sky_sequence.hpp"
 #include "plugins/replay/replay_settings.hpp"
@@ -189,11 +190,12 @@ class ReplaySource final : public FrameSource {
         r.frame.utc_mid_exposure_ns = settings_.file_times_ns.at(name);
         r.has_time = true;
       } else if (const std::string avg = image.card("DATE-AVG"); !avg.empty()) {
-        r.frame.utc_mid_exposure_ns = sim::posix_ns_from_iso8601(avg, path.string() + " DATE-AVG");
+        r.frame.utc_mid_exposure_ns =
+            astro::posix_ns_from_iso8601(avg, path.string() + " DATE-AVG");
         r.has_time = true;
       } else if (const std::string obs = image.card("DATE-OBS"); !obs.empty()) {
         r.frame.utc_mid_exposure_ns =
-            sim::posix_ns_from_iso8601(obs, path.string() + " DATE-OBS") +
+            astro::posix_ns_from_iso8601(obs, path.string() + " DATE-OBS") +
             (exposure ? static_cast<std::int64_t>(std::llround(*exposure * 0.5e9)) : 0);
         r.has_time = true;
       }

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "adapters/sim_output/sensor_file.hpp"
+#include "core/astro/posix_time.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/sim/synthetic_sky.hpp"
@@ -151,7 +152,7 @@ SimSettings parse_sim_settings(const YAML::Node& section, const SourceContext& c
   const std::string start = r.text("start_time").value_or("now");
   if (start != "now") {
     try {
-      s.start_utc_ns = sim::posix_ns_from_iso8601(start, r.path_of("start_time"));
+      s.start_utc_ns = astro::posix_ns_from_iso8601(start, r.path_of("start_time"));
     } catch (const InputError&) {
       r.fail("start_time", "'" + start + "'",
              "is neither 'now' nor an ISO 8601 UTC time (YYYY-MM-DDThh:mm:ss[.fff]Z)");

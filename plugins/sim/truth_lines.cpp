@@ -1,5 +1,6 @@
 #include "plugins/sim/truth_lines.hpp"
 
+#include "core/astro/posix_time.hpp"
 #include "core/attitude/frames.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
@@ -9,7 +10,7 @@ namespace startrack::plugins {
 nlohmann::json truth_line(const sim::SequenceFrame& frame, std::uint64_t source_sequence) {
   nlohmann::json line;
   line["source_sequence"] = source_sequence;
-  line["utc"] = sim::iso8601_of_posix_ns(frame.utc_mid_exposure_ns, 9);
+  line["utc"] = astro::format_utc_posix_ns(frame.utc_mid_exposure_ns, 9);
   line["utc_posix_ns"] = frame.utc_mid_exposure_ns;
   const auto q = frames::scalar_first(frames::attitude_quaternion(frame.base_from_icrs));
   line["q_base_from_icrs"] = {q[0], q[1], q[2], q[3]};

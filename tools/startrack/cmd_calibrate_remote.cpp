@@ -24,6 +24,7 @@
 #include "adapters/dds/json.hpp"
 #include "adapters/dds/timestamp.hpp"
 #include "adapters/dds/topic.hpp"
+#include "core/astro/posix_time.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "tools/startrack/commands.hpp"
@@ -100,7 +101,7 @@ std::string default_requester() {
 
 // "req-YYYYMMDDThhmmssZ-<8 hex>": unique enough across requesters (random part), sortable.
 std::string fresh_request_id() {
-  std::string t = dds::format_utc_posix_ns(dds::utc_posix_ns_now(), 0);  // ...T..:..:..Z
+  std::string t = astro::format_utc_posix_ns(dds::utc_posix_ns_now(), 0);  // ...T..:..:..Z
   std::string compact;
   for (char ch : t) {
     if (ch != '-' && ch != ':') compact += ch;

@@ -15,6 +15,7 @@
 #include "adapters/dds/json.hpp"
 #include "adapters/dds/timestamp.hpp"
 #include "adapters/dds/topic.hpp"
+#include "core/astro/posix_time.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "tools/startrack/commands.hpp"
@@ -68,7 +69,7 @@ void print_json(const char* topic, nlohmann::json j) {
 void print_attitude(const dds::Attitude& a) {
   std::printf("attitude %s #%llu %s %s %s", dds::to_string(a.sensor_id).c_str(),
               static_cast<unsigned long long>(a.sequence),
-              dds::format_utc_posix_ns(a.frame_time.utc_posix_ns, 3).c_str(),
+              astro::format_utc_posix_ns(a.frame_time.utc_posix_ns, 3).c_str(),
               dds::to_string(a.status).c_str(), dds::to_string(a.mode).c_str());
   if (a.status == startrack_ATTITUDE_VALID || a.status == startrack_ATTITUDE_DEGRADED) {
     std::printf("  RA %.6f Dec %+.6f roll %.5f deg  sigma %.2f\" cross, %.2f\" roll",

@@ -11,6 +11,7 @@
 
 #include "adapters/fits/image_io.hpp"
 #include "adapters/sim_output/sim_fits.hpp"
+#include "core/astro/posix_time.hpp"
 #include "core/common/input_error.hpp"
 #include "core/sim/sky_sequence.hpp"
 #include "core/sim/synthetic_sky.hpp"
@@ -87,7 +88,7 @@ TEST_F(ReplaySourceTest, ReplaysInNameOrderWithFileTimesAndCountsUnreadableFiles
   EXPECT_EQ(frames[0].time_source, FrameTimeSource::kFile);
   // No time in a PNG: start_time + 3 s (unpaced: one second per frame).
   EXPECT_EQ(frames[2].utc_mid_exposure_ns,
-            sim::posix_ns_from_iso8601("2020-01-01T00:00:03Z", "test"));
+            astro::posix_ns_from_iso8601("2020-01-01T00:00:03Z", "test"));
   EXPECT_EQ(frames[2].time_source, FrameTimeSource::kSimulated);
   EXPECT_EQ(frames[0].pixels.type(), CV_16UC1);
   EXPECT_EQ(frames[0].pixels.at<std::uint16_t>(3, 4), 100);
@@ -122,8 +123,8 @@ TEST_F(ReplaySourceTest, TimesFileAndPattern) {
   const auto b = source->next_frame(1s);
   ASSERT_TRUE(a && b);
   EXPECT_EQ(a->origin, "a.fits");
-  EXPECT_EQ(a->utc_mid_exposure_ns, sim::posix_ns_from_iso8601("2021-06-01T10:00:00.25Z", "t"));
-  EXPECT_EQ(b->utc_mid_exposure_ns, sim::posix_ns_from_iso8601("2021-06-01T10:00:00.75Z", "t"));
+  EXPECT_EQ(a->utc_mid_exposure_ns, astro::posix_ns_from_iso8601("2021-06-01T10:00:00.25Z", "t"));
+  EXPECT_EQ(b->utc_mid_exposure_ns, astro::posix_ns_from_iso8601("2021-06-01T10:00:00.75Z", "t"));
   EXPECT_FALSE(source->next_frame(1s));
   EXPECT_EQ(source->health().state, CameraState::kFinished);
 

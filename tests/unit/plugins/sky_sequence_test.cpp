@@ -9,6 +9,7 @@
 #include <map>
 
 #include "core/astro/places.hpp"
+#include "core/astro/posix_time.hpp"
 #include "core/attitude/apparent_directions.hpp"
 #include "core/attitude/local_level.hpp"
 #include "core/common/input_error.hpp"
@@ -33,19 +34,6 @@ Eigen::Vector3d gcrs_of_cirs(const Eigen::Vector3d& cirs, const astro::TimeScale
   return m.transpose() * cirs;
 }
 
-TEST(SkySequence, PosixTimeRoundTrips) {
-  // 2013-12-14T12:00:00Z is 1387022400 s after the POSIX epoch.
-  const std::int64_t ns = 1387022400LL * 1'000'000'000LL + 123'456'789;
-  EXPECT_EQ(iso8601_of_posix_ns(ns, 9), "2013-12-14T12:00:00.123456789Z");
-  EXPECT_EQ(iso8601_of_posix_ns(ns, 3), "2013-12-14T12:00:00.123Z");
-  const astro::TwoPartJd utc = utc_from_posix_ns(ns);
-  const astro::TwoPartJd ref = astro::parse_utc_iso8601("2013-12-14T12:00:00.123456789Z", "t");
-  EXPECT_NEAR((utc.jd1 - ref.jd1) + (utc.jd2 - ref.jd2), 0.0, 1e-9 / 86400.0);
-  EXPECT_NEAR(static_cast<double>(posix_ns_from_utc(utc) - ns), 0.0, 2.0);
-  EXPECT_EQ(posix_ns_from_iso8601("1970-01-01T00:00:01Z", "t"), 1'000'000'000LL);
-  EXPECT_EQ(iso8601_of_posix_ns(-1'000'000'000LL, 0), "1969-12-31T23:59:59Z");
-}
-
 // Leading set-up: the boresight is the apparent place of the site's zenith, and base +x points
 // to local north, both computed here from ERFA (CIRS zenith of ObservedPlaces, rotated to
 // GCRS by eraC2i06a), not through frames::ned_from_icrs.
@@ -59,7 +47,7 @@ TEST(SkySequence, LeadingBoresightIsTheZenith) {
   for (const std::int64_t dt_ns : {0LL, 7'000'000'000LL, 3'600'000'000'000LL}) {
     const std::int64_t ns = seed_utc_ns() + dt_ns;
     const SequenceFrame frame = sequence.render(3, ns, 0.1);
-    const auto t = astro::time_scales_from_utc(utc_from_posix_ns(ns), 0.1, "test");
+    const auto t = astro::time_scales_from_utc(astro::utc_from_posix_ns(ns), 0.1, "test");
     const astro::ObservedPlaces places(t, *spec.site, astro::Weather{});
     const astro::RaDec zenith = places.zenith(astro::ApparentConvention::kCioBased);
     const Eigen::Vector3d zenith_gcrs = gcrs_of_cirs(astro::unit_vector(zenith), t);
@@ -99,7 +87,7 @@ TEST(SkySequence, ShipAnglesFollowTheProfile) {
   for (const double t_s : {0.0, 1.3, 4.0, 9.25}) {
     const std::int64_t ns = seed_utc_ns() + static_cast<std::int64_t>(t_s * 1e9);
     const SceneTruth truth = sequence.scene(0, ns, 0.1);
-    const auto t = astro::time_scales_from_utc(utc_from_posix_ns(ns), 0.0, "test");
+    const auto t = astro::time_scales_from_utc(astro::utc_from_posix_ns(ns), 0.0, "test");
     const attitude::YawPitchRoll ypr = attitude::yaw_pitch_roll_of(
         attitude::ned_from_gcrs(t, *spec.site, {}) * truth.base_from_icrs.transpose());
     const double yaw = 30.0 + 0.5 * t_s + 1.0 * std::sin(kTwoPi * t_s / 50.0);
@@ -128,7 +116,7 @@ TEST(SkySequence, StaticFromASiteKeepsTheInertialAttitude) {
     EXPECT_EQ(truth.place, PlaceKind::kObserved);
     EXPECT_LT((truth.base_from_icrs - asked).norm(), 1e-15);
     ASSERT_TRUE(truth.base_angles);
-    const auto t = astro::time_scales_from_utc(utc_from_posix_ns(ns), 0.0, "test");
+    const auto t = astro::time_scales_from_utc(astro::utc_from_posix_ns(ns), 0.0, "test");
     const attitude::YawPitchRoll ypr =
         attitude::yaw_pitch_roll_of(attitude::ned_from_gcrs(t, *spec.site, {}) * asked.transpose());
     EXPECT_NEAR(truth.base_angles->yaw_rad, ypr.yaw_rad, 1e-12);
@@ -160,7 +148,7 @@ TEST(SkySequence, StaticStarsProjectBackToTheTruthPointing) {
     by_id[s.id] = s;
   }
   const attitude::ApparentDirections apparent(
-      astro::time_scales_from_utc(utc_from_posix_ns(ns), 0.0, "test"));
+      astro::time_scales_from_utc(astro::utc_from_posix_ns(ns), 0.0, "test"));
   const calib::SensorModel model = sensor.true_model();
   cv::Mat pixels;
   frame.pixels.convertTo(pixels, CV_64F);
