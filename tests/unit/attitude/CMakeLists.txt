@@ -1,3 +1,5 @@
 # unit tests of core/attitude
 startrack_add_test(NAME unit_attitude LABEL unit
   SOURCES wahba_test.cpp boresight_test.cpp LIBS startrack_attitude)
+startrack_add_test(NAME unit_attitude_frames LABEL unit
+  SOURCES frames_test.cpp LIBS startrack_frames startrack_attitude)

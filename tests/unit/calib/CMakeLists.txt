@@ -7,5 +7,3 @@ startrack_add_test(NAME unit_calib_fit LABEL unit
   SOURCES calib_fit_test.cpp LIBS startrack_calib_fit)
 startrack_add_test(NAME unit_calib_file LABEL unit
   SOURCES calibration_file_test.cpp LIBS startrack_calib_fit)
-startrack_add_test(NAME unit_calib_observation_keywords LABEL unit
-  SOURCES observation_keywords_test.cpp LIBS startrack_fits_observation)

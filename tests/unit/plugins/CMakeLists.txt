@@ -1,6 +1,4 @@
-# unit tests of the frame sources (plugins/) and their frame generator (core/sim/sky_sequence)
-startrack_add_test(NAME unit_sim_sequence LABEL unit TIMEOUT 60
-  SOURCES sky_sequence_test.cpp LIBS startrack_sim_sequence startrack_attitude)
+# unit tests of the frame sources (plugins/)
 startrack_add_test(NAME unit_plugin_sim LABEL unit TIMEOUT 60
   SOURCES sim_source_test.cpp LIBS startrack_plugin_sim startrack_sim_settings)
 startrack_add_test(NAME unit_plugin_replay LABEL unit TIMEOUT 60

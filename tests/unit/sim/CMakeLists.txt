@@ -1,7 +1,7 @@
-# unit tests of core/sim (and of core/attitude/frames, whose conventions the simulator owns)
-startrack_add_test(NAME unit_sim_frames LABEL unit
-  SOURCES frames_test.cpp LIBS startrack_frames startrack_attitude)
+# unit tests of core/sim: the pixel-level detector, the sky scene, the frame sequence
+startrack_add_test(NAME unit_sim_detector LABEL unit
+  SOURCES detector_test.cpp LIBS startrack_sim_detector)
 startrack_add_test(NAME unit_sim_sky_scene LABEL unit
   SOURCES sky_scene_test.cpp LIBS startrack_sim)
-startrack_add_test(NAME unit_sim_output LABEL unit
-  SOURCES sensor_file_test.cpp truth_json_test.cpp LIBS startrack_sim_output startrack_fits)
+startrack_add_test(NAME unit_sim_sequence LABEL unit TIMEOUT 60
+  SOURCES sky_sequence_test.cpp LIBS startrack_sim_sequence startrack_attitude)

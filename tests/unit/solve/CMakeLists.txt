@@ -5,7 +5,3 @@ startrack_add_test(NAME unit_solve_frame_solver LABEL unit
 # core/solve/sip_wcs: the TAN-SIP WCS of a sensor model reproduces it within 0.01 px
 startrack_add_test(NAME unit_solve_sip_wcs LABEL unit
   SOURCES sip_wcs_test.cpp LIBS startrack_sip_wcs)
-
-# adapters/fits/wcs_file: valid FITS records, read back by cfitsio
-startrack_add_test(NAME unit_solve_wcs_file LABEL unit
-  SOURCES wcs_file_test.cpp LIBS startrack_fits_wcs PkgConfig::CFITSIO)
