@@ -3,7 +3,7 @@
 # (--frames-from render).
 add_executable(ident_report ident_report.cpp)
 target_link_libraries(ident_report PRIVATE
-  startrack_ident startrack_solve startrack_sim startrack_sim_output startrack_catalog
+  startrack_ident startrack_ident_star_lists startrack_solve startrack_sim startrack_sim_output startrack_catalog
   startrack_image Threads::Threads startrack_warnings)
 target_compile_definitions(ident_report PRIVATE
   STARTRACK_STATE_DIR="${STARTRACK_STATE_DIR}"
