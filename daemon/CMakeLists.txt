@@ -3,7 +3,8 @@ add_subdirectory(config)
 add_subdirectory(calibration)
 add_subdirectory(pipeline)
 
-# DDS message conversions, health reports and the service wiring.
+# startrack_daemon_service: DDS message conversions, health reports and the service wiring
+# (run_service, check_service_config); linked by startrackd only.
 add_library(startrack_daemon_service STATIC
   service/messages.cpp
   service/health_report.cpp
@@ -13,6 +14,8 @@ target_link_libraries(startrack_daemon_service
          startrack_systemd startrack_plugins spdlog::spdlog
   PRIVATE startrack_warnings)
 
+# startrackd: the attitude service executable (options, logging, exit codes), run by
+# deploy/startrackd.service.
 add_executable(startrackd startrackd.cpp)
 target_link_libraries(startrackd PRIVATE startrack_daemon_service CLI11::CLI11 startrack_warnings)
 target_compile_definitions(startrackd PRIVATE STARTRACK_VERSION="${PROJECT_VERSION}")

@@ -1,5 +1,7 @@
 # Frame sources behind plugins/frame_source.hpp. Each plugin is a library; the registry
 # (startrack_plugins) links them all and is the only thing the daemon links.
+# startrack_frame_source: the FrameSource interface and its Frame; every plugin and the
+# daemon's pipeline build on it.
 add_library(startrack_frame_source frame_source.cpp)
 target_link_libraries(startrack_frame_source PUBLIC opencv_core yaml-cpp PRIVATE startrack_warnings)
 
@@ -7,6 +9,8 @@ add_subdirectory(sim)
 add_subdirectory(replay)
 add_subdirectory(aravis)
 
+# startrack_plugins: the registry (source.type -> plugin); the only plugin library the daemon
+# links.
 add_library(startrack_plugins registry.cpp)
 target_link_libraries(startrack_plugins
   PUBLIC startrack_frame_source

@@ -7,6 +7,8 @@ idlc_generate(TARGET startrack_dds_types
   BASE_DIR ${PROJECT_SOURCE_DIR}
   FILES ${PROJECT_SOURCE_DIR}/idl/startrack.idl)
 
+# startrack_dds: RAII Cyclone entities, QoS per topic, Timestamp, JSON of the messages; for
+# startrackd's service, the CLI's monitor and calibrate --remote, benches and tests.
 add_library(startrack_dds STATIC
   dds_error.cpp
   participant.cpp

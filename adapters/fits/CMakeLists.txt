@@ -1,6 +1,6 @@
-# adapters/fits: FITS and image file I/O (owned by the image-extraction work). The raster
-# codecs are the system libraries themselves (libjpeg-turbo, libpng, libtiff), never OpenCV's
-# imgcodecs: that one drags ~140 shared libraries (GDAL, GDCM, HDF5...) into every process.
+# adapters/fits: FITS and image file I/O. The raster codecs are the system libraries
+# themselves (libjpeg-turbo, libpng, libtiff), never OpenCV's imgcodecs: that one drags ~140
+# shared libraries (GDAL, GDCM, HDF5...) into every process.
 find_package(JPEG REQUIRED)  # libjpeg62-turbo-dev
 find_package(PNG REQUIRED)   # libpng-dev
 find_package(TIFF REQUIRED)  # libtiff-dev
@@ -15,6 +15,8 @@ if(NOT cfitsio_dump_result EQUAL 0 OR NOT CMAKE_MATCH_1)
   message(FATAL_ERROR "cannot read the SONAME of ${STARTRACK_CFITSIO_LIBRARY} with objdump")
 endif()
 set(STARTRACK_CFITSIO_SONAME "${CMAKE_MATCH_1}" CACHE INTERNAL "soname of cfitsio (dlopen)")
+# startrack_fits: image files in (FITS, JPEG, PNG, TIFF, PGM) and out (FITS, PNG); for the CLI,
+# the replay source, sim_output and the fake camera (the fuzzer compiles the sources itself).
 add_library(startrack_fits STATIC
   image_io.cpp
   cfitsio_library.cpp
@@ -29,14 +31,15 @@ target_link_libraries(startrack_fits
   PUBLIC opencv_core
   PRIVATE JPEG::JPEG PNG::PNG TIFF::TIFF ${CMAKE_DL_LIBS} startrack_warnings)
 
-# Observation metadata from FITS keywords (time, site, weather, DUT1) for calibrate/solve
-# (calibration helper).
+# startrack_fits_observation: observation metadata from FITS keywords (time, site, weather,
+# DUT1); for `startrack solve` and `startrack calibrate` on images.
 add_library(startrack_fits_observation STATIC observation_keywords.cpp)
 target_link_libraries(startrack_fits_observation
   PUBLIC startrack_fits startrack_astro
   PRIVATE startrack_warnings)
 
-# The FITS WCS header file of a solved frame (TAN / TAN-SIP; `startrack solve --wcs-dir`)
+# startrack_fits_wcs: the FITS WCS header file of a solved frame (TAN / TAN-SIP); for
+# `startrack solve --wcs-dir`.
 add_library(startrack_fits_wcs STATIC wcs_file.cpp)
 target_link_libraries(startrack_fits_wcs
   PUBLIC startrack_sip_wcs

@@ -1,4 +1,5 @@
-# startrackd under load (a separate command, never a ctest): see bench_daemon_load.cpp.
+# bench_daemon_load: startrackd under load (a separate command, never a ctest): see
+# bench_daemon_load.cpp.
 add_executable(bench_daemon_load bench_daemon_load.cpp)
 target_link_libraries(bench_daemon_load PRIVATE startrack_dds CLI11::CLI11 startrack_warnings)
 target_compile_definitions(bench_daemon_load PRIVATE

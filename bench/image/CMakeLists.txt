@@ -1,13 +1,16 @@
-# benchmarks and accuracy reports of core/image (image/extraction engineer)
+# Benchmarks and accuracy reports of core/image (separate commands, not in ctest).
+# extraction_accuracy: centroid errors and their reported sigmas on rendered frames.
 add_executable(extraction_accuracy extraction_accuracy.cpp)
 target_link_libraries(extraction_accuracy PRIVATE startrack_image startrack_sim_detector
                       startrack_warnings)
 
+# bench_extraction: extraction time per frame (Google Benchmark).
 add_executable(bench_extraction bench_extraction.cpp)
 target_link_libraries(bench_extraction PRIVATE startrack_image startrack_sim_detector
                       benchmark::benchmark startrack_warnings)
 
-# Side-by-side with Debian's source-extractor (run: bench/image/compare_sextractor.sh).
+# compare_sextractor: side-by-side with Debian's source-extractor (run:
+# bench/image/compare_sextractor.sh).
 add_executable(compare_sextractor compare_sextractor.cpp)
 target_link_libraries(compare_sextractor PRIVATE startrack_image startrack_sim_detector
                       startrack_fits startrack_warnings)

@@ -1,4 +1,4 @@
-# benchmarks of sim (simulator engineer): truth computation and rendering time per frame
+# bench_sim: the simulator's truth computation and rendering time per frame.
 add_executable(bench_sim bench_sim.cpp)
 target_link_libraries(bench_sim PRIVATE startrack_sim startrack_sim_output benchmark::benchmark
                       startrack_warnings)

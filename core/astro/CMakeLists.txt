@@ -1,4 +1,5 @@
-# core/astro: time scales, POSIX time, sidereal time, apparent and observed places, gnomonic projection.
+# startrack_astro: time scales (POSIX time, UTC, TAI, TT, UT1), sidereal time, apparent and
+# observed places, gnomonic projection; under every layer that needs a time or a place.
 add_library(startrack_astro STATIC
   time_scales.cpp
   posix_time.cpp

@@ -1,5 +1,5 @@
-# --- startrack_attitude (identification/attitude engineer): Wahba solution with covariance,
-# boresight/roll, apparent directions (aberration), yaw/pitch/roll to local level.
+# startrack_attitude: Wahba solution with covariance, boresight/roll, apparent directions
+# (aberration), yaw/pitch/roll to local level; for ident, solve, calib_fit and sim.
 add_library(startrack_attitude STATIC
   wahba.cpp
   boresight.cpp
@@ -8,13 +8,11 @@ add_library(startrack_attitude STATIC
 target_link_libraries(startrack_attitude
   PUBLIC startrack_frames startrack_astro Eigen3::Eigen
   PRIVATE startrack_warnings)
-# --- end startrack_attitude
 
-# --- startrack_frames (simulator engineer): rotation and frame conventions (frames.hpp,
-# docs/conventions.md): ICRS <-> base from boresight/roll, NED at a site, base yaw/pitch/roll.
+# startrack_frames: rotation and frame conventions (frames.hpp, docs/conventions.md): ICRS <->
+# base from boresight/roll, NED at a site, base yaw/pitch/roll; for attitude and sim.
 add_library(startrack_frames STATIC
   frames.cpp)
 target_link_libraries(startrack_frames
   PUBLIC startrack_astro Eigen3::Eigen
   PRIVATE startrack_warnings)
-# --- end startrack_frames

@@ -1,13 +1,14 @@
-# core/calib: sensor models (see docs/conventions.md); fitting comes with issue 5.
+# startrack_calib: the sensor models (docs/conventions.md); for solve, calib_fit, sim, sip_wcs
+# and the daemon's configuration.
 add_library(startrack_calib STATIC
   sensor_model.cpp)
 target_link_libraries(startrack_calib
   PUBLIC Eigen3::Eigen Ceres::ceres
   PRIVATE startrack_warnings)
 
-# ---- startrack_calib_fit (calibration engineer): calibration against the stars -----------
-# Calibration data, the seed's single-frame fits, the multi-frame Ceres fit, validation
-# statistics and calibration files (docs/calibration.md).
+# startrack_calib_fit: calibration against the stars: calibration data, the seed's
+# single-frame fits, the multi-frame Ceres fit, validation statistics and calibration files
+# (docs/calibration.md); for `startrack calibrate` and the daemon's calibration manager.
 add_library(startrack_calib_fit STATIC
   calibration_data.cpp
   single_frame_fit.cpp
@@ -19,4 +20,3 @@ target_link_libraries(startrack_calib_fit
   PUBLIC startrack_calib startrack_astro startrack_attitude Eigen3::Eigen Ceres::ceres
          nlohmann_json::nlohmann_json
   PRIVATE startrack_warnings OpenSSL::Crypto)
-# ---- end of startrack_calib_fit ------------------------------------------------------------

@@ -1,4 +1,5 @@
-# core/catalog: Stellarium import, the compact memory-mapped catalog file, cone queries.
+# startrack_catalog: Stellarium import, the compact memory-mapped catalog file, cone queries;
+# for ident (database build), sim_sequence and the CLI's catalog commands.
 add_library(startrack_catalog STATIC
   star_catalog.cpp
   catalog_file.cpp

@@ -1,4 +1,5 @@
-# core/image (see docs/architecture.md): frame views, background mesh, detection, centroids.
+# startrack_image: frame views, background mesh, detection, centroids (extract_stars); for
+# solve, the CLI's extract, the calibration manager and the extraction benches.
 add_library(startrack_image STATIC
   background.cpp
   patch.cpp

@@ -1,15 +1,16 @@
-# core/sim (see docs/architecture.md)
+# core/sim: the simulator (docs/simulation.md).
 
-# ---- startrack_sim_detector (image/extraction engineer): the pixel-level renderer ----------
+# startrack_sim_detector: the pixel-level renderer (PSF, noise, saturation, defects) and the
+# PSF Fisher bound; for startrack_sim, the extraction tests and benches.
 add_library(startrack_sim_detector STATIC
   detector.cpp
   psf_fisher.cpp)
 target_link_libraries(startrack_sim_detector
   PUBLIC opencv_core Eigen3::Eigen
   PRIVATE startrack_warnings)
-# ---- end of startrack_sim_detector ---------------------------------------------------------
 
-# ---- startrack_sim (simulator engineer): sky scene with exact ground truth -----------------
+# startrack_sim: sky scene with exact ground truth, sensor descriptions, synthetic skies; for
+# `startrack simulate`, sim_sequence, ident_report and the simulation benches and tests.
 add_library(startrack_sim STATIC
   sensor_description.cpp
   sky_scene.cpp
@@ -18,11 +19,10 @@ target_link_libraries(startrack_sim
   PUBLIC startrack_sim_detector startrack_calib startrack_frames startrack_attitude
          startrack_astro opencv_core
   PRIVATE startrack_warnings)
-# ---- end of startrack_sim -------------------------------------------------------------------
 
-# ---- startrack_sim_sequence (frame-source helper): frames along a motion profile -----------
+# startrack_sim_sequence: frames along a motion profile (static, leading, ship); for the sim
+# and replay frame sources and the fake camera.
 add_library(startrack_sim_sequence STATIC sky_sequence.cpp)
 target_link_libraries(startrack_sim_sequence
   PUBLIC startrack_sim startrack_catalog
   PRIVATE startrack_warnings)
-# ---- end of startrack_sim_sequence ---------------------------------------------------------

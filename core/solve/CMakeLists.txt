@@ -1,19 +1,19 @@
-# One frame in, one attitude out (extraction, identification, attitude through the sensor
-# model): shared by `startrack solve`, the daemon's workers and the calibration manager.
+# startrack_solve: one frame in, one attitude out (extraction, identification, attitude through
+# the sensor model); shared by `startrack solve`, the daemon's workers and the calibration.
 add_library(startrack_solve STATIC frame_solver.cpp)
 target_link_libraries(startrack_solve
   PUBLIC startrack_image startrack_ident startrack_attitude startrack_calib Eigen3::Eigen
   PRIVATE startrack_warnings)
 
-# Solved frames -> calibration frames (reference places of the matched stars): shared by the
-# daemon's remote calibration and `startrack calibrate` on images (calibration helper).
+# startrack_calibration_frames: solved frames -> calibration frames (reference places of the
+# matched stars); shared by the daemon's remote calibration and `startrack calibrate` on images.
 add_library(startrack_calibration_frames STATIC calibration_frames.cpp)
 target_link_libraries(startrack_calibration_frames
   PUBLIC startrack_solve startrack_calib_fit startrack_astro startrack_attitude Eigen3::Eigen
   PRIVATE startrack_warnings)
 
-# The FITS TAN / TAN-SIP WCS equivalent to a solved frame (pure fit; the header writer is
-# adapters/fits/wcs_file).
+# startrack_sip_wcs: the FITS TAN / TAN-SIP WCS equivalent to a solved frame (pure fit); for
+# adapters/fits/wcs_file (`startrack solve --wcs-dir`).
 add_library(startrack_sip_wcs STATIC sip_wcs.cpp)
 target_link_libraries(startrack_sip_wcs
   PUBLIC startrack_calib Eigen3::Eigen

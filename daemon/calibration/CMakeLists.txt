@@ -1,6 +1,6 @@
-# ---- startrack_calibration_manager (calibration helper): remote calibration in startrackd --
-# DDS-free: request/status types, the calibration directory (current.json), and the manager
-# thread (docs/calibration.md, "Remote calibration in the daemon"). The reference places of
+# startrack_calibration_manager: remote calibration in startrackd, for its service. DDS-free:
+# request/status types, the calibration directory (current.json), and the manager thread
+# (docs/calibration.md, "Remote calibration in the daemon"). The reference places of
 # the collected stars: core/solve/calibration_frames.hpp (shared with `startrack calibrate`).
 add_library(startrack_calibration_manager STATIC
   calibration_request.cpp
@@ -12,4 +12,3 @@ target_link_libraries(startrack_calibration_manager
   PRIVATE startrack_warnings)
 target_compile_definitions(startrack_calibration_manager PRIVATE
   STARTRACK_VERSION="${PROJECT_VERSION}")
-# ---- end of startrack_calibration_manager ---------------------------------------------------

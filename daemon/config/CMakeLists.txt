@@ -1,4 +1,4 @@
-# daemon/config: startrackd's typed settings, validated from one YAML document
+# startrack_daemon_config: startrackd's typed settings, validated from one YAML document
 # (docs/operations.md is the reference of every key), and the solver options they give.
 add_library(startrack_daemon_config STATIC
   settings.cpp

@@ -1,4 +1,5 @@
-# The 'aravis' frame source: GigE Vision cameras through libaravis 0.8 (docs/camera.md).
+# startrack_plugin_aravis: the 'aravis' frame source, GigE Vision cameras through libaravis 0.8
+# (docs/camera.md); registered in startrack_plugins, also driven by bench_aravis.
 add_library(startrack_plugin_aravis
   aravis_settings.cpp
   pixel_copy.cpp

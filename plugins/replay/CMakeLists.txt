@@ -1,4 +1,5 @@
-# The 'replay' frame source: a folder of FITS/PNG/TIFF/JPEG frames with their times.
+# startrack_plugin_replay: the 'replay' frame source, a folder of FITS/PNG/TIFF/JPEG frames
+# with their times; registered in startrack_plugins.
 add_library(startrack_plugin_replay STATIC
   replay_settings.cpp
   replay_source.cpp)

@@ -9,6 +9,8 @@ target_link_libraries(startrack_sim_settings
   PUBLIC startrack_frame_source startrack_sim_sequence nlohmann_json::nlohmann_json yaml-cpp
   PRIVATE startrack_sim_output startrack_warnings)
 
+# startrack_plugin_sim: the 'sim' frame source (live simulated frames); registered in
+# startrack_plugins.
 add_library(startrack_plugin_sim STATIC sim_source.cpp)
 target_link_libraries(startrack_plugin_sim
   PUBLIC startrack_frame_source

@@ -1,5 +1,5 @@
 # libFuzzer targets (STARTRACK_BUILD_FUZZ=ON with CMAKE_CXX_COMPILER=clang++), wired from
-# tests/unit/image/CMakeLists.txt. The code under test is compiled into the fuzzer itself so
+# tests/CMakeLists.txt. The code under test is compiled into the fuzzer itself so
 # that it carries libFuzzer's coverage instrumentation. ctest label `fuzz` (never `unit`):
 #   cmake -S . -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
 #         -DSTARTRACK_BUILD_FUZZ=ON -DSTARTRACK_BUILD_BENCH=OFF
@@ -12,9 +12,11 @@ endif()
 
 set(STARTRACK_FUZZ_SECONDS 60 CACHE STRING "Bounded run time of each fuzz test, seconds")
 
+# make_fuzz_corpus: writes the seed corpus of valid image files.
 add_executable(make_fuzz_corpus make_fuzz_corpus.cpp)
 target_link_libraries(make_fuzz_corpus PRIVATE startrack_fits startrack_warnings)
 
+# fuzz_image_readers: every image reader of adapters/fits on fuzzed bytes.
 add_executable(fuzz_image_readers
   fuzz_image_readers.cpp
   ${PROJECT_SOURCE_DIR}/adapters/fits/image_io.cpp

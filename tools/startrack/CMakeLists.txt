@@ -1,4 +1,5 @@
-# The `startrack` CLI: one file per subcommand (cmd_*.cpp), wired in main.cpp.
+# startrack: the CLI for operators and tests, one file per subcommand (cmd_*.cpp), wired in
+# main.cpp.
 add_executable(startrack
   main.cpp
   cmd_catalog.cpp

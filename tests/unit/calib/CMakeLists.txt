@@ -2,7 +2,7 @@
 startrack_add_test(NAME unit_calib_sensor_models LABEL unit
   SOURCES sensor_models_test.cpp LIBS startrack_calib)
 
-# ---- calibration fits (calibration engineer) ----
+# core/calib's fits and calibration files
 startrack_add_test(NAME unit_calib_fit LABEL unit
   SOURCES calib_fit_test.cpp LIBS startrack_calib_fit)
 startrack_add_test(NAME unit_calib_file LABEL unit
