@@ -47,9 +47,6 @@ struct Detection {
   bool overflow = false;
 };
 
-// The one pass over the frame: 3x3 box mean against level + k * noise / 3 (the noise of a
-// 3x3 mean of independent pixels), runs of detected pixels, unions with the previous row's
-// overlapping runs (8-connectivity).
 // Threshold rows (9 level + 3 k noise, the box-sum threshold) at key rows every kKeyStep rows,
 // linearly interpolated in between: the background is bilinear between mesh cell centres, so
 // this is exact except within kKeyStep rows of a cell-centre row, where it smooths the kink.
@@ -225,24 +222,13 @@ double elongation_of(const Patch& patch, double cx, double cy, double noise_adu)
   return std::sqrt((major + 1.0 / 12.0) / (std::max(0.0, minor) + 1.0 / 12.0));
 }
 
-}  // namespace
+// Pixel positions (x, y).
+using PixelList = std::vector<cv::Point>;
 
-std::string describe_flags(std::uint32_t flags) {
-  std::string out;
-  auto add = [&](std::uint32_t bit, const char* name) {
-    if ((flags & bit) == 0) return;
-    if (!out.empty()) out += '|';
-    out += name;
-  };
-  add(kFlagSaturated, "saturated");
-  add(kFlagEdge, "edge");
-  add(kFlagElongated, "elongated");
-  add(kFlagSharp, "sharp");
-  add(kFlagFitFailed, "fit-failed");
-  return out;
-}
+// ---- The stages of extract_stars, in the order it runs them ----
 
-ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& options) {
+// 1. Refuses an image or options extraction cannot work on (InputError naming the value).
+void check_inputs(const ImageView& image, const ExtractOptions& options) {
   if (image.data == nullptr || image.width_px <= 0 || image.height_px <= 0) {
     throw InputError("extract: empty image (" + std::to_string(image.width_px) + " x " +
                      std::to_string(image.height_px) + " px)");
@@ -270,51 +256,52 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
   if (!(options.gain_e_per_adu >= 0.0)) {
     throw_bad_value("gain_e_per_adu", options.gain_e_per_adu, "extract options", "must be >= 0");
   }
+}
 
-  ExtractionResult result;
-  result.width_px = image.width_px;
-  result.height_px = image.height_px;
-  const BackgroundMap background = estimate_background(image, options.background);
+// 2. Records the frame's median background and noise; false, with the reason, when there is
+// nothing to extract against (no finite pixel, or no noise).
+bool background_usable(const BackgroundMap& background, ExtractionResult& result) {
   result.background_adu = static_cast<double>(background.median_level());
   result.noise_adu = static_cast<double>(background.median_noise());
   if (!std::isfinite(result.background_adu) || !std::isfinite(result.noise_adu)) {
     result.reason = "no finite pixels: the background cannot be estimated";
-    return result;
+    return false;
   }
   if (!(result.noise_adu > 0.0)) {
     result.reason =
         "flat frame: background noise is 0 ADU (all pixels equal, e.g. all zero or all "
         "saturated)";
-    return result;
+    return false;
   }
+  return true;
+}
 
-  Detection det;
+// 3. The detection pass for the image's pixel type.
+Detection detect_pixels(const ImageView& image, const BackgroundMap& background, double k_sigma) {
   switch (image.type) {
     case PixelType::kU8:
-      det = detect<std::uint8_t>(image, background, options.threshold_sigma);
-      break;
+      return detect<std::uint8_t>(image, background, k_sigma);
     case PixelType::kU16:
-      det = detect<std::uint16_t>(image, background, options.threshold_sigma);
-      break;
+      return detect<std::uint16_t>(image, background, k_sigma);
     case PixelType::kF32:
-      det = detect<float>(image, background, options.threshold_sigma);
-      break;
+      return detect<float>(image, background, k_sigma);
   }
-  if (det.overflow) {
-    result.reason =
-        "more than 20 % of the pixels are above the threshold: not a star field "
-        "at this threshold";
-    return result;
-  }
+  return {};
+}
 
-  // Components: root run -> component statistics over the raw pixels.
+// Raw ADU at and above which a pixel is saturated: the option, else the ADC maximum of the
+// bit depth (none for float data).
+double saturation_adu_of(const ImageView& image, const ExtractOptions& options) {
   const int bit_depth =
       options.bit_depth > 0 ? options.bit_depth : (image.type == PixelType::kU8 ? 8 : 16);
-  const double saturation =
-      options.saturation_adu > 0.0
-          ? options.saturation_adu
-          : (image.type == PixelType::kF32 ? std::numeric_limits<double>::infinity()
-                                           : std::ldexp(1.0, bit_depth) - 1.0);
+  return options.saturation_adu > 0.0
+             ? options.saturation_adu
+             : (image.type == PixelType::kF32 ? std::numeric_limits<double>::infinity()
+                                              : std::ldexp(1.0, bit_depth) - 1.0);
+}
+
+// 4. Components: root run -> component statistics over the raw pixels.
+std::vector<Component> components_of(const ImageView& image, Detection& det, double saturation) {
   std::vector<int> component_of(det.runs.size(), -1);
   std::vector<Component> components;
   for (std::size_t r = 0; r < det.runs.size(); ++r) {
@@ -344,225 +331,286 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
       }
     }
   }
-  result.components = static_cast<int>(components.size());
+  return components;
+}
 
-  const double sigma_guess = options.psf_sigma_px > 0.0 ? options.psf_sigma_px : 1.0;
-  // Sharpness limit: a real star's neighbour/centre ratio is at least that of the narrowest
-  // PSF considered (0.7 px unless told); a hot pixel or cosmic ray has ~0.
-  const double min_ratio = neighbour_ratio(std::min(0.7, sigma_guess));
-  const int base_half = std::max(3, static_cast<int>(std::ceil(3.0 * sigma_guess)));
+// What measuring each component needs of the frame.
+struct FrameContext {
+  const ImageView& image;
+  const BackgroundMap& background;
+  const ExtractOptions& options;
+  double saturation_adu;       // raw ADU of a saturated pixel
+  double sigma_guess_px;       // the PSF sigma assumed before a fit
+  double min_neighbour_ratio;  // sharpness limit
+  int base_half_px;            // half width of the measurement window of an unsaturated star
+};
 
-  for (Component c : components) {
-    if (c.area < options.min_area_px) {
-      ++result.rejected_small;
-      continue;
-    }
-    Star star;
-    star.area_px = c.area;
-    const auto level = static_cast<double>(background.level_at(c.peak_x, c.peak_y));
-    const double noise =
-        std::max(0.2887, static_cast<double>(background.noise_at(c.peak_x, c.peak_y)));
-    star.background_adu = level;
-    star.peak_adu = c.peak_raw - level;
-    // Saturation below the ADC maximum (the full well, or a 12-bit sensor in 16-bit words)
-    // shows as a flat top: 5 or more pixels of the 5x5 around the peak within
-    // max(2 noise, 2 % of the peak) of it, far above the noise (50 sigma). An unsaturated star
-    // has at most 4 such pixels (centred on a pixel corner), for any PSF width.
-    double saturation_level = saturation;
-    bool flat_top = false;
-    if (star.peak_adu > 50.0 * noise) {
-      const double tolerance = std::max(2.0 * noise, 0.02 * star.peak_adu);
-      int near_peak = 0;
-      for (int dy = -2; dy <= 2; ++dy) {
-        for (int dx = -2; dx <= 2; ++dx) {
-          const int x = c.peak_x + dx, y = c.peak_y + dy;
-          if (x < 0 || y < 0 || x >= image.width_px || y >= image.height_px) continue;
-          near_peak += read_pixel(image, x, y) >= c.peak_raw - tolerance ? 1 : 0;
-        }
-      }
-      flat_top = near_peak >= 5;
-      if (flat_top) saturation_level = std::min(saturation_level, c.peak_raw - tolerance);
-    }
-    const bool saturated = c.saturated || flat_top;
-    if (saturated) star.flags |= kFlagSaturated;
+// What the measurement of one star knows of it, beyond its component.
+struct StarWindow {
+  double level_adu = 0.0;  // background under the peak
+  double noise_adu = 0.0;  // background noise under the peak (>= 1/sqrt(12) ADU)
+  int half_px = 0;         // half width of the measurement window
+  bool saturated = false;
+  double saturation_level_adu = 0.0;  // raw ADU from which a pixel carries no shape
+  PixelList sharp_pixels;             // left out of every patch (with their 8 neighbours)
+};
 
-    // Hot pixel / cosmic ray: the weaker of the two neighbour pairs far below a PSF's. When
-    // the peak is sharp but the component holds more (a star next to a hot pixel), the next
-    // peak at least 2 px from every sharp pixel is tried.
-    auto is_sharp = [&](int px, int py, double peak_adu) {
-      auto at = [&](int dx, int dy) {
-        const int x = std::clamp(px + dx, 0, image.width_px - 1);
-        const int y = std::clamp(py + dy, 0, image.height_px - 1);
-        return read_pixel(image, x, y) - level;
-      };
-      const double pair_x = 0.5 * (at(-1, 0) + at(1, 0));
-      const double pair_y = 0.5 * (at(0, -1) + at(0, 1));
-      // 2 sigma of a pair mean is sqrt(2) noise: a genuine star passes at every SNR.
-      return std::min(pair_x, pair_y) + std::sqrt(2.0) * noise < 0.5 * min_ratio * peak_adu;
-    };
-    std::vector<cv::Point> sharp_pixels;
-    bool sharp = false;
-    for (int attempt = 0; attempt < 8 && !saturated; ++attempt) {
-      if (!is_sharp(c.peak_x, c.peak_y, star.peak_adu)) break;
-      sharp_pixels.emplace_back(c.peak_x, c.peak_y);
-      sharp = true;
-      double best = 3.0 * noise;  // an alternative peak must stand 3 sigma above the sky
-      int best_x = -1, best_y = -1;
-      for (int y = c.y_min; y <= c.y_max; ++y) {
-        for (int x = c.x_min; x <= c.x_max; ++x) {
-          bool far = true;
-          for (const cv::Point& p : sharp_pixels) {
-            far = far && std::max(std::abs(p.x - x), std::abs(p.y - y)) >= 2;
-          }
-          if (!far) continue;
-          const double v = read_pixel(image, x, y) - level;
-          if (v > best) {
-            best = v;
-            best_x = x;
-            best_y = y;
-          }
-        }
-      }
-      if (best_x < 0) break;
-      c.peak_x = best_x;
-      c.peak_y = best_y;
-      c.peak_raw = best + level;
-      star.peak_adu = best;
-      sharp = false;
+// Saturation below the ADC maximum (the full well, or a 12-bit sensor in 16-bit words) shows
+// as a flat top: 5 or more pixels of the 5x5 around the peak within max(2 noise, 2 % of the
+// peak) of it, far above the noise (50 sigma). An unsaturated star has at most 4 such pixels
+// (centred on a pixel corner), for any PSF width. Returns whether it has a flat top, and
+// lowers `saturation_level` to where the flat top begins.
+bool has_flat_top(const ImageView& image, const Component& c, double peak_adu, double noise,
+                  double& saturation_level) {
+  if (!(peak_adu > 50.0 * noise)) return false;
+  const double tolerance = std::max(2.0 * noise, 0.02 * peak_adu);
+  int near_peak = 0;
+  for (int dy = -2; dy <= 2; ++dy) {
+    for (int dx = -2; dx <= 2; ++dx) {
+      const int x = c.peak_x + dx, y = c.peak_y + dy;
+      if (x < 0 || y < 0 || x >= image.width_px || y >= image.height_px) continue;
+      near_peak += read_pixel(image, x, y) >= c.peak_raw - tolerance ? 1 : 0;
     }
-    result.rejected_sharp += static_cast<int>(sharp_pixels.size()) - (sharp ? 1 : 0);
-    if (sharp) {
-      star.flags |= kFlagSharp;
-      if (!options.keep_rejected) {
-        ++result.rejected_sharp;
-        continue;
-      }
-    }
-
-    const int extent = std::max(c.x_max - c.x_min, c.y_max - c.y_min) / 2 + 2;
-    // The window follows the PSF (3 sigma holds all but ~1 % of the position information);
-    // a saturated star, whose core is left out, gets its whole component.
-    const int half = saturated ? std::clamp(extent, base_half, 20) : base_half;
-    // Sharp pixels (and their 8 neighbours: a cosmic ray's track is wider than one pixel)
-    // are left out of the measurement.
-    auto mask_sharp = [&](Patch& p) {
-      for (const cv::Point& q : sharp_pixels) {
-        for (int dy = -1; dy <= 1; ++dy) {
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int i = q.x + dx - p.x0_px, j = q.y + dy - p.y0_px;
-            if (i < 0 || j < 0 || i >= p.width_px || j >= p.height_px) continue;
-            p.value[static_cast<std::size_t>(j * p.width_px + i)] =
-                std::numeric_limits<double>::quiet_NaN();
-          }
-        }
-      }
-    };
-    Patch patch = cut_patch(image, c.peak_x, c.peak_y, half, static_cast<float>(level));
-    mask_sharp(patch);
-    if (patch.clipped) star.flags |= kFlagEdge;
-
-    if (saturated) {
-      // Saturated pixels carry no shape information: leave them out of every estimate.
-      const double limit = saturation_level - level;
-      for (double& v : patch.value) {
-        if (v >= limit) v = std::numeric_limits<double>::quiet_NaN();
-      }
-    }
-    std::optional<Centroid> cog = centre_of_gravity(patch);
-    const double x_start = cog ? cog->x_px : c.peak_x;
-    const double y_start = cog ? cog->y_px : c.peak_y;
-    star.elongation = elongation_of(patch, x_start, y_start, noise);
-    // (Not on frames 1 or 2 pixels thin, where every blob is a line.)
-    if (star.elongation > options.max_elongation && star.peak_adu > 10.0 * noise &&
-        image.width_px >= 3 && image.height_px >= 3) {
-      star.flags |= kFlagElongated;
-      if (!options.keep_rejected) {
-        ++result.rejected_elongated;
-        continue;
-      }
-    }
-
-    bool measured = false;
-    // The 2-D fit needs the star's profile in both axes: not on a frame 1 or 2 pixels thin.
-    const bool fit_possible = image.width_px >= 3 && image.height_px >= 3;
-    if (options.method == CentroidMethod::kGaussianFit && fit_possible) {
-      PsfFitStart start{x_start, y_start, cog ? std::max(cog->flux_adu, 1.0) : star.peak_adu * 6.0,
-                        sigma_guess};
-      std::optional<PsfFit> fit = fit_gaussian_psf(patch, start, noise, options.gain_e_per_adu);
-      if (fit && (std::abs(fit->x_px - c.peak_x) > 1.5 || std::abs(fit->y_px - c.peak_y) > 1.5)) {
-        // The star is off the window centre (a skewed component): re-centre and fit again.
-        patch =
-            cut_patch(image, static_cast<int>(std::lround(fit->x_px)),
-                      static_cast<int>(std::lround(fit->y_px)), half, static_cast<float>(level));
-        mask_sharp(patch);
-        if (patch.clipped) star.flags |= kFlagEdge;
-        if (saturated) {
-          const double limit = saturation_level - level;
-          for (double& v : patch.value) {
-            if (v >= limit) v = std::numeric_limits<double>::quiet_NaN();
-          }
-        }
-        start = {fit->x_px, fit->y_px, fit->flux_adu, fit->sigma_px};
-        fit = fit_gaussian_psf(patch, start, noise, options.gain_e_per_adu);
-      }
-      if (fit && 3.0 * fit->sigma_px > half + 0.5 && half < 20) {
-        // The PSF is wider than the guess: widen the window to 3 fitted sigma and fit again.
-        const int wider = std::min(20, static_cast<int>(std::ceil(3.0 * fit->sigma_px)));
-        Patch wide =
-            cut_patch(image, static_cast<int>(std::lround(fit->x_px)),
-                      static_cast<int>(std::lround(fit->y_px)), wider, static_cast<float>(level));
-        mask_sharp(wide);
-        if (wide.clipped) star.flags |= kFlagEdge;
-        if (auto refit =
-                fit_gaussian_psf(wide, {fit->x_px, fit->y_px, fit->flux_adu, fit->sigma_px}, noise,
-                                 options.gain_e_per_adu)) {
-          fit = refit;
-        }
-      }
-      if (fit) {
-        star.x_px = fit->x_px;
-        star.y_px = fit->y_px;
-        star.x_err_px = fit->x_err_px;
-        star.y_err_px = fit->y_err_px;
-        star.flux_adu = fit->flux_adu;
-        star.flux_err_adu = fit->flux_err_adu;
-        star.fwhm_px = kFwhmPerSigma * fit->sigma_px;
-        measured = true;
-      } else {
-        star.flags |= kFlagFitFailed;
-      }
-    }
-    if (!measured && options.method != CentroidMethod::kCentreOfGravity) {
-      // Window sigma: the PSF's, widened by the pixel (sigma^2 + 1/12).
-      const double sigma_w = std::sqrt(sigma_guess * sigma_guess + 1.0 / 12.0);
-      if (auto win = windowed_centroid(patch, x_start, y_start, sigma_w)) {
-        star.x_px = win->x_px;
-        star.y_px = win->y_px;
-        measured = true;
-      }
-    }
-    if (!measured && cog) {
-      star.x_px = cog->x_px;
-      star.y_px = cog->y_px;
-      measured = true;
-    }
-    if (!measured) {
-      ++result.rejected_unmeasurable;
-      continue;
-    }
-    if (star.flux_err_adu <= 0.0) {
-      // Aperture flux and its noise for the non-fit methods: the patch sum.
-      const double flux = cog ? cog->flux_adu : star.peak_adu;
-      const double photon =
-          options.gain_e_per_adu > 0.0 ? std::max(0.0, flux) / options.gain_e_per_adu : 0.0;
-      star.flux_adu = flux;
-      star.flux_err_adu =
-          std::sqrt(photon + static_cast<double>(patch.value.size()) * noise * noise);
-      star.fwhm_px = kFwhmPerSigma * sigma_guess;
-    }
-    star.snr = star.flux_adu / star.flux_err_adu;
-    result.stars.push_back(star);
   }
+  const bool flat_top = near_peak >= 5;
+  if (flat_top) saturation_level = std::min(saturation_level, c.peak_raw - tolerance);
+  return flat_top;
+}
+
+// Hot pixel / cosmic ray: the weaker of the two neighbour pairs far below a PSF's. When the
+// peak is sharp but the component holds more (a star next to a hot pixel), the next peak at
+// least 2 px from every sharp pixel is tried (c's peak and the star's peak move to it).
+// Returns whether the peak left is still sharp; every sharp peak found goes to sharp_pixels.
+bool skip_sharp_peaks(const FrameContext& f, double level, double noise, Component& c, Star& star,
+                      PixelList& sharp_pixels) {
+  const ImageView& image = f.image;
+  const double min_ratio = f.min_neighbour_ratio;
+  auto is_sharp = [&](int px, int py, double peak_adu) {
+    auto at = [&](int dx, int dy) {
+      const int x = std::clamp(px + dx, 0, image.width_px - 1);
+      const int y = std::clamp(py + dy, 0, image.height_px - 1);
+      return read_pixel(image, x, y) - level;
+    };
+    const double pair_x = 0.5 * (at(-1, 0) + at(1, 0));
+    const double pair_y = 0.5 * (at(0, -1) + at(0, 1));
+    // 2 sigma of a pair mean is sqrt(2) noise: a genuine star passes at every SNR.
+    return std::min(pair_x, pair_y) + std::sqrt(2.0) * noise < 0.5 * min_ratio * peak_adu;
+  };
+  bool sharp = false;
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    if (!is_sharp(c.peak_x, c.peak_y, star.peak_adu)) break;
+    sharp_pixels.emplace_back(c.peak_x, c.peak_y);
+    sharp = true;
+    double best = 3.0 * noise;  // an alternative peak must stand 3 sigma above the sky
+    int best_x = -1, best_y = -1;
+    for (int y = c.y_min; y <= c.y_max; ++y) {
+      for (int x = c.x_min; x <= c.x_max; ++x) {
+        bool far = true;
+        for (const cv::Point& p : sharp_pixels) {
+          far = far && std::max(std::abs(p.x - x), std::abs(p.y - y)) >= 2;
+        }
+        if (!far) continue;
+        const double v = read_pixel(image, x, y) - level;
+        if (v > best) {
+          best = v;
+          best_x = x;
+          best_y = y;
+        }
+      }
+    }
+    if (best_x < 0) break;
+    c.peak_x = best_x;
+    c.peak_y = best_y;
+    c.peak_raw = best + level;
+    star.peak_adu = best;
+    sharp = false;
+  }
+  return sharp;
+}
+
+// The measurement patch around (x, y): the sky-subtracted pixels of the window, the sharp
+// pixels (and their 8 neighbours: a cosmic ray's track is wider than one pixel) left out.
+Patch cut_masked_patch(const ImageView& image, int x, int y, int half, const StarWindow& w) {
+  Patch p = cut_patch(image, x, y, half, static_cast<float>(w.level_adu));
+  for (const cv::Point& q : w.sharp_pixels) {
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int i = q.x + dx - p.x0_px, j = q.y + dy - p.y0_px;
+        if (i < 0 || j < 0 || i >= p.width_px || j >= p.height_px) continue;
+        p.value[static_cast<std::size_t>(j * p.width_px + i)] =
+            std::numeric_limits<double>::quiet_NaN();
+      }
+    }
+  }
+  return p;
+}
+
+// Saturated pixels carry no shape information: leave them out of every estimate.
+void mask_saturated(Patch& patch, const StarWindow& w) {
+  const double limit = w.saturation_level_adu - w.level_adu;
+  for (double& v : patch.value) {
+    if (v >= limit) v = std::numeric_limits<double>::quiet_NaN();
+  }
+}
+
+// The Gaussian PSF fit from the centre-of-gravity start; re-centred once when the star is
+// off the window centre (`patch` is then the re-centred one), widened once when the PSF is
+// wider than the guess. Edge flags go to `star`.
+std::optional<PsfFit> fit_psf(const FrameContext& f, const Component& c, const StarWindow& w,
+                              const std::optional<Centroid>& cog, double x_start, double y_start,
+                              Patch& patch, Star& star) {
+  const ImageView& image = f.image;
+  const double gain = f.options.gain_e_per_adu;
+  PsfFitStart start{x_start, y_start, cog ? std::max(cog->flux_adu, 1.0) : star.peak_adu * 6.0,
+                    f.sigma_guess_px};
+  std::optional<PsfFit> fit = fit_gaussian_psf(patch, start, w.noise_adu, gain);
+  if (fit && (std::abs(fit->x_px - c.peak_x) > 1.5 || std::abs(fit->y_px - c.peak_y) > 1.5)) {
+    // The star is off the window centre (a skewed component): re-centre and fit again.
+    patch = cut_masked_patch(image, static_cast<int>(std::lround(fit->x_px)),
+                             static_cast<int>(std::lround(fit->y_px)), w.half_px, w);
+    if (patch.clipped) star.flags |= kFlagEdge;
+    if (w.saturated) mask_saturated(patch, w);
+    start = {fit->x_px, fit->y_px, fit->flux_adu, fit->sigma_px};
+    fit = fit_gaussian_psf(patch, start, w.noise_adu, gain);
+  }
+  if (fit && 3.0 * fit->sigma_px > w.half_px + 0.5 && w.half_px < 20) {
+    // The PSF is wider than the guess: widen the window to 3 fitted sigma and fit again.
+    const int wider = std::min(20, static_cast<int>(std::ceil(3.0 * fit->sigma_px)));
+    Patch wide = cut_masked_patch(image, static_cast<int>(std::lround(fit->x_px)),
+                                  static_cast<int>(std::lround(fit->y_px)), wider, w);
+    if (wide.clipped) star.flags |= kFlagEdge;
+    if (auto refit = fit_gaussian_psf(wide, {fit->x_px, fit->y_px, fit->flux_adu, fit->sigma_px},
+                                      w.noise_adu, gain)) {
+      fit = refit;
+    }
+  }
+  return fit;
+}
+
+// The star's position by the configured method, falling back to the windowed centroid and
+// then the centre of gravity; false when none gives one.
+bool measure_position(const FrameContext& f, const Component& c, const StarWindow& w,
+                      const std::optional<Centroid>& cog, double x_start, double y_start,
+                      Patch& patch, Star& star) {
+  const ImageView& image = f.image;
+  const ExtractOptions& options = f.options;
+  // The 2-D fit needs the star's profile in both axes: not on a frame 1 or 2 pixels thin.
+  const bool fit_possible = image.width_px >= 3 && image.height_px >= 3;
+  if (options.method == CentroidMethod::kGaussianFit && fit_possible) {
+    if (const std::optional<PsfFit> fit = fit_psf(f, c, w, cog, x_start, y_start, patch, star)) {
+      star.x_px = fit->x_px;
+      star.y_px = fit->y_px;
+      star.x_err_px = fit->x_err_px;
+      star.y_err_px = fit->y_err_px;
+      star.flux_adu = fit->flux_adu;
+      star.flux_err_adu = fit->flux_err_adu;
+      star.fwhm_px = kFwhmPerSigma * fit->sigma_px;
+      return true;
+    }
+    star.flags |= kFlagFitFailed;
+  }
+  if (options.method != CentroidMethod::kCentreOfGravity) {
+    // Window sigma: the PSF's, widened by the pixel (sigma^2 + 1/12).
+    const double sigma_w = std::sqrt(f.sigma_guess_px * f.sigma_guess_px + 1.0 / 12.0);
+    if (auto win = windowed_centroid(patch, x_start, y_start, sigma_w)) {
+      star.x_px = win->x_px;
+      star.y_px = win->y_px;
+      return true;
+    }
+  }
+  if (cog) {
+    star.x_px = cog->x_px;
+    star.y_px = cog->y_px;
+    return true;
+  }
+  return false;
+}
+
+// Aperture flux and its noise for the non-fit methods: the patch sum.
+void set_aperture_flux(const FrameContext& f, const std::optional<Centroid>& cog,
+                       const Patch& patch, double noise, Star& star) {
+  const double flux = cog ? cog->flux_adu : star.peak_adu;
+  const double gain = f.options.gain_e_per_adu;
+  const double photon = gain > 0.0 ? std::max(0.0, flux) / gain : 0.0;
+  star.flux_adu = flux;
+  star.flux_err_adu = std::sqrt(photon + static_cast<double>(patch.value.size()) * noise * noise);
+  star.fwhm_px = kFwhmPerSigma * f.sigma_guess_px;
+}
+
+// Why a component gives no star.
+enum class Rejection { kNone, kSmall, kSharp, kElongated, kUnmeasurable };
+
+struct ComponentOutcome {
+  Rejection rejection = Rejection::kNone;
+  Star star;                    // when rejection is kNone
+  int sharp_peaks_skipped = 0;  // sharp peaks passed over for a real one (counted as sharp)
+};
+
+// 5. One component -> one star (or why not): saturation, sharpness, window, elongation,
+// position and flux.
+ComponentOutcome measure_component(const FrameContext& f, Component c) {
+  ComponentOutcome out;
+  if (c.area < f.options.min_area_px) {
+    out.rejection = Rejection::kSmall;
+    return out;
+  }
+  const ImageView& image = f.image;
+  const ExtractOptions& options = f.options;
+  Star& star = out.star;
+  star.area_px = c.area;
+  StarWindow w;
+  w.level_adu = static_cast<double>(f.background.level_at(c.peak_x, c.peak_y));
+  w.noise_adu = std::max(0.2887, static_cast<double>(f.background.noise_at(c.peak_x, c.peak_y)));
+  const double level = w.level_adu, noise = w.noise_adu;
+  star.background_adu = level;
+  star.peak_adu = c.peak_raw - level;
+  w.saturation_level_adu = f.saturation_adu;
+  const bool flat_top = has_flat_top(image, c, star.peak_adu, noise, w.saturation_level_adu);
+  w.saturated = c.saturated || flat_top;
+  if (w.saturated) star.flags |= kFlagSaturated;
+
+  const bool sharp = !w.saturated && skip_sharp_peaks(f, level, noise, c, star, w.sharp_pixels);
+  out.sharp_peaks_skipped = static_cast<int>(w.sharp_pixels.size()) - (sharp ? 1 : 0);
+  if (sharp) {
+    star.flags |= kFlagSharp;
+    if (!options.keep_rejected) {
+      out.rejection = Rejection::kSharp;
+      return out;
+    }
+  }
+
+  const int extent = std::max(c.x_max - c.x_min, c.y_max - c.y_min) / 2 + 2;
+  // The window follows the PSF (3 sigma holds all but ~1 % of the position information);
+  // a saturated star, whose core is left out, gets its whole component.
+  w.half_px = w.saturated ? std::clamp(extent, f.base_half_px, 20) : f.base_half_px;
+  Patch patch = cut_masked_patch(image, c.peak_x, c.peak_y, w.half_px, w);
+  if (patch.clipped) star.flags |= kFlagEdge;
+  if (w.saturated) mask_saturated(patch, w);
+  std::optional<Centroid> cog = centre_of_gravity(patch);
+  const double x_start = cog ? cog->x_px : c.peak_x;
+  const double y_start = cog ? cog->y_px : c.peak_y;
+  star.elongation = elongation_of(patch, x_start, y_start, noise);
+  // (Not on frames 1 or 2 pixels thin, where every blob is a line.)
+  if (star.elongation > options.max_elongation && star.peak_adu > 10.0 * noise &&
+      image.width_px >= 3 && image.height_px >= 3) {
+    star.flags |= kFlagElongated;
+    if (!options.keep_rejected) {
+      out.rejection = Rejection::kElongated;
+      return out;
+    }
+  }
+
+  if (!measure_position(f, c, w, cog, x_start, y_start, patch, star)) {
+    out.rejection = Rejection::kUnmeasurable;
+    return out;
+  }
+  if (star.flux_err_adu <= 0.0) set_aperture_flux(f, cog, patch, noise, star);
+  star.snr = star.flux_adu / star.flux_err_adu;
+  return out;
+}
+
+// 6. Brightest first, at most max_stars; the reason when none is left.
+void finish(const ExtractOptions& options, ExtractionResult& result) {
   std::sort(result.stars.begin(), result.stars.end(),
             [](const Star& a, const Star& b) { return a.flux_adu > b.flux_adu; });
   if (options.max_stars > 0 && result.stars.size() > static_cast<std::size_t>(options.max_stars)) {
@@ -572,6 +620,76 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
     result.reason = result.components == 0 ? "no pixel above the threshold"
                                            : "no component passed the rejection tests";
   }
+}
+
+}  // namespace
+
+std::string describe_flags(std::uint32_t flags) {
+  std::string out;
+  auto add = [&](std::uint32_t bit, const char* name) {
+    if ((flags & bit) == 0) return;
+    if (!out.empty()) out += '|';
+    out += name;
+  };
+  add(kFlagSaturated, "saturated");
+  add(kFlagEdge, "edge");
+  add(kFlagElongated, "elongated");
+  add(kFlagSharp, "sharp");
+  add(kFlagFitFailed, "fit-failed");
+  return out;
+}
+
+ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& options) {
+  check_inputs(image, options);
+  ExtractionResult result;
+  result.width_px = image.width_px;
+  result.height_px = image.height_px;
+  const BackgroundMap background = estimate_background(image, options.background);
+  if (!background_usable(background, result)) return result;
+
+  Detection det = detect_pixels(image, background, options.threshold_sigma);
+  if (det.overflow) {
+    result.reason =
+        "more than 20 % of the pixels are above the threshold: not a star field "
+        "at this threshold";
+    return result;
+  }
+  const double saturation = saturation_adu_of(image, options);
+  const std::vector<Component> components = components_of(image, det, saturation);
+  result.components = static_cast<int>(components.size());
+
+  const double sigma_guess = options.psf_sigma_px > 0.0 ? options.psf_sigma_px : 1.0;
+  // Sharpness limit: a real star's neighbour/centre ratio is at least that of the narrowest
+  // PSF considered (0.7 px unless told); a hot pixel or cosmic ray has ~0.
+  const FrameContext frame{image,
+                           background,
+                           options,
+                           saturation,
+                           sigma_guess,
+                           neighbour_ratio(std::min(0.7, sigma_guess)),
+                           std::max(3, static_cast<int>(std::ceil(3.0 * sigma_guess)))};
+  for (const Component& c : components) {
+    const ComponentOutcome out = measure_component(frame, c);
+    result.rejected_sharp += out.sharp_peaks_skipped;
+    switch (out.rejection) {
+      case Rejection::kNone:
+        result.stars.push_back(out.star);
+        break;
+      case Rejection::kSmall:
+        ++result.rejected_small;
+        break;
+      case Rejection::kSharp:
+        ++result.rejected_sharp;
+        break;
+      case Rejection::kElongated:
+        ++result.rejected_elongated;
+        break;
+      case Rejection::kUnmeasurable:
+        ++result.rejected_unmeasurable;
+        break;
+    }
+  }
+  finish(options, result);
   return result;
 }
 
