@@ -7,6 +7,8 @@ idlc_generate(TARGET startrack_dds_types
   BASE_DIR ${PROJECT_SOURCE_DIR}
   FILES ${PROJECT_SOURCE_DIR}/idl/startrack.idl)
 
+# startrack_dds: RAII Cyclone entities, QoS per topic, Timestamp, JSON of the messages; for
+# startrackd's service, the CLI's monitor and calibrate --remote, benches and tests.
 add_library(startrack_dds STATIC
   dds_error.cpp
   participant.cpp
@@ -17,6 +19,6 @@ add_library(startrack_dds STATIC
   json.cpp)
 target_link_libraries(startrack_dds
   PUBLIC CycloneDDS::ddsc nlohmann_json::nlohmann_json
-  PRIVATE startrack_dds_types PkgConfig::ERFA startrack_warnings)
+  PRIVATE startrack_dds_types startrack_astro startrack_warnings)
 target_include_directories(startrack_dds PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 add_dependencies(startrack_dds startrack_dds_types_generate)
