@@ -10,8 +10,8 @@
 #include <algorithm>
 #include <set>
 
-#include "adapters/dds/timestamp.hpp"
 #include "core/astro/places.hpp"
+#include "core/astro/posix_time.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/attitude/apparent_directions.hpp"
 #include "tests/integration/daemon/daemon_test_support.hpp"
@@ -100,8 +100,7 @@ TEST(DaemonRealSky, ReplayOfTheTetra3FramesGivesEightValidAttitudesOnAstrometryN
     EXPECT_EQ(a.status, startrack_ATTITUDE_VALID) << name << ": " << dds::to_string(a.reason);
     if (a.status != startrack_ATTITUDE_VALID) continue;
     const astro::TimeScales t = astro::time_scales_from_utc(
-        astro::parse_utc_iso8601(dds::format_utc_posix_ns(a.frame_time.utc_posix_ns, 9), name), 0.0,
-        "test");
+        astro::utc_from_posix_ns(a.frame_time.utc_posix_ns), 0.0, "test");
     const attitude::ApparentDirections apparent(t);
     const Eigen::Vector3d got =
         apparent.astrometric_of(astro::unit_vector({a.boresight_ra_rad, a.boresight_dec_rad}));
