@@ -7,14 +7,16 @@ target_link_libraries(startrack_calib
 
 # ---- startrack_calib_fit (calibration engineer): calibration against the stars -----------
 # Calibration data, the seed's single-frame fits, the multi-frame Ceres fit, validation
-# statistics and calibration files (docs/calibration.md).
+# statistics, calibration files and the calibration run shared by `startrack calibrate` and
+# the daemon (docs/calibration.md).
 add_library(startrack_calib_fit STATIC
   calibration_data.cpp
   single_frame_fit.cpp
   multi_frame_fit.cpp
   validation.cpp
   calibration_file.cpp
-  frames_json.cpp)
+  frames_json.cpp
+  calibration_run.cpp)
 target_link_libraries(startrack_calib_fit
   PUBLIC startrack_calib startrack_astro startrack_attitude Eigen3::Eigen Ceres::ceres
          nlohmann_json::nlohmann_json

@@ -6,6 +6,46 @@
 
 namespace startrack::calib {
 
+nlohmann::json frame_to_json(const CalibrationFrame& f) {
+  nlohmann::json jf;
+  jf["name"] = f.name;
+  jf["reference_frame"] = to_string(f.reference_frame);
+  if (f.utc) jf["utc"] = astro::format_utc_iso8601(*f.utc, 3);
+  jf["dut1_s"] = f.dut1_s;
+  if (f.site) {
+    jf["site"] = {{"longitude_deg", rad_to_deg(f.site->longitude_rad)},
+                  {"latitude_deg", rad_to_deg(f.site->latitude_rad)},
+                  {"height_m", f.site->height_m}};
+  }
+  if (f.weather) {
+    jf["weather"] = {{"pressure_hpa", f.weather->pressure_hpa},
+                     {"temperature_c", f.weather->temperature_c},
+                     {"relative_humidity", f.weather->relative_humidity},
+                     {"wavelength_um", f.weather->wavelength_um}};
+  }
+  if (f.local_era_rad) jf["local_era_deg"] = rad_to_deg(*f.local_era_rad);
+  if (f.ned_from_base) {
+    nlohmann::json rows = nlohmann::json::array();
+    for (int r = 0; r < 3; ++r) {
+      rows.push_back(
+          {(*f.ned_from_base)(r, 0), (*f.ned_from_base)(r, 1), (*f.ned_from_base)(r, 2)});
+    }
+    jf["ned_from_base"] = rows;
+  }
+  nlohmann::json stars = nlohmann::json::array();
+  for (const MatchedStar& s : f.stars) {
+    stars.push_back(
+        {{"id", s.catalog_id},
+         {"vmag", s.vmag},
+         {"x_px", s.x_px},
+         {"y_px", s.y_px},
+         {"sigma_px", s.sigma_px},
+         {"reference", {s.reference_unit.x(), s.reference_unit.y(), s.reference_unit.z()}}});
+  }
+  jf["stars"] = stars;
+  return jf;
+}
+
 nlohmann::json to_json(const FramesDocument& d) {
   nlohmann::json j;
   j["format"] = "startrack-calibration-frames";
@@ -19,45 +59,7 @@ nlohmann::json to_json(const FramesDocument& d) {
                                                          d.initial_model->params().end())}};
   }
   nlohmann::json frames = nlohmann::json::array();
-  for (const CalibrationFrame& f : d.frames) {
-    nlohmann::json jf;
-    jf["name"] = f.name;
-    jf["reference_frame"] = to_string(f.reference_frame);
-    if (f.utc) jf["utc"] = astro::format_utc_iso8601(*f.utc, 3);
-    jf["dut1_s"] = f.dut1_s;
-    if (f.site) {
-      jf["site"] = {{"longitude_deg", rad_to_deg(f.site->longitude_rad)},
-                    {"latitude_deg", rad_to_deg(f.site->latitude_rad)},
-                    {"height_m", f.site->height_m}};
-    }
-    if (f.weather) {
-      jf["weather"] = {{"pressure_hpa", f.weather->pressure_hpa},
-                       {"temperature_c", f.weather->temperature_c},
-                       {"relative_humidity", f.weather->relative_humidity},
-                       {"wavelength_um", f.weather->wavelength_um}};
-    }
-    if (f.local_era_rad) jf["local_era_deg"] = rad_to_deg(*f.local_era_rad);
-    if (f.ned_from_base) {
-      nlohmann::json rows = nlohmann::json::array();
-      for (int r = 0; r < 3; ++r) {
-        rows.push_back(
-            {(*f.ned_from_base)(r, 0), (*f.ned_from_base)(r, 1), (*f.ned_from_base)(r, 2)});
-      }
-      jf["ned_from_base"] = rows;
-    }
-    nlohmann::json stars = nlohmann::json::array();
-    for (const MatchedStar& s : f.stars) {
-      stars.push_back(
-          {{"id", s.catalog_id},
-           {"vmag", s.vmag},
-           {"x_px", s.x_px},
-           {"y_px", s.y_px},
-           {"sigma_px", s.sigma_px},
-           {"reference", {s.reference_unit.x(), s.reference_unit.y(), s.reference_unit.z()}}});
-    }
-    jf["stars"] = stars;
-    frames.push_back(jf);
-  }
+  for (const CalibrationFrame& f : d.frames) frames.push_back(frame_to_json(f));
   j["frames"] = frames;
   return j;
 }

@@ -33,6 +33,9 @@ struct FramesDocument {
 
 nlohmann::json to_json(const FramesDocument& document);
 
+// One element of "frames" (above).
+nlohmann::json frame_to_json(const CalibrationFrame& frame);
+
 // Throws InputError naming `source`, the frame and the field when something is missing or
 // unusable (validate_frame on every frame).
 FramesDocument frames_document_from_json(const nlohmann::json& j, const std::string& source);

@@ -3,6 +3,7 @@
 #include "core/astro/places.hpp"
 #include "core/astro/sidereal.hpp"
 #include "core/attitude/apparent_directions.hpp"
+#include "core/common/input_error.hpp"
 
 namespace startrack::solve {
 
@@ -29,24 +30,31 @@ calib::MatchedStar matched_of(const SolvedStar& s, const Eigen::Vector3d& refere
   return m;
 }
 
+const astro::TimeScales& time_of(const MatchedFrame& frame) {
+  if (!frame.conditions.time) {
+    throw InputError(frame.name + ": no time of exposure: not usable for calibration");
+  }
+  return *frame.conditions.time;
+}
+
 }  // namespace
 
 calib::CalibrationFrame leading_calibration_frame(const MatchedFrame& frame,
-                                                  const astro::Site& site,
-                                                  const astro::Weather& weather, double dut1_s,
                                                   const Eigen::Matrix3d& ned_from_base) {
-  const astro::TimeScales t =
-      astro::time_scales_from_utc(frame.time.utc, dut1_s, "calibration DUT1");
-  const astro::ObservedPlaces places(t, site, weather, {}, frame.name);
+  const astro::TimeScales& t = time_of(frame);
+  const FrameConditions& c = frame.conditions;
+  if (!c.site) throw InputError(frame.name + ": no site: not usable for a leading calibration");
+  const astro::Weather weather = c.weather.value_or(astro::Weather{});
+  const astro::ObservedPlaces places(t, *c.site, weather, c.eop, frame.name);
   calib::CalibrationFrame f;
   f.name = frame.name;
   f.reference_frame = calib::ReferenceFrame::kObservedEnu;
-  f.utc = frame.time.utc;
-  f.dut1_s = dut1_s;
-  f.site = site;
+  f.utc = t.utc;
+  f.dut1_s = t.dut1_s;
+  f.site = c.site;
   f.weather = weather;
   f.ned_from_base = ned_from_base;
-  f.local_era_rad = astro::earth_rotation_angle_rad(t) + site.longitude_rad;
+  f.local_era_rad = astro::earth_rotation_angle_rad(t) + c.site->longitude_rad;
   f.stars.reserve(frame.stars.size());
   for (const SolvedStar& s : frame.stars) {
     f.stars.push_back(matched_of(s, astro::east_north_up(places.observe(astrometry_of(s)))));
@@ -54,20 +62,26 @@ calib::CalibrationFrame leading_calibration_frame(const MatchedFrame& frame,
   return f;
 }
 
-calib::CalibrationFrame optical_calibration_frame(const MatchedFrame& frame, double dut1_s) {
-  const astro::TimeScales t =
-      astro::time_scales_from_utc(frame.time.utc, dut1_s, "calibration DUT1");
+calib::CalibrationFrame optical_calibration_frame(const MatchedFrame& frame) {
+  const astro::TimeScales& t = time_of(frame);
   const attitude::ApparentDirections apparent(t);
   calib::CalibrationFrame f;
   f.name = frame.name;
   f.reference_frame = calib::ReferenceFrame::kGcrsApparent;
-  f.utc = frame.time.utc;
-  f.dut1_s = dut1_s;
+  f.utc = t.utc;
+  f.dut1_s = t.dut1_s;
   f.stars.reserve(frame.stars.size());
   for (const SolvedStar& s : frame.stars) {
     f.stars.push_back(matched_of(s, apparent.apparent(astrometry_of(s))));
   }
   return f;
+}
+
+FrameConditions with_dut1(FrameConditions conditions, double dut1_s, const std::string& source) {
+  if (!conditions.time) throw InputError(source + ": the frame has no time to apply DUT1 to");
+  conditions.time = astro::time_scales_from_utc(conditions.time->utc, dut1_s, source);
+  conditions.eop.dut1_s = dut1_s;
+  return conditions;
 }
 
 }  // namespace startrack::solve

@@ -10,8 +10,12 @@
 //            local NED (`ned_from_base`; identity = leveled and north-aligned).
 //   optical  geocentric apparent direction in GCRS axes (calib::ReferenceFrame::kGcrsApparent).
 //
-// The time scales are recomputed from the frame's UTC with `dut1_s`, so a DUT1 given for the
-// calibration applies to the references.
+// The conditions are the frame's own, as the solver used them (FrameConditions): its time
+// scales (UT1 from the IERS table or a configured DUT1), its polar motion (eop), its site
+// (configured, or the ShipPosition current at that frame) and its weather (none or pressure
+// 0 = no refraction). Nothing is recomputed here, so the references of a calibration are
+// those of the solved attitude. A calibration that overrides a condition (a request's site or
+// DUT1, the CLI's options) changes the frame's conditions before the conversion.
 
 #include <string>
 #include <vector>
@@ -25,20 +29,25 @@
 
 namespace startrack::solve {
 
-// The matched stars of one solved frame and its mid-exposure time (what a calibration keeps
-// of a FrameSolution).
+// The matched stars of one solved frame and its conditions (what a calibration keeps of a
+// FrameSolution).
 struct MatchedFrame {
-  std::string name;  // file name or "frame N", for messages
-  astro::TimeScales time;
+  std::string name;            // file name or "frame N", for messages
+  FrameConditions conditions;  // as the solver used them; the time is required
   std::vector<SolvedStar> stars;
 };
 
-// Throws InputError (naming the frame) when the site or the weather is impossible, or DUT1
-// exceeds 0.9 s.
+// Throws InputError (naming the frame) when the frame has no time or no site, or the site,
+// the weather or the polar motion is impossible.
 calib::CalibrationFrame leading_calibration_frame(
-    const MatchedFrame& frame, const astro::Site& site, const astro::Weather& weather,
-    double dut1_s, const Eigen::Matrix3d& ned_from_base = Eigen::Matrix3d::Identity());
+    const MatchedFrame& frame, const Eigen::Matrix3d& ned_from_base = Eigen::Matrix3d::Identity());
 
-calib::CalibrationFrame optical_calibration_frame(const MatchedFrame& frame, double dut1_s);
+// Throws InputError (naming the frame) when the frame has no time.
+calib::CalibrationFrame optical_calibration_frame(const MatchedFrame& frame);
+
+// The frame's conditions with UT1 - UTC replaced by `dut1_s` (time scales recomputed from
+// the frame's UTC, eop.dut1_s set, polar motion kept), for a calibration that gives its own
+// DUT1. Throws InputError naming `source` when |dut1_s| > 0.9 s or the frame has no time.
+FrameConditions with_dut1(FrameConditions conditions, double dut1_s, const std::string& source);
 
 }  // namespace startrack::solve

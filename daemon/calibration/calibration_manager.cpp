@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <ctime>
 #include <exception>
 #include <sstream>
 #include <utility>
@@ -10,8 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/calib/calibration_file.hpp"
-#include "core/calib/multi_frame_fit.hpp"
-#include "core/calib/validation.hpp"
+#include "core/calib/calibration_run.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 
@@ -28,20 +26,6 @@ using Clock = std::chrono::steady_clock;
 // Frame times are two-part Julian dates: a duration is reached to within a millisecond.
 constexpr double kDurationSlack_s = 1e-3;
 
-std::string now_utc_iso() {
-  const auto now = std::chrono::system_clock::now();
-  const std::time_t t = std::chrono::system_clock::to_time_t(now);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%S", &tm);
-  const auto ms =
-      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
-  char out[48];
-  std::snprintf(out, sizeof out, "%s.%03dZ", text, static_cast<int>(ms));
-  return out;
-}
-
 std::string join(const std::vector<std::string>& parts, const char* separator) {
   std::string out;
   for (const std::string& p : parts) {
@@ -51,49 +35,27 @@ std::string join(const std::vector<std::string>& parts, const char* separator) {
   return out;
 }
 
-nlohmann::json stats_json(const calib::Table1Statistics& t, const std::string& label) {
-  const auto axis = [](const calib::AxisStatistics& a) {
-    return nlohmann::json{{"largest_abs_arcsec", a.largest_abs_arcsec},
-                          {"mean_abs_arcsec", a.mean_abs_arcsec},
-                          {"rms_arcsec", a.rms_arcsec}};
-  };
-  return {{"label", label},
-          {"count", t.count},
-          {"ra", axis(t.ra)},
-          {"dec", axis(t.dec)},
-          {"ra_cosdec", axis(t.ra_cosdec)},
-          {"angle", axis(t.angle)},
-          {"total_sigma_arcsec", t.total_sigma_arcsec},
-          {"total_true_rms_arcsec", t.total_true_rms_arcsec}};
+// The frame's conditions with the request's own site, weather and DUT1 where it gives them.
+solve::MatchedFrame with_overrides(solve::MatchedFrame frame, const CalibrationRequestSpec& spec) {
+  solve::FrameConditions& c = frame.conditions;
+  if (spec.site) c.site = spec.site;
+  if (spec.weather) c.weather = spec.weather;
+  if (spec.dut1_s) c = solve::with_dut1(std::move(c), *spec.dut1_s, "the request's dut1_s");
+  return frame;
 }
 
-nlohmann::json site_json(const astro::Site& s) {
-  return {{"longitude_deg", rad_to_deg(s.longitude_rad)},
-          {"latitude_deg", rad_to_deg(s.latitude_rad)},
-          {"height_m", s.height_m}};
-}
-
-nlohmann::json weather_json(const astro::Weather& w) {
-  return {{"pressure_hpa", w.pressure_hpa},
-          {"temperature_c", w.temperature_c},
-          {"relative_humidity", w.relative_humidity},
-          {"wavelength_um", w.wavelength_um}};
-}
-
-// The held-out statistics of `model` on `frames` (optical: each frame's attitude from its
-// own stars with that model).
-calib::Table1Statistics held_out_statistics(const std::vector<calib::CalibrationFrame>& frames,
-                                            const calib::SensorModel& model,
-                                            calib::CalibrationMode mode) {
-  std::vector<calib::StarComparison> all;
-  for (const calib::CalibrationFrame& f : frames) {
-    const Eigen::Matrix3d attitude = mode == calib::CalibrationMode::kOptical
-                                         ? calib::solve_frame_attitude(f, model)
-                                         : Eigen::Matrix3d::Identity();
-    const auto c = calib::compare_frame(f, model, attitude);
-    all.insert(all.end(), c.begin(), c.end());
+// Per collected frame, the conditions its references were computed with (the frame's own,
+// or the request's overrides): the calibration-frames JSON without the stars, plus the polar
+// motion and the source of the conditions.
+nlohmann::json frames_provenance(const std::vector<solve::MatchedFrame>& collected,
+                                 const std::vector<calib::CalibrationFrame>& frames,
+                                 std::size_t holdout_every) {
+  nlohmann::json out = calib::frames_provenance(frames, holdout_every);
+  for (std::size_t k = 0; k < collected.size(); ++k) {
+    const astro::EarthOrientation& eop = collected[k].conditions.eop;
+    out[k]["polar_motion_arcsec"] = {rad_to_arcsec(eop.xp_rad), rad_to_arcsec(eop.yp_rad)};
   }
-  return calib::table1_statistics(all);
+  return out;
 }
 
 // The parameter name of a fit warning "parameter X is not observable ..." ("" for others).
@@ -118,12 +80,6 @@ CalibrationManager::CalibrationManager(CalibrationLimits limits, CalibrationCond
       calibration_id_(std::move(calibration_id_in_use)) {
   validate_limits(limits_);
   if (!model_) throw InputError("calibration manager: no sensor model in use given");
-  if (conditions_.site) astro::validate_site(*conditions_.site, "the configured site");
-  astro::validate_weather(conditions_.weather, "the configured weather");
-  if (!std::isfinite(conditions_.dut1_s) || std::fabs(conditions_.dut1_s) > astro::kMaxAbsDut1_s) {
-    throw_bad_value("dut1_s", conditions_.dut1_s, "the configured conditions",
-                    "is outside [-0.9, 0.9] s");
-  }
   {
     std::lock_guard lock(mutex_);
     CalibrationStatusUpdate idle;
@@ -256,21 +212,25 @@ void CalibrationManager::publish_progress_locked(const Active& a) {
   publish_locked(std::move(u));
 }
 
-void CalibrationManager::on_frame(const solve::FrameSolution& solution, const FrameTimeInfo& info) {
+void CalibrationManager::on_frame(const solve::FrameSolution& solution, const FrameInfo& info) {
   if (solution.status != solve::SolveStatus::kValid &&
       solution.status != solve::SolveStatus::kDegraded) {
     return;
   }
-  if (!info.time || solution.matched.size() < limits_.min_stars_per_frame) return;
+  if (!info.conditions.time || solution.matched.size() < limits_.min_stars_per_frame) return;
   std::lock_guard lock(mutex_);
   if (!active_ || active_->state != CalibrationState::kCollecting || active_->collection_done) {
     return;
   }
   Active& a = *active_;
-  const astro::TwoPartJd tai = info.time->tai;
+  if (a.spec.mode == calib::CalibrationMode::kLeading && !a.spec.site && !info.conditions.site) {
+    ++a.frames_without_site;
+    return;
+  }
+  const astro::TwoPartJd tai = info.conditions.time->tai;
   if (a.frames.empty()) a.first_tai = tai;
   a.elapsed_s = ((tai.jd1 - a.first_tai.jd1) + (tai.jd2 - a.first_tai.jd2)) * kSecondsPerDay;
-  a.frames.push_back(solve::MatchedFrame{info.name, *info.time, solution.matched});
+  a.frames.push_back(solve::MatchedFrame{info.name, info.conditions, solution.matched});
   const std::size_t n = a.frames.size();
   a.collection_done =
       (a.spec.frames > 0 && n >= a.spec.frames) ||
@@ -318,6 +278,10 @@ void CalibrationManager::worker_loop() {
         m << "only " << a.frames.size() << " usable frames collected (min_frames "
           << limits_.min_frames << ")";
       }
+      if (a.frames_without_site > 0) {
+        m << "; " << a.frames_without_site
+          << " solved frames had no site (no ShipPosition yet, none configured)";
+      }
       u.reason = m.str();
       active_.reset();
       active_last_.reset();
@@ -353,49 +317,37 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
   try {
     const calib::SensorModelType type =
         calib::sensor_model_type_from_string(spec.model, "the request's model");
-    const astro::Weather weather = spec.weather.value_or(conditions_.weather);
-    const double dut1_s = spec.dut1_s.value_or(conditions_.dut1_s);
-    const std::optional<astro::Site> site = spec.site ? spec.site : conditions_.site;
-    std::vector<calib::CalibrationFrame> train, test;
-    for (std::size_t k = 0; k < frames.size(); ++k) {
-      calib::CalibrationFrame f =
-          spec.mode == calib::CalibrationMode::kLeading
-              ? solve::leading_calibration_frame(frames[k], *site, weather, dut1_s)
-              : solve::optical_calibration_frame(frames[k], dut1_s);
-      (k % limits_.holdout_every == limits_.holdout_every - 1 ? test : train)
-          .push_back(std::move(f));
+    std::vector<calib::CalibrationFrame> calibration_frames;
+    calibration_frames.reserve(frames.size());
+    for (solve::MatchedFrame& f : frames) {
+      f = with_overrides(std::move(f), spec);
+      calibration_frames.push_back(spec.mode == calib::CalibrationMode::kLeading
+                                       ? solve::leading_calibration_frame(f)
+                                       : solve::optical_calibration_frame(f));
     }
-    calib::MultiFrameOptions options;
-    options.mode = spec.mode;
-    options.max_solver_time_s = limits_.max_fit_time_s / (options.max_rejection_rounds + 1);
-    options.cancelled = [this] { return cancel_fit_.load(); };
-    options.initial =
+    calib::CalibrationRunOptions options;
+    options.fit.mode = spec.mode;
+    options.fit.max_solver_time_s = limits_.max_fit_time_s / (options.fit.max_rejection_rounds + 1);
+    options.fit.cancelled = [this] { return cancel_fit_.load(); };
+    options.fit.initial =
         before->type() == type ? *before : calib::SensorModel::nominal(type, before->geometry());
-    const calib::MultiFrameResult fit = calib::fit_multi_frame(train, options);
+    options.holdout_every = limits_.holdout_every;
+    options.before = *before;
+    const calib::CalibrationRun run = calib::run_calibration(calibration_frames, options);
+    const calib::MultiFrameResult& fit = run.fit;
 
-    // In-sample: the fitted frames' inlier stars.
-    std::vector<calib::StarComparison> in_sample;
-    for (std::size_t k = 0; k < train.size(); ++k) {
-      if (!fit.frames[k].used) continue;
-      std::vector<std::size_t> use;
-      for (std::size_t i = 0; i < fit.frames[k].inlier.size(); ++i) {
-        if (fit.frames[k].inlier[i]) use.push_back(i);
-      }
-      if (use.empty()) continue;
-      const auto c =
-          calib::compare_frame(train[k], fit.model, fit.frames[k].base_from_reference, use);
-      in_sample.insert(in_sample.end(), c.begin(), c.end());
-    }
-    const calib::Table1Statistics t_in = calib::table1_statistics(in_sample);
     u.state = CalibrationState::kValidating;
     u.stars_used = static_cast<std::uint32_t>(fit.stars_used);
     u.stars_rejected = static_cast<std::uint32_t>(fit.outliers_rejected);
-    u.rms_in_sample_rad = arcsec_to_rad(t_in.total_true_rms_arcsec);
+    u.rms_in_sample_rad = arcsec_to_rad(run.in_sample.total_true_rms_arcsec);
     publish(u);
 
-    const calib::Table1Statistics t_out = held_out_statistics(test, fit.model, spec.mode);
-    const calib::Table1Statistics t_before = held_out_statistics(test, *before, spec.mode);
-    const calib::InstallationAngles change = calib::installation_difference(fit.model, *before);
+    // limits_.holdout_every >= 2 and min_frames >= holdout_every: frames are held out.
+    const calib::Table1Statistics t_out = run.out_of_sample.value_or(calib::Table1Statistics{});
+    const calib::Table1Statistics t_before =
+        run.before_out_of_sample.value_or(calib::Table1Statistics{});
+    const calib::InstallationAngles change =
+        run.installation_change.value_or(calib::InstallationAngles{});
     const double tilt_change_arcsec =
         rad_to_arcsec(std::hypot(change.tilt_x_rad, change.tilt_y_rad));
     const double roll_change_arcsec = rad_to_arcsec(std::fabs(change.roll_rad));
@@ -445,49 +397,26 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
                          " (collect frames over more of the sky, or hold them)");
     }
 
-    calib::CalibrationRecord record;
-    record.created_utc = now_utc_iso();
-    record.software_version = STARTRACK_VERSION;
-    record.mode = calib::to_string(spec.mode);
-    record.model = fit.model;
-    record.param_free = fit.param_free;
-    record.covariance = fit.covariance;
-    record.warnings = fit.warnings;
-    record.statistics = {
-        {"in_sample", stats_json(t_in, "in-sample (inlier stars of the fitted frames)")},
-        {"out_of_sample", stats_json(t_out, "out-of-sample (held-out frames)")},
-        {"before_out_of_sample",
-         stats_json(t_before, "model in use before, on the same held-out frames")},
-        {"installation_change_arcsec",
-         {{"tilt_x", rad_to_arcsec(change.tilt_x_rad)},
-          {"tilt_y", rad_to_arcsec(change.tilt_y_rad)},
-          {"roll", rad_to_arcsec(change.roll_rad)}}},
-        {"rms_px", fit.rms_px},
-        {"stars_used", fit.stars_used},
-        {"outliers_rejected", fit.outliers_rejected},
-        {"chi_square", fit.chi_square},
-        {"degrees_of_freedom", fit.degrees_of_freedom},
-        {"covariance_ok", fit.covariance_ok}};
-    nlohmann::json frame_list = nlohmann::json::array();
-    for (std::size_t k = 0; k < frames.size(); ++k) {
-      frame_list.push_back({{"name", frames[k].name},
-                            {"utc", astro::format_utc_iso8601(frames[k].time.utc)},
-                            {"stars", frames[k].stars.size()},
-                            {"held_out", k % limits_.holdout_every == limits_.holdout_every - 1}});
-    }
-    record.provenance = {{"source", "startrackd remote calibration"},
-                         {"requester", spec.requester},
-                         {"request_id", spec.request_id},
-                         {"model_requested", spec.model},
-                         {"dry_run", spec.dry_run},
-                         {"previous_calibration_id", id_before},
-                         {"holdout_every", limits_.holdout_every},
-                         {"dut1_s", dut1_s},
-                         {"weather", weather_json(weather)},
-                         {"first_utc", astro::format_utc_iso8601(frames.front().time.utc)},
-                         {"last_utc", astro::format_utc_iso8601(frames.back().time.utc)},
-                         {"frames", frame_list}};
-    if (site) record.provenance["site"] = site_json(*site);
+    calib::CalibrationRecord record = calib::calibration_record(
+        run, spec.mode, std::chrono::system_clock::now(), STARTRACK_VERSION);
+    record.provenance = {
+        {"source", "startrackd remote calibration"},
+        {"requester", spec.requester},
+        {"request_id", spec.request_id},
+        {"model_requested", spec.model},
+        {"dry_run", spec.dry_run},
+        {"previous_calibration_id", id_before},
+        {"holdout_every", limits_.holdout_every},
+        {"conditions",
+         "each frame's as solved (time scales, polar motion, site, weather), the request's "
+         "overrides applied"},
+        {"overrides",
+         {{"site", spec.site.has_value()},
+          {"weather", spec.weather.has_value()},
+          {"dut1_s", spec.dut1_s.has_value()}}},
+        {"first_utc", astro::format_utc_iso8601(frames.front().conditions.time->utc)},
+        {"last_utc", astro::format_utc_iso8601(frames.back().conditions.time->utc)},
+        {"frames", frames_provenance(frames, calibration_frames, limits_.holdout_every)}};
     calib::finalize_record(record);
 
     if (!problems.empty()) {

@@ -44,8 +44,8 @@ class CalibrationManager {
   using ApplyCallback = std::function<void(std::shared_ptr<const calib::SensorModel> model,
                                            const std::string& calibration_id)>;
 
-  // Throws InputError when the limits are unusable (validate_limits), the configured site or
-  // weather is impossible, or the model is null. Publishes IDLE with the id in use.
+  // Throws InputError when the limits are unusable (validate_limits) or the model is null.
+  // Publishes IDLE with the id in use.
   CalibrationManager(CalibrationLimits limits, CalibrationConditions conditions,
                      std::shared_ptr<const calib::SensorModel> model_in_use,
                      std::string calibration_id_in_use, StatusCallback on_status,
@@ -58,10 +58,12 @@ class CalibrationManager {
   // the reason (request_problem, "busy with request ...", "flood: ...", "stopping").
   bool submit(const CalibrationRequestSpec& spec);
 
-  // Called by the daemon for every solved frame, in frame order, from its publisher thread.
-  // Cheap: copies the matched stars under a mutex while COLLECTING (nothing otherwise).
-  // Counts only VALID or DEGRADED solutions with a time and >= min_stars_per_frame stars.
-  void on_frame(const solve::FrameSolution& solution, const FrameTimeInfo& info);
+  // Called by the daemon for every solved frame, in frame order, from its publisher thread,
+  // with the frame's conditions as the solver used them (FrameInfo). Cheap: copies the
+  // matched stars and the conditions under a mutex while COLLECTING (nothing otherwise).
+  // Counts only VALID or DEGRADED solutions with a time and >= min_stars_per_frame stars
+  // (leading mode: and a site, the frame's or the request's).
+  void on_frame(const solve::FrameSolution& solution, const FrameInfo& info);
 
   // Cancels a running collection or fit (FAILED "cancelled"; the Ceres solve is stopped at
   // its next iteration), publishes what is queued and joins the threads. Idempotent.
@@ -80,6 +82,7 @@ class CalibrationManager {
     CalibrationRequestSpec spec;
     CalibrationState state = CalibrationState::kCollecting;
     std::vector<solve::MatchedFrame> frames;
+    std::size_t frames_without_site = 0;  // leading mode: solved, but no site known yet
     astro::TwoPartJd first_tai;
     double elapsed_s = 0.0;
     bool collection_done = false;

@@ -106,8 +106,9 @@ std::string request_problem(const CalibrationRequestSpec& spec, const Calibratio
       return m.str();
     }
   }
-  if (spec.mode == calib::CalibrationMode::kLeading && !spec.site && !conditions.site) {
-    return "leading mode needs a site: none is configured and the request gives none";
+  if (spec.mode == calib::CalibrationMode::kLeading && !spec.site && !conditions.site_available) {
+    return "leading mode needs a site: none is configured (site, or position.from_dds) and the "
+           "request gives none";
   }
   return "";
 }

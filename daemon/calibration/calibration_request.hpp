@@ -13,6 +13,7 @@
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/calib/multi_frame_fit.hpp"
+#include "core/solve/frame_solver.hpp"
 
 namespace startrack::daemon {
 
@@ -87,24 +88,29 @@ struct CalibrationLimits {
   std::filesystem::path calibration_dir;      // where calibrations are written
 };
 
-// The configured observing conditions (the request may override each).
+// What the configuration promises about the frames' conditions, to check a request before
+// any frame arrives. The conditions themselves come with each frame (FrameInfo).
 struct CalibrationConditions {
-  std::optional<astro::Site> site;
-  astro::Weather weather;  // pressure 0 = no refraction
-  double dut1_s = 0.0;     // UT1 - UTC, s
+  // A static site is configured, or position.from_dds gives one (ShipPosition): frames can
+  // have a site, so a leading request without its own site is accepted.
+  bool site_available = false;
 };
 
-// What the daemon knows of a frame besides its solution.
-struct FrameTimeInfo {
-  std::string name;                       // e.g. "frame 1234", for messages and provenance
-  std::optional<astro::TimeScales> time;  // mid-exposure; frames without a time are not used
+// What the daemon knows of a frame besides its solution: its conditions exactly as the
+// solver used them (time scales with the IERS table's or the configured DUT1, polar motion,
+// the site current at that frame, the weather). A request's site, weather or DUT1 override
+// them for its calibration.
+struct FrameInfo {
+  std::string name;                   // e.g. "frame 1234", for messages and provenance
+  solve::FrameConditions conditions;  // no time: the frame is not used
 };
 
 // Why `spec` cannot be run with `limits` and `conditions` ("" = it can). Checks the content
 // only (not whether another request runs, nor the request rate): empty request_id, unknown
 // model, neither frames nor duration, frames > max_frames ("huge frame count"), frames below
 // min_frames, duration negative, non-finite or above max_duration_s, site or weather override
-// non-finite or out of range, |dut1_s| > 0.9 s, leading mode without any site.
+// non-finite or out of range, |dut1_s| > 0.9 s, leading mode without any site (neither the
+// request's nor conditions.site_available).
 std::string request_problem(const CalibrationRequestSpec& spec, const CalibrationLimits& limits,
                             const CalibrationConditions& conditions);
 

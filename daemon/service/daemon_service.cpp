@@ -197,9 +197,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
 
   Pipeline* pipeline_ptr = nullptr;
   CalibrationConditions calibration_conditions;
-  calibration_conditions.site = settings.site;
-  calibration_conditions.weather = settings.weather;
-  calibration_conditions.dut1_s = settings.time.dut1_s;
+  calibration_conditions.site_available = settings.site.has_value() || settings.position.from_dds;
   CalibrationManager calibration(
       limits_of(settings.calibration), calibration_conditions, initial.model,
       initial.calibration_id, write_status,
@@ -220,10 +218,10 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
           if (attitude_write_errors++ % 100 == 0)
             spdlog::error("Attitude not published: {}", e.what());
         }
-        FrameTimeInfo info;
+        FrameInfo info;  // the frame's conditions as the solver used them
         info.name = "frame " + std::to_string(frame.sequence);
         try {
-          info.time = conditions(frame.utc_mid_exposure_ns).time;
+          info.conditions = conditions(frame.utc_mid_exposure_ns);
         } catch (const std::exception&) {
           // A frame time outside the IERS table: not usable for calibration.
         }

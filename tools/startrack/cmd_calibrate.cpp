@@ -16,9 +16,9 @@
 // detector).
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -35,6 +35,7 @@
 #include "adapters/fits/observation_keywords.hpp"
 #include "adapters/sim_output/sensor_file.hpp"
 #include "core/calib/calibration_file.hpp"
+#include "core/calib/calibration_run.hpp"
 #include "core/calib/frames_json.hpp"
 #include "core/calib/multi_frame_fit.hpp"
 #include "core/calib/validation.hpp"
@@ -217,8 +218,10 @@ void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::stri
                    file.c_str());
     }
     solve::FrameConditions conditions;
-    conditions.time = obs.time;
+    conditions.time = obs.time;  // with obs.dut1_s
     conditions.site = obs.site;
+    conditions.eop.dut1_s = obs.dut1_s;
+    conditions.weather = obs.weather;
     const solve::FrameSolution s =
         solver.solve(image::view_of(loaded.pixels), loaded.bit_depth <= 16 ? loaded.bit_depth : 16,
                      *solving, conditions);
@@ -233,11 +236,10 @@ void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::stri
       in.skipped.emplace_back(file, why);
       continue;
     }
-    const solve::MatchedFrame matched{file, *obs.time, s.matched};
-    in.frames.push_back(
-        mode == calib::CalibrationMode::kLeading
-            ? solve::leading_calibration_frame(matched, *obs.site, obs.weather, obs.dut1_s)
-            : solve::optical_calibration_frame(matched, obs.dut1_s));
+    const solve::MatchedFrame matched{file, conditions, s.matched};
+    in.frames.push_back(mode == calib::CalibrationMode::kLeading
+                            ? solve::leading_calibration_frame(matched)
+                            : solve::optical_calibration_frame(matched));
     nlohmann::json src{{"file", file},
                        {"solve_status", solve::to_string(s.status)},
                        {"matched", s.matched.size()},
@@ -249,30 +251,6 @@ void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::stri
     }
     in.frame_sources.push_back(std::move(src));
   }
-}
-
-nlohmann::json stats_json(const calib::Table1Statistics& t, const std::string& label) {
-  const auto axis = [](const calib::AxisStatistics& a) {
-    return nlohmann::json{{"largest_arcsec", a.largest_abs_arcsec},
-                          {"mean_abs_arcsec", a.mean_abs_arcsec},
-                          {"rms_arcsec", a.rms_arcsec}};
-  };
-  return {{"label", label},
-          {"stars", t.count},
-          {"ra", axis(t.ra)},
-          {"dec", axis(t.dec)},
-          {"ra_cosdec", axis(t.ra_cosdec)},
-          {"total_sigma_arcsec_eq10", t.total_sigma_arcsec},
-          {"total_true_rms_arcsec", t.total_true_rms_arcsec}};
-}
-
-std::string now_utc_iso() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
 }
 
 // Residual vector field over the detector (exaggerated), one arrow per star.
@@ -383,90 +361,33 @@ void run(const CalibrateArgs& a) {
     }
     std::filesystem::rename(tmp, a.write_frames);
   }
-  std::vector<calib::CalibrationFrame> train, test;
-  for (std::size_t k = 0; k < frames.size(); ++k) {
-    (a.holdout > 1 &&
-             k % static_cast<std::size_t>(a.holdout) == static_cast<std::size_t>(a.holdout - 1)
-         ? test
-         : train)
-        .push_back(frames[k]);
-  }
-  calib::MultiFrameOptions o;
-  o.mode = mode;
-  o.initial = initial ? *initial : calib::SensorModel::nominal(type, *geometry);
-  o.fixed_params = a.fix;
-  o.loss = a.loss == "none"     ? calib::RobustLoss::kNone
-           : a.loss == "cauchy" ? calib::RobustLoss::kCauchy
-                                : calib::RobustLoss::kHuber;
-  const calib::MultiFrameResult r = calib::fit_multi_frame(train, o);
+  calib::CalibrationRunOptions o;
+  o.fit.mode = mode;
+  o.fit.initial = initial ? *initial : calib::SensorModel::nominal(type, *geometry);
+  o.fit.fixed_params = a.fix;
+  o.fit.loss = a.loss == "none"     ? calib::RobustLoss::kNone
+               : a.loss == "cauchy" ? calib::RobustLoss::kCauchy
+                                    : calib::RobustLoss::kHuber;
+  o.holdout_every = static_cast<std::size_t>(std::max(0, a.holdout));
+  const calib::CalibrationRun run = calib::run_calibration(frames, o);
+  const calib::MultiFrameResult& r = run.fit;
 
-  // Statistics: in-sample on the fitted frames; out-of-sample on the held-out ones (optical
-  // mode: their attitude is solved with the calibrated model from their own stars).
-  std::vector<calib::StarComparison> in_sample, out_of_sample;
+  // The report's residual field: every star of the fitted frames (outliers too).
   std::vector<std::array<double, 4>> arrows;
-  for (std::size_t k = 0; k < train.size(); ++k) {
+  for (std::size_t k = 0; k < run.fitted.size(); ++k) {
     if (!r.frames[k].used) continue;
-    const auto c = calib::compare_frame(train[k], r.model, r.frames[k].base_from_reference);
-    in_sample.insert(in_sample.end(), c.begin(), c.end());
-    for (const auto& s : train[k].stars) {
-      const Eigen::Vector3d ref =
-          calib::base_direction_of(train[k], s, r.frames[k].base_from_reference);
+    const calib::CalibrationFrame& f = frames[run.fitted[k]];
+    for (const auto& s : f.stars) {
+      const Eigen::Vector3d ref = calib::base_direction_of(f, s, r.frames[k].base_from_reference);
       const auto p = r.model.base_direction_to_pixel(ref);
       if (p) arrows.push_back({s.x_px, s.y_px, s.x_px - p->x_px, s.y_px - p->y_px});
     }
   }
-  for (const auto& f : test) {
-    const Eigen::Matrix3d att = mode == calib::CalibrationMode::kOptical
-                                    ? calib::solve_frame_attitude(f, r.model)
-                                    : Eigen::Matrix3d::Identity();
-    const auto c = calib::compare_frame(f, r.model, att);
-    out_of_sample.insert(out_of_sample.end(), c.begin(), c.end());
-  }
-  const auto t_in = calib::table1_statistics(in_sample);
-  const auto t_out = calib::table1_statistics(out_of_sample);
 
-  calib::CalibrationRecord rec;
-  rec.created_utc = now_utc_iso();
-  rec.software_version = STARTRACK_VERSION;
-  rec.mode = a.mode;
-  rec.model = r.model;
-  rec.param_free = r.param_free;
-  rec.covariance = r.covariance;
-  rec.warnings = r.warnings;
-  rec.statistics = {{"in_sample", stats_json(t_in, "in-sample (stars of the fitted frames)")},
-                    {"rms_px", r.rms_px},
-                    {"stars_used", r.stars_used},
-                    {"outliers_rejected", r.outliers_rejected},
-                    {"chi_square", r.chi_square},
-                    {"degrees_of_freedom", r.degrees_of_freedom},
-                    {"covariance_ok", r.covariance_ok}};
-  if (!test.empty()) {
-    rec.statistics["out_of_sample"] = stats_json(
-        t_out, mode == calib::CalibrationMode::kOptical
-                   ? "out-of-sample (held-out frames; their attitude from their own stars)"
-                   : "out-of-sample (held-out frames)");
-  }
-  if (type == calib::SensorModelType::kPhysical && r.covariance_ok) {
-    const auto ang =
-        calib::installation_difference(r.model, calib::SensorModel::nominal(type, *geometry));
-    const Eigen::Matrix3d cov = calib::installation_covariance(r.model, r.covariance);
-    rec.statistics["installation_vs_nominal_arcsec"] = {
-        {"tilt_x", rad_to_arcsec(ang.tilt_x_rad)},
-        {"tilt_y", rad_to_arcsec(ang.tilt_y_rad)},
-        {"roll", rad_to_arcsec(ang.roll_rad)},
-        {"sigma",
-         {rad_to_arcsec(std::sqrt(cov(0, 0))), rad_to_arcsec(std::sqrt(cov(1, 1))),
-          rad_to_arcsec(std::sqrt(cov(2, 2)))}}};
-  }
-  nlohmann::json prov_frames = nlohmann::json::array();
-  for (std::size_t k = 0; k < frames.size(); ++k) {
-    nlohmann::json pf =
-        calib::to_json(calib::FramesDocument{*geometry, std::nullopt, {frames[k]}})["frames"][0];
-    pf.erase("stars");
-    pf["stars"] = frames[k].stars.size();
-    pf["source"] = in.frame_sources[k];
-    prov_frames.push_back(pf);
-  }
+  calib::CalibrationRecord rec =
+      calib::calibration_record(run, mode, std::chrono::system_clock::now(), STARTRACK_VERSION);
+  nlohmann::json prov_frames = calib::frames_provenance(frames, o.holdout_every);
+  for (std::size_t k = 0; k < frames.size(); ++k) prov_frames[k]["source"] = in.frame_sources[k];
   nlohmann::json skipped = nlohmann::json::array();
   for (const auto& [file, why] : in.skipped) skipped.push_back({{"file", file}, {"reason", why}});
   rec.provenance = {{"inputs", a.inputs},   {"frames", prov_frames},
@@ -507,7 +428,7 @@ void run(const CalibrateArgs& a) {
   std::printf(
       "  %zu frames fitted, %zu held out; %d stars used, %d outliers rejected; rms %.4f px; "
       "chi2/dof %.3f\n",
-      train.size(), test.size(), r.stars_used, r.outliers_rejected, r.rms_px,
+      run.fitted.size(), run.held_out.size(), r.stars_used, r.outliers_rejected, r.rms_px,
       r.chi_square / std::max(1, r.degrees_of_freedom));
   if (in.images > 0) {
     std::printf("  %d images: %d solved, %zu skipped\n", in.images,
@@ -520,8 +441,8 @@ void run(const CalibrateArgs& a) {
         label, t.count, t.ra.rms_arcsec, t.ra.largest_abs_arcsec, t.dec.rms_arcsec,
         t.dec.largest_abs_arcsec, t.total_sigma_arcsec, t.total_true_rms_arcsec);
   };
-  line("IN-SAMPLE", t_in);
-  if (!test.empty()) line("OUT-OF-SAMPLE", t_out);
+  line("IN-SAMPLE", run.in_sample);
+  if (run.out_of_sample) line("OUT-OF-SAMPLE", *run.out_of_sample);
   const auto names = calib::param_names(r.model.type());
   for (std::size_t k = 0; k < names.size(); ++k) {
     const double sd = std::sqrt(

@@ -286,7 +286,7 @@ TEST_F(CalibrateImages, LeadingPhysicalFromFitsKeywordsRecoversTheInstallation) 
   const double scale_arcsec = rad_to_arcsec(1.0 / g.focal_length_px);
   const double floor_total = std::sqrt(2.0) * sigma_px * scale_arcsec;
   const double oos = st.at("out_of_sample").at("total_true_rms_arcsec").get<double>();
-  const int oos_stars = st.at("out_of_sample").at("stars").get<int>();
+  const int oos_stars = st.at("out_of_sample").at("count").get<int>();
   std::printf(
       "centroid sigma %.4f px (held-out stars' centroids vs truth) x %.3f\"/px: floor %.3f\" "
       "total; held-out "

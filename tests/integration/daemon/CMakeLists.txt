@@ -40,3 +40,14 @@ set_tests_properties(integration_daemon_gige_camera PROPERTIES RESOURCE_LOCK gig
 # The remote calibration checks the attitude never pauses while the fit runs: alone on the
 # machine, so another test's load does not make the simulator skip frames.
 set_tests_properties(integration_daemon_remote_calibration PROPERTIES RUN_SERIAL TRUE)
+# A remote leading calibration with time.iers_file and position.from_dds: the fit uses each
+# frame's own conditions (the IERS UT1, the ShipPosition's site), checked against the truth.
+startrack_add_test(NAME integration_daemon_remote_calibration_conditions LABEL integration
+  SOURCES remote_calibration_conditions_test.cpp
+  LIBS startrack_dds startrack_attitude startrack_calib_fit startrack_sim_output
+       nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 300)
+target_compile_definitions(integration_daemon_remote_calibration_conditions PRIVATE
+  STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
+add_dependencies(integration_daemon_remote_calibration_conditions startrackd startrack)
+set_tests_properties(integration_daemon_remote_calibration_conditions PROPERTIES RUN_SERIAL TRUE)

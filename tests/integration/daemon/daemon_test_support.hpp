@@ -44,7 +44,8 @@ struct DaemonConfig {
   // The daemon's static site ("" = none).
   std::string site = "{lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}";
   std::string start_time = "2026-12-13T20:00:00Z";  // sim frame 0 (mid-exposure)
-  std::string extra;                                // appended YAML
+  std::string sim_extra;  // appended to the sim source's section (4-space indented YAML)
+  std::string extra;      // appended YAML
 };
 
 // The configuration of a daemon on the sim source with the 10 deg sensor
@@ -78,7 +79,7 @@ inline std::filesystem::path write_config(const std::filesystem::path& dir, cons
                 "pitch_amplitude_deg: 1.5, pitch_period_s: 9.0"
               : "")
       << "}\n"
-      << c.extra;
+      << c.sim_extra << c.extra;
   return dir / "startrackd.yaml";
 }
 

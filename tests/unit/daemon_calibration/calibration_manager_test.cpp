@@ -51,14 +51,21 @@ const astro::Weather kWeather{1013.0, 0.0, 0.6, 0.55};
 
 struct SimFrame {
   solve::FrameSolution solution;
-  FrameTimeInfo info;
+  FrameInfo info;
+};
+
+// The Earth's orientation the frames are rendered with (and, unless told otherwise, solved
+// with: the conditions the daemon passes with each frame).
+struct Earth {
+  astro::EarthOrientation truth;   // rendered
+  astro::EarthOrientation solved;  // in the frame's conditions
 };
 
 // Frame k: 5 minutes apart from 2013-12-14 09:00 UTC (night at the site), so the zenith field
 // moves through new stars.
 // optical = true: random pointings over the sky (any roll) instead of the leveled base.
 std::vector<SimFrame> make_frames(int count, std::uint64_t seed, double spacing_s = 300.0,
-                                  bool optical = false) {
+                                  bool optical = false, const Earth& earth = {}) {
   const sim::SensorDescription sensor = seed_sensor();
   const sim::StarSource stars = sim::synthetic_sky({});
   const calib::SensorModel truth_model = sensor.true_model();
@@ -81,6 +88,8 @@ std::vector<SimFrame> make_frames(int count, std::uint64_t seed, double spacing_
       sim::SitePointing p;
       p.site = seed_site();
       p.utc = utc;
+      p.dut1_s = earth.truth.dut1_s;
+      p.polar_motion = earth.truth;
       p.weather = kWeather;
       spec.pointing = p;
     }
@@ -113,7 +122,10 @@ std::vector<SimFrame> make_frames(int count, std::uint64_t seed, double spacing_
       f.solution.matched.push_back(s);
     }
     f.info.name = "frame " + std::to_string(k);
-    f.info.time = astro::time_scales_from_utc(utc, 0.0, "test DUT1");
+    f.info.conditions.time = astro::time_scales_from_utc(utc, earth.solved.dut1_s, "test DUT1");
+    f.info.conditions.eop = earth.solved;
+    f.info.conditions.site = seed_site();
+    f.info.conditions.weather = kWeather;
     out.push_back(std::move(f));
   }
   return out;
@@ -189,7 +201,7 @@ CalibrationLimits test_limits(const fs::path& dir) {
 }
 
 CalibrationConditions test_conditions() {
-  return {seed_site(), kWeather, 0.0};
+  return {true};
 }
 
 std::shared_ptr<const calib::SensorModel> nominal_model() {
@@ -403,8 +415,8 @@ TEST(CalibrationManager, UnusableSolutionsAreNotCollected) {
   lost.status = solve::SolveStatus::kNotIdentified;
   solve::FrameSolution few = frames()[0].solution;
   few.matched.resize(3);
-  FrameTimeInfo no_time = frames()[0].info;
-  no_time.time.reset();
+  FrameInfo no_time = frames()[0].info;
+  no_time.conditions.time.reset();
   h.manager.on_frame(lost, frames()[0].info);
   h.manager.on_frame(few, frames()[0].info);
   h.manager.on_frame(frames()[0].solution, no_time);
@@ -511,12 +523,82 @@ TEST(CalibrationManager, BadRequestsAreRejectedWithTheirReason) {
 
 TEST(CalibrationManager, LeadingModeWithoutAnySiteIsRejected) {
   CalibrationConditions no_site = test_conditions();
-  no_site.site.reset();
+  no_site.site_available = false;
   Harness h("nosite", no_site);
   expect_rejected(h, leading_request("lead-nosite"), "leading mode needs a site");
   auto r = leading_request("lead-site-given");
   r.site = seed_site();
   EXPECT_TRUE(h.manager.submit(r));
+}
+
+TEST(CalibrationManager, LeadingFramesWithoutASiteAreNotCollected) {
+  // position.from_dds before the first ShipPosition: solved frames without a site.
+  Harness h("framenosite");
+  ASSERT_TRUE(h.manager.submit(leading_request("lead-framenosite", 8)));
+  FrameInfo no_site = frames()[0].info;
+  no_site.conditions.site.reset();
+  h.manager.on_frame(frames()[0].solution, no_site);
+  h.manager.on_frame(frames()[1].solution, frames()[1].info);
+  std::this_thread::sleep_for(250ms);  // past the progress rate limit
+  h.manager.on_frame(frames()[2].solution, frames()[2].info);
+  EXPECT_EQ(h.manager.last_status().frames_collected, 2u);
+}
+
+// The installation of `model` against the truth's, in units of its 1-sigma from the record's
+// covariance (per angle: tilt_x, tilt_y, roll), and in arcsec.
+struct InstallationError {
+  Eigen::Vector3d arcsec;
+  Eigen::Vector3d sigmas;
+};
+InstallationError installation_error(const calib::CalibrationRecord& record) {
+  const calib::InstallationAngles d =
+      calib::installation_difference(record.model, seed_sensor().true_model());
+  const Eigen::Matrix3d cov = calib::installation_covariance(record.model, record.covariance);
+  InstallationError e;
+  e.arcsec = {rad_to_arcsec(d.tilt_x_rad), rad_to_arcsec(d.tilt_y_rad), rad_to_arcsec(d.roll_rad)};
+  for (int k = 0; k < 3; ++k) e.sigmas(k) = e.arcsec(k) / rad_to_arcsec(std::sqrt(cov(k, k)));
+  return e;
+}
+
+TEST(CalibrationManager, LeadingCalibrationUsesEachFramesOwnEarthOrientation) {
+  // The daemon with time.iers_file: the solver's UT1 and polar motion come from the IERS
+  // table (here DUT1 0.8 s, polar motion 0.25"/0.35"), far from a configured time.dut1_s of
+  // 0. The frames carry those conditions; the fitted installation must match the truth
+  // within its noise. Control: the same frames with DUT1 0 and no polar motion in their
+  // conditions (what the leading fit used before: time.dut1_s only) tilt the installation by
+  // the Earth rotation error (0.8 s = 12" about the polar axis), many sigmas away.
+  const astro::EarthOrientation iers{0.8, arcsec_to_rad(0.25), arcsec_to_rad(0.35)};
+  const std::vector<SimFrame> right = make_frames(kFrames, 21, 300.0, false, {iers, iers});
+  const std::vector<SimFrame> wrong = make_frames(kFrames, 21, 300.0, false, {iers, {}});
+  const auto calibrate = [](const std::vector<SimFrame>& sim, const std::string& name) {
+    Harness h(name);
+    CalibrationRequestSpec r = leading_request(name);
+    r.dry_run = true;
+    EXPECT_TRUE(h.manager.submit(r));
+    for (const auto& f : sim) h.manager.on_frame(f.solution, f.info);
+    const auto final = h.log.wait_final(name);
+    EXPECT_TRUE(final.has_value());
+    EXPECT_EQ(final->state, CalibrationState::kDryRunDone) << final->reason;
+    return calib::read_calibration_file(h.dir / (final->calibration_id_new + ".json"));
+  };
+  const calib::CalibrationRecord with_iers = calibrate(right, "eop-iers");
+  const InstallationError e = installation_error(with_iers);
+  std::printf(
+      "frame conditions from IERS: installation error %.3f\" %.3f\" %.3f\" (%.1f %.1f "
+      "%.1f sigma)\n",
+      e.arcsec(0), e.arcsec(1), e.arcsec(2), e.sigmas(0), e.sigmas(1), e.sigmas(2));
+  for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(e.sigmas(k)), 4.0) << "angle " << k;
+  // The record names the conditions each frame was converted with.
+  const auto& f0 = with_iers.provenance.at("frames").at(0);
+  EXPECT_NEAR(f0.at("dut1_s").get<double>(), 0.8, 1e-12);
+  EXPECT_NEAR(f0.at("polar_motion_arcsec").at(1).get<double>(), 0.35, 1e-9);
+
+  const InstallationError old = installation_error(calibrate(wrong, "eop-dut1-zero"));
+  std::printf(
+      "frame conditions with DUT1 0: installation error %.3f\" %.3f\" %.3f\" (%.1f %.1f "
+      "%.1f sigma)\n",
+      old.arcsec(0), old.arcsec(1), old.arcsec(2), old.sigmas(0), old.sigmas(1), old.sigmas(2));
+  EXPECT_GT(old.sigmas.cwiseAbs().maxCoeff(), 10.0);
 }
 
 TEST(CalibrationManager, FloodIsRejected) {

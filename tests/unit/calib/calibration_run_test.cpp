@@ -1,0 +1,180 @@
+// Unit tests of the calibration run (core/calib/calibration_run): the split, the record's
+// one set of statistics keys, the creation-time format, and calibration files written with
+// either former key set (the CLI's and the daemon's) still read.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <random>
+
+#include "core/calib/calibration_file.hpp"
+#include "core/calib/calibration_run.hpp"
+#include "core/common/input_error.hpp"
+#include "core/common/units.hpp"
+#include "core/sim/synthetic_sky.hpp"
+#include "tests/accuracy/calib/seed_scenario.hpp"
+
+namespace startrack::calib {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d =
+      fs::temp_directory_path() / ("startrack_calrun_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+TEST(CalibrationRun, HoldOutEveryNth) {
+  EXPECT_FALSE(is_held_out(0, 0));
+  EXPECT_FALSE(is_held_out(5, 1));
+  EXPECT_FALSE(is_held_out(2, 4));
+  EXPECT_TRUE(is_held_out(3, 4));
+  EXPECT_TRUE(is_held_out(7, 4));
+  EXPECT_TRUE(is_held_out(1, 2));
+}
+
+TEST(CalibrationRun, CreatedTimeHasOneFormat) {
+  // 2026-12-21T23:14:05.123Z = 1797894845.123 s after the POSIX epoch.
+  const std::chrono::system_clock::time_point t{std::chrono::milliseconds(1797894845123LL)};
+  EXPECT_EQ(format_created_utc(t), "2026-12-21T23:14:05.123Z");
+  const std::chrono::system_clock::time_point whole{std::chrono::seconds(1797894845LL)};
+  EXPECT_EQ(format_created_utc(whole), "2026-12-21T23:14:05.000Z");
+}
+
+// A leading run on the seed's simulated frames: the record carries the one key set, and the
+// split, in- and out-of-sample statistics are the run's.
+TEST(CalibrationRun, LeadingRunRecordsOneKeySet) {
+  const sim::SensorDescription sensor = seed::seed_sensor(0.0, 4.7);
+  const sim::StarSource stars = sim::synthetic_sky({});
+  std::mt19937_64 rng(3);
+  std::vector<CalibrationFrame> frames;
+  for (int k = 0; k < 12; ++k) {
+    seed::LeadingFrameSpec spec;
+    spec.site = seed::seed_site();
+    spec.utc = seed::seed_utc(-3.0 + 0.1 * k);
+    spec.sigma_px = 0.05;
+    spec.name = "frame " + std::to_string(k);
+    frames.push_back(seed::leading_frame(stars, sensor, spec, rng));
+  }
+  CalibrationRunOptions o;
+  o.fit.mode = CalibrationMode::kLeading;
+  o.fit.initial = seed::design_model(sensor, 0.0);
+  o.holdout_every = 4;
+  o.before = o.fit.initial;
+  const CalibrationRun run = run_calibration(frames, o);
+  EXPECT_EQ(run.fitted, (std::vector<std::size_t>{0, 1, 2, 4, 5, 6, 8, 9, 10}));
+  EXPECT_EQ(run.held_out, (std::vector<std::size_t>{3, 7, 11}));
+  ASSERT_TRUE(run.out_of_sample && run.before_out_of_sample && run.installation_change &&
+              run.installation_vs_nominal);
+  // The held-out total RMS sits at the noise floor (sqrt 2 x 0.05 px x plate scale) within
+  // 25 %, the design model's far above it.
+  const double floor_arcsec = std::sqrt(2.0) * 0.05 * rad_to_arcsec(1.0 / sensor.focal_length_px());
+  EXPECT_NEAR(run.out_of_sample->total_true_rms_arcsec, floor_arcsec, 0.25 * floor_arcsec);
+  EXPECT_GT(run.before_out_of_sample->total_true_rms_arcsec, 10.0 * floor_arcsec);
+  EXPECT_EQ(run.in_sample.count, run.fit.stars_used);
+
+  const CalibrationRecord r =
+      calibration_record(run, CalibrationMode::kLeading,
+                         std::chrono::system_clock::time_point{std::chrono::seconds(0)}, "test");
+  EXPECT_EQ(r.created_utc, "1970-01-01T00:00:00.000Z");
+  EXPECT_EQ(r.mode, "leading");
+  for (const char* key : {"in_sample", "out_of_sample", "before_out_of_sample"}) {
+    const nlohmann::json& t = r.statistics.at(key);
+    for (const char* k : {"label", "count", "ra", "dec", "ra_cosdec", "angle", "total_sigma_arcsec",
+                          "total_true_rms_arcsec"}) {
+      EXPECT_TRUE(t.contains(k)) << key << "." << k;
+    }
+    EXPECT_TRUE(t.at("ra").contains("largest_abs_arcsec")) << key;
+    EXPECT_FALSE(t.contains("stars")) << key;
+    EXPECT_FALSE(t.contains("total_sigma_arcsec_eq10")) << key;
+  }
+  for (const char* key :
+       {"installation_change_arcsec", "installation_vs_nominal_arcsec", "rms_px", "stars_used",
+        "outliers_rejected", "chi_square", "degrees_of_freedom", "covariance_ok"}) {
+    EXPECT_TRUE(r.statistics.contains(key)) << key;
+  }
+  const Table1Statistics back =
+      table1_statistics_from_json(r.statistics.at("out_of_sample"), "the record");
+  EXPECT_EQ(back.count, run.out_of_sample->count);
+  EXPECT_EQ(back.total_true_rms_arcsec, run.out_of_sample->total_true_rms_arcsec);
+  EXPECT_EQ(back.angle.rms_arcsec, run.out_of_sample->angle.rms_arcsec);
+}
+
+// A calibration file as each writer wrote it before the key sets were unified.
+CalibrationRecord record_with(const nlohmann::json& out_of_sample) {
+  const NominalGeometry g{1024, 1024, 2933.0};
+  CalibrationRecord r;
+  r.created_utc = "2026-12-01T10:00:00Z";
+  r.software_version = "0.9";
+  r.mode = "leading";
+  r.model = SensorModel::nominal(SensorModelType::kPhysical, g);
+  r.param_free.assign(r.model.params().size(), true);
+  r.covariance = Eigen::MatrixXd::Identity(static_cast<Eigen::Index>(r.model.params().size()),
+                                           static_cast<Eigen::Index>(r.model.params().size())) *
+                 1e-8;
+  r.statistics = {{"out_of_sample", out_of_sample}, {"rms_px", 0.05}};
+  finalize_record(r);
+  return r;
+}
+
+TEST(CalibrationRun, FilesOfBothFormerKeySetsAreRead) {
+  const fs::path d = temp_dir("oldkeys");
+  // `startrack calibrate` before: stars, largest_arcsec, total_sigma_arcsec_eq10, no angle.
+  const nlohmann::json cli = {
+      {"label", "out-of-sample (held-out frames)"},
+      {"stars", 140},
+      {"ra", {{"largest_arcsec", 2.5}, {"mean_abs_arcsec", 0.8}, {"rms_arcsec", 1.0}}},
+      {"dec", {{"largest_arcsec", 2.0}, {"mean_abs_arcsec", 0.6}, {"rms_arcsec", 0.75}}},
+      {"ra_cosdec", {{"largest_arcsec", 2.1}, {"mean_abs_arcsec", 0.7}, {"rms_arcsec", 0.8}}},
+      {"total_sigma_arcsec_eq10", 1.25},
+      {"total_true_rms_arcsec", 1.1}};
+  // startrackd before: count, largest_abs_arcsec, angle, total_sigma_arcsec.
+  const nlohmann::json daemon = {
+      {"label", "out-of-sample (held-out frames)"},
+      {"count", 96},
+      {"ra", {{"largest_abs_arcsec", 1.5}, {"mean_abs_arcsec", 0.4}, {"rms_arcsec", 0.5}}},
+      {"dec", {{"largest_abs_arcsec", 1.2}, {"mean_abs_arcsec", 0.3}, {"rms_arcsec", 0.4}}},
+      {"ra_cosdec", {{"largest_abs_arcsec", 1.3}, {"mean_abs_arcsec", 0.35}, {"rms_arcsec", 0.45}}},
+      {"angle", {{"largest_abs_arcsec", 1.9}, {"mean_abs_arcsec", 0.5}, {"rms_arcsec", 0.6}}},
+      {"total_sigma_arcsec", 0.64},
+      {"total_true_rms_arcsec", 0.6}};
+  write_calibration_file(record_with(cli), d / "cli.json");
+  write_calibration_file(record_with(daemon), d / "daemon.json");
+
+  const CalibrationRecord rc = read_calibration_file(d / "cli.json");
+  const Table1Statistics c = table1_statistics_from_json(rc.statistics.at("out_of_sample"), "cli");
+  EXPECT_EQ(c.count, 140);
+  EXPECT_EQ(c.ra.largest_abs_arcsec, 2.5);
+  EXPECT_EQ(c.dec.rms_arcsec, 0.75);
+  EXPECT_EQ(c.ra_cosdec.mean_abs_arcsec, 0.7);
+  EXPECT_EQ(c.angle.rms_arcsec, 0.0);  // not in that key set
+  EXPECT_EQ(c.total_sigma_arcsec, 1.25);
+  EXPECT_EQ(c.total_true_rms_arcsec, 1.1);
+
+  const CalibrationRecord rd = read_calibration_file(d / "daemon.json");
+  const Table1Statistics m =
+      table1_statistics_from_json(rd.statistics.at("out_of_sample"), "daemon");
+  EXPECT_EQ(m.count, 96);
+  EXPECT_EQ(m.ra.largest_abs_arcsec, 1.5);
+  EXPECT_EQ(m.angle.largest_abs_arcsec, 1.9);
+  EXPECT_EQ(m.total_sigma_arcsec, 0.64);
+  EXPECT_EQ(m.total_true_rms_arcsec, 0.6);
+
+  nlohmann::json broken = daemon;
+  broken.erase("total_true_rms_arcsec");
+  try {
+    (void)table1_statistics_from_json(broken, "broken.json out_of_sample");
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("total_true_rms_arcsec"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("broken.json"), std::string::npos) << e.what();
+  }
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace startrack::calib
