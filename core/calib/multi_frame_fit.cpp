@@ -152,306 +152,364 @@ class CancelCallback : public ceres::IterationCallback {
   const std::function<bool()>& cancelled_;
 };
 
-template <class Model>
-MultiFrameResult fit_typed(std::span<const CalibrationFrame> frames,
-                           const MultiFrameOptions& options) {
-  constexpr int kN = Model::kNumParams;
-  constexpr std::size_t kNs = static_cast<std::size_t>(kN);
-  const SensorModel& initial = options.initial;
-  const NominalGeometry& g = initial.geometry();
-  MultiFrameResult result;
-  result.model = initial;
+// The residuals of every star of the used frames at the current solution (inliers and
+// earlier outliers), squared and summed over both axes, with where each star is.
+struct StarResiduals {
+  std::vector<std::pair<std::size_t, std::size_t>> where;  // frame, star
+  std::vector<double> r2_all;
+  std::vector<double> r2_inliers;
+};
 
-  // Which parameters are free.
-  std::vector<std::string> fixed = options.fixed_params;
-  if (fixed.empty() && options.use_default_fixed) {
-    fixed = default_fixed_params(options.mode, initial.type());
+// The multi-frame fit of one model type, in its stages: which parameters are free, the
+// frames and their starting attitudes, then rounds of (problem, solve, residuals, outlier
+// rejection) until the inlier set is stable, and last the statistics and the covariance.
+template <class Model>
+class MultiFrameFitter {
+ public:
+  static constexpr int kN = Model::kNumParams;
+  static constexpr std::size_t kNs = static_cast<std::size_t>(kN);
+
+  MultiFrameFitter(std::span<const CalibrationFrame> frames, const MultiFrameOptions& options)
+      : frames_(frames),
+        options_(options),
+        initial_(options.initial),
+        g_(initial_.geometry()),
+        names_(param_names(initial_.type())) {
+    result_.model = initial_;
   }
-  std::vector<int> fixed_index;
-  const std::vector<std::string> names = param_names(initial.type());
-  result.param_free.assign(kN, true);
-  for (const std::string& f : fixed) {
-    const auto it = std::find(names.begin(), names.end(), f);
-    if (it == names.end()) {
-      throw_bad_value("fixed parameter", '"' + f + '"', "calibration options",
-                      std::string("is not a parameter of the ") + initial.name() + " model");
+
+  MultiFrameResult fit() {
+    choose_free_parameters();
+    start_frames();
+    scale_ = effect_scales<Model>(initial_);
+    std::copy(initial_.params().begin(), initial_.params().end(), start_.begin());
+    for (int round = 0;; ++round) {
+      std::array<double, kNs> q{};
+      ceres::Problem problem{ceres::Problem::Options{}};
+      build_problem(problem, q);
+      solve(problem);
+      // New start = solution.
+      for (std::size_t k = 0; k < kNs; ++k) start_[k] += scale_[k] * q[k];
+      const StarResiduals residuals = residuals_at_start();
+      const int changed = reject_outliers(residuals);
+      result_.rejection_rounds = round;
+      if (changed == 0 || round >= options_.max_rejection_rounds) {
+        final_statistics(residuals, changed);
+        covariance(problem, q);
+        return std::move(result_);
+      }
     }
-    const int k = static_cast<int>(it - names.begin());
-    fixed_index.push_back(k);
-    result.param_free[static_cast<std::size_t>(k)] = false;
   }
-  const int free_params =
-      static_cast<int>(std::count(result.param_free.begin(), result.param_free.end(), true));
+
+ private:
+  // The held parameters (the options' or the mode's defaults) and result_.param_free.
+  void choose_free_parameters() {
+    std::vector<std::string> fixed = options_.fixed_params;
+    if (fixed.empty() && options_.use_default_fixed) {
+      fixed = default_fixed_params(options_.mode, initial_.type());
+    }
+    result_.param_free.assign(kN, true);
+    for (const std::string& f : fixed) {
+      const auto it = std::find(names_.begin(), names_.end(), f);
+      if (it == names_.end()) {
+        throw_bad_value("fixed parameter", '"' + f + '"', "calibration options",
+                        std::string("is not a parameter of the ") + initial_.name() + " model");
+      }
+      const int k = static_cast<int>(it - names_.begin());
+      fixed_index_.push_back(k);
+      result_.param_free[static_cast<std::size_t>(k)] = false;
+    }
+    free_params_ =
+        static_cast<int>(std::count(result_.param_free.begin(), result_.param_free.end(), true));
+  }
 
   // Frames, their attitude blocks and starting attitudes.
-  std::vector<std::array<double, 3>> attitude(frames.size());
-  result.frames.resize(frames.size());
-  int first_optical = -1;
-  for (std::size_t f = 0; f < frames.size(); ++f) {
-    const CalibrationFrame& frame = frames[f];
-    validate_frame(frame);
-    FrameFit& ff = result.frames[f];
-    ff.name = frame.name.empty() ? "frame " + std::to_string(f) : frame.name;
-    ff.inlier.assign(frame.stars.size(), true);
-    const bool leading_frame = frame.reference_frame == ReferenceFrame::kObservedEnu;
-    if (leading_frame != (options.mode == CalibrationMode::kLeading)) {
-      throw InputError(ff.name + ": " + to_string(frame.reference_frame) +
-                       " references do not fit the " + to_string(options.mode) + " mode");
-    }
-    if (options.mode == CalibrationMode::kLeading) {
-      check_references_in_field(frame, initial, Eigen::Matrix3d::Identity());
-      ff.base_from_reference = base_from_enu(frame);
-      if (frame.stars.size() < 3) {
-        result.warnings.push_back(ff.name + ": only " + std::to_string(frame.stars.size()) +
-                                  " matched stars");
+  void start_frames() {
+    attitude_.resize(frames_.size());
+    result_.frames.resize(frames_.size());
+    for (std::size_t f = 0; f < frames_.size(); ++f) {
+      const CalibrationFrame& frame = frames_[f];
+      validate_frame(frame);
+      FrameFit& ff = result_.frames[f];
+      ff.name = frame.name.empty() ? "frame " + std::to_string(f) : frame.name;
+      ff.inlier.assign(frame.stars.size(), true);
+      const bool leading_frame = frame.reference_frame == ReferenceFrame::kObservedEnu;
+      if (leading_frame != (options_.mode == CalibrationMode::kLeading)) {
+        throw InputError(ff.name + ": " + to_string(frame.reference_frame) +
+                         " references do not fit the " + to_string(options_.mode) + " mode");
       }
-    } else {
-      if (static_cast<int>(frame.stars.size()) < options.min_stars_per_frame) {
-        ff.used = false;
-        result.warnings.push_back(ff.name + ": " + std::to_string(frame.stars.size()) +
-                                  " matched stars are too few for an attitude and a calibration "
-                                  "(at least " +
-                                  std::to_string(options.min_stars_per_frame) +
-                                  "); frame not used");
-        continue;
+      if (options_.mode == CalibrationMode::kLeading) {
+        check_references_in_field(frame, initial_, Eigen::Matrix3d::Identity());
+        ff.base_from_reference = base_from_enu(frame);
+        if (frame.stars.size() < 3) {
+          result_.warnings.push_back(ff.name + ": only " + std::to_string(frame.stars.size()) +
+                                     " matched stars");
+        }
+      } else {
+        if (static_cast<int>(frame.stars.size()) < options_.min_stars_per_frame) {
+          ff.used = false;
+          result_.warnings.push_back(
+              ff.name + ": " + std::to_string(frame.stars.size()) +
+              " matched stars are too few for an attitude and a calibration (at least " +
+              std::to_string(options_.min_stars_per_frame) + "); frame not used");
+          continue;
+        }
+        ff.base_from_reference = solve_frame_attitude(frame, initial_);
+        if (first_optical_ < 0) first_optical_ = static_cast<int>(f);
       }
-      ff.base_from_reference = solve_frame_attitude(frame, initial);
-      if (first_optical < 0) first_optical = static_cast<int>(f);
+      attitude_[f] = angle_axis_of(ff.base_from_reference);
     }
-    attitude[f] = angle_axis_of(ff.base_from_reference);
   }
 
-  const std::array<double, kNs> scale = effect_scales<Model>(initial);
-  std::array<double, kNs> start{};
-  std::copy(initial.params().begin(), initial.params().end(), start.begin());
+  StarCost<Model> cost_of(const MatchedStar& s) const {
+    return StarCost<Model>{g_,
+                           start_,
+                           scale_,
+                           s.x_px,
+                           s.y_px,
+                           s.sigma_px,
+                           {s.reference_unit.x(), s.reference_unit.y(), s.reference_unit.z()}};
+  }
 
-  for (int round = 0;; ++round) {
-    std::array<double, kNs> q{};
-    ceres::Problem::Options po;
-    ceres::Problem problem(po);
+  // The problem of one round: the model block (held parameters through a subset manifold),
+  // one attitude block per used frame (held in leading mode, and the gauge frame of
+  // affine6/poly14 in optical mode), one robust residual per inlier star.
+  void build_problem(ceres::Problem& problem, std::array<double, kNs>& q) {
     problem.AddParameterBlock(q.data(), kN);
-    if (!fixed_index.empty() && static_cast<int>(fixed_index.size()) < kN) {
-      problem.SetManifold(q.data(), new ceres::SubsetManifold(kN, fixed_index));
-    } else if (static_cast<int>(fixed_index.size()) >= kN) {
+    if (!fixed_index_.empty() && static_cast<int>(fixed_index_.size()) < kN) {
+      problem.SetManifold(q.data(), new ceres::SubsetManifold(kN, fixed_index_));
+    } else if (static_cast<int>(fixed_index_.size()) >= kN) {
       problem.SetParameterBlockConstant(q.data());
     }
     int residual_stars = 0, free_attitudes = 0;
-    for (std::size_t f = 0; f < frames.size(); ++f) {
-      if (!result.frames[f].used) continue;
-      problem.AddParameterBlock(attitude[f].data(), 3);
+    for (std::size_t f = 0; f < frames_.size(); ++f) {
+      if (!result_.frames[f].used) continue;
+      problem.AddParameterBlock(attitude_[f].data(), 3);
       const bool hold =
-          options.mode == CalibrationMode::kLeading ||
-          (static_cast<int>(f) == first_optical && initial.type() != SensorModelType::kPhysical);
+          options_.mode == CalibrationMode::kLeading ||
+          (static_cast<int>(f) == first_optical_ && initial_.type() != SensorModelType::kPhysical);
       if (hold) {
-        problem.SetParameterBlockConstant(attitude[f].data());
+        problem.SetParameterBlockConstant(attitude_[f].data());
       } else {
         ++free_attitudes;
       }
-      for (std::size_t i = 0; i < frames[f].stars.size(); ++i) {
-        if (!result.frames[f].inlier[i]) continue;
-        const MatchedStar& s = frames[f].stars[i];
-        auto* cost = new ceres::AutoDiffCostFunction<StarCost<Model>, 2, kN, 3>(new StarCost<Model>{
-            g,
-            start,
-            scale,
-            s.x_px,
-            s.y_px,
-            s.sigma_px,
-            {s.reference_unit.x(), s.reference_unit.y(), s.reference_unit.z()}});
+      for (std::size_t i = 0; i < frames_[f].stars.size(); ++i) {
+        if (!result_.frames[f].inlier[i]) continue;
+        auto* cost = new ceres::AutoDiffCostFunction<StarCost<Model>, 2, kN, 3>(
+            new StarCost<Model>(cost_of(frames_[f].stars[i])));
         ceres::LossFunction* loss = nullptr;
-        if (options.loss == RobustLoss::kHuber)
-          loss = new ceres::HuberLoss(options.loss_scale_sigma);
-        if (options.loss == RobustLoss::kCauchy) {
-          loss = new ceres::CauchyLoss(options.loss_scale_sigma);
+        if (options_.loss == RobustLoss::kHuber) {
+          loss = new ceres::HuberLoss(options_.loss_scale_sigma);
         }
-        problem.AddResidualBlock(cost, loss, q.data(), attitude[f].data());
+        if (options_.loss == RobustLoss::kCauchy) {
+          loss = new ceres::CauchyLoss(options_.loss_scale_sigma);
+        }
+        problem.AddResidualBlock(cost, loss, q.data(), attitude_[f].data());
         ++residual_stars;
       }
     }
-    result.degrees_of_freedom = 2 * residual_stars - free_params - 3 * free_attitudes;
-    if (result.degrees_of_freedom <= 0) {
+    result_.degrees_of_freedom = 2 * residual_stars - free_params_ - 3 * free_attitudes;
+    if (result_.degrees_of_freedom <= 0) {
       std::ostringstream m;
       m << "calibration: " << residual_stars << " stars (" << 2 * residual_stars
-        << " equations) are too few for " << free_params << " model parameters and "
+        << " equations) are too few for " << free_params_ << " model parameters and "
         << free_attitudes << " frame attitudes";
       throw InputError(m.str());
     }
+  }
+
+  void solve(ceres::Problem& problem) {
     ceres::Solver::Options so;
     so.linear_solver_type =
-        options.mode == CalibrationMode::kOptical ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
+        options_.mode == CalibrationMode::kOptical ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
     so.max_num_iterations = 200;
     so.function_tolerance = 1e-14;
     so.gradient_tolerance = 1e-14;
     so.parameter_tolerance = 1e-14;
     so.num_threads = 1;
-    if (options.max_solver_time_s > 0.0) so.max_solver_time_in_seconds = options.max_solver_time_s;
-    CancelCallback cancel_callback(options.cancelled);
-    if (options.cancelled) so.callbacks.push_back(&cancel_callback);
+    if (options_.max_solver_time_s > 0.0) {
+      so.max_solver_time_in_seconds = options_.max_solver_time_s;
+    }
+    CancelCallback cancel_callback(options_.cancelled);
+    if (options_.cancelled) so.callbacks.push_back(&cancel_callback);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
-    if (options.cancelled && options.cancelled()) throw InputError("calibration: cancelled");
-    result.solver_iterations += static_cast<int>(summary.iterations.size());
-    result.converged = summary.termination_type == ceres::CONVERGENCE;
+    if (options_.cancelled && options_.cancelled()) throw InputError("calibration: cancelled");
+    result_.solver_iterations += static_cast<int>(summary.iterations.size());
+    result_.converged = summary.termination_type == ceres::CONVERGENCE;
     if (!summary.IsSolutionUsable()) {
       throw InputError("calibration: the solver failed: " + summary.message);
     }
+  }
 
-    // New start = solution; residuals of every star (inliers and earlier outliers).
-    for (int k = 0; k < kN; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      start[uk] += scale[uk] * q[uk];
-    }
-    std::array<double, kNs> zero{};
-    std::vector<double> r2_inliers;
-    std::vector<std::pair<std::size_t, std::size_t>> where;
-    std::vector<double> r2_all;
-    for (std::size_t f = 0; f < frames.size(); ++f) {
-      if (!result.frames[f].used) continue;
-      for (std::size_t i = 0; i < frames[f].stars.size(); ++i) {
-        const MatchedStar& s = frames[f].stars[i];
-        const StarCost<Model> c{g,
-                                start,
-                                scale,
-                                s.x_px,
-                                s.y_px,
-                                s.sigma_px,
-                                {s.reference_unit.x(), s.reference_unit.y(), s.reference_unit.z()}};
+  StarResiduals residuals_at_start() const {
+    StarResiduals out;
+    const std::array<double, kNs> zero{};
+    for (std::size_t f = 0; f < frames_.size(); ++f) {
+      if (!result_.frames[f].used) continue;
+      for (std::size_t i = 0; i < frames_[f].stars.size(); ++i) {
         double r[2] = {1e6, 1e6};
-        c(zero.data(), attitude[f].data(), r);
+        cost_of(frames_[f].stars[i])(zero.data(), attitude_[f].data(), r);
         const double r2 = r[0] * r[0] + r[1] * r[1];
-        where.emplace_back(f, i);
-        r2_all.push_back(r2);
-        if (result.frames[f].inlier[i]) r2_inliers.push_back(r2);
+        out.where.emplace_back(f, i);
+        out.r2_all.push_back(r2);
+        if (result_.frames[f].inlier[i]) out.r2_inliers.push_back(r2);
       }
     }
-    std::vector<double> sorted = r2_inliers;
+    return out;
+  }
+
+  // Stars above outlier_sigma times the robust residual scale (from the median of the
+  // inliers) become outliers, the others inliers; returns how many changed.
+  int reject_outliers(const StarResiduals& residuals) {
+    std::vector<double> sorted = residuals.r2_inliers;
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
                      sorted.end());
     // Median of chi-square(2) is 2 ln 2.
     const double robust_scale = std::sqrt(sorted[sorted.size() / 2] / (2.0 * std::log(2.0)));
-    const double threshold = options.outlier_sigma * std::max(robust_scale, 1.0);
+    const double threshold = options_.outlier_sigma * std::max(robust_scale, 1.0);
     int changed = 0;
-    for (std::size_t n = 0; n < where.size(); ++n) {
-      const bool inlier = std::sqrt(r2_all[n]) <= threshold;
-      auto ref = result.frames[where[n].first].inlier[where[n].second];
+    for (std::size_t n = 0; n < residuals.where.size(); ++n) {
+      const bool inlier = std::sqrt(residuals.r2_all[n]) <= threshold;
+      auto ref = result_.frames[residuals.where[n].first].inlier[residuals.where[n].second];
       if (ref != inlier) {
         ref = inlier;
         ++changed;
       }
     }
-    result.rejection_rounds = round;
-    if (changed == 0 || round >= options.max_rejection_rounds) {
-      // Final statistics and covariance on this problem (its inliers).
-      double chi2 = 0.0, sum_px2 = 0.0;
-      int n_in = 0;
-      result.outliers_rejected = 0;
-      for (std::size_t n = 0; n < where.size(); ++n) {
-        const auto [f, i] = where[n];
-        const bool in = result.frames[f].inlier[i];
-        if (in) {
-          chi2 += r2_all[n];
-          const double sig = frames[f].stars[i].sigma_px;
-          sum_px2 += r2_all[n] * sig * sig;
-          ++n_in;
-        } else {
-          ++result.outliers_rejected;
-        }
+    return changed;
+  }
+
+  // Final statistics on this round's problem (its inliers), the frames' attitudes, the model.
+  void final_statistics(const StarResiduals& residuals, int changed) {
+    double sum_px2 = 0.0;
+    chi2_ = 0.0;
+    int n_in = 0;
+    result_.outliers_rejected = 0;
+    for (std::size_t n = 0; n < residuals.where.size(); ++n) {
+      const auto [f, i] = residuals.where[n];
+      if (result_.frames[f].inlier[i]) {
+        chi2_ += residuals.r2_all[n];
+        const double sig = frames_[f].stars[i].sigma_px;
+        sum_px2 += residuals.r2_all[n] * sig * sig;
+        ++n_in;
+      } else {
+        ++result_.outliers_rejected;
       }
-      for (FrameFit& ff : result.frames) {
-        ff.stars_used = static_cast<int>(std::count(ff.inlier.begin(), ff.inlier.end(), true));
-        ff.stars_rejected = static_cast<int>(ff.inlier.size()) - ff.stars_used;
-        if (!ff.used) ff.stars_used = 0;
-      }
-      for (std::size_t f = 0; f < frames.size(); ++f) {
-        if (result.frames[f].used) result.frames[f].base_from_reference = matrix_of(attitude[f]);
-      }
-      result.stars_used = n_in;
-      result.chi_square = chi2;
-      result.rms_px = n_in > 0 ? std::sqrt(sum_px2 / (2.0 * n_in)) : 0.0;
-      result.model = SensorModel(initial.type(), g, std::vector<double>(start.begin(), start.end()),
-                                 "multi-frame fit");
-      if (changed != 0) {
-        result.warnings.push_back("outlier rejection stopped after " +
-                                  std::to_string(options.max_rejection_rounds) +
-                                  " rounds with the inlier set still changing");
-      }
-      result.covariance = Eigen::MatrixXd::Zero(kN, kN);
-      result.sigma_effect_px.assign(kN, 0.0);
-      if (options.compute_covariance && free_params > 0) {
-        // The problem's residuals were evaluated at q (the solution), which is what the
-        // covariance is taken at; the inlier set may have changed on the last round only
-        // when the round limit stopped it.
-        ceres::Covariance::Options co;
-        co.algorithm_type = ceres::SPARSE_QR;  // rank deficiency = Compute() false
-        co.null_space_rank = 0;
-        co.min_reciprocal_condition_number = 1e-14;
-        co.num_threads = 1;
-        ceres::Covariance covariance(co);
-        std::vector<std::pair<const double*, const double*>> blocks = {{q.data(), q.data()}};
-        result.covariance_ok = covariance.Compute(blocks, &problem);
-        if (result.covariance_ok) {
-          // In the tangent space of the subset manifold (the free parameters), then placed
-          // into the full matrix by hand (zeros for the held parameters).
-          std::vector<int> free_index;
-          for (int k = 0; k < kN; ++k) {
-            if (result.param_free[static_cast<std::size_t>(k)]) free_index.push_back(k);
-          }
-          const int nf = static_cast<int>(free_index.size());
-          std::vector<double> tangent(static_cast<std::size_t>(nf * nf), 0.0);
-          if (nf == kN) {
-            covariance.GetCovarianceBlock(q.data(), q.data(), tangent.data());
-          } else {
-            covariance.GetCovarianceBlockInTangentSpace(q.data(), q.data(), tangent.data());
-          }
-          Eigen::Matrix<double, kN, kN> cq = Eigen::Matrix<double, kN, kN>::Zero();
-          for (int a = 0; a < nf; ++a) {
-            for (int b = 0; b < nf; ++b) {
-              cq(free_index[static_cast<std::size_t>(a)], free_index[static_cast<std::size_t>(b)]) =
-                  tangent[static_cast<std::size_t>(a * nf + b)];
-            }
-          }
-          const double inflation = std::max(1.0, chi2 / std::max(1, result.degrees_of_freedom));
-          cq *= inflation;
-          for (int a = 0; a < kN; ++a) {
-            result.sigma_effect_px[static_cast<std::size_t>(a)] =
-                std::sqrt(std::max(0.0, cq(a, a)));
-            for (int b = 0; b < kN; ++b) {
-              result.covariance(a, b) = scale[static_cast<std::size_t>(a)] *
-                                        scale[static_cast<std::size_t>(b)] * cq(a, b);
-            }
-          }
-          for (int a = 0; a < kN; ++a) {
-            const auto ua = static_cast<std::size_t>(a);
-            if (result.param_free[ua] && result.sigma_effect_px[ua] > options.unobservable_px) {
-              std::ostringstream m;
-              m.precision(2);
-              m << "parameter " << names[ua]
-                << " is not observable from these data: its 1-sigma uncertainty moves stars at "
-                   "the field edge by "
-                << result.sigma_effect_px[ua] << " px (more than " << options.unobservable_px
-                << " px); add frames or stars spread over the field, or hold it";
-              result.warnings.push_back(m.str());
-            }
-          }
-        } else {
-          result.warnings.push_back(
-              "the parameter covariance is rank deficient: some parameter combination is not "
-              "observable from these data (too few stars, or stars in one part of the field); "
-              "hold parameters or add frames");
-        }
-      }
-      return result;
+    }
+    for (FrameFit& ff : result_.frames) {
+      ff.stars_used = static_cast<int>(std::count(ff.inlier.begin(), ff.inlier.end(), true));
+      ff.stars_rejected = static_cast<int>(ff.inlier.size()) - ff.stars_used;
+      if (!ff.used) ff.stars_used = 0;
+    }
+    for (std::size_t f = 0; f < frames_.size(); ++f) {
+      if (result_.frames[f].used) result_.frames[f].base_from_reference = matrix_of(attitude_[f]);
+    }
+    result_.stars_used = n_in;
+    result_.chi_square = chi2_;
+    result_.rms_px = n_in > 0 ? std::sqrt(sum_px2 / (2.0 * n_in)) : 0.0;
+    result_.model = SensorModel(
+        initial_.type(), g_, std::vector<double>(start_.begin(), start_.end()), "multi-frame fit");
+    if (changed != 0) {
+      result_.warnings.push_back("outlier rejection stopped after " +
+                                 std::to_string(options_.max_rejection_rounds) +
+                                 " rounds with the inlier set still changing");
     }
   }
-}
+
+  // The parameter covariance (scaled by the reduced chi-square when above 1) and the
+  // observability warnings. The problem's residuals were evaluated at q (the solution),
+  // which is what the covariance is taken at; the inlier set may have changed on the last
+  // round only when the round limit stopped it.
+  void covariance(ceres::Problem& problem, std::array<double, kNs>& q) {
+    result_.covariance = Eigen::MatrixXd::Zero(kN, kN);
+    result_.sigma_effect_px.assign(kN, 0.0);
+    if (!options_.compute_covariance || free_params_ <= 0) return;
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::SPARSE_QR;  // rank deficiency = Compute() false
+    co.null_space_rank = 0;
+    co.min_reciprocal_condition_number = 1e-14;
+    co.num_threads = 1;
+    ceres::Covariance covariance(co);
+    std::vector<std::pair<const double*, const double*>> blocks = {{q.data(), q.data()}};
+    result_.covariance_ok = covariance.Compute(blocks, &problem);
+    if (!result_.covariance_ok) {
+      result_.warnings.push_back(
+          "the parameter covariance is rank deficient: some parameter combination is not "
+          "observable from these data (too few stars, or stars in one part of the field); "
+          "hold parameters or add frames");
+      return;
+    }
+    // In the tangent space of the subset manifold (the free parameters), then placed into
+    // the full matrix by hand (zeros for the held parameters).
+    std::vector<int> free_index;
+    for (int k = 0; k < kN; ++k) {
+      if (result_.param_free[static_cast<std::size_t>(k)]) free_index.push_back(k);
+    }
+    const int nf = static_cast<int>(free_index.size());
+    std::vector<double> tangent(static_cast<std::size_t>(nf * nf), 0.0);
+    if (nf == kN) {
+      covariance.GetCovarianceBlock(q.data(), q.data(), tangent.data());
+    } else {
+      covariance.GetCovarianceBlockInTangentSpace(q.data(), q.data(), tangent.data());
+    }
+    Eigen::Matrix<double, kN, kN> cq = Eigen::Matrix<double, kN, kN>::Zero();
+    for (int a = 0; a < nf; ++a) {
+      for (int b = 0; b < nf; ++b) {
+        cq(free_index[static_cast<std::size_t>(a)], free_index[static_cast<std::size_t>(b)]) =
+            tangent[static_cast<std::size_t>(a * nf + b)];
+      }
+    }
+    const double inflation = std::max(1.0, chi2_ / std::max(1, result_.degrees_of_freedom));
+    cq *= inflation;
+    for (int a = 0; a < kN; ++a) {
+      result_.sigma_effect_px[static_cast<std::size_t>(a)] = std::sqrt(std::max(0.0, cq(a, a)));
+      for (int b = 0; b < kN; ++b) {
+        result_.covariance(a, b) =
+            scale_[static_cast<std::size_t>(a)] * scale_[static_cast<std::size_t>(b)] * cq(a, b);
+      }
+    }
+    warn_unobservable();
+  }
+
+  void warn_unobservable() {
+    for (std::size_t a = 0; a < kNs; ++a) {
+      if (result_.param_free[a] && result_.sigma_effect_px[a] > options_.unobservable_px) {
+        std::ostringstream m;
+        m.precision(2);
+        m << "parameter " << names_[a]
+          << " is not observable from these data: its 1-sigma uncertainty moves stars at "
+             "the field edge by "
+          << result_.sigma_effect_px[a] << " px (more than " << options_.unobservable_px
+          << " px); add frames or stars spread over the field, or hold it";
+        result_.warnings.push_back(m.str());
+      }
+    }
+  }
+
+  std::span<const CalibrationFrame> frames_;
+  const MultiFrameOptions& options_;
+  const SensorModel& initial_;
+  const NominalGeometry& g_;
+  const std::vector<std::string> names_;
+  MultiFrameResult result_;
+  std::vector<int> fixed_index_;
+  int free_params_ = 0;
+  std::vector<std::array<double, 3>> attitude_;  // per frame, angle-axis base_from_reference
+  int first_optical_ = -1;                       // optical mode: the first used frame
+  std::array<double, kNs> scale_{};
+  std::array<double, kNs> start_{};
+  double chi2_ = 0.0;
+};
 
 }  // namespace
 
 MultiFrameResult fit_multi_frame(std::span<const CalibrationFrame> frames,
                                  const MultiFrameOptions& options) {
   if (frames.empty()) throw InputError("calibration: no frames given");
-  return visit_model(options.initial.type(),
-                     [&]<typename Model>() { return fit_typed<Model>(frames, options); });
+  return visit_model(options.initial.type(), [&]<typename Model>() {
+    return MultiFrameFitter<Model>(frames, options).fit();
+  });
 }
 
 }  // namespace startrack::calib
