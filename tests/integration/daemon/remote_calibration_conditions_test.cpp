@@ -5,8 +5,9 @@
 // leading fit must use the IERS UT1 and the ShipPosition of each frame, as the solver did:
 // the applied installation then matches the simulator's true one (the sensor file's model)
 // within the fit's own noise. With the configured site and DUT1 instead (the calibration
-// before it took the frames' conditions), the wrong site alone tilts the installation by
-// ~1800", which the acceptance refuses (installation change above 600").
+// before it took the frames' conditions) the daemon applied an installation 1400" / 1803" /
+// 1100" (tilt x, tilt y, roll) off the truth, against sigmas of 0.19" / 0.20" / 2.0".
+// A second case keeps the true static site and no ShipPosition: UT1 alone is at stake.
 #include <signal.h>
 
 #include <atomic>
@@ -50,18 +51,24 @@ void write_iers_table(const std::filesystem::path& path) {
   }
 }
 
-TEST(DaemonRemoteCalibration, LeadingFitUsesTheIersTableAndTheShipPositionOfEachFrame) {
-  const auto dir = scratch_dir("remotecal-conditions");
+// Runs startrackd on the leading sim (UT1 - UTC kDut1_s) with `time.iers_file` (the table
+// above) and time.dut1_s 0, the static `site` given, and with position_from_dds a ShipPosition
+// publisher of the true site; sends `startrack calibrate --remote --mode leading` and checks
+// the applied installation against the truth and the conditions recorded per frame.
+void calibrate_and_check(const std::string& name, const std::string& static_site,
+                         bool position_from_dds) {
+  const auto dir = scratch_dir(name);
   write_iers_table(dir / "finals2000A.all");
   DaemonConfig config;
-  config.sensor_id = "it-calconditions";
+  config.sensor_id = "it-" + name;
   config.profile = "leading";
   config.frame_rate_hz = 1.5;  // as the other remote calibration test: the fit shares the cores
   config.model_params = "{}";  // the nominal model: wrong by the 67" mounting tilt
-  config.site = "{lon_deg: 121.894444, lat_deg: 38.022222, height_m: 50.0}";  // 0.5 deg off
+  config.site = static_site;
   config.sim_extra = "    dut1_s: " + std::to_string(kDut1_s) + "\n";
-  config.extra = "position: {from_dds: true, max_age_s: 3.0}\ntime: {dut1_s: 0.0, iers_file: " +
-                 (dir / "finals2000A.all").string() + "}\n";
+  config.extra =
+      std::string(position_from_dds ? "position: {from_dds: true, max_age_s: 3.0}\n" : "") +
+      "time: {dut1_s: 0.0, iers_file: " + (dir / "finals2000A.all").string() + "}\n";
   const auto config_file = write_config(dir, config);
 
   Subscriber subscriber(config.sensor_id);
@@ -73,10 +80,10 @@ TEST(DaemonRemoteCalibration, LeadingFitUsesTheIersTableAndTheShipPositionOfEach
   p.lat_rad = deg_to_rad(kLatDeg);
   p.height_m = kHeightM;
   p.time = dds::timestamp_now();
-  writer.write(p);  // transient-local: the daemon gets it when it joins
+  if (position_from_dds) writer.write(p);  // transient-local: the daemon gets it when it joins
   std::atomic<bool> stop{false};
   std::thread navigation([&] {
-    while (!stop) {
+    while (!stop && position_from_dds) {
       std::this_thread::sleep_for(500ms);
       p.time = dds::timestamp_now();
       writer.write(p);
@@ -109,15 +116,6 @@ TEST(DaemonRemoteCalibration, LeadingFitUsesTheIersTableAndTheShipPositionOfEach
   ASSERT_TRUE(std::filesystem::exists(current)) << "no calibration applied";
   const calib::CalibrationRecord record = calib::read_calibration_file(current);
 
-  // Each frame was converted with the IERS UT1 and the ShipPosition's site.
-  const nlohmann::json& frames = record.provenance.at("frames");
-  ASSERT_GE(frames.size(), 24u);
-  for (const nlohmann::json& f : frames) {
-    EXPECT_NEAR(f.at("dut1_s").get<double>(), kDut1_s, 1e-9) << f.at("name");
-    EXPECT_NEAR(f.at("site").at("longitude_deg").get<double>(), kLonDeg, 1e-9) << f.at("name");
-    EXPECT_NEAR(f.at("site").at("latitude_deg").get<double>(), kLatDeg, 1e-9) << f.at("name");
-  }
-
   // The applied installation against the simulator's truth (installation error 0), per
   // angle within 4 sigma of the fit's own covariance (from the centroid noise, inflated by
   // the reduced chi-square when above 1).
@@ -135,6 +133,27 @@ TEST(DaemonRemoteCalibration, LeadingFitUsesTheIersTableAndTheShipPositionOfEach
                 error_arcsec[k], sigma_arcsec, error_arcsec[k] / sigma_arcsec);
     EXPECT_LE(std::abs(error_arcsec[k]), 4.0 * sigma_arcsec) << names[k];
   }
+
+  // Each frame was converted with the IERS UT1 and the true site (the ShipPosition's).
+  const nlohmann::json& frames = record.provenance.at("frames");
+  ASSERT_GE(frames.size(), 24u);
+  for (const nlohmann::json& f : frames) {
+    EXPECT_NEAR(f.at("dut1_s").get<double>(), kDut1_s, 1e-9) << f.at("name");
+    EXPECT_NEAR(f.at("site").at("longitude_deg").get<double>(), kLonDeg, 1e-9) << f.at("name");
+    EXPECT_NEAR(f.at("site").at("latitude_deg").get<double>(), kLatDeg, 1e-9) << f.at("name");
+  }
+}
+
+TEST(DaemonRemoteCalibration, LeadingFitUsesTheIersTableAndTheShipPositionOfEachFrame) {
+  // The static site 0.5 deg off (with it, the installation would be off by ~1800").
+  calibrate_and_check("calconditions", "{lon_deg: 121.894444, lat_deg: 38.022222, height_m: 50.0}",
+                      true);
+}
+
+TEST(DaemonRemoteCalibration, LeadingFitUsesTheIersUt1) {
+  // The true static site, no ShipPosition: only UT1 is at stake (with time.dut1_s = 0 instead
+  // of the table's 0.8 s, the Earth rotation error tilts the installation by ~10").
+  calibrate_and_check("calut1", "{lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}", false);
 }
 
 }  // namespace
