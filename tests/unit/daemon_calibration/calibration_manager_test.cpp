@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <random>
@@ -508,7 +509,7 @@ TEST(CalibrationManager, BadRequestsAreRejectedWithTheirReason) {
   r.weather = astro::Weather{5000.0, 10.0, 0.5, 0.55};
   expect_rejected(h, r, "pressure");
   r = leading_request("inf-weather");
-  r.weather = astro::Weather{1000.0, INFINITY, 0.5, 0.55};
+  r.weather = astro::Weather{1000.0, std::numeric_limits<double>::infinity(), 0.5, 0.55};
   expect_rejected(h, r, "weather override: temperature_c is not finite");
   r = leading_request("bad-dut1");
   r.dut1_s = 1.5;
