@@ -7,3 +7,7 @@ startrack_add_test(NAME unit_calib_fit LABEL unit
   SOURCES calib_fit_test.cpp LIBS startrack_calib_fit)
 startrack_add_test(NAME unit_calib_file LABEL unit
   SOURCES calibration_file_test.cpp LIBS startrack_calib_fit)
+startrack_add_test(NAME unit_calib_run LABEL unit
+  SOURCES calibration_run_test.cpp LIBS startrack_calib_fit startrack_sim startrack_seed_scenario)
+startrack_add_test(NAME unit_calib_frames LABEL unit
+  SOURCES calibration_frames_test.cpp LIBS startrack_calibration_frames)
