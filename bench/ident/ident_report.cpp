@@ -727,7 +727,7 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
         sol.identification.sensor_from_icrs, axis * deg_to_rad(0.01 * c.fov_deg), 1.0);
     const solve::FrameSolution tr =
         solver.solve(view, sensor.detector.bit_depth, model, solve::FrameConditions{}, &previous);
-    if (tr.mode == "tracking" &&
+    if (tr.mode == solve::SolveMode::kTracking &&
         (tr.status == solve::SolveStatus::kValid || tr.status == solve::SolveStatus::kDegraded)) {
       ++tracked;
       t_track.push_back(tr.t_identify_ms + tr.t_attitude_ms);

@@ -236,6 +236,16 @@ constexpr std::array<std::array<int, 4>, 24> kPermutations = [] {
 
 }  // namespace
 
+const char* to_string(IdentificationMode mode) {
+  switch (mode) {
+    case IdentificationMode::kLostInSpace:
+      return "lost-in-space";
+    case IdentificationMode::kTracking:
+      return "tracking";
+  }
+  return "unknown";
+}
+
 Identification identify_lost_in_space(const PatternDatabase& db, std::span<const ImageStar> stars,
                                       int width_px, int height_px, const IdentifyOptions& options) {
   if (width_px <= 0 || height_px <= 0) {
@@ -243,7 +253,7 @@ Identification identify_lost_in_space(const PatternDatabase& db, std::span<const
                     "identification input", "must be positive");
   }
   Identification result;
-  result.mode = "lost-in-space";
+  result.mode = IdentificationMode::kLostInSpace;
   const std::vector<int> order = by_brightness(stars);
   if (order.size() < 4) {
     result.reason = "fewer than 4 usable stars (" + std::to_string(order.size()) + ")";
@@ -427,7 +437,7 @@ Identification track(const PatternDatabase& db, std::span<const ImageStar> stars
                      const PinholeCamera& camera, const Eigen::Matrix3d& predicted_sensor_from_icrs,
                      const TrackOptions& options) {
   Identification result;
-  result.mode = "tracking";
+  result.mode = IdentificationMode::kTracking;
   const std::vector<int> order = by_brightness(stars);
   const std::vector<int> tested(
       order.begin(),

@@ -50,6 +50,11 @@ struct TrackOptions {
   int min_matches = 5;
 };
 
+// How a frame was identified. One name table: to_string() ("lost-in-space", "tracking"), the
+// names `startrack solve --json` prints; the DDS names are adapters/dds/enum_names.hpp's.
+enum class IdentificationMode { kLostInSpace, kTracking };
+const char* to_string(IdentificationMode mode);
+
 struct StarMatch {
   int image_index = 0;        // index into the input star list
   std::uint32_t db_star = 0;  // index into PatternDatabase::stars()
@@ -57,8 +62,8 @@ struct StarMatch {
 
 struct Identification {
   bool solved = false;
-  std::string reason;                                              // why not, when not solved
-  std::string mode;                                                // "lost-in-space" or "tracking"
+  std::string reason;  // why not, when not solved
+  IdentificationMode mode = IdentificationMode::kLostInSpace;
   Eigen::Matrix3d sensor_from_icrs = Eigen::Matrix3d::Identity();  // catalog-frame attitude
   PinholeCamera camera;                                            // with the fitted focal length
   std::vector<StarMatch> matches;

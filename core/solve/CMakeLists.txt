@@ -1,6 +1,9 @@
-# One frame in, one attitude out (extraction, identification, attitude through the sensor
-# model): shared by `startrack solve`, the daemon's workers and the calibration manager.
-add_library(startrack_solve STATIC frame_solver.cpp)
+# One frame in, one attitude out (extraction, every identification attempt, attitude through
+# the sensor model or the fitted pinhole), the frame conditions, the solve session (model in
+# use, tracking prior) and the one table of solver settings:
+# shared by `startrack solve`, the daemon and the calibration manager.
+add_library(startrack_solve STATIC
+  frame_solver.cpp frame_conditions.cpp solve_session.cpp solver_settings.cpp)
 target_link_libraries(startrack_solve
   PUBLIC startrack_image startrack_ident startrack_attitude startrack_calib Eigen3::Eigen
   PRIVATE startrack_warnings)

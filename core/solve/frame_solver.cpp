@@ -74,7 +74,87 @@ Eigen::Vector3d ned_of(const astro::ObservedPlace& place) {
   return {enu.y(), enu.x(), -enu.z()};
 }
 
+// A detection in the pixels identification works on, and where it came from.
+struct IdealDetections {
+  std::vector<ident::Detection> detections;  // ideal pinhole (calibrated) or measured pixels
+  std::vector<int> extracted_index;          // index into the extraction of each detection
+};
+
+// Stage: the extracted stars as detections for identification. Calibrated: corrected
+// through the model to the ideal pinhole of the nominal geometry (detector x = base y (mu),
+// detector y = base x (nu)); detections outside the model's domain are dropped.
+IdealDetections ideal_detections(const image::ExtractionResult& extracted,
+                                 const calib::SensorModel* model) {
+  IdealDetections out;
+  out.detections.reserve(extracted.stars.size());
+  out.extracted_index.reserve(extracted.stars.size());
+  for (std::size_t i = 0; i < extracted.stars.size(); ++i) {
+    const image::Star& s = extracted.stars[i];
+    ident::Detection d{s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px};
+    if (model != nullptr) {
+      const calib::NominalGeometry& g = model->geometry();
+      const auto tangent = model->pixel_to_tangent({s.x_px, s.y_px});
+      if (!tangent) continue;
+      d.x_px = g.centre_x_px() + g.focal_length_px * tangent->mu;
+      d.y_px = g.centre_y_px() + g.focal_length_px * tangent->nu;
+    }
+    out.detections.push_back(d);
+    out.extracted_index.push_back(static_cast<int>(i));
+  }
+  return out;
+}
+
+// Centroid noise: given, or the median extractor error of the matched stars (0.3 px when
+// the extractor gave none), never below the floor.
+double centroid_sigma_of(const SolverOptions& options, const image::ExtractionResult& extracted,
+                         const std::vector<int>& matched_extracted) {
+  double sigma_px = options.centroid_sigma_px;
+  if (!(sigma_px > 0.0)) {
+    std::vector<double> errors_px;
+    for (int i : matched_extracted) {
+      const image::Star& s = extracted.stars[static_cast<std::size_t>(i)];
+      if (s.x_err_px > 0.0 && s.y_err_px > 0.0) {
+        errors_px.push_back(std::sqrt(0.5 * (s.x_err_px * s.x_err_px + s.y_err_px * s.y_err_px)));
+      }
+    }
+    std::sort(errors_px.begin(), errors_px.end());
+    sigma_px = errors_px.empty() ? 0.3 : errors_px[errors_px.size() / 2];
+  }
+  return std::max(sigma_px, options.min_centroid_sigma_px);
+}
+
+// The model's camera when the frame is calibrated: the ideal pinhole of its nominal geometry.
+ident::PinholeCamera nominal_camera(const calib::SensorModel& model) {
+  const calib::NominalGeometry& g = model.geometry();
+  return {g.width_px, g.height_px, g.focal_length_px, g.centre_x_px(), g.centre_y_px()};
+}
+
 }  // namespace
+
+std::optional<TrackingPrior> tracking_prior_of(const FrameSolution& solution) {
+  if (!solution.identification.solved) return std::nullopt;
+  return TrackingPrior{solution.identification.camera, solution.identification.sensor_from_icrs};
+}
+
+bool has_attitude(const FrameSolution& solution) {
+  return solution.status == SolveStatus::kValid || solution.status == SolveStatus::kDegraded;
+}
+
+Eigen::Matrix3d catalog_base_from_icrs(const FrameSolution& s) {
+  if (!s.true_attitude) return s.base_from_icrs;
+  std::vector<attitude::VectorObservation> observations;
+  observations.reserve(s.matched.size());
+  const double sigma_rad =
+      std::max(s.centroid_sigma_px, 0.01) / (s.focal_px > 0.0 ? s.focal_px : 1.0);
+  for (const SolvedStar& star : s.matched) {
+    observations.push_back({star.measured_unit, star.catalog_unit, sigma_rad});
+  }
+  if (observations.size() < 2) {
+    throw InputError("catalog-frame attitude: " + std::to_string(observations.size()) +
+                     " matched stars (need 2)");
+  }
+  return attitude::solve_wahba(observations).sensor_from_reference;
+}
 
 FrameSolver::FrameSolver(const ident::PatternDatabase& db, SolverOptions options)
     : db_(db), options_(std::move(options)) {
@@ -90,15 +170,19 @@ FrameSolver::FrameSolver(const ident::PatternDatabase& db, SolverOptions options
 FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
                                  const calib::SensorModel& model, const FrameConditions& conditions,
                                  const FrameSolution* previous) const {
-  const calib::NominalGeometry& geometry = model.geometry();
-  if (pixels.width_px <= 0 || pixels.height_px <= 0) throw InputError("frame: empty image");
-  if (pixels.width_px != geometry.width_px || pixels.height_px != geometry.height_px) {
-    throw InputError("frame: image is " + std::to_string(pixels.width_px) + " x " +
-                     std::to_string(pixels.height_px) + " px but the sensor model (" +
-                     model.name() + ") is for " + std::to_string(geometry.width_px) + " x " +
-                     std::to_string(geometry.height_px) + " px");
-  }
+  const std::optional<TrackingPrior> prior =
+      previous != nullptr ? tracking_prior_of(*previous) : std::nullopt;
+  return solve(pixels, bit_depth, &model, conditions, prior ? &*prior : nullptr);
+}
+
+FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
+                                 const calib::SensorModel* model, const FrameConditions& conditions,
+                                 const TrackingPrior* prior) const {
+  check_frame(pixels, model);
   FrameSolution out;
+  out.calibrated = model != nullptr;
+  out.width_px = pixels.width_px;
+  out.height_px = pixels.height_px;
   const auto t0 = Clock::now();
   image::ExtractOptions extract_options = options_.extract;
   extract_options.bit_depth = bit_depth;
@@ -107,117 +191,143 @@ FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
   const auto t1 = Clock::now();
   out.t_extract_ms = ms_between(t0, t1);
 
-  std::vector<ident::Detection> detections;
-  detections.reserve(extracted.stars.size());
-  for (const auto& s : extracted.stars) {
-    detections.push_back({s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px});
-  }
-  const ident::PointSources points = ident::select_point_sources(detections, options_.points);
-  out.stars_extracted = static_cast<int>(points.stars.size());
-
-  // Identification works on positions corrected through the model to the ideal pinhole of
-  // the nominal geometry: detector x = base y (mu), detector y = base x (nu).
-  const double focal = geometry.focal_length_px;
-  const double cx = geometry.centre_x_px(), cy = geometry.centre_y_px();
-  std::vector<ident::ImageStar> ideal;
-  std::vector<int> measured_index;  // index into points.stars of each ideal star
-  ideal.reserve(points.stars.size());
-  for (std::size_t i = 0; i < points.stars.size(); ++i) {
-    const ident::ImageStar& s = points.stars[i];
-    const auto tangent = model.pixel_to_tangent({s.x_px, s.y_px});
-    if (!tangent) continue;
-    ideal.push_back({cx + focal * tangent->mu, cy + focal * tangent->nu, s.flux});
-    measured_index.push_back(static_cast<int>(i));
-  }
-  if (ideal.size() < 4) {
-    out.status = SolveStatus::kNoStars;
-    out.reason = extracted.reason.empty()
-                     ? std::to_string(ideal.size()) + " usable stars extracted (need 4)"
-                     : "no stars: " + extracted.reason;
-    out.t_identify_ms = ms_between(t1, Clock::now());
-    return out;
-  }
-
-  ident::Identification id;
-  if (options_.tracking && previous != nullptr && previous->identification.solved &&
-      previous->identification.camera.width_px == geometry.width_px &&
-      previous->identification.camera.height_px == geometry.height_px) {
-    id = ident::track(db_, ideal, previous->identification.camera,
-                      previous->identification.sensor_from_icrs, options_.track);
-  }
-  if (!id.solved) {
-    ident::IdentifyOptions identify = options_.identify;
-    if (!(identify.fov_estimate_rad > 0.0)) {
-      identify.fov_estimate_rad =
-          2.0 * std::atan(0.5 * std::max(geometry.width_px, geometry.height_px) / focal);
-    }
-    id = ident::identify_lost_in_space(db_, ideal, geometry.width_px, geometry.height_px, identify);
-    if (id.solved) {
-      // Lost-in-space fits its own focal length to the matched pattern; a pattern in one
-      // corner of a wide field can pull it by a percent, enough to pair a predicted star with
-      // its neighbour 600 px away (a Pleiades star named as its neighbour, 1 frame in 1000 at
-      // 20 deg). Confirm the match with the calibrated camera: predict every catalog star
-      // through the model's focal length from the lost-in-space attitude, re-associate and
-      // re-test the significance, as tracking does.
-      const ident::PinholeCamera calibrated{geometry.width_px, geometry.height_px, focal, cx, cy};
-      ident::Identification confirmed =
-          ident::track(db_, ideal, calibrated, id.sensor_from_icrs, options_.track);
-      if (confirmed.solved) {
-        confirmed.mode = "lost-in-space";
-        confirmed.false_match_probability =
-            std::max(confirmed.false_match_probability, id.false_match_probability);
-        confirmed.patterns_tried = id.patterns_tried;
-        confirmed.candidates_verified = id.candidates_verified;
-        confirmed.full_verifications = id.full_verifications;
-        id = std::move(confirmed);
-      } else {
-        id.solved = false;
-        id.reason = "lost-in-space match not confirmed through the sensor model's focal length (" +
-                    confirmed.reason + ")";
-      }
-    }
-  }
+  const IdealDetections ideal = ideal_detections(extracted, model);
+  ident::PointSources points;
+  ident::Identification id = identify(ideal.detections, pixels, model, prior, points, out);
   const auto t2 = Clock::now();
   out.t_identify_ms = ms_between(t1, t2);
-  out.mode = id.mode.empty() ? "lost-in-space" : id.mode;
+  out.mode = id.mode;
   out.false_match_probability = id.false_match_probability;
+  out.stars_extracted = static_cast<int>(points.stars.size());
+  out.rejected_wide = points.rejected_wide;
   if (!id.solved) {
-    out.status = SolveStatus::kNotIdentified;
-    out.reason = id.reason.empty() ? "not identified" : id.reason;
+    if (points.stars.size() < 4) {
+      out.status = SolveStatus::kNoStars;
+      out.reason = extracted.reason.empty()
+                       ? std::to_string(points.stars.size()) + " usable stars extracted (need 4)"
+                       : "no stars: " + extracted.reason;
+    } else {
+      out.status = SolveStatus::kNotIdentified;
+      out.reason = id.reason.empty() ? "not identified" : id.reason;
+    }
     out.identification = std::move(id);
     return out;
   }
-
-  // Centroid noise: given, or the extractor's median error (never below the floor).
-  double sigma_px = options_.centroid_sigma_px;
-  if (!(sigma_px > 0.0)) {
-    std::vector<double> errors_px;
-    for (const auto& m : id.matches) {
-      const int detection = points.detection_index[static_cast<std::size_t>(
-          measured_index[static_cast<std::size_t>(m.image_index)])];
-      const auto& s = extracted.stars[static_cast<std::size_t>(detection)];
-      if (s.x_err_px > 0.0 && s.y_err_px > 0.0) {
-        errors_px.push_back(std::sqrt(0.5 * (s.x_err_px * s.x_err_px + s.y_err_px * s.y_err_px)));
-      }
-    }
-    std::sort(errors_px.begin(), errors_px.end());
-    sigma_px = errors_px.empty() ? 0.3 : errors_px[errors_px.size() / 2];
+  // Index into the extraction of each point source.
+  std::vector<int> extracted_of(points.stars.size());
+  for (std::size_t i = 0; i < points.stars.size(); ++i) {
+    extracted_of[i] = ideal.extracted_index[static_cast<std::size_t>(points.detection_index[i])];
   }
-  sigma_px = std::max(sigma_px, options_.min_centroid_sigma_px);
+  attitude_of(extracted, extracted_of, points.stars, model, id, conditions, out);
+  out.t_attitude_ms = ms_between(t2, Clock::now());
+  out.identification = std::move(id);
+  return out;
+}
+
+void FrameSolver::check_frame(const image::ImageView& pixels,
+                              const calib::SensorModel* model) const {
+  if (pixels.width_px <= 0 || pixels.height_px <= 0) throw InputError("frame: empty image");
+  if (model == nullptr) return;
+  const calib::NominalGeometry& geometry = model->geometry();
+  if (pixels.width_px != geometry.width_px || pixels.height_px != geometry.height_px) {
+    throw InputError("frame: image is " + std::to_string(pixels.width_px) + " x " +
+                     std::to_string(pixels.height_px) + " px but the sensor model (" +
+                     model->name() + ") is for " + std::to_string(geometry.width_px) + " x " +
+                     std::to_string(geometry.height_px) + " px");
+  }
+}
+
+ident::Identification FrameSolver::identify(const std::vector<ident::Detection>& detections,
+                                            const image::ImageView& pixels,
+                                            const calib::SensorModel* model,
+                                            const TrackingPrior* prior, ident::PointSources& points,
+                                            FrameSolution& out) const {
+  const int width = pixels.width_px, height = pixels.height_px;
+  points = ident::select_point_sources(detections, options_.points);
+  ident::Identification id;
+  if (options_.tracking && prior != nullptr && points.stars.size() >= 4 &&
+      prior->camera.width_px == width && prior->camera.height_px == height) {
+    id = ident::track(db_, points.stars, prior->camera, prior->sensor_from_icrs, options_.track);
+    if (id.solved) return id;
+  }
+  ident::IdentifyOptions identify = options_.identify;
+  if (model != nullptr && !(identify.fov_estimate_rad > 0.0)) {
+    identify.fov_estimate_rad = nominal_camera(*model).fov_rad();
+  }
+  // Lost-in-space, and the compact second attempt when it fails (a lit tree can own the
+  // median width of the detections).
+  ident::PointSourceIdentification found =
+      ident::identify_point_sources(db_, detections, width, height, options_.points, identify);
+  id = std::move(found.identification);
+  if (found.compact_retry) {
+    points = std::move(found.points);
+    out.compact_retry = true;
+  }
+  out.compact_fwhm_px = found.compact_fwhm_px;
+  if (id.solved && model != nullptr) id = confirmed_through_model(points, *model, std::move(id));
+  return id;
+}
+
+ident::Identification FrameSolver::confirmed_through_model(const ident::PointSources& points,
+                                                           const calib::SensorModel& model,
+                                                           ident::Identification id) const {
+  // Lost-in-space fits its own focal length to the matched pattern; a pattern in one corner
+  // of a wide field can pull it by a percent, enough to pair a predicted star with its
+  // neighbour 600 px away (a Pleiades star named as its neighbour, 1 frame in 1000 at 20 deg).
+  // Confirm the match with the calibrated camera: predict every catalog star through the
+  // model's focal length from the lost-in-space attitude, re-associate and re-test the
+  // significance, as tracking does.
+  ident::Identification confirmed =
+      ident::track(db_, points.stars, nominal_camera(model), id.sensor_from_icrs, options_.track);
+  if (!confirmed.solved) {
+    id.solved = false;
+    id.reason = "lost-in-space match not confirmed through the sensor model's focal length (" +
+                confirmed.reason + ")";
+    return id;
+  }
+  confirmed.mode = SolveMode::kLostInSpace;
+  confirmed.false_match_probability =
+      std::max(confirmed.false_match_probability, id.false_match_probability);
+  confirmed.patterns_tried = id.patterns_tried;
+  confirmed.candidates_verified = id.candidates_verified;
+  confirmed.full_verifications = id.full_verifications;
+  return confirmed;
+}
+
+void FrameSolver::attitude_of(const image::ExtractionResult& extracted,
+                              const std::vector<int>& extracted_of,
+                              const std::vector<ident::ImageStar>& stars,
+                              const calib::SensorModel* model, const ident::Identification& id,
+                              const FrameConditions& conditions, FrameSolution& out) const {
+  std::vector<int> matched_extracted;
+  matched_extracted.reserve(id.matches.size());
+  for (const ident::StarMatch& m : id.matches) {
+    matched_extracted.push_back(extracted_of[static_cast<std::size_t>(m.image_index)]);
+  }
+  const double sigma_px = centroid_sigma_of(options_, extracted, matched_extracted);
+  const double focal = model != nullptr ? model->geometry().focal_length_px : id.camera.focal_px;
+  out.centroid_sigma_px = sigma_px;
+  out.focal_px = focal;
 
   std::unique_ptr<attitude::ApparentDirections> apparent;
   if (conditions.time) apparent = std::make_unique<attitude::ApparentDirections>(*conditions.time);
   out.true_attitude = apparent != nullptr;
 
+  const Eigen::Matrix3d base_from_detector = frames::nominal_base_from_detector();
   std::vector<attitude::VectorObservation> observations;
   std::vector<std::size_t> matched_match;  // index into id.matches of each observation
   observations.reserve(id.matches.size());
   const double sigma_rad = sigma_px / focal;
   for (std::size_t k = 0; k < id.matches.size(); ++k) {
     const ident::StarMatch& m = id.matches[k];
-    const ident::ImageStar& s = points.stars[static_cast<std::size_t>(
-        measured_index[static_cast<std::size_t>(m.image_index)])];
-    const auto body = model.pixel_to_base_direction({s.x_px, s.y_px});
+    const image::Star& s = extracted.stars[static_cast<std::size_t>(matched_extracted[k])];
+    std::optional<Eigen::Vector3d> body;
+    if (model != nullptr) {
+      body = model->pixel_to_base_direction({s.x_px, s.y_px});
+    } else {
+      const ident::ImageStar& ideal = stars[static_cast<std::size_t>(m.image_index)];
+      body = base_from_detector * id.camera.direction(ideal.x_px, ideal.y_px);
+    }
     if (!body) continue;
     matched_match.push_back(k);
     const astro::CatalogAstrometry astrometry = db_.star_astrometry(m.db_star);
@@ -231,28 +341,29 @@ FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
     star.x_px = s.x_px;
     star.y_px = s.y_px;
     star.sigma_px = sigma_px;
-    star.flux_adu = s.flux;
+    star.flux_adu = s.flux_adu;
     star.ra_rad = astrometry.ra_rad;
     star.dec_rad = astrometry.dec_rad;
     star.pm_ra_rad_per_yr = astrometry.pm_ra_rad_per_yr;
     star.pm_dec_rad_per_yr = astrometry.pm_dec_rad_per_yr;
     star.parallax_arcsec = astrometry.parallax_arcsec;
     star.reference_unit = reference;
+    star.catalog_unit = db_.star_unit(m.db_star);
+    star.measured_unit = *body;
     out.matched.push_back(star);
   }
   if (observations.size() < 3) {
     out.status = SolveStatus::kNotIdentified;
     out.reason = "identified stars fall outside the sensor model's domain";
-    out.identification = std::move(id);
-    return out;
+    return;
   }
   const attitude::AttitudeSolution solution = attitude::solve_wahba(observations);
   for (std::size_t i = 0; i < out.matched.size(); ++i) {
     out.matched[i].residual_arcsec = solution.residual_arcsec[i];
   }
   // A-posteriori variance factor: residuals above the stated noise (a wrong or stale
-  // calibration) scale the covariance up to match them, and mark the solution DEGRADED when
-  // the RMS ratio exceeds the configured bound.
+  // calibration, the distortion of an uncalibrated lens) scale the covariance up to match
+  // them, and mark the solution DEGRADED when the RMS ratio exceeds the configured bound.
   const double dof = 2.0 * static_cast<double>(observations.size()) - 3.0;
   const double variance_factor = dof > 0 ? solution.chi_square / dof : 1.0;
   out.covariance_rad2 = solution.covariance_rad2 * std::max(1.0, variance_factor);
@@ -263,22 +374,10 @@ FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
       std::sqrt(0.5 * (out.covariance_rad2(0, 0) + out.covariance_rad2(1, 1)));
   out.sigma_roll_rad = std::sqrt(out.covariance_rad2(2, 2));
   if (conditions.time && conditions.site) {
-    // The same measured directions against the observed places: base_from_ned directly.
-    const astro::Weather weather = conditions.weather.value_or(astro::Weather{});
-    const astro::ObservedPlaces places(*conditions.time, *conditions.site, weather, conditions.eop,
-                                       "frame conditions");
-    std::vector<attitude::VectorObservation> local = observations;
-    for (std::size_t i = 0; i < local.size(); ++i) {
-      local[i].reference =
-          ned_of(places.observe(db_.star_astrometry(id.matches[matched_match[i]].db_star)));
-    }
-    const attitude::AttitudeSolution level = attitude::solve_wahba(local);
-    const double level_dof = 2.0 * static_cast<double>(local.size()) - 3.0;
-    const double level_factor = level_dof > 0 ? level.chi_square / level_dof : 1.0;
-    out.base_angles = frames::base_angles_of(level.sensor_from_reference.transpose());
-    out.base_angles_sigma_rad = base_angles_sigma(
-        level.sensor_from_reference, level.covariance_rad2 * std::max(1.0, level_factor));
-    out.refraction_applied = weather.pressure_hpa > 0.0;
+    std::vector<std::uint32_t> db_stars;
+    db_stars.reserve(matched_match.size());
+    for (std::size_t k : matched_match) db_stars.push_back(id.matches[k].db_star);
+    local_level_of(observations, db_stars, conditions, out);
   }
   const double rms_ratio = std::sqrt(std::max(0.0, variance_factor));
   if (rms_ratio > options_.degraded_residual_ratio) {
@@ -291,9 +390,26 @@ FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
   } else {
     out.status = SolveStatus::kValid;
   }
-  out.t_attitude_ms = ms_between(t2, Clock::now());
-  out.identification = std::move(id);
-  return out;
+}
+
+void FrameSolver::local_level_of(const std::vector<attitude::VectorObservation>& observations,
+                                 const std::vector<std::uint32_t>& db_stars,
+                                 const FrameConditions& conditions, FrameSolution& out) const {
+  // The same measured directions against the observed places: base_from_ned directly.
+  const astro::Weather weather = conditions.weather.value_or(astro::Weather{});
+  const astro::ObservedPlaces places(*conditions.time, *conditions.site, weather, conditions.eop,
+                                     "frame conditions");
+  std::vector<attitude::VectorObservation> local = observations;
+  for (std::size_t i = 0; i < local.size(); ++i) {
+    local[i].reference = ned_of(places.observe(db_.star_astrometry(db_stars[i])));
+  }
+  const attitude::AttitudeSolution level = attitude::solve_wahba(local);
+  const double level_dof = 2.0 * static_cast<double>(local.size()) - 3.0;
+  const double level_factor = level_dof > 0 ? level.chi_square / level_dof : 1.0;
+  out.base_angles = frames::base_angles_of(level.sensor_from_reference.transpose());
+  out.base_angles_sigma_rad = base_angles_sigma(
+      level.sensor_from_reference, level.covariance_rad2 * std::max(1.0, level_factor));
+  out.refraction_applied = weather.pressure_hpa > 0.0;
 }
 
 }  // namespace startrack::solve

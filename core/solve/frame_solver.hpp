@@ -1,14 +1,21 @@
 #pragma once
-// One frame in, one attitude out: star extraction, identification (tracking from the previous
-// solution, else lost-in-space), and the attitude of the BASE through the sensor model in
-// use. The same code serves `startrack solve`, the daemon's workers and the calibration
-// manager (which consumes the matched stars). Pure: no threads, no I/O.
+// One frame in, one attitude out: star extraction, point-source selection, identification
+// (every attempt: tracking from the prior, else lost-in-space confirmed through the sensor
+// model's focal length, else the compact second attempt of ident::identify_point_sources)
+// and the attitude of the BASE. The same code serves `startrack solve`, the daemon's workers
+// (through core/solve/solve_session.hpp) and the calibration manager (which consumes the
+// matched stars). Pure: no threads, no I/O.
 //
-// Frames (docs/conventions.md): the sensor model maps pixels to base-frame directions, so
-// the attitude solved here is base_from_icrs directly, with the detector mounting inside the
-// model. Identification runs on pixel positions corrected through the model to an ideal
-// pinhole with the model's nominal geometry, so a distorted (but modelled) lens identifies
-// as well as a perfect one.
+// Two ways to map pixels to directions:
+// - calibrated (a calib::SensorModel): the model maps pixels to base-frame directions, so
+//   the attitude solved here is base_from_icrs directly, with the detector mounting inside
+//   the model. Identification runs on pixel positions corrected through the model to an
+//   ideal pinhole with the model's nominal geometry, so a distorted (but modelled) lens
+//   identifies as well as a perfect one.
+// - uncalibrated (no model: `startrack solve` without --calibration): identification on the
+//   measured pixels, directions through the pinhole camera the identification fitted (focal
+//   length from the matched pattern, principal point at the centre), turned into the base
+//   frame by the nominal detector mounting (frames::nominal_base_from_detector).
 //
 // Reference directions: with the time known, the stars' geocentric apparent directions (the
 // true attitude, aberration removed); without it, the catalog (J2000 astrometric) ones.
@@ -28,6 +35,7 @@
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/attitude/frames.hpp"
+#include "core/attitude/wahba.hpp"
 #include "core/calib/sensor_model.hpp"
 #include "core/ident/identifier.hpp"
 #include "core/ident/pattern_database.hpp"
@@ -53,13 +61,24 @@ struct SolverOptions {
 enum class SolveStatus { kValid, kNoStars, kNotIdentified, kDegraded };
 const char* to_string(SolveStatus status);  // "valid", "no_stars", "not_identified", "degraded"
 
-// What is known about the frame besides its pixels.
+// How the frame was identified: "lost-in-space" or "tracking" (ident::to_string).
+using SolveMode = ident::IdentificationMode;
+
+// What is known about the frame besides its pixels (computed once per frame:
+// core/solve/frame_conditions.hpp).
 struct FrameConditions {
   std::optional<astro::TimeScales> time;  // mid-exposure
   std::optional<astro::Site> site;        // gives yaw/pitch/roll to local level
   astro::EarthOrientation eop;            // polar motion (zero by default)
   // Refraction for yaw/pitch/roll; nullopt or pressure 0 = none (vacuum).
   std::optional<astro::Weather> weather;
+};
+
+// What tracking needs of an earlier frame: the camera and the catalog-frame attitude its
+// identification found (ident's own frame: ideal pinhole, sensor axes). Nothing else.
+struct TrackingPrior {
+  ident::PinholeCamera camera;
+  Eigen::Matrix3d sensor_from_icrs = Eigen::Matrix3d::Identity();
 };
 
 // One identified star of a solved frame.
@@ -77,13 +96,16 @@ struct SolvedStar {
   double pm_dec_rad_per_yr = 0.0;
   double parallax_arcsec = 0.0;
   Eigen::Vector3d reference_unit = Eigen::Vector3d::UnitZ();  // ICRS axes, as used in the fit
+  Eigen::Vector3d catalog_unit = Eigen::Vector3d::UnitZ();    // the database's catalog direction
+  Eigen::Vector3d measured_unit = Eigen::Vector3d::UnitZ();   // base frame, as used in the fit
   double residual_arcsec = 0.0;                               // measured vs predicted direction
 };
 
 struct FrameSolution {
   SolveStatus status = SolveStatus::kNotIdentified;
-  std::string reason;          // why not valid (also for DEGRADED)
-  std::string mode;            // "lost-in-space" or "tracking"
+  std::string reason;  // why not valid (also for DEGRADED)
+  SolveMode mode = SolveMode::kLostInSpace;
+  bool calibrated = false;     // through a sensor model; false = the fitted pinhole (above)
   bool true_attitude = false;  // reference = apparent directions (time known)
   Eigen::Matrix3d base_from_icrs = Eigen::Matrix3d::Identity();
   Eigen::Matrix3d covariance_rad2 = Eigen::Matrix3d::Zero();  // dtheta, base frame
@@ -95,7 +117,19 @@ struct FrameSolution {
   std::optional<frames::BaseAngles> base_angles;
   bool refraction_applied = false;
   Eigen::Vector3d base_angles_sigma_rad = Eigen::Vector3d::Zero();  // yaw, pitch, roll
+  int width_px = 0, height_px = 0;                                  // of the frame
+  // Point sources the identification used (after the compact retry when it was made), and
+  // the detections dropped as wider than the point-source cut.
   int stars_extracted = 0;
+  int rejected_wide = 0;
+  // Solved on the compact second attempt: only detections within kCompactFwhmRatio x
+  // compact_fwhm_px (core/ident/point_sources.hpp).
+  bool compact_retry = false;
+  double compact_fwhm_px = 0.0;
+  // The focal length the directions went through: the model's nominal one (calibrated) or
+  // the identification's fitted one (uncalibrated), px; 0 when not identified.
+  double focal_px = 0.0;
+  double centroid_sigma_px = 0.0;  // per axis, used in the solution (given or estimated)
   std::vector<SolvedStar> matched;
   double residual_rms_arcsec = 0.0;
   double false_match_probability = 1.0;
@@ -104,13 +138,31 @@ struct FrameSolution {
   ident::Identification identification;
 };
 
+// The prior a solved frame gives the next one; nullopt when it was not identified.
+std::optional<TrackingPrior> tracking_prior_of(const FrameSolution& solution);
+
+// True for VALID and DEGRADED: the frame has an attitude.
+bool has_attitude(const FrameSolution& solution);
+
+// The catalog-frame (J2000 astrometric, as plate solvers report) base attitude of a solved
+// frame: the solution's own when it had no time, else Wahba's solution of the same measured
+// directions against the stars' catalog directions (the solution is then the true attitude,
+// aberration removed). Throws InputError for a solution with fewer than 2 matched stars.
+Eigen::Matrix3d catalog_base_from_icrs(const FrameSolution& solution);
+
 class FrameSolver {
  public:
   // Keeps a reference to `db`, which must outlive the solver.
   FrameSolver(const ident::PatternDatabase& db, SolverOptions options);
 
-  // Never throws for a frame that has no, few or garbage stars (status says why). Throws
-  // InputError for an empty image or a model whose geometry does not match the image size.
+  // `model` nullptr = uncalibrated (see above). `prior` (may be null) is tried first when
+  // options().tracking and its camera has the frame's size. Never throws for a frame that
+  // has no, few or garbage stars (status says why). Throws InputError for an empty image or
+  // a model whose geometry does not match the image size.
+  FrameSolution solve(const image::ImageView& pixels, int bit_depth,
+                      const calib::SensorModel* model, const FrameConditions& conditions,
+                      const TrackingPrior* prior = nullptr) const;
+  // Calibrated, tracking from `previous` (may be null) when it was identified.
   FrameSolution solve(const image::ImageView& pixels, int bit_depth,
                       const calib::SensorModel& model, const FrameConditions& conditions,
                       const FrameSolution* previous = nullptr) const;
@@ -118,6 +170,23 @@ class FrameSolver {
   const SolverOptions& options() const { return options_; }
 
  private:
+  // The stages of solve().
+  void check_frame(const image::ImageView& pixels, const calib::SensorModel* model) const;
+  ident::Identification identify(const std::vector<ident::Detection>& detections,
+                                 const image::ImageView& pixels, const calib::SensorModel* model,
+                                 const TrackingPrior* prior, ident::PointSources& points,
+                                 FrameSolution& out) const;
+  ident::Identification confirmed_through_model(const ident::PointSources& points,
+                                                const calib::SensorModel& model,
+                                                ident::Identification id) const;
+  void attitude_of(const image::ExtractionResult& extracted, const std::vector<int>& extracted_of,
+                   const std::vector<ident::ImageStar>& stars, const calib::SensorModel* model,
+                   const ident::Identification& id, const FrameConditions& conditions,
+                   FrameSolution& out) const;
+  void local_level_of(const std::vector<attitude::VectorObservation>& observations,
+                      const std::vector<std::uint32_t>& db_stars, const FrameConditions& conditions,
+                      FrameSolution& out) const;
+
   const ident::PatternDatabase& db_;
   SolverOptions options_;
 };
