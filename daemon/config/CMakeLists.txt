@@ -1,8 +1,6 @@
 # daemon/config: startrackd's typed settings, validated from one YAML document
-# (docs/operations.md is the reference of every key), and the solver options they give.
-add_library(startrack_daemon_config STATIC
-  settings.cpp
-  solver_options.cpp)
+# (docs/operations.md is the reference of every key); solver.* through core/solve's table.
+add_library(startrack_daemon_config STATIC settings.cpp)
 target_link_libraries(startrack_daemon_config
   PUBLIC startrack_calib startrack_astro startrack_solve yaml-cpp
   PRIVATE startrack_calib_fit startrack_warnings)

@@ -462,52 +462,21 @@ PipelineSettings read_pipeline(const Reader& r, const YAML::Node& node) {
   return s;
 }
 
+// solver.*: every key, range and default from core/solve/solver_settings.hpp's table (the
+// one `startrack solve` registers its flags from); errors name the key path, file and line.
 SolverSettings read_solver(const Reader& r, const YAML::Node& node) {
-  const std::string p = "solver.";
-  r.only_keys(node, "solver",
-              {"fov_deg", "fov_tolerance", "match_radius_px", "false_match_bound", "max_stars",
-               "min_snr", "max_fwhm_ratio", "pattern_stars", "max_verifications",
-               "centroid_sigma_px", "gain_e_per_adu", "degraded_residual_ratio"});
+  std::vector<std::string> keys;
+  for (const solve::SolverSettingSpec& spec : solve::solver_setting_specs())
+    keys.push_back(spec.key);
+  r.only_keys(node, "solver", keys);
   SolverSettings s;
-  optional_key(node, "fov_deg", [&](const YAML::Node& v) {
-    s.fov_deg =
-        r.real_in(v, p + "fov_deg", 0.0, 120.0, "deg", false, true, "0 = from the sensor model");
-  });
-  optional_key(node, "fov_tolerance", [&](const YAML::Node& v) {
-    s.fov_tolerance = r.real_in(v, p + "fov_tolerance", 0.0, 1.0, "(relative)", true, true);
-  });
-  optional_key(node, "match_radius_px", [&](const YAML::Node& v) {
-    s.match_radius_px = r.real_in(v, p + "match_radius_px", 0.0, 100.0, "px", true);
-  });
-  optional_key(node, "false_match_bound", [&](const YAML::Node& v) {
-    s.false_match_bound =
-        r.real_in(v, p + "false_match_bound", 0.0, 1.0, "(probability)", true, true);
-  });
-  optional_key(node, "max_stars",
-               [&](const YAML::Node& v) { s.max_stars = r.int_in(v, p + "max_stars", 4, 1000); });
-  optional_key(node, "min_snr", [&](const YAML::Node& v) {
-    s.min_snr = r.real_in(v, p + "min_snr", 0.0, 1000.0, "");
-  });
-  optional_key(node, "max_fwhm_ratio", [&](const YAML::Node& v) {
-    s.max_fwhm_ratio = r.real_in(v, p + "max_fwhm_ratio", 1.0, 100.0, "");
-  });
-  optional_key(node, "pattern_stars", [&](const YAML::Node& v) {
-    s.pattern_stars = r.int_in(v, p + "pattern_stars", 4, 40);
-  });
-  optional_key(node, "max_verifications", [&](const YAML::Node& v) {
-    s.max_verifications = r.int_in(v, p + "max_verifications", 1, 100000);
-  });
-  optional_key(node, "centroid_sigma_px", [&](const YAML::Node& v) {
-    s.centroid_sigma_px = r.real_in(v, p + "centroid_sigma_px", 0.0, 10.0, "px", false, false,
-                                    "0 = the extractor's estimate");
-  });
-  optional_key(node, "gain_e_per_adu", [&](const YAML::Node& v) {
-    s.gain_e_per_adu =
-        r.real_in(v, p + "gain_e_per_adu", 0.0, 1000.0, "e-/ADU", false, false, "0 = unknown");
-  });
-  optional_key(node, "degraded_residual_ratio", [&](const YAML::Node& v) {
-    s.degraded_residual_ratio = r.real_in(v, p + "degraded_residual_ratio", 1.0, 1000.0, "");
-  });
+  for (const auto& item : node) {
+    const solve::SolverSettingSpec& spec = *solve::find_solver_setting(item.first.Scalar());
+    const std::string path = std::string("solver.") + spec.key;
+    const double value = r.real(item.second, path);
+    solve::check(spec, value, path + " in " + r.where(item.second));
+    spec.set(s, value);
+  }
   return s;
 }
 

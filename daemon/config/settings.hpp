@@ -19,6 +19,7 @@
 
 #include "core/astro/site.hpp"
 #include "core/calib/sensor_model.hpp"
+#include "core/solve/solver_settings.hpp"
 
 namespace startrack::daemon {
 
@@ -64,25 +65,9 @@ struct PipelineSettings {
   bool tracking = true;          // track from the previous solution before lost-in-space
 };
 
-// The frame solver's options; defaults equal `startrack solve`'s (tools/startrack/cmd_solve.cpp)
-// and core/solve/frame_solver.hpp's for degraded_residual_ratio.
-struct SolverSettings {
-  double fov_deg = 0.0;             // FOV estimate across the larger dimension; 0 = the model's
-  double fov_tolerance = 0.1;       // relative tolerance of the FOV estimate, (0, 1)
-  double match_radius_px = 3.0;     // largest star-to-prediction distance, px
-  double false_match_bound = 1e-9;  // accept an identification only below this probability
-  int max_stars = 60;               // brightest point sources used, 4..1000
-  double min_snr = 5.0;             // detections below this signal-to-noise ratio are dropped
-  double max_fwhm_ratio = 2.5;      // detections wider than this times the median are dropped
-  int pattern_stars = 12;           // brightest image stars combined into patterns, 4..40
-  int max_verifications = 300;      // bound on verifications per frame (bounded time)
-  double centroid_sigma_px = 0.0;   // centroid noise per axis, px; 0 = the extractor's estimate
-  // Detector gain, e-/ADU, for the extractor's photon-noise centroid errors; 0 = unknown (the
-  // errors then omit the stars' own photon noise and the solver leans on its variance factor).
-  double gain_e_per_adu = 0.0;
-  // DEGRADED when the residual RMS exceeds the stated noise by this factor, >= 1.
-  double degraded_residual_ratio = 3.0;
-};
+// The frame solver's settings: core/solve/solver_settings.hpp (one table of keys, ranges and
+// defaults shared with `startrack solve`).
+using SolverSettings = solve::SolverSettings;
 
 struct CalibrationSettings {
   std::filesystem::path dir;  // where calibrations are written; default <state_dir>/calibrations

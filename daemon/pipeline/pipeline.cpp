@@ -1,8 +1,6 @@
 #include "daemon/pipeline/pipeline.hpp"
 
 #include <exception>
-
-#include <Eigen/Geometry>
 #include <limits>
 #include <utility>
 
@@ -26,21 +24,18 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 
 }  // namespace
 
-Pipeline::Pipeline(plugins::FrameSource& source, const ident::PatternDatabase& db,
-                   solve::SolverOptions solver_options, PipelineOptions options,
-                   ActiveModel initial, ConditionsProvider conditions, FrameSink sink,
+Pipeline::Pipeline(plugins::FrameSource& source, solve::SolveSession& session,
+                   PipelineOptions options, ConditionsProvider conditions, FrameSink sink,
                    DropSink drops)
     : source_(source),
-      solver_(db, std::move(solver_options)),
+      session_(session),
       options_(options),
       conditions_(std::move(conditions)),
       sink_(std::move(sink)),
       drops_(std::move(drops)),
-      model_(std::move(initial)),
       queue_(options.queue_capacity),
       outcomes_(std::numeric_limits<std::size_t>::max() / 2),
       worker_count_(worker_count_of(options.workers)) {
-  if (!model_.model) throw InputError("pipeline: no sensor model");
   if (!(options_.max_frame_age_s > 0.0)) {
     throw_bad_value("max frame age", options_.max_frame_age_s, "pipeline options", "must be > 0 s");
   }
@@ -70,17 +65,6 @@ void Pipeline::stop() {
   }
   outcomes_.close();
   if (publisher_.joinable()) publisher_.join();
-}
-
-void Pipeline::set_model(ActiveModel model) {
-  if (!model.model) return;
-  std::lock_guard lock(model_mutex_);
-  model_ = std::move(model);
-}
-
-ActiveModel Pipeline::model() const {
-  std::lock_guard lock(model_mutex_);
-  return model_;
 }
 
 PipelineCounters Pipeline::counters() const {
@@ -114,74 +98,39 @@ void Pipeline::acquisition_loop() {
 
 void Pipeline::worker_loop() {
   while (std::optional<QueuedFrame> item = queue_.pop()) {
-    const plugins::Frame& frame = item->frame;
-    if (seconds_since(frame.received) > options_.max_frame_age_s) {
+    if (seconds_since(item->frame.received) > options_.max_frame_age_s) {
       ++dropped_stale_;
       post_outcome({item->sequence, std::nullopt, "stale"});
       continue;
     }
-    const ActiveModel active = model();
-    std::shared_ptr<const solve::FrameSolution> prior;
-    {
-      std::lock_guard lock(prior_mutex_);
-      prior = prior_;
-      // With two earlier solutions, the prior is propagated to this frame's time at their
-      // body rate (a rolling ship moves tens of pixels between frames).
-      if (prior && prior_before_ && prior_utc_ns_ > prior_before_utc_ns_ &&
-          frame.utc_mid_exposure_ns > prior_utc_ns_) {
-        const double dt_s = 1e-9 * static_cast<double>(prior_utc_ns_ - prior_before_utc_ns_);
-        const double ahead_s =
-            1e-9 * static_cast<double>(frame.utc_mid_exposure_ns - prior_utc_ns_);
-        if (dt_s < 5.0 && ahead_s < 5.0) {
-          const Eigen::Matrix3d& r1 = prior_before_->identification.sensor_from_icrs;
-          const Eigen::Matrix3d& r2 = prior_->identification.sensor_from_icrs;
-          // r2 = exp(-[w dt x]) r1 (core/ident/identifier.hpp): the angle-axis of r2 r1^T
-          // is -w dt.
-          const Eigen::AngleAxisd delta(Eigen::Matrix3d(r2 * r1.transpose()));
-          const Eigen::Vector3d rate_rad_s = -delta.angle() * delta.axis() / dt_s;
-          auto propagated = std::make_shared<solve::FrameSolution>(*prior_);
-          propagated->identification.sensor_from_icrs =
-              ident::propagate_attitude(r2, rate_rad_s, ahead_s);
-          prior = std::move(propagated);
-        }
-      }
-    }
     ProcessedFrame out;
-    out.sequence = item->sequence;
-    out.source_sequence = frame.source_sequence;
-    out.utc_mid_exposure_ns = frame.utc_mid_exposure_ns;
-    out.time_source = frame.time_source;
-    out.time_sigma_s = frame.time_sigma_s;
-    out.exposure_s = frame.exposure_s;
-    out.origin = frame.origin;
-    out.received = frame.received;
-    out.calibration_id = active.calibration_id;
-    out.model_name = active.model->name();
-    try {
-      const solve::FrameConditions conditions =
-          conditions_ ? conditions_(frame.utc_mid_exposure_ns) : solve::FrameConditions{};
-      out.solution = solver_.solve(image::view_of(frame.pixels), frame.bit_depth, *active.model,
-                                   conditions, prior.get());
-    } catch (const std::exception& e) {
-      ++solver_errors_;
-      out.solution = solve::FrameSolution{};
-      out.solution.status = solve::SolveStatus::kNotIdentified;
-      out.solution.reason = std::string("frame refused: ") + e.what();
-    }
-    if (out.solution.status == solve::SolveStatus::kValid ||
-        out.solution.status == solve::SolveStatus::kDegraded) {
-      std::lock_guard lock(prior_mutex_);
-      if (!prior_ || item->sequence > prior_sequence_) {
-        const bool consecutive = prior_ && item->sequence == prior_sequence_ + 1;
-        prior_before_ = consecutive ? prior_ : nullptr;
-        prior_before_utc_ns_ = prior_utc_ns_;
-        prior_ = std::make_shared<const solve::FrameSolution>(out.solution);
-        prior_sequence_ = item->sequence;
-        prior_utc_ns_ = frame.utc_mid_exposure_ns;
-      }
-    }
+    solve_frame(*item, out);
     item->frame.pixels.release();
     post_outcome({item->sequence, std::move(out), {}});
+  }
+}
+
+void Pipeline::solve_frame(const QueuedFrame& item, ProcessedFrame& out) {
+  const plugins::Frame& frame = item.frame;
+  out.sequence = item.sequence;
+  out.info = frame.info();
+  try {
+    out.conditions =
+        conditions_ ? conditions_(frame.utc_mid_exposure_ns) : solve::FrameConditions{};
+    solve::SessionResult result =
+        session_.solve(image::view_of(frame.pixels), frame.bit_depth, item.sequence,
+                       frame.utc_mid_exposure_ns, *out.conditions);
+    out.solution = std::move(result.solution);
+    out.calibration_id = std::move(result.model.calibration_id);
+    out.model_name = result.model.model ? result.model.model->name() : "uncalibrated";
+  } catch (const std::exception& e) {
+    ++solver_errors_;
+    const solve::ModelInUse model = session_.model();
+    out.calibration_id = model.calibration_id;
+    out.model_name = model.model ? model.model->name() : "uncalibrated";
+    out.solution = solve::FrameSolution{};
+    out.solution.status = solve::SolveStatus::kNotIdentified;
+    out.solution.reason = std::string("frame refused: ") + e.what();
   }
 }
 
@@ -198,7 +147,7 @@ void Pipeline::publisher_loop() {
       return;
     }
     ProcessedFrame& p = *outcome->processed;
-    p.latency_s = seconds_since(p.received) + 0.5 * std::max(0.0, p.exposure_s);
+    p.latency_s = seconds_since(p.info.received) + 0.5 * std::max(0.0, p.info.exposure_s);
     ++processed_;
     if (p.solution.status == solve::SolveStatus::kValid) ++valid_;
     if (p.solution.status == solve::SolveStatus::kDegraded) ++degraded_;

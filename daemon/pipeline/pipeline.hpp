@@ -2,13 +2,14 @@
 // The daemon's frame pipeline:
 //   acquisition thread: source.next_frame() -> daemon sequence number -> bounded queue
 //                       (drop oldest when full, counted)
-//   worker pool:        stale check -> FrameSolver with the sensor model current when the
-//                       frame starts -> result
+//   worker pool:        stale check -> the frame's conditions (once) -> solve::SolveSession
+//                       (the model in use, the tracking prior, every attempt) -> result
 //   publisher thread:   reorder by sequence -> sink (DDS Attitude, calibration manager)
-// Nothing here knows DDS or systemd: the daemon wires the sink and reads counters().
+// Nothing here knows DDS or systemd: the daemon wires the sink and reads counters(). The
+// model in use and the prior live in the session (core/solve/solve_session.hpp), not here.
 //
-// Threading: start() once, stop() once (from any thread); set_model() and counters() from
-// any thread at any time. The sink runs on the publisher thread only, in sequence order.
+// Threading: start() once, stop() once (from any thread); counters() from any thread at any
+// time. The sink runs on the publisher thread only, in sequence order.
 
 #include <atomic>
 #include <chrono>
@@ -21,20 +22,12 @@
 #include <thread>
 #include <vector>
 
-#include "core/calib/sensor_model.hpp"
-#include "core/ident/pattern_database.hpp"
 #include "core/solve/frame_solver.hpp"
+#include "core/solve/solve_session.hpp"
 #include "daemon/pipeline/frame_queue.hpp"
 #include "plugins/frame_source.hpp"
 
 namespace startrack::daemon {
-
-// The sensor model in use, immutable, shared by pointer: a refit publishes a new one and
-// each frame uses whichever was current when its worker took it.
-struct ActiveModel {
-  std::shared_ptr<const calib::SensorModel> model;
-  std::string calibration_id;  // "nominal-..." or the calibration file's id
-};
 
 struct PipelineOptions {
   int workers = 0;  // 0 = std::thread::hardware_concurrency()
@@ -46,15 +39,12 @@ struct PipelineOptions {
 // A frame as the publisher sees it (pixels released).
 struct ProcessedFrame {
   std::uint64_t sequence = 0;  // daemon's: +1 per frame received from the source
-  std::uint64_t source_sequence = 0;
-  std::int64_t utc_mid_exposure_ns = 0;
-  plugins::FrameTimeSource time_source = plugins::FrameTimeSource::kHostCorrected;
-  double time_sigma_s = 0.0;
-  double exposure_s = 0.0;
-  std::string origin;
-  std::chrono::steady_clock::time_point received;
+  plugins::FrameInfo info;     // the frame's metadata as the source gave it
+  // The frame's conditions, computed once by the worker and used by the solver; nullopt when
+  // they could not be computed (a time outside the IERS table: the frame was refused).
+  std::optional<solve::FrameConditions> conditions;
   solve::FrameSolution solution;
-  std::string calibration_id;
+  std::string calibration_id;  // of the model the frame was solved through
   std::string model_name;
   // Latency from mid-exposure to the moment the publisher hands the frame to the sink: the
   // host receive time minus half the exposure, to now (steady clock), seconds.
@@ -83,8 +73,8 @@ using DropSink = std::function<void(std::uint64_t sequence, const std::string& c
 
 class Pipeline {
  public:
-  Pipeline(plugins::FrameSource& source, const ident::PatternDatabase& db,
-           solve::SolverOptions solver_options, PipelineOptions options, ActiveModel initial,
+  // Keeps references to `source` and `session`, which must outlive the pipeline.
+  Pipeline(plugins::FrameSource& source, solve::SolveSession& session, PipelineOptions options,
            ConditionsProvider conditions, FrameSink sink, DropSink drops = {});
   ~Pipeline();
   Pipeline(const Pipeline&) = delete;
@@ -95,8 +85,6 @@ class Pipeline {
   // drained, not discarded), flushes the publisher, joins every thread.
   void stop();
 
-  void set_model(ActiveModel model);
-  ActiveModel model() const;
   PipelineCounters counters() const;
 
  private:
@@ -115,24 +103,14 @@ class Pipeline {
   void publisher_loop();
   void post_outcome(Outcome outcome);
 
+  void solve_frame(const QueuedFrame& item, ProcessedFrame& out);
+
   plugins::FrameSource& source_;
-  solve::FrameSolver solver_;
+  solve::SolveSession& session_;
   PipelineOptions options_;
   ConditionsProvider conditions_;
   FrameSink sink_;
   DropSink drops_;
-
-  mutable std::mutex model_mutex_;
-  ActiveModel model_;
-
-  // Tracking prior: the last VALID solution any worker produced (newest sequence wins), its
-  // frame time, and the one before it, for the body rate.
-  std::mutex prior_mutex_;
-  std::shared_ptr<const solve::FrameSolution> prior_;
-  std::uint64_t prior_sequence_ = 0;
-  std::int64_t prior_utc_ns_ = 0;
-  std::shared_ptr<const solve::FrameSolution> prior_before_;
-  std::int64_t prior_before_utc_ns_ = 0;
 
   DropOldestQueue<QueuedFrame> queue_;
   DropOldestQueue<Outcome> outcomes_;  // unbounded in practice: capacity set very large

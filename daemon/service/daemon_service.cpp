@@ -21,8 +21,10 @@
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/ident/pattern_database.hpp"
+#include "core/solve/frame_conditions.hpp"
+#include "core/solve/solve_session.hpp"
+#include "core/solve/solver_settings.hpp"
 #include "daemon/calibration/calibration_manager.hpp"
-#include "daemon/config/solver_options.hpp"
 #include "daemon/pipeline/pipeline.hpp"
 #include "daemon/service/health_report.hpp"
 #include "daemon/service/messages.hpp"
@@ -48,20 +50,12 @@ CalibrationLimits limits_of(const CalibrationSettings& c) {
   return l;
 }
 
-astro::TwoPartJd utc_of_posix_ns(std::int64_t utc_posix_ns) {
-  // POSIX time counts UTC days of exactly 86400 s: JD = 2440587.5 + t / 86400.
-  const std::int64_t ns_per_day = 86'400'000'000'000LL;
-  const std::int64_t days = utc_posix_ns / ns_per_day;
-  const std::int64_t rest = utc_posix_ns % ns_per_day;
-  return {2440587.5 + static_cast<double>(days), static_cast<double>(rest) / 8.64e13};
-}
-
 plugins::SourceContext source_context_of(const Settings& s) {
   return {s.source.key_path, s.config_dir.string(), s.state_dir.string()};
 }
 
 // The model at start-up: the calibration folder's current one, else the configured one.
-ActiveModel initial_model(const Settings& s) {
+solve::ModelInUse initial_model(const Settings& s) {
   if (!s.sensor_model.calibration_file) {
     if (auto current = CalibrationManager::load_current(s.calibration.dir)) {
       if (current->model->geometry().width_px == s.sensor_model.model.geometry().width_px &&
@@ -81,7 +75,7 @@ ActiveModel initial_model(const Settings& s) {
 }
 
 std::string status_line(const PipelineCounters& c, const plugins::SourceHealth& h,
-                        const ActiveModel& model, double solve_rate_hz) {
+                        const solve::ModelInUse& model, double solve_rate_hz) {
   char text[256];
   std::snprintf(
       text, sizeof text,
@@ -98,7 +92,7 @@ std::string status_line(const PipelineCounters& c, const plugins::SourceHealth& 
 
 std::string check_service_config(const Settings& settings) {
   const ident::PatternDatabase db = ident::PatternDatabase::open(settings.database);
-  const ActiveModel model = initial_model(settings);
+  const solve::ModelInUse model = initial_model(settings);
   validate_limits(limits_of(settings.calibration));
   // The plugin validates its own section; a source is built and dropped again at once.
   {
@@ -111,79 +105,110 @@ std::string check_service_config(const Settings& settings) {
          std::to_string(db.stars().size()) + " stars)";
 }
 
-int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
-  systemd::ServiceNotifier notifier;
-  notifier.status("starting");
+namespace {
 
-  // Everything that can be refused by the configuration, before any thread starts.
-  const ident::PatternDatabase db = ident::PatternDatabase::open(settings.database);
-  spdlog::info("pattern database {} ({} stars)", settings.database.string(), db.stars().size());
-  const ActiveModel initial = initial_model(settings);
+// Stage: everything the configuration can refuse, opened before any thread starts.
+struct ServiceInputs {
+  explicit ServiceInputs(const Settings& settings)
+      : db(ident::PatternDatabase::open(settings.database)), initial(initial_model(settings)) {
+    spdlog::info("pattern database {} ({} stars)", settings.database.string(), db.stars().size());
+    if (settings.time.iers_file)
+      iers = astro::IersTable::load_finals2000a(*settings.time.iers_file);
+    source = plugins::make_source(settings.source.type, settings.source.section,
+                                  source_context_of(settings));
+    spdlog::info("frame source {} ({})", source->name(), settings.source.key_path);
+  }
+  ident::PatternDatabase db;
+  solve::ModelInUse initial;
   std::optional<astro::IersTable> iers;
-  if (settings.time.iers_file) iers = astro::IersTable::load_finals2000a(*settings.time.iers_file);
-  std::unique_ptr<plugins::FrameSource> source = plugins::make_source(
-      settings.source.type, settings.source.section, source_context_of(settings));
-  spdlog::info("frame source {} ({})", source->name(), settings.source.key_path);
+  std::unique_ptr<plugins::FrameSource> source;
+};
 
-  // DDS.
-  dds::Participant participant(static_cast<dds_domainid_t>(settings.dds.domain_id));
-  dds::Topic<dds::Attitude> attitude_topic(participant);
-  dds::Topic<dds::SensorHealth> health_topic(participant);
-  dds::Topic<dds::CalibrationStatus> status_topic(participant);
-  dds::Topic<dds::CalibrationRequest> request_topic(participant);
-  dds::Writer<dds::Attitude> attitude_writer(participant, attitude_topic);
-  dds::Writer<dds::SensorHealth> health_writer(participant, health_topic);
-  // Every state of every request reaches a live subscriber (a burst of rejections must not
-  // overwrite each other); requests are never lost in the reader's cache before they are
-  // answered (a flood is rejected one by one).
-  dds::Writer<dds::CalibrationStatus> status_writer(participant, status_topic, 64);
-  dds::Reader<dds::CalibrationRequest> request_reader(participant, request_topic, 1024);
-  dds::Topic<dds::ShipPosition> position_topic(participant);
-  dds::Reader<dds::ShipPosition> position_reader(participant, position_topic);
-  spdlog::info("DDS domain {} up; publishing as sensor '{}'", participant.domain_id(),
-               settings.sensor_id);
+// Stage: the DDS participant, its topics, writers and readers.
+struct DdsEndpoints {
+  explicit DdsEndpoints(const Settings& settings)
+      : participant(static_cast<dds_domainid_t>(settings.dds.domain_id)),
+        attitude_topic(participant),
+        health_topic(participant),
+        status_topic(participant),
+        request_topic(participant),
+        position_topic(participant),
+        attitude_writer(participant, attitude_topic),
+        health_writer(participant, health_topic),
+        // Every state of every request reaches a live subscriber (a burst of rejections must
+        // not overwrite each other); requests are never lost in the reader's cache before they
+        // are answered (a flood is rejected one by one).
+        status_writer(participant, status_topic, 64),
+        request_reader(participant, request_topic, 1024),
+        position_reader(participant, position_topic) {
+    spdlog::info("DDS domain {} up; publishing as sensor '{}'", participant.domain_id(),
+                 settings.sensor_id);
+  }
+  dds::Participant participant;
+  dds::Topic<dds::Attitude> attitude_topic;
+  dds::Topic<dds::SensorHealth> health_topic;
+  dds::Topic<dds::CalibrationStatus> status_topic;
+  dds::Topic<dds::CalibrationRequest> request_topic;
+  dds::Topic<dds::ShipPosition> position_topic;
+  dds::Writer<dds::Attitude> attitude_writer;
+  dds::Writer<dds::SensorHealth> health_writer;
+  dds::Writer<dds::CalibrationStatus> status_writer;
+  dds::Reader<dds::CalibrationRequest> request_reader;
+  dds::Reader<dds::ShipPosition> position_reader;
+};
 
-  const solve::SolverOptions options_of_solver = solver_options(settings);
-  PipelineOptions pipeline_options;
-  pipeline_options.workers = settings.pipeline.worker_count();
-  pipeline_options.queue_capacity = static_cast<std::size_t>(settings.pipeline.queue_capacity);
-  pipeline_options.max_frame_age_s = settings.pipeline.max_frame_age_s;
+// The site in use: the newest ShipPosition for this sensor (position.from_dds) while it is
+// fresh, else the configured one. Written by the wire thread, read by the workers.
+class SiteInUse {
+ public:
+  explicit SiteInUse(const Settings& settings) : settings_(settings) {}
 
-  // The newest ShipPosition for this sensor (position.from_dds), and when it arrived.
-  std::mutex position_mutex;
-  std::optional<astro::Site> dds_site;
-  std::chrono::steady_clock::time_point dds_site_received;
-  const auto current_site = [&]() -> std::optional<astro::Site> {
-    if (settings.position.from_dds) {
-      std::lock_guard lock(position_mutex);
-      if (dds_site &&
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - dds_site_received)
-                  .count() <= settings.position.max_age_s) {
-        return dds_site;
+  std::optional<astro::Site> current() const {
+    if (settings_.position.from_dds) {
+      std::lock_guard lock(mutex_);
+      if (dds_site_ &&
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - received_).count() <=
+              settings_.position.max_age_s) {
+        return dds_site_;
       }
     }
-    return settings.site;
-  };
-  const auto conditions = [&settings, &iers, &current_site](std::int64_t utc_posix_ns) {
-    solve::FrameConditions c;
-    const astro::TwoPartJd utc = utc_of_posix_ns(utc_posix_ns);
-    if (iers) {
-      c.time = astro::time_scales_from_iers(utc, *iers);
-      c.eop = iers->at(utc);
-    } else {
-      c.time = astro::time_scales_from_utc(utc, settings.time.dut1_s, "time.dut1_s");
-    }
-    c.site = current_site();
-    c.weather = settings.weather;  // yaw/pitch/roll against observed places (refraction)
-    return c;
-  };
+    return settings_.site;
+  }
 
-  std::mutex status_write_mutex;
-  const auto write_status = [&](const CalibrationStatusUpdate& u) {
-    const dds::CalibrationStatus m = status_message(u, settings.sensor_id);
+  void offer(const dds::ShipPosition& p) {
+    if (!settings_.position.from_dds || dds::to_string(p.sensor_id) != settings_.sensor_id) return;
     try {
-      std::lock_guard lock(status_write_mutex);
-      status_writer.write(m);
+      astro::Site site{p.lon_rad, p.lat_rad, p.height_m};
+      astro::validate_site(site, "ShipPosition");
+      std::lock_guard lock(mutex_);
+      if (!dds_site_)
+        spdlog::info("ship position from DDS: {:.6f} {:.6f} deg, {:.1f} m", rad_to_deg(p.lon_rad),
+                     rad_to_deg(p.lat_rad), p.height_m);
+      dds_site_ = site;
+      received_ = std::chrono::steady_clock::now();
+    } catch (const InputError& e) {
+      spdlog::warn("ShipPosition refused: {}", e.what());
+    }
+  }
+
+ private:
+  const Settings& settings_;
+  mutable std::mutex mutex_;
+  std::optional<astro::Site> dds_site_;
+  std::chrono::steady_clock::time_point received_;
+};
+
+// Stage: CalibrationStatus out (thread-safe: the manager and the wire thread both write).
+class StatusPublisher {
+ public:
+  StatusPublisher(dds::Writer<dds::CalibrationStatus>& writer, std::string sensor_id)
+      : writer_(writer), sensor_id_(std::move(sensor_id)) {}
+
+  void operator()(const CalibrationStatusUpdate& u) {
+    const dds::CalibrationStatus m = status_message(u, sensor_id_);
+    try {
+      std::lock_guard lock(mutex_);
+      writer_.write(m);
     } catch (const std::exception& e) {
       spdlog::error("CalibrationStatus not published: {}", e.what());
     }
@@ -193,114 +218,74 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
       spdlog::info("calibration {}: {}{}{}", u.request_id, to_string(u.state),
                    u.reason.empty() ? "" : ": ", u.reason);
     }
-  };
+  }
 
-  Pipeline* pipeline_ptr = nullptr;
-  CalibrationConditions calibration_conditions;
-  calibration_conditions.site = settings.site;
-  calibration_conditions.weather = settings.weather;
-  calibration_conditions.dut1_s = settings.time.dut1_s;
-  CalibrationManager calibration(
-      limits_of(settings.calibration), calibration_conditions, initial.model,
-      initial.calibration_id, write_status,
-      [&pipeline_ptr](std::shared_ptr<const calib::SensorModel> model, const std::string& id) {
-        if (pipeline_ptr != nullptr) pipeline_ptr->set_model({std::move(model), id});
-        spdlog::info("sensor model swapped: now {}", id);
-      });
+ private:
+  dds::Writer<dds::CalibrationStatus>& writer_;
+  std::string sensor_id_;
+  std::mutex mutex_;
+};
 
-  HealthReport health(settings.sensor_id);
-  std::atomic<std::uint64_t> attitude_write_errors{0};
-  Pipeline pipeline(
-      *source, db, options_of_solver, pipeline_options, initial, conditions,
-      [&](const ProcessedFrame& frame) {
-        health.record(frame);
-        try {
-          attitude_writer.write(attitude_message(frame, settings.sensor_id));
-        } catch (const std::exception& e) {
-          if (attitude_write_errors++ % 100 == 0)
-            spdlog::error("Attitude not published: {}", e.what());
-        }
-        FrameTimeInfo info;
-        info.name = "frame " + std::to_string(frame.sequence);
-        try {
-          info.time = conditions(frame.utc_mid_exposure_ns).time;
-        } catch (const std::exception&) {
-          // A frame time outside the IERS table: not usable for calibration.
-        }
-        calibration.on_frame(frame.solution, info);
-        spdlog::debug("frame {}: {} {} stars {}/{} rms {:.2f}\" latency {:.1f} ms", frame.sequence,
-                      solve::to_string(frame.solution.status), frame.solution.mode,
-                      frame.solution.matched.size(), frame.solution.stars_extracted,
-                      frame.solution.residual_rms_arcsec, 1e3 * frame.latency_s);
-      },
-      [](std::uint64_t sequence, const std::string& cause) {
-        spdlog::debug("frame {} dropped: {}", sequence, cause);
-      });
-  pipeline_ptr = &pipeline;
-
-  // Calibration requests from the wire, on their own thread.
-  std::atomic<bool> stopping{false};
-  std::thread requests([&] {
-    while (!stopping) {
-      try {
-        for (const dds::ShipPosition& p : position_reader.take()) {
-          if (!settings.position.from_dds || dds::to_string(p.sensor_id) != settings.sensor_id) {
-            continue;
-          }
-          try {
-            astro::Site site{p.lon_rad, p.lat_rad, p.height_m};
-            astro::validate_site(site, "ShipPosition");
-            std::lock_guard lock(position_mutex);
-            if (!dds_site)
-              spdlog::info("ship position from DDS: {:.6f} {:.6f} deg, {:.1f} m",
-                           rad_to_deg(p.lon_rad), rad_to_deg(p.lat_rad), p.height_m);
-            dds_site = site;
-            dds_site_received = std::chrono::steady_clock::now();
-          } catch (const InputError& e) {
-            spdlog::warn("ShipPosition refused: {}", e.what());
-          }
-        }
-        if (!request_reader.wait(200ms)) continue;
-        for (const dds::CalibrationRequest& m : request_reader.take()) {
-          const WireRequest w = request_from_message(m);
-          if (w.sensor_id != settings.sensor_id) continue;  // another sensor's request
-          spdlog::info("calibration request {} from '{}': {} {} frames {} duration {} s{}",
-                       w.spec.request_id, w.spec.requester, calib::to_string(w.spec.mode),
-                       w.spec.model, w.spec.frames, w.spec.duration_s,
-                       w.spec.dry_run ? " (dry run)" : "");
-          if (!w.wire_problem.empty()) {
-            CalibrationStatusUpdate u;
-            u.request_id = w.spec.request_id;
-            u.state = CalibrationState::kRejected;
-            u.model = w.spec.model;
-            u.calibration_id_in_use = calibration.calibration_id_in_use();
-            u.time = std::chrono::system_clock::now();
-            u.reason = "malformed request: " + w.wire_problem;
-            write_status(u);
-            continue;
-          }
-          calibration.submit(w.spec);
-        }
-      } catch (const std::exception& e) {
-        spdlog::error("calibration requests: {}", e.what());
-        std::this_thread::sleep_for(200ms);
-      }
+// Stage (wire thread, once per poll): ShipPositions and calibration requests from DDS.
+void take_wire_messages(const Settings& settings, DdsEndpoints& dds, SiteInUse& site,
+                        CalibrationManager& calibration, StatusPublisher& write_status) {
+  for (const dds::ShipPosition& p : dds.position_reader.take()) site.offer(p);
+  if (!dds.request_reader.wait(200ms)) return;
+  for (const dds::CalibrationRequest& m : dds.request_reader.take()) {
+    const WireRequest w = request_from_message(m);
+    if (w.sensor_id != settings.sensor_id) continue;  // another sensor's request
+    spdlog::info("calibration request {} from '{}': {} {} frames {} duration {} s{}",
+                 w.spec.request_id, w.spec.requester, calib::to_string(w.spec.mode), w.spec.model,
+                 w.spec.frames, w.spec.duration_s, w.spec.dry_run ? " (dry run)" : "");
+    if (!w.wire_problem.empty()) {
+      CalibrationStatusUpdate u;
+      u.request_id = w.spec.request_id;
+      u.state = CalibrationState::kRejected;
+      u.model = w.spec.model;
+      u.calibration_id_in_use = calibration.calibration_id_in_use();
+      u.time = std::chrono::system_clock::now();
+      u.reason = "malformed request: " + w.wire_problem;
+      write_status(u);
+      continue;
     }
-  });
+    calibration.submit(w.spec);
+  }
+}
 
-  pipeline.start();
-  notifier.ready("started: source " + source->name() + ", model " + initial.calibration_id);
-  spdlog::info("startrackd ready: {} worker(s), queue {}, sensor model {} ({})",
-               pipeline_options.workers, pipeline_options.queue_capacity, initial.model->name(),
-               initial.calibration_id);
+// Stage (publisher thread, in sequence order): one processed frame to its consumers.
+void publish_frame(const ProcessedFrame& frame, const Settings& settings, DdsEndpoints& dds,
+                   HealthReport& health, CalibrationManager& calibration,
+                   std::atomic<std::uint64_t>& attitude_write_errors) {
+  health.record(frame);
+  try {
+    dds.attitude_writer.write(attitude_message(frame, settings.sensor_id));
+  } catch (const std::exception& e) {
+    if (attitude_write_errors++ % 100 == 0) spdlog::error("Attitude not published: {}", e.what());
+  }
+  FrameTimeInfo info;
+  info.name = "frame " + std::to_string(frame.sequence);
+  // The conditions the worker computed for the solver (nullopt: a frame time outside the
+  // IERS table, not usable for calibration).
+  if (frame.conditions) info.time = frame.conditions->time;
+  calibration.on_frame(frame.solution, info);
+  spdlog::debug("frame {}: {} {} stars {}/{} rms {:.2f}\" latency {:.1f} ms", frame.sequence,
+                solve::to_string(frame.solution.status), ident::to_string(frame.solution.mode),
+                frame.solution.matched.size(), frame.solution.stars_extracted,
+                frame.solution.residual_rms_arcsec, 1e3 * frame.latency_s);
+}
 
+// Stage: health reports, watchdog pings and signals until SIGTERM/SIGINT or the end of a
+// finished source.
+void supervise(const Settings& settings, systemd::SignalWaiter& signals,
+               systemd::ServiceNotifier& notifier, plugins::FrameSource& source,
+               const Pipeline& pipeline, const solve::SolveSession& session, HealthReport& health,
+               DdsEndpoints& dds) {
   const auto health_period = std::chrono::milliseconds(
       static_cast<std::int64_t>(std::llround(settings.health.period_s * 1000.0)));
   std::optional<std::chrono::microseconds> watchdog =
       settings.systemd.watchdog ? notifier.watchdog_ping_interval() : std::nullopt;
   auto next_health = std::chrono::steady_clock::now() + health_period;
   auto next_watchdog = std::chrono::steady_clock::now();
-  int exit_code = kExitOk;
   while (true) {
     const auto now = std::chrono::steady_clock::now();
     if (watchdog && now >= next_watchdog) {
@@ -308,20 +293,20 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
       next_watchdog = now + *watchdog;
     }
     if (now >= next_health) {
-      const plugins::SourceHealth sh = source->health();
+      const plugins::SourceHealth sh = source.health();
       const PipelineCounters pc = pipeline.counters();
-      const dds::SensorHealth h = health.report(source->name(), sh, pc);
+      const dds::SensorHealth h = health.report(source.name(), sh, pc);
       try {
-        health_writer.write(h);
+        dds.health_writer.write(h);
       } catch (const std::exception& e) {
         spdlog::error("SensorHealth not published: {}", e.what());
       }
-      notifier.status(status_line(pc, sh, pipeline.model(), h.solve_rate_hz));
+      notifier.status(status_line(pc, sh, session.model(), h.solve_rate_hz));
       next_health = now + health_period;
       if (sh.state == plugins::CameraState::kFinished &&
           pc.processed + pc.dropped_queue_full + pc.dropped_stale >= pc.received) {
         spdlog::info("frame source finished; stopping");
-        break;
+        return;
       }
     }
     auto wait = next_health - std::chrono::steady_clock::now();
@@ -337,20 +322,18 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
         continue;
       }
       spdlog::info("{}: stopping", systemd::signal_name(*signal));
-      break;
+      return;
     }
   }
+}
 
-  notifier.stopping();
-  const auto t_stop = std::chrono::steady_clock::now();
-  stopping = true;
-  pipeline.stop();  // drains the queue: every frame taken is published
-  calibration.stop();
-  if (requests.joinable()) requests.join();
+// Stage: the last SensorHealth and the run's summary (after every thread has stopped).
+void report_stopped(const Pipeline& pipeline, plugins::FrameSource& source, HealthReport& health,
+                    DdsEndpoints& dds, std::chrono::steady_clock::time_point t_stop) {
   const PipelineCounters pc = pipeline.counters();
-  const plugins::SourceHealth sh = source->health();
+  const plugins::SourceHealth sh = source.health();
   try {
-    health_writer.write(health.report(source->name(), sh, pc));
+    dds.health_writer.write(health.report(source.name(), sh, pc));
   } catch (const std::exception& e) {
     spdlog::error("final SensorHealth not published: {}", e.what());
   }
@@ -361,8 +344,85 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_stop).count(),
       pc.received, pc.processed, pc.valid, pc.degraded, pc.dropped_queue_full + pc.dropped_stale,
       pc.dropped_queue_full, pc.dropped_stale, 1e3 * lat.p50_s, 1e3 * lat.p99_s);
-  pipeline_ptr = nullptr;
-  return exit_code;
+}
+
+}  // namespace
+
+int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
+  systemd::ServiceNotifier notifier;
+  notifier.status("starting");
+  ServiceInputs in(settings);
+  DdsEndpoints dds(settings);
+
+  // The one model slot and tracking prior: the session. A refit swaps the model in it.
+  solve::SolveSession session(in.db, solve::to_options(settings.solver, settings.pipeline.tracking),
+                              in.initial);
+  SiteInUse site(settings);
+  const solve::TimeReference time_reference{in.iers ? &*in.iers : nullptr, settings.time.dut1_s,
+                                            "time.dut1_s"};
+  // Once per frame, on the worker; carried with the frame to the sink.
+  const auto conditions = [&](std::int64_t utc_posix_ns) {
+    // Yaw/pitch/roll against observed places (refraction from the weather).
+    return solve::frame_conditions(utc_posix_ns, time_reference, site.current(), settings.weather);
+  };
+
+  StatusPublisher write_status(dds.status_writer, settings.sensor_id);
+  CalibrationConditions calibration_conditions;
+  calibration_conditions.site = settings.site;
+  calibration_conditions.weather = settings.weather;
+  calibration_conditions.dut1_s = settings.time.dut1_s;
+  CalibrationManager calibration(
+      limits_of(settings.calibration), calibration_conditions, in.initial.model,
+      in.initial.calibration_id, [&](const CalibrationStatusUpdate& u) { write_status(u); },
+      [&session](std::shared_ptr<const calib::SensorModel> model, const std::string& id) {
+        session.set_model({std::move(model), id});
+        spdlog::info("sensor model swapped: now {}", id);
+      });
+
+  HealthReport health(settings.sensor_id);
+  std::atomic<std::uint64_t> attitude_write_errors{0};
+  PipelineOptions pipeline_options;
+  pipeline_options.workers = settings.pipeline.worker_count();
+  pipeline_options.queue_capacity = static_cast<std::size_t>(settings.pipeline.queue_capacity);
+  pipeline_options.max_frame_age_s = settings.pipeline.max_frame_age_s;
+  Pipeline pipeline(
+      *in.source, session, pipeline_options, conditions,
+      [&](const ProcessedFrame& frame) {
+        publish_frame(frame, settings, dds, health, calibration, attitude_write_errors);
+      },
+      [](std::uint64_t sequence, const std::string& cause) {
+        spdlog::debug("frame {} dropped: {}", sequence, cause);
+      });
+
+  // ShipPositions and calibration requests from the wire, on their own thread.
+  std::atomic<bool> stopping{false};
+  std::thread wire([&] {
+    while (!stopping) {
+      try {
+        take_wire_messages(settings, dds, site, calibration, write_status);
+      } catch (const std::exception& e) {
+        spdlog::error("calibration requests: {}", e.what());
+        std::this_thread::sleep_for(200ms);
+      }
+    }
+  });
+
+  pipeline.start();
+  notifier.ready("started: source " + in.source->name() + ", model " + in.initial.calibration_id);
+  spdlog::info("startrackd ready: {} worker(s), queue {}, sensor model {} ({})",
+               pipeline_options.workers, pipeline_options.queue_capacity, in.initial.model->name(),
+               in.initial.calibration_id);
+
+  supervise(settings, signals, notifier, *in.source, pipeline, session, health, dds);
+
+  notifier.stopping();
+  const auto t_stop = std::chrono::steady_clock::now();
+  stopping = true;
+  pipeline.stop();  // drains the queue: every frame taken is published
+  calibration.stop();
+  if (wire.joinable()) wire.join();
+  report_stopped(pipeline, *in.source, health, dds, t_stop);
+  return kExitOk;
 }
 
 }  // namespace startrack::daemon

@@ -26,6 +26,16 @@ startrack_AttitudeStatus status_of(solve::SolveStatus s) {
   return startrack_ATTITUDE_NOT_IDENTIFIED;
 }
 
+startrack_AttitudeMode mode_of(solve::SolveMode m) {
+  switch (m) {
+    case solve::SolveMode::kLostInSpace:
+      return startrack_MODE_LOST_IN_SPACE;
+    case solve::SolveMode::kTracking:
+      return startrack_MODE_TRACKING;
+  }
+  return startrack_MODE_LOST_IN_SPACE;
+}
+
 startrack_FrameTimeSource time_source_of(plugins::FrameTimeSource s) {
   switch (s) {
     case plugins::FrameTimeSource::kSimulated:
@@ -74,13 +84,12 @@ dds::Attitude attitude_message(const ProcessedFrame& frame, const std::string& s
   const solve::FrameSolution& s = frame.solution;
   dds::copy_bounded(a.sensor_id, sensor_id);
   a.sequence = frame.sequence;
-  a.frame_time = dds::timestamp_from_utc_posix_ns(frame.utc_mid_exposure_ns);
-  a.time_source = time_source_of(frame.time_source);
-  a.time_sigma_s = frame.time_sigma_s;
+  a.frame_time = dds::timestamp_from_utc_posix_ns(frame.info.utc_mid_exposure_ns);
+  a.time_source = time_source_of(frame.info.time_source);
+  a.time_sigma_s = frame.info.time_sigma_s;
   a.status = status_of(s.status);
-  a.mode = s.mode == "tracking" ? startrack_MODE_TRACKING : startrack_MODE_LOST_IN_SPACE;
-  const bool solved =
-      s.status == solve::SolveStatus::kValid || s.status == solve::SolveStatus::kDegraded;
+  a.mode = mode_of(s.mode);
+  const bool solved = solve::has_attitude(s);
   const Eigen::Matrix3d base_from_icrs =
       solved ? s.base_from_icrs : Eigen::Matrix3d::Identity().eval();
   const auto q = frames::scalar_first(frames::attitude_quaternion(base_from_icrs));
