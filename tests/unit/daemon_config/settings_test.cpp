@@ -14,7 +14,6 @@
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "daemon/config/settings.hpp"
-#include "daemon/config/solver_options.hpp"
 
 namespace startrack::daemon {
 namespace {
@@ -219,6 +218,22 @@ source:
   EXPECT_TRUE(s.source.section["nested"]["kept"].as<bool>());
 }
 
+solve::SolverOptions to_options_of(const Settings& s) {
+  return solve::to_options(s.solver, s.pipeline.tracking);
+}
+
+TEST(Settings, SolverKeysOutsideTheSharedTableRangeNameKeyFileAndLine) {
+  // The one range of core/solve/solver_settings.hpp (the CLI's flags share it).
+  expect_error(std::string(kMinimal) + "solver: {match_radius_px: 150}\n",
+               {"match radius 150", "solver.match_radius_px", "line", "(0, 100] px"});
+  expect_error(std::string(kMinimal) + "solver: {degraded_residual_ratio: 1}\n",
+               {"solver.degraded_residual_ratio", "(1, 1000]"});
+  expect_error(std::string(kMinimal) + "solver: {pattern_stars: 10.5}\n",
+               {"solver.pattern_stars", "not an integer"});
+  expect_error(std::string(kMinimal) + "solver: {match_radius: 2}\n",
+               {"solver.match_radius", "not known", "match_radius_px"});
+}
+
 TEST(Settings, SolverOptionsCarryEverySolverKey) {
   const Settings s = parse(std::string(kMinimal) + R"(
 pipeline: {tracking: false}
@@ -226,7 +241,7 @@ solver: {fov_deg: 12, fov_tolerance: 0.3, match_radius_px: 2, false_match_bound:
          max_stars: 33, min_snr: 8, max_fwhm_ratio: 4, pattern_stars: 9, max_verifications: 50,
          centroid_sigma_px: 0.4, gain_e_per_adu: 0.5, degraded_residual_ratio: 6}
 )");
-  const solve::SolverOptions o = solver_options(s);
+  const solve::SolverOptions o = solve::to_options(s.solver, s.pipeline.tracking);
   EXPECT_NEAR(o.identify.fov_estimate_rad, deg_to_rad(12.0), 1e-15);
   EXPECT_EQ(o.identify.fov_tolerance, 0.3);
   EXPECT_EQ(o.identify.match_radius_px, 2.0);
@@ -243,7 +258,7 @@ solver: {fov_deg: 12, fov_tolerance: 0.3, match_radius_px: 2, false_match_bound:
   EXPECT_EQ(o.degraded_residual_ratio, 6.0);
   EXPECT_FALSE(o.tracking);
   // The defaults of the settings give the solver's own defaults where they agree.
-  const solve::SolverOptions d = solver_options(parse(kMinimal));
+  const solve::SolverOptions d = to_options_of(parse(kMinimal));
   const solve::SolverOptions solver_default;
   EXPECT_EQ(d.identify.fov_estimate_rad, 0.0);
   EXPECT_EQ(d.points.max_stars, solver_default.points.max_stars);

@@ -43,6 +43,7 @@ class PrerenderedSource final : public plugins::FrameSource {
     f.time_source = plugins::FrameTimeSource::kSimulated;
     f.received = std::chrono::steady_clock::now();
     f.exposure_s = 0.1;
+    f.origin = "rendered";
     ++produced_;
     return f;
   }
@@ -67,7 +68,7 @@ std::vector<RenderedFrame> some_frames() {
   return frames;
 }
 
-ActiveModel true_model() {
+solve::ModelInUse true_model() {
   return {std::make_shared<const calib::SensorModel>(solve::testing::wide_sensor().true_model()),
           "truth"};
 }
@@ -113,9 +114,12 @@ TEST(Pipeline, EveryFrameInOrderAndOnTruth) {
   options.workers = 2;
   options.queue_capacity = 64;  // no drops in this test
   options.max_frame_age_s = 60.0;
+  solve::SolveSession session(solve::testing::database(), {}, true_model());
+  std::atomic<int> conditions_computed{0};
   Pipeline pipeline(
-      source, solve::testing::database(), {}, options, true_model(),
+      source, session, options,
       [&](std::int64_t) {
+        ++conditions_computed;
         solve::FrameConditions c;
         c.time = astro::time_scales_from_utc(*frames[0].truth.utc, 0.0, "test");
         return c;
@@ -134,7 +138,12 @@ TEST(Pipeline, EveryFrameInOrderAndOnTruth) {
     const ProcessedFrame& p = published[i];
     EXPECT_EQ(p.sequence, i);
     ASSERT_EQ(p.solution.status, solve::SolveStatus::kValid) << p.solution.reason;
-    const RenderedFrame& truth = frames[static_cast<std::size_t>(p.utc_mid_exposure_ns) % 4];
+    const RenderedFrame& truth = frames[static_cast<std::size_t>(p.info.utc_mid_exposure_ns) % 4];
+    // The conditions the solver used travel with the frame (computed once, on the worker).
+    ASSERT_TRUE(p.conditions && p.conditions->time);
+    EXPECT_EQ(p.conditions->time->utc.jd1, frames[0].truth.utc->jd1);
+    EXPECT_EQ(p.info.origin, "rendered");
+    EXPECT_TRUE(p.solution.true_attitude);
     const Eigen::Vector3d e =
         attitude::attitude_error_rad(p.solution.base_from_icrs, truth.truth.base_from_icrs);
     EXPECT_LT(e.dot(p.solution.covariance_rad2.inverse() * e), 16.3) << "frame " << i;
@@ -147,6 +156,7 @@ TEST(Pipeline, EveryFrameInOrderAndOnTruth) {
   EXPECT_EQ(c.valid, 12u);
   EXPECT_EQ(c.dropped_queue_full + c.dropped_stale, 0u);
   EXPECT_EQ(c.workers, 2);
+  EXPECT_EQ(conditions_computed.load(), 12);
 }
 
 TEST(Pipeline, OverloadDropsAreCountedAndEverySequenceIsAccountedFor) {
@@ -160,8 +170,9 @@ TEST(Pipeline, OverloadDropsAreCountedAndEverySequenceIsAccountedFor) {
   options.workers = 1;
   options.queue_capacity = 1;
   options.max_frame_age_s = 60.0;
+  solve::SolveSession session(solve::testing::database(), {}, true_model());
   Pipeline pipeline(
-      source, solve::testing::database(), {}, options, true_model(), {},
+      source, session, options, {},
       [&](const ProcessedFrame& p) {
         std::lock_guard lock(m);
         outcome[p.sequence] = "published";
@@ -199,14 +210,14 @@ TEST(Pipeline, ModelSwapTakesEffectForLaterFrames) {
   options.max_frame_age_s = 60.0;
   const auto nominal = std::make_shared<const calib::SensorModel>(calib::SensorModel::nominal(
       calib::SensorModelType::kPhysical, solve::testing::wide_sensor().nominal_geometry()));
-  Pipeline pipeline(source, solve::testing::database(), {}, options, {nominal, "nominal"}, {},
-                    [&](const ProcessedFrame& p) {
-                      std::lock_guard lock(m);
-                      ids.push_back(p.calibration_id);
-                    });
+  solve::SolveSession session(solve::testing::database(), {}, {nominal, "nominal"});
+  Pipeline pipeline(source, session, options, {}, [&](const ProcessedFrame& p) {
+    std::lock_guard lock(m);
+    ids.push_back(p.calibration_id);
+  });
   pipeline.start();
   while (source.produced() < 4) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  pipeline.set_model(true_model());
+  session.set_model(true_model());
   for (int i = 0; i < 400 && source.produced() < 10; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }

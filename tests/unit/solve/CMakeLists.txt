@@ -9,3 +9,11 @@ startrack_add_test(NAME unit_solve_sip_wcs LABEL unit
 # adapters/fits/wcs_file: valid FITS records, read back by cfitsio
 startrack_add_test(NAME unit_solve_wcs_file LABEL unit
   SOURCES wcs_file_test.cpp LIBS startrack_fits_wcs PkgConfig::CFITSIO)
+
+# core/solve/solve_session: tracking prior, body-rate propagation, frame order, model slot
+startrack_add_test(NAME unit_solve_session LABEL unit
+  SOURCES solve_session_test.cpp LIBS startrack_solve startrack_sim)
+
+# core/solve/solver_settings: the one table of solver settings (CLI and daemon)
+startrack_add_test(NAME unit_solve_settings LABEL unit
+  SOURCES solver_settings_test.cpp LIBS startrack_solve)

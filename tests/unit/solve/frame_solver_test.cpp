@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <random>
 #include <vector>
 
 #include "core/astro/places.hpp"
@@ -13,6 +15,7 @@
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/ident/pattern_database.hpp"
+#include "core/image/image_view.hpp"
 #include "core/sim/sky_scene.hpp"
 #include "core/sim/synthetic_sky.hpp"
 #include "core/solve/frame_solver.hpp"
@@ -93,11 +96,11 @@ TEST(FrameSolver, TrackingFromThePreviousFrame) {
   const FrameSolution sa =
       solver.solve(image::view_of(a.pixels), 16, model, conditions_of(a.truth));
   ASSERT_EQ(sa.status, SolveStatus::kValid) << sa.reason;
-  EXPECT_EQ(sa.mode, "lost-in-space");
+  EXPECT_EQ(sa.mode, SolveMode::kLostInSpace);
   const FrameSolution sb =
       solver.solve(image::view_of(b.pixels), 16, model, conditions_of(b.truth), &sa);
   ASSERT_EQ(sb.status, SolveStatus::kValid) << sb.reason;
-  EXPECT_EQ(sb.mode, "tracking");
+  EXPECT_EQ(sb.mode, SolveMode::kTracking);
   EXPECT_LT(error_chi_square(sb, b.truth.base_from_icrs), 16.3);
 }
 
@@ -187,6 +190,88 @@ TEST(FrameSolver, ImageOfTheWrongSizeNamesBothSizes) {
     EXPECT_NE(std::string(e.what()).find("640 x 480"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("1024 x 1024"), std::string::npos) << e.what();
   }
+}
+
+// Extended bright blobs (lit foliage, as in tree.jpg) over the lower third of a rendered
+// frame: Gaussians of sigma 2.5-8 px, brighter than most stars and more numerous, so they own
+// the median FWHM, pass the first point-source cut and take the brightest pattern slots.
+cv::Mat with_foliage(const cv::Mat& frame, std::uint64_t seed) {
+  cv::Mat out = frame.clone();
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> x_of(20.0, out.cols - 20.0);
+  std::uniform_real_distribution<double> y_of(0.66 * out.rows, out.rows - 20.0);
+  std::uniform_real_distribution<double> log_sigma_of(std::log(2.5), std::log(8.0));
+  std::uniform_real_distribution<double> peak_of(3000.0, 20000.0);
+  for (int k = 0; k < 220; ++k) {
+    const double x0 = x_of(rng), y0 = y_of(rng), sigma = std::exp(log_sigma_of(rng));
+    const double peak = peak_of(rng);
+    const int r = static_cast<int>(std::ceil(4.0 * sigma));
+    for (int y = std::max(0, static_cast<int>(y0) - r);
+         y <= std::min(out.rows - 1, static_cast<int>(y0) + r); ++y) {
+      for (int x = std::max(0, static_cast<int>(x0) - r);
+           x <= std::min(out.cols - 1, static_cast<int>(x0) + r); ++x) {
+        const double d2 = (x - x0) * (x - x0) + (y - y0) * (y - y0);
+        const double v = out.at<std::uint16_t>(y, x) + peak * std::exp(-0.5 * d2 / (sigma * sigma));
+        out.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::min(v, 65535.0));
+      }
+    }
+  }
+  return out;
+}
+
+TEST(FrameSolver, FoliageOwningTheMedianWidthSolvesOnTheCompactRetry) {
+  const sim::SensorDescription sensor = wide_sensor();
+  const calib::SensorModel model = sensor.true_model();
+  const RenderedFrame f = render(120.0, 25.0, 40.0, 77);
+  const cv::Mat foliage = with_foliage(f.pixels, 5);
+  FrameSolver solver(database(), {});
+  // Calibrated (the daemon's path): the retry solves, and the attitude is as good as on the
+  // clean frame: a plausible draw from its own covariance (chi-square 3 dof, 99.9 %: 16.3).
+  const FrameSolution s = solver.solve(image::view_of(foliage), 16, model, conditions_of(f.truth));
+  ASSERT_TRUE(has_attitude(s)) << s.reason;
+  EXPECT_TRUE(s.compact_retry);
+  EXPECT_GT(s.rejected_wide + static_cast<int>(s.matched.size()), 0);
+  EXPECT_GT(s.compact_fwhm_px, 1.5);  // the stars' width (sigma 1 px: FWHM 2.35 px)
+  EXPECT_LT(s.compact_fwhm_px, 3.5);
+  EXPECT_EQ(s.mode, SolveMode::kLostInSpace);
+  EXPECT_LT(error_chi_square(s, f.truth.base_from_icrs), 16.3);
+  // Uncalibrated (`startrack solve` without --calibration): the same retry, through the
+  // fitted pinhole and the nominal mounting. Its error against the truth is the mounting
+  // (60", 30", -90") and the principal point offset (1.5 px, ~50"): bound 300".
+  const FrameSolution u =
+      solver.solve(image::view_of(foliage), 16, nullptr, conditions_of(f.truth));
+  ASSERT_TRUE(has_attitude(u)) << u.reason;
+  EXPECT_TRUE(u.compact_retry);
+  EXPECT_FALSE(u.calibrated);
+  EXPECT_NEAR(u.focal_px, sensor.focal_length_px(), 0.01 * sensor.focal_length_px());
+  EXPECT_LT(
+      rad_to_arcsec(attitude::attitude_error_rad(u.base_from_icrs, f.truth.base_from_icrs).norm()),
+      300.0);
+  // The clean frame needs no retry.
+  const FrameSolution clean =
+      solver.solve(image::view_of(f.pixels), 16, model, conditions_of(f.truth));
+  ASSERT_TRUE(has_attitude(clean)) << clean.reason;
+  EXPECT_FALSE(clean.compact_retry);
+}
+
+TEST(FrameSolver, CatalogFrameAttitudeDiffersFromTheTrueOneByTheAberration) {
+  const calib::SensorModel model = wide_sensor().true_model();
+  const RenderedFrame f = render(80.0, 10.0, 0.0, 78);
+  FrameSolver solver(database(), {});
+  const FrameSolution with_time =
+      solver.solve(image::view_of(f.pixels), 16, model, conditions_of(f.truth));
+  const FrameSolution without_time = solver.solve(image::view_of(f.pixels), 16, model, {});
+  ASSERT_TRUE(has_attitude(with_time) && has_attitude(without_time));
+  // The catalog-frame attitude of the timed solution is the untimed one (same stars, same
+  // measured directions), while the true attitude differs by the annual aberration (<= 20.5").
+  const double same = rad_to_arcsec(
+      attitude::attitude_error_rad(catalog_base_from_icrs(with_time), without_time.base_from_icrs)
+          .norm());
+  EXPECT_LT(same, 1e-6);
+  const double aberration = rad_to_arcsec(
+      attitude::attitude_error_rad(with_time.base_from_icrs, without_time.base_from_icrs).norm());
+  EXPECT_GT(aberration, 1.0);
+  EXPECT_LT(aberration, 21.0);
 }
 
 }  // namespace
