@@ -2,7 +2,8 @@
 // Lower-case names of the IDL enums for logs, the CLI and JSON ("valid", "tracking",
 // "collecting", ...): the enumerator without its prefix. A value this build does not know
 // (a newer peer) reads "unknown(<n>)". The *_from_string() parsers accept exactly those
-// names and throw InputError naming `source` otherwise.
+// names and throw InputError naming `source` otherwise. The core enums map to these in one
+// switch each (daemon/service/messages.cpp: SolveStatus, SolveMode, FrameTimeSource).
 
 #include <string>
 #include <string_view>

@@ -337,7 +337,7 @@ void FrameSolver::attitude_of(const image::ExtractionResult& extracted,
     const auto& db_star = db_.stars()[m.db_star];
     SolvedStar star;
     star.catalog_id = db_star.catalog_id;
-    star.vmag = db_star.vmag;
+    star.vmag = static_cast<double>(db_star.vmag);
     star.x_px = s.x_px;
     star.y_px = s.y_px;
     star.sigma_px = sigma_px;
