@@ -589,8 +589,8 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
             "  misnamed: frame %d, %s, %zu matched, P(false) %.2g: star %u (V %.2f) at (%.1f, "
             "%.1f) residual %.1f\": its truth %s; nearest rendered star %u (V %.2f) %.1f px "
             "away\n",
-            f, ident::to_string(sol.mode), sol.matched.size(), sol.false_match_probability, m.catalog_id,
-            m.vmag, m.x_px, m.y_px, m.residual_arcsec,
+            f, ident::to_string(sol.mode), sol.matched.size(), sol.false_match_probability,
+            m.catalog_id, m.vmag, m.x_px, m.y_px, m.residual_arcsec,
             named == nullptr ? "not in the scene"
             : named->rendered
                 ? ("rendered at " +
