@@ -17,13 +17,13 @@ using S = SolverSettings;
 // The one table (ranges: see the header comment). Defaults are SolverSettings{}'s.
 const std::array<SolverSettingSpec, 12> kSpecs{{
     {"fov_deg", "--fov", "field of view", 0.0, 120.0, false, true, "deg",
-     "field-of-view estimate across the larger image dimension, deg (0 = unknown: the sensor "
+     "field-of-view estimate across the larger image dimension (0 = unknown: the sensor "
      "model's when there is one)",
      &S::fov_deg, nullptr},
     {"fov_tolerance", "--fov-tolerance", "field-of-view tolerance", 0.0, 1.0, true, true, "",
      "relative tolerance of the field-of-view estimate", &S::fov_tolerance, nullptr},
     {"match_radius_px", "--match-radius", "match radius", 0.0, 100.0, true, false, "px",
-     "largest star-to-prediction distance, px", &S::match_radius_px, nullptr},
+     "largest star-to-prediction distance", &S::match_radius_px, nullptr},
     {"false_match_bound", "--false-match-bound", "false-match bound", 0.0, 1.0, true, true, "",
      "accept an identification only below this false-match probability", &S::false_match_bound,
      nullptr},
@@ -40,9 +40,9 @@ const std::array<SolverSettingSpec, 12> kSpecs{{
      "", "bound on full verifications per frame (bounds the time of an unsolvable frame)", nullptr,
      &S::max_verifications},
     {"centroid_sigma_px", "--centroid-sigma", "centroid sigma", 0.0, 10.0, false, false, "px",
-     "centroid noise per axis, px (0 = the extractor's estimate)", &S::centroid_sigma_px, nullptr},
+     "centroid noise per axis (0 = the extractor's estimate)", &S::centroid_sigma_px, nullptr},
     {"gain_e_per_adu", "--gain", "gain", 0.0, 1000.0, false, false, "e-/ADU",
-     "detector gain, e-/ADU: centroid errors with the stars' photon noise (0 = unknown)",
+     "detector gain: centroid errors with the stars' photon noise (0 = unknown)",
      &S::gain_e_per_adu, nullptr},
     {"degraded_residual_ratio", "--degraded-residual-ratio", "degraded residual ratio", 1.0, 1000.0,
      true, false, "",

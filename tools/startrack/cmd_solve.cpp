@@ -346,7 +346,7 @@ void add_solve_command(CLI::App& app) {
                     "relative humidity, 0..1 (default: FITS RELHUM or HUMIDITY/100, else 0.5)");
   // The solver's flags, ranges and help: core/solve/solver_settings.hpp's table.
   for (const solve::SolverSettingSpec& spec : solve::solver_setting_specs()) {
-    const std::string help = std::string(spec.help) + " (" + spec.range_text() + ")";
+    const std::string help = std::string(spec.help) + "; " + spec.range_text();
     CLI::Option* option = spec.integer() ? solve->add_option(spec.flag, a->solver.*spec.whole, help)
                                          : solve->add_option(spec.flag, a->solver.*spec.real, help);
     option->capture_default_str();
