@@ -589,8 +589,8 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
             "  misnamed: frame %d, %s, %zu matched, P(false) %.2g: star %u (V %.2f) at (%.1f, "
             "%.1f) residual %.1f\": its truth %s; nearest rendered star %u (V %.2f) %.1f px "
             "away\n",
-            f, sol.mode.c_str(), sol.matched.size(), sol.false_match_probability, m.catalog_id,
-            m.vmag, m.x_px, m.y_px, m.residual_arcsec,
+            f, ident::to_string(sol.mode), sol.matched.size(), sol.false_match_probability,
+            m.catalog_id, m.vmag, m.x_px, m.y_px, m.residual_arcsec,
             named == nullptr ? "not in the scene"
             : named->rendered
                 ? ("rendered at " +
@@ -727,7 +727,7 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
         sol.identification.sensor_from_icrs, axis * deg_to_rad(0.01 * c.fov_deg), 1.0);
     const solve::FrameSolution tr =
         solver.solve(view, sensor.detector.bit_depth, model, solve::FrameConditions{}, &previous);
-    if (tr.mode == "tracking" &&
+    if (tr.mode == solve::SolveMode::kTracking &&
         (tr.status == solve::SolveStatus::kValid || tr.status == solve::SolveStatus::kDegraded)) {
       ++tracked;
       t_track.push_back(tr.t_identify_ms + tr.t_attitude_ms);
