@@ -1,4 +1,5 @@
-# Adapters around libstartrack: files (FITS, images), DDS, systemd.
+# Adapters around libstartrack: configuration (YAML), files (FITS, images), DDS, systemd.
+add_subdirectory(config)
 add_subdirectory(fits)
 add_subdirectory(sim_output)
 add_subdirectory(dds)

@@ -38,7 +38,8 @@ sensor_model:
   fov_deg: 10.0       # field of view across the width; or focal_px: nominal focal length, px
   # cx_px: 511.5      # boresight pixel (principal point); default the detector centre
   # cy_px: 511.5
-  # Parameters by name (core/calib/sensor_models.hpp); *_rad may be given as *_arcsec;
+  # Parameters by name (core/calib/sensor_models.hpp); an angle *_rad is given in radians, or
+  # in arcsec as *_arcsec (not both);
   # unnamed ones keep their nominal (perfect-sensor) value; {} = the nominal model. Here: the
   # simulated sensor's true model (true_model of sensors/wide-10deg.yaml), so the attitude is
   # valid from the first frame. With {} about half the frames come out DEGRADED (the lens
@@ -109,7 +110,8 @@ systemd:
   watchdog: true           # ping the watchdog when the unit sets WatchdogSec=
 
 source:
-  type: sim                # sim | replay | aravis; only the chosen type's section is needed
+  type: sim                # a plugin of plugins/registry.cpp: sim | replay | aravis;
+                           # only the chosen type's section is needed
   # The plugin's own section (keys: the plugin's documentation).
   sim:
     sensor_file: sensors/wide-10deg.yaml  # the TRUE sensor (relative to this folder)

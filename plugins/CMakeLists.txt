@@ -1,12 +1,14 @@
 # Frame sources behind plugins/frame_source.hpp. Each plugin is a library; the registry
 # (startrack_plugins) links them all and is the only thing the daemon links.
 add_library(startrack_frame_source frame_source.cpp)
-target_link_libraries(startrack_frame_source PUBLIC opencv_core yaml-cpp PRIVATE startrack_warnings)
+target_link_libraries(startrack_frame_source
+  PUBLIC opencv_core yaml-cpp startrack_config PRIVATE startrack_warnings)
 
 add_subdirectory(sim)
 add_subdirectory(replay)
 add_subdirectory(aravis)
 
+# The registry: the one list of plugin names and factories (source.type is checked against it).
 add_library(startrack_plugins registry.cpp)
 target_link_libraries(startrack_plugins
   PUBLIC startrack_frame_source

@@ -6,4 +6,4 @@ add_library(startrack_sim_output STATIC
   truth_json.cpp)
 target_link_libraries(startrack_sim_output
   PUBLIC startrack_sim nlohmann_json::nlohmann_json
-  PRIVATE startrack_warnings startrack_fits yaml-cpp)
+  PRIVATE startrack_warnings startrack_fits startrack_config)

@@ -17,9 +17,10 @@
 //   exposure_s             default exposure (optional, default 0.1)
 //   true_model:            (optional; default the nominal physical model)
 //     type: affine6 | poly14 | physical
-//     <parameter>: value   by the names of core/calib/sensor_models.hpp; a parameter whose
-//                          name ends in _rad is given in arcsec as <name>_arcsec; parameters
-//                          not given keep their nominal value.
+//     <parameter>: value   by the names of core/calib/sensor_models.hpp, read by the one
+//                          sensor-model reader (adapters/config/sensor_model_yaml.hpp): an
+//                          angle <base>_rad is given in radians, or in arcsec as
+//                          <base>_arcsec; parameters not given keep their nominal value.
 
 #include <filesystem>
 
@@ -27,8 +28,9 @@
 
 namespace startrack::sim_output {
 
-// Reads and validates a sensor file. Throws InputError naming the file and the key for a
-// missing, negative, non-numeric, unknown or impossible value, and for an unreadable file.
+// Reads and validates a sensor file. Throws InputError naming the file, the key (with the
+// line, adapters/config/yaml_reader.hpp) for a missing, negative, non-numeric, unknown or
+// impossible value, and for an unreadable file.
 sim::SensorDescription load_sensor_description(const std::filesystem::path& path);
 
 // The same from YAML text; `source` names it in messages.

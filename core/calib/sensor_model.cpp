@@ -30,6 +30,25 @@ std::vector<std::string> param_names(SensorModelType type) {
   });
 }
 
+std::vector<ParamGroup> param_groups(SensorModelType type) {
+  return visit_model(type, []<typename Model>() {
+    return std::vector<ParamGroup>(Model::kParamGroups.begin(), Model::kParamGroups.end());
+  });
+}
+
+std::vector<int> param_indices(SensorModelType type, ParamGroup group) {
+  const std::vector<ParamGroup> groups = param_groups(type);
+  std::vector<int> out;
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    if (groups[i] == group) out.push_back(static_cast<int>(i));
+  }
+  return out;
+}
+
+bool principal_point_in_pixels(SensorModelType type) {
+  return visit_model(type, []<typename Model>() { return Model::kPrincipalPointInPixels; });
+}
+
 SensorModel::SensorModel(SensorModelType type, const NominalGeometry& geometry,
                          std::vector<double> params, std::string_view source)
     : type_(type), geometry_(geometry), params_(std::move(params)) {

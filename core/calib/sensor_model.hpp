@@ -42,6 +42,12 @@ decltype(auto) visit_model(SensorModelType type, F&& f) {
 
 int num_params(SensorModelType type);
 std::vector<std::string> param_names(SensorModelType type);
+// The model's declaration of what each parameter is (sensor_models.hpp kParamGroups).
+std::vector<ParamGroup> param_groups(SensorModelType type);
+// The indices of the parameters of `group`, in parameter order.
+std::vector<int> param_indices(SensorModelType type, ParamGroup group);
+// True when the principal-point pair is a pixel position, false for a tangent-plane offset.
+bool principal_point_in_pixels(SensorModelType type);
 
 struct PixelPoint {
   double x_px = 0.0;  // column, (0,0) = centre of the first stored pixel

@@ -21,6 +21,12 @@
 //   static constexpr const char* kName;
 //   static constexpr int kNumParams;
 //   static constexpr std::array<const char*, kNumParams> kParamNames;
+//   static constexpr std::array<ParamGroup, kNumParams> kParamGroups;
+//       what each parameter is (COLMAP's focal / principal point / extra indices), so that
+//       generic code (the configuration reader, reports) never names a model's parameters
+//   static constexpr bool kPrincipalPointInPixels;
+//       true: the kPrincipalPoint pair is the boresight pixel itself (x, y in px); false: it
+//       is the tangent-plane offset (mu, nu) added after the mapping, dimensionless
 //   static std::array<double, kNumParams> nominal_params(const NominalGeometry&);
 //       the parameters of a perfect sensor (the identity gnomonic mapping)
 //   template <typename T> static bool pixel_to_tangent(const T* params,
@@ -38,6 +44,15 @@
 #include <cmath>
 
 namespace startrack::calib {
+
+// The role of a model parameter. Every model has exactly two kPrincipalPoint parameters, the
+// x/mu one first.
+enum class ParamGroup {
+  kFocal,           // scale of the image axes (focal lengths, or relative scale factors)
+  kPrincipalPoint,  // where the boresight falls: a pixel, or a tangent-plane offset
+  kDistortion,      // everything else of the lens: radial, tangential, polynomial terms
+  kRotation,        // angles of the detector (installation, axis rotations), radians
+};
 
 // The nominal geometry every model is defined against.
 struct NominalGeometry {
@@ -140,6 +155,10 @@ struct Affine6 {
   static constexpr int kNumParams = 6;
   static constexpr std::array<const char*, kNumParams> kParamNames = {"m",      "n", "t1_rad",
                                                                       "t2_rad", "c", "f"};
+  static constexpr std::array<ParamGroup, kNumParams> kParamGroups = {
+      ParamGroup::kFocal,    ParamGroup::kFocal,          ParamGroup::kRotation,
+      ParamGroup::kRotation, ParamGroup::kPrincipalPoint, ParamGroup::kPrincipalPoint};
+  static constexpr bool kPrincipalPointInPixels = false;
   static std::array<double, kNumParams> nominal_params(const NominalGeometry&) {
     return {1.0, 1.0, 0.0, 0.0, 0.0, 0.0};
   }
@@ -185,6 +204,14 @@ struct Poly14 {
   static constexpr int kNumParams = 14;
   static constexpr std::array<const char*, kNumParams> kParamNames = {
       "a0", "a1", "a2", "a3", "a4", "a5", "a6", "b0", "b1", "b2", "b3", "b4", "b5", "b6"};
+  // a0, b1: scale corrections of x and y; a2, b2: the offset; the rest: distortion.
+  static constexpr std::array<ParamGroup, kNumParams> kParamGroups = {
+      ParamGroup::kFocal,          ParamGroup::kDistortion, ParamGroup::kPrincipalPoint,
+      ParamGroup::kDistortion,     ParamGroup::kDistortion, ParamGroup::kDistortion,
+      ParamGroup::kDistortion,     ParamGroup::kDistortion, ParamGroup::kFocal,
+      ParamGroup::kPrincipalPoint, ParamGroup::kDistortion, ParamGroup::kDistortion,
+      ParamGroup::kDistortion,     ParamGroup::kDistortion};
+  static constexpr bool kPrincipalPointInPixels = false;
   static std::array<double, kNumParams> nominal_params(const NominalGeometry&) { return {}; }
 
   // The seed's eq. 9 itself, on normalised coordinates.
@@ -249,6 +276,12 @@ struct Physical {
   static constexpr std::array<const char*, kNumParams> kParamNames = {
       "fx_px", "fy_px", "cx_px", "cy_px",  "k1",     "k2",
       "k3",    "p1",    "p2",    "rx_rad", "ry_rad", "rz_rad"};
+  static constexpr std::array<ParamGroup, kNumParams> kParamGroups = {
+      ParamGroup::kFocal,          ParamGroup::kFocal,      ParamGroup::kPrincipalPoint,
+      ParamGroup::kPrincipalPoint, ParamGroup::kDistortion, ParamGroup::kDistortion,
+      ParamGroup::kDistortion,     ParamGroup::kDistortion, ParamGroup::kDistortion,
+      ParamGroup::kRotation,       ParamGroup::kRotation,   ParamGroup::kRotation};
+  static constexpr bool kPrincipalPointInPixels = true;
   static std::array<double, kNumParams> nominal_params(const NominalGeometry& g) {
     return {g.focal_length_px,
             g.focal_length_px,

@@ -5,9 +5,11 @@
 //
 // Validation: every key is checked (an unknown key is an error, so a typo never passes
 // silently), except inside `source.<type>`, which belongs to the frame-source plugin and is
-// handed to it untouched (plugins/frame_source.hpp). Every error is a startrack::InputError
-// naming the key path, the bad value, the file and line, and what is allowed, e.g.
-//   pipeline.workers 100 (from /etc/startrack/startrackd.yaml line 14) is outside [0, 64]
+// handed to it untouched (plugins/frame_source.hpp); source.type is one of the plugin
+// registry's names (plugins/registry.hpp). Values are read by the one configuration reader
+// (adapters/config/yaml_reader.hpp): every error is a startrack::InputError naming the key
+// path, the bad value, the file and line, and what is allowed, e.g.
+//   pipeline.workers '100' (from /etc/startrack/startrackd.yaml line 14) is outside [0, 64]
 //   (0 = one worker per core)
 // Relative paths are resolved against the folder of the configuration file.
 
@@ -111,7 +113,7 @@ struct SystemdSettings {
 };
 
 struct SourceSettings {
-  std::string type;      // "sim", "replay" or "aravis"
+  std::string type;      // a name of the plugin registry (plugins/registry.hpp)
   std::string key_path;  // "source.<type>", for the plugin's messages
   // The plugin's own section source.<type>, untouched (an empty map when given as `~`).
   YAML::Node section;

@@ -57,7 +57,7 @@ astro::TwoPartJd utc_of_posix_ns(std::int64_t utc_posix_ns) {
 }
 
 plugins::SourceContext source_context_of(const Settings& s) {
-  return {s.source.key_path, s.config_dir.string(), s.state_dir.string()};
+  return {s.source.key_path, s.config_dir.string(), s.state_dir.string(), s.source_name};
 }
 
 // The model at start-up: the calibration folder's current one, else the configured one.

@@ -8,6 +8,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "adapters/config/yaml_reader.hpp"
 #include "plugins/frame_source.hpp"
 
 namespace startrack::plugins::aravis {
@@ -41,8 +42,11 @@ struct AravisSettings {
   std::string camera_name() const;  // the address, device id or serial, for messages
 };
 
-// Throws InputError naming context.key_path + ".<key>" and the bad value, for unknown keys,
-// wrong types, out-of-range values and a missing or ambiguous camera name.
+// Throws InputError naming the key path, the bad value, the file and line
+// (adapters/config/yaml_reader.hpp), for unknown keys, wrong types, out-of-range values and a
+// missing or ambiguous camera name.
+AravisSettings parse_aravis_settings(config::MapReader r, const SourceContext& context);
+// The same through section_reader(section, context).
 AravisSettings parse_aravis_settings(const YAML::Node& section, const SourceContext& context);
 
 }  // namespace startrack::plugins::aravis

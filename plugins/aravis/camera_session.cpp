@@ -184,6 +184,251 @@ class Configurator {
   AppliedSettings& applied_;
 };
 
+// ---- the stages of CameraSession::configure, in order ------------------------------------
+
+// Vendor, model and serial: the camera id of messages.
+void read_identity(ArvCamera* camera, const AravisSettings& s, AppliedSettings& a) {
+  GError* error = nullptr;
+  // A string feature's text only when the read succeeded (after a failed read Aravis'
+  // buffer is not terminated), at most the GigE Vision bootstrap field's length.
+  const auto text = [&](const char* value, std::size_t max_length) {
+    const bool ok = error == nullptr && value != nullptr;
+    g_clear_error(&error);
+    return ok ? std::string(value, strnlen(value, max_length)) : std::string("?");
+  };
+  const std::string vendor = text(arv_camera_get_vendor_name(camera, &error), 32);
+  const std::string model = text(arv_camera_get_model_name(camera, &error), 32);
+  const std::string serial = text(arv_camera_get_device_serial_number(camera, &error), 16);
+  a.camera_id = vendor + " " + model + " " + serial + " (" + s.camera_name() + ")";
+}
+
+// The pixel format asked for, read back.
+void apply_pixel_format(ArvCamera* camera, Configurator& c, const AravisSettings& s,
+                        const std::string& path, AppliedSettings& a) {
+  GError* error = nullptr;
+  // Pixel format: the one asked for; Mono12 falls back to a packed 12-bit format the camera
+  // offers (unpacked on arrival).
+  std::string format = s.pixel_format;
+  const auto offers = [&](const std::string& name) {
+    const bool yes =
+        arv_camera_is_enumeration_entry_available(camera, "PixelFormat", name.c_str(), &error);
+    g_clear_error(&error);
+    return yes;
+  };
+  if (!c.has("PixelFormat")) {
+    throw InputError(path + ".pixel_format " + format + ": the camera has no PixelFormat feature");
+  }
+  if (!offers(format) && format == "Mono12") {
+    for (const char* packed : {"Mono12p", "Mono12Packed"}) {
+      if (offers(packed)) {
+        format = packed;
+        break;
+      }
+    }
+  }
+  if (!offers(format)) {
+    throw InputError(path + ".pixel_format " + s.pixel_format +
+                     ": camera feature PixelFormat has no entry " + s.pixel_format +
+                     c.available("PixelFormat"));
+  }
+  c.set_enum("PixelFormat", format.c_str(), "pixel_format");
+  a.pixel_format = format;
+  a.pixel_format_code = *pixel_format_of(format);
+}
+
+// The region of interest (width, height, offsets), read back.
+void apply_region(Configurator& c, const AravisSettings& s, const std::string& path,
+                  AppliedSettings& a) {
+  // Region: offsets to 0 first so that any width fits, then the size, then the offsets.
+  if (s.width || s.height || s.offset_x || s.offset_y) {
+    if (c.has("OffsetX")) c.set_integer("OffsetX", 0, "offset_x");
+    if (c.has("OffsetY")) c.set_integer("OffsetY", 0, "offset_y");
+  }
+  for (const auto& [feature, value, key] :
+       {std::tuple{"Width", s.width, "width"}, std::tuple{"Height", s.height, "height"},
+        std::tuple{"OffsetX", s.offset_x, "offset_x"},
+        std::tuple{"OffsetY", s.offset_y, "offset_y"}}) {
+    if (!value) continue;
+    if (!c.has(feature)) {
+      throw InputError(path + "." + key + " " + std::to_string(*value) +
+                       ": the camera has no feature " + feature);
+    }
+    c.set_integer(feature, *value, key);
+  }
+  a.width = static_cast<int>(c.get_integer("Width"));
+  a.height = static_cast<int>(c.get_integer("Height"));
+  a.offset_x = c.has("OffsetX") ? static_cast<int>(c.get_integer("OffsetX")) : 0;
+  a.offset_y = c.has("OffsetY") ? static_cast<int>(c.get_integer("OffsetY")) : 0;
+  if (significant_bits_of(a.pixel_format_code) == 12 && a.pixel_format_code != kMono12 &&
+      a.width % 2 != 0) {
+    throw InputError(path + ".width " + std::to_string(a.width) + ": packed format " +
+                     a.pixel_format + " needs an even width");
+  }
+}
+
+// Exposure and gain with their automatic modes off, read back.
+void apply_exposure_and_gain(ArvCamera* camera, Configurator& c, const AravisSettings& s,
+                             const std::string& path, AppliedSettings& a) {
+  GError* error = nullptr;
+  // Exposure (SFNC ExposureTime, older cameras ExposureTimeAbs; both in us) and gain.
+  const char* exposure_feature = c.has("ExposureTime")      ? "ExposureTime"
+                                 : c.has("ExposureTimeAbs") ? "ExposureTimeAbs"
+                                                            : nullptr;
+  a.exposure_s = kNaN;
+  if (exposure_feature == nullptr) {
+    if (s.exposure_s) {
+      c.warn(path + ".exposure_s " + str(*s.exposure_s) +
+             ": the camera has no exposure feature (ExposureTime or ExposureTimeAbs); "
+             "exposure unknown, frame times use exposure 0");
+    }
+  } else {
+    if (c.has("ExposureAuto")) {
+      arv_camera_set_string(camera, "ExposureAuto", "Off", &error);
+      g_clear_error(&error);
+    }
+    a.exposure_s = s.exposure_s
+                       ? c.set_float(exposure_feature, *s.exposure_s, 1e6, "exposure_s", "us")
+                       : c.get_float(exposure_feature) * 1e-6;
+  }
+  const char* gain_feature = c.has("Gain") ? "Gain" : c.has("GainRaw") ? "GainRaw" : nullptr;
+  a.gain = kNaN;
+  if (gain_feature == nullptr) {
+    if (s.gain)
+      c.warn(path + ".gain " + str(*s.gain) + ": the camera has no Gain feature; ignored");
+  } else if (std::string(gain_feature) == "Gain") {
+    if (c.has("GainAuto")) {
+      arv_camera_set_string(camera, "GainAuto", "Off", &error);
+      g_clear_error(&error);
+    }
+    a.gain = s.gain ? c.set_float("Gain", *s.gain, 1.0, "gain", "") : c.get_float("Gain");
+  } else {
+    a.gain = s.gain ? static_cast<double>(c.set_integer("GainRaw", std::llround(*s.gain), "gain"))
+                    : static_cast<double>(c.get_integer("GainRaw"));
+  }
+}
+
+// Free-run or software trigger, and the frame rate.
+void apply_trigger_and_rate(ArvCamera* camera, Configurator& c, const AravisSettings& s,
+                            const std::string& path, AppliedSettings& a) {
+  GError* error = nullptr;
+  // Trigger and rate.
+  if (c.has("AcquisitionMode")) c.set_enum("AcquisitionMode", "Continuous", "trigger");
+  if (c.has("TriggerSelector") && c.has("TriggerMode")) {
+    c.set_enum("TriggerSelector", "FrameStart", "trigger");
+    if (s.trigger == TriggerMode::kSoftware) {
+      c.set_enum("TriggerMode", "On", "trigger");
+      c.set_enum("TriggerSource", "Software", "trigger");
+    } else {
+      c.set_enum("TriggerMode", "Off", "trigger");
+    }
+  } else if (s.trigger == TriggerMode::kSoftware) {
+    throw InputError(path + ".trigger software: the camera has no TriggerMode feature");
+  }
+  a.frame_rate_hz = kNaN;
+  if (c.has("AcquisitionFrameRate")) {
+    if (c.has("AcquisitionFrameRateEnable")) {
+      arv_camera_set_boolean(camera, "AcquisitionFrameRateEnable", TRUE, &error);
+      g_clear_error(&error);
+    }
+    a.frame_rate_hz =
+        (s.frame_rate_hz && s.trigger == TriggerMode::kFreeRun)
+            ? c.set_float("AcquisitionFrameRate", *s.frame_rate_hz, 1.0, "frame_rate_hz", "Hz")
+            : c.get_float("AcquisitionFrameRate");
+  } else if (s.frame_rate_hz && s.trigger == TriggerMode::kFreeRun) {
+    c.warn(path + ".frame_rate_hz " + str(*s.frame_rate_hz) +
+           ": the camera has no AcquisitionFrameRate feature; it runs at its own rate");
+  }
+  if (s.trigger == TriggerMode::kSoftware) a.frame_rate_hz = s.frame_rate_hz.value_or(kNaN);
+}
+
+// GigE Vision transport: packet size and inter-packet delay, read back.
+void apply_transport(ArvCamera* camera, Configurator& c, const AravisSettings& s,
+                     const std::string& path, AppliedSettings& a) {
+  GError* error = nullptr;
+  // Transport: packet size and inter-packet delay.
+  if (arv_camera_is_gv_device(camera)) {
+    if (s.packet_size) {
+      if (c.has("GevSCPSPacketSize")) {
+        c.set_integer("GevSCPSPacketSize", *s.packet_size, "packet_size");
+      } else {
+        arv_camera_gv_set_packet_size(camera, *s.packet_size, &error);
+        check(error, "setting the packet size " + std::to_string(*s.packet_size));
+      }
+    }
+    a.packet_size = static_cast<int>(arv_camera_gv_get_packet_size(camera, &error));
+    check(error, "reading the packet size");
+    if (s.packet_size && a.packet_size != *s.packet_size) {
+      throw InputError(path + ".packet_size " + std::to_string(*s.packet_size) +
+                       ": the camera's GevSCPSPacketSize reads back " +
+                       std::to_string(a.packet_size));
+    }
+    if (c.has("GevSCPD")) {
+      if (s.packet_delay_ns) {
+        arv_camera_gv_set_packet_delay(camera, *s.packet_delay_ns, &error);
+        check(error, "setting GevSCPD for packet_delay_ns " + std::to_string(*s.packet_delay_ns));
+      }
+      a.packet_delay_ns = arv_camera_gv_get_packet_delay(camera, &error);
+      g_clear_error(&error);
+    } else if (s.packet_delay_ns) {
+      c.warn(path + ".packet_delay_ns " + std::to_string(*s.packet_delay_ns) +
+             ": the camera has no GevSCPD feature; no inter-packet delay");
+    }
+  }
+}
+
+// PTP enabled for time mode ptp; its state read back.
+void apply_ptp(ArvCamera* camera, Configurator& c, const AravisSettings& s, const std::string& path,
+               AppliedSettings& a) {
+  GError* error = nullptr;
+  // PTP: the feature name (SFNC PtpEnable, older GevIEEE1588); enabled only for mode ptp.
+  a.ptp_feature = c.has("PtpEnable") ? "PtpEnable" : c.has("GevIEEE1588") ? "GevIEEE1588" : "";
+  if (s.time_mode == TimeMode::kPtp) {
+    if (a.ptp_feature.empty()) {
+      throw InputError(path +
+                       ".time.mode ptp: the camera has no PTP feature (PtpEnable or "
+                       "GevIEEE1588)");
+    }
+    arv_camera_set_boolean(camera, a.ptp_feature.c_str(), TRUE, &error);
+    check(error, "enabling " + a.ptp_feature);
+  }
+  if (!a.ptp_feature.empty()) {
+    a.ptp_enabled = arv_camera_get_boolean(camera, a.ptp_feature.c_str(), &error);
+    g_clear_error(&error);
+  }
+}
+
+// The stream and its buffer pool, then acquisition. `stream` is set as soon as it exists, so
+// that the caller releases it when a later step throws.
+void start_stream(ArvCamera* camera, const AravisSettings& s, const std::string& path,
+                  const AppliedSettings& a, ArvStream*& stream) {
+  GError* error = nullptr;
+  // Stream and buffer pool.
+  stream = arv_camera_create_stream(camera, nullptr, nullptr, &error);
+  check(error, "creating the stream");
+  if (stream == nullptr) throw CameraUnavailable("creating the stream failed");
+  if (ARV_IS_GV_STREAM(stream)) {
+    GObjectClass* klass = G_OBJECT_GET_CLASS(stream);
+    if (g_object_class_find_property(klass, "frame-retention") != nullptr) {
+      g_object_set(stream, "frame-retention",
+                   static_cast<guint>(std::lround(s.frame_timeout_s * 1e6)), nullptr);
+    }
+    if (g_object_class_find_property(klass, "socket-buffer") != nullptr) {
+      g_object_set(stream, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_AUTO, nullptr);
+    }
+  }
+  const guint payload = arv_camera_get_payload(camera, &error);
+  check(error, "reading PayloadSize");
+  if (payload < payload_size_of(a.width, a.height, a.pixel_format_code)) {
+    throw InputError(path + ": camera PayloadSize " + std::to_string(payload) +
+                     " bytes is less than " + std::to_string(a.width) + "x" +
+                     std::to_string(a.height) + " " + a.pixel_format);
+  }
+  for (int i = 0; i < s.buffers; ++i)
+    arv_stream_push_buffer(stream, arv_buffer_new_allocate(payload));
+  arv_camera_start_acquisition(camera, &error);
+  check(error, "starting acquisition");
+}
+
 }  // namespace
 
 CameraSession::CameraSession(const AravisSettings& settings, const std::string& key_path) {
@@ -238,213 +483,14 @@ void CameraSession::on_control_lost(void*, void* self) {
 
 void CameraSession::configure(const AravisSettings& s, const std::string& path) {
   Configurator c(camera_, path, applied_);
-  GError* error = nullptr;
-  AppliedSettings& a = applied_;
-  {
-    // A string feature's text only when the read succeeded (after a failed read Aravis'
-    // buffer is not terminated), at most the GigE Vision bootstrap field's length.
-    const auto text = [&](const char* value, std::size_t max_length) {
-      const bool ok = error == nullptr && value != nullptr;
-      g_clear_error(&error);
-      return ok ? std::string(value, strnlen(value, max_length)) : std::string("?");
-    };
-    const std::string vendor = text(arv_camera_get_vendor_name(camera_, &error), 32);
-    const std::string model = text(arv_camera_get_model_name(camera_, &error), 32);
-    const std::string serial = text(arv_camera_get_device_serial_number(camera_, &error), 16);
-    a.camera_id = vendor + " " + model + " " + serial + " (" + s.camera_name() + ")";
-  }
-
-  // Pixel format: the one asked for; Mono12 falls back to a packed 12-bit format the camera
-  // offers (unpacked on arrival).
-  std::string format = s.pixel_format;
-  const auto offers = [&](const std::string& name) {
-    const bool yes =
-        arv_camera_is_enumeration_entry_available(camera_, "PixelFormat", name.c_str(), &error);
-    g_clear_error(&error);
-    return yes;
-  };
-  if (!c.has("PixelFormat")) {
-    throw InputError(path + ".pixel_format " + format + ": the camera has no PixelFormat feature");
-  }
-  if (!offers(format) && format == "Mono12") {
-    for (const char* packed : {"Mono12p", "Mono12Packed"}) {
-      if (offers(packed)) {
-        format = packed;
-        break;
-      }
-    }
-  }
-  if (!offers(format)) {
-    throw InputError(path + ".pixel_format " + s.pixel_format +
-                     ": camera feature PixelFormat has no entry " + s.pixel_format +
-                     c.available("PixelFormat"));
-  }
-  c.set_enum("PixelFormat", format.c_str(), "pixel_format");
-  a.pixel_format = format;
-  a.pixel_format_code = *pixel_format_of(format);
-
-  // Region: offsets to 0 first so that any width fits, then the size, then the offsets.
-  if (s.width || s.height || s.offset_x || s.offset_y) {
-    if (c.has("OffsetX")) c.set_integer("OffsetX", 0, "offset_x");
-    if (c.has("OffsetY")) c.set_integer("OffsetY", 0, "offset_y");
-  }
-  for (const auto& [feature, value, key] :
-       {std::tuple{"Width", s.width, "width"}, std::tuple{"Height", s.height, "height"},
-        std::tuple{"OffsetX", s.offset_x, "offset_x"},
-        std::tuple{"OffsetY", s.offset_y, "offset_y"}}) {
-    if (!value) continue;
-    if (!c.has(feature)) {
-      throw InputError(path + "." + key + " " + std::to_string(*value) +
-                       ": the camera has no feature " + feature);
-    }
-    c.set_integer(feature, *value, key);
-  }
-  a.width = static_cast<int>(c.get_integer("Width"));
-  a.height = static_cast<int>(c.get_integer("Height"));
-  a.offset_x = c.has("OffsetX") ? static_cast<int>(c.get_integer("OffsetX")) : 0;
-  a.offset_y = c.has("OffsetY") ? static_cast<int>(c.get_integer("OffsetY")) : 0;
-  if (significant_bits_of(a.pixel_format_code) == 12 && a.pixel_format_code != kMono12 &&
-      a.width % 2 != 0) {
-    throw InputError(path + ".width " + std::to_string(a.width) + ": packed format " + format +
-                     " needs an even width");
-  }
-
-  // Exposure (SFNC ExposureTime, older cameras ExposureTimeAbs; both in us) and gain.
-  const char* exposure_feature = c.has("ExposureTime")      ? "ExposureTime"
-                                 : c.has("ExposureTimeAbs") ? "ExposureTimeAbs"
-                                                            : nullptr;
-  a.exposure_s = kNaN;
-  if (exposure_feature == nullptr) {
-    if (s.exposure_s) {
-      c.warn(path + ".exposure_s " + str(*s.exposure_s) +
-             ": the camera has no exposure feature (ExposureTime or ExposureTimeAbs); "
-             "exposure unknown, frame times use exposure 0");
-    }
-  } else {
-    if (c.has("ExposureAuto")) {
-      arv_camera_set_string(camera_, "ExposureAuto", "Off", &error);
-      g_clear_error(&error);
-    }
-    a.exposure_s = s.exposure_s
-                       ? c.set_float(exposure_feature, *s.exposure_s, 1e6, "exposure_s", "us")
-                       : c.get_float(exposure_feature) * 1e-6;
-  }
-  const char* gain_feature = c.has("Gain") ? "Gain" : c.has("GainRaw") ? "GainRaw" : nullptr;
-  a.gain = kNaN;
-  if (gain_feature == nullptr) {
-    if (s.gain)
-      c.warn(path + ".gain " + str(*s.gain) + ": the camera has no Gain feature; ignored");
-  } else if (std::string(gain_feature) == "Gain") {
-    if (c.has("GainAuto")) {
-      arv_camera_set_string(camera_, "GainAuto", "Off", &error);
-      g_clear_error(&error);
-    }
-    a.gain = s.gain ? c.set_float("Gain", *s.gain, 1.0, "gain", "") : c.get_float("Gain");
-  } else {
-    a.gain = s.gain ? static_cast<double>(c.set_integer("GainRaw", std::llround(*s.gain), "gain"))
-                    : static_cast<double>(c.get_integer("GainRaw"));
-  }
-
-  // Trigger and rate.
-  if (c.has("AcquisitionMode")) c.set_enum("AcquisitionMode", "Continuous", "trigger");
-  if (c.has("TriggerSelector") && c.has("TriggerMode")) {
-    c.set_enum("TriggerSelector", "FrameStart", "trigger");
-    if (s.trigger == TriggerMode::kSoftware) {
-      c.set_enum("TriggerMode", "On", "trigger");
-      c.set_enum("TriggerSource", "Software", "trigger");
-    } else {
-      c.set_enum("TriggerMode", "Off", "trigger");
-    }
-  } else if (s.trigger == TriggerMode::kSoftware) {
-    throw InputError(path + ".trigger software: the camera has no TriggerMode feature");
-  }
-  a.frame_rate_hz = kNaN;
-  if (c.has("AcquisitionFrameRate")) {
-    if (c.has("AcquisitionFrameRateEnable")) {
-      arv_camera_set_boolean(camera_, "AcquisitionFrameRateEnable", TRUE, &error);
-      g_clear_error(&error);
-    }
-    a.frame_rate_hz =
-        (s.frame_rate_hz && s.trigger == TriggerMode::kFreeRun)
-            ? c.set_float("AcquisitionFrameRate", *s.frame_rate_hz, 1.0, "frame_rate_hz", "Hz")
-            : c.get_float("AcquisitionFrameRate");
-  } else if (s.frame_rate_hz && s.trigger == TriggerMode::kFreeRun) {
-    c.warn(path + ".frame_rate_hz " + str(*s.frame_rate_hz) +
-           ": the camera has no AcquisitionFrameRate feature; it runs at its own rate");
-  }
-  if (s.trigger == TriggerMode::kSoftware) a.frame_rate_hz = s.frame_rate_hz.value_or(kNaN);
-
-  // Transport: packet size and inter-packet delay.
-  if (arv_camera_is_gv_device(camera_)) {
-    if (s.packet_size) {
-      if (c.has("GevSCPSPacketSize")) {
-        c.set_integer("GevSCPSPacketSize", *s.packet_size, "packet_size");
-      } else {
-        arv_camera_gv_set_packet_size(camera_, *s.packet_size, &error);
-        check(error, "setting the packet size " + std::to_string(*s.packet_size));
-      }
-    }
-    a.packet_size = static_cast<int>(arv_camera_gv_get_packet_size(camera_, &error));
-    check(error, "reading the packet size");
-    if (s.packet_size && a.packet_size != *s.packet_size) {
-      throw InputError(path + ".packet_size " + std::to_string(*s.packet_size) +
-                       ": the camera's GevSCPSPacketSize reads back " +
-                       std::to_string(a.packet_size));
-    }
-    if (c.has("GevSCPD")) {
-      if (s.packet_delay_ns) {
-        arv_camera_gv_set_packet_delay(camera_, *s.packet_delay_ns, &error);
-        check(error, "setting GevSCPD for packet_delay_ns " + std::to_string(*s.packet_delay_ns));
-      }
-      a.packet_delay_ns = arv_camera_gv_get_packet_delay(camera_, &error);
-      g_clear_error(&error);
-    } else if (s.packet_delay_ns) {
-      c.warn(path + ".packet_delay_ns " + std::to_string(*s.packet_delay_ns) +
-             ": the camera has no GevSCPD feature; no inter-packet delay");
-    }
-  }
-
-  // PTP: the feature name (SFNC PtpEnable, older GevIEEE1588); enabled only for mode ptp.
-  a.ptp_feature = c.has("PtpEnable") ? "PtpEnable" : c.has("GevIEEE1588") ? "GevIEEE1588" : "";
-  if (s.time_mode == TimeMode::kPtp) {
-    if (a.ptp_feature.empty()) {
-      throw InputError(path +
-                       ".time.mode ptp: the camera has no PTP feature (PtpEnable or "
-                       "GevIEEE1588)");
-    }
-    arv_camera_set_boolean(camera_, a.ptp_feature.c_str(), TRUE, &error);
-    check(error, "enabling " + a.ptp_feature);
-  }
-  if (!a.ptp_feature.empty()) {
-    a.ptp_enabled = arv_camera_get_boolean(camera_, a.ptp_feature.c_str(), &error);
-    g_clear_error(&error);
-  }
-
-  // Stream and buffer pool.
-  stream_ = arv_camera_create_stream(camera_, nullptr, nullptr, &error);
-  check(error, "creating the stream");
-  if (stream_ == nullptr) throw CameraUnavailable("creating the stream failed");
-  if (ARV_IS_GV_STREAM(stream_)) {
-    GObjectClass* klass = G_OBJECT_GET_CLASS(stream_);
-    if (g_object_class_find_property(klass, "frame-retention") != nullptr) {
-      g_object_set(stream_, "frame-retention",
-                   static_cast<guint>(std::lround(s.frame_timeout_s * 1e6)), nullptr);
-    }
-    if (g_object_class_find_property(klass, "socket-buffer") != nullptr) {
-      g_object_set(stream_, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_AUTO, nullptr);
-    }
-  }
-  const guint payload = arv_camera_get_payload(camera_, &error);
-  check(error, "reading PayloadSize");
-  if (payload < payload_size_of(a.width, a.height, a.pixel_format_code)) {
-    throw InputError(path + ": camera PayloadSize " + std::to_string(payload) +
-                     " bytes is less than " + std::to_string(a.width) + "x" +
-                     std::to_string(a.height) + " " + format);
-  }
-  for (int i = 0; i < s.buffers; ++i)
-    arv_stream_push_buffer(stream_, arv_buffer_new_allocate(payload));
-  arv_camera_start_acquisition(camera_, &error);
-  check(error, "starting acquisition");
+  read_identity(camera_, s, applied_);
+  apply_pixel_format(camera_, c, s, path, applied_);
+  apply_region(c, s, path, applied_);
+  apply_exposure_and_gain(camera_, c, s, path, applied_);
+  apply_trigger_and_rate(camera_, c, s, path, applied_);
+  apply_transport(camera_, c, s, path, applied_);
+  apply_ptp(camera_, c, s, path, applied_);
+  start_stream(camera_, s, path, applied_, stream_);
 }
 
 ArvBuffer* CameraSession::pop(std::uint64_t timeout_us) {

@@ -4,4 +4,4 @@ add_library(startrack_plugin_replay STATIC
   replay_source.cpp)
 target_link_libraries(startrack_plugin_replay
   PUBLIC startrack_frame_source
-  PRIVATE startrack_sim_settings startrack_sim_sequence startrack_fits startrack_warnings)
+  PRIVATE startrack_sim_sequence startrack_fits startrack_warnings)

@@ -7,7 +7,6 @@
 
 #include "core/common/input_error.hpp"
 #include "core/sim/sky_sequence.hpp"
-#include "plugins/sim/section_reader.hpp"
 
 namespace startrack::plugins {
 namespace {
@@ -85,46 +84,31 @@ const std::vector<std::string>& replay_supported_suffixes() {
   return suffixes;
 }
 
-ReplaySettings parse_replay_settings(const YAML::Node& section, const SourceContext& context) {
-  SectionReader r(section, context.key_path);
+ReplaySettings parse_replay_settings(config::MapReader r, const SourceContext&) {
   ReplaySettings s;
-  const auto resolve = [&](const std::string& path) {
-    const std::filesystem::path p(path);
-    return p.is_absolute() || context.config_dir.empty()
-               ? p
-               : std::filesystem::path(context.config_dir) / p;
-  };
-
-  const std::optional<std::string> folder = r.text("folder");
-  if (!folder || folder->empty()) r.fail("folder", "(missing)", "is required: a folder of frames");
-  s.folder = resolve(*folder);
-  std::error_code error;
-  if (!std::filesystem::is_directory(s.folder, error)) {
-    r.fail("folder", "'" + s.folder.string() + "'", "is not a folder");
-  }
+  if (!r.has("folder")) r.fail_missing("folder", "required: a folder of frames");
+  s.folder = *r.existing_dir("folder");
   s.pattern = r.text("pattern").value_or("");
+  std::error_code error;
   for (const auto& entry : std::filesystem::directory_iterator(s.folder, error)) {
     std::error_code file_error;
     if (!entry.is_regular_file(file_error)) continue;
     if (selected(entry.path().filename().string(), s.pattern)) s.files.push_back(entry.path());
   }
-  if (error)
-    r.fail("folder", "'" + s.folder.string() + "'", "cannot be listed: " + error.message());
+  if (error) r.fail("folder", "cannot be listed: " + error.message());
   std::sort(s.files.begin(), s.files.end(),
             [](const auto& a, const auto& b) { return a.filename() < b.filename(); });
   if (s.files.empty()) {
     r.fail(s.pattern.empty() ? "folder" : "pattern",
-           "'" + (s.pattern.empty() ? s.folder.string() : s.pattern) + "'",
            "selects no frame (FITS, PNG, TIFF or JPEG files) in " + s.folder.string());
   }
 
-  if (const auto times = r.text("times_file")) {
-    s.times_file = resolve(*times);
+  if (const auto times = r.existing_file("times_file")) {
+    s.times_file = *times;
     s.file_times_ns = read_times_file(*s.times_file, r.path_of("times_file"));
     for (const auto& file : s.files) {
       if (s.file_times_ns.count(file.filename().string()) == 0) {
-        r.fail("times_file", "'" + s.times_file->string() + "'",
-               "has no time for frame " + file.filename().string());
+        r.fail("times_file", "has no time for frame " + file.filename().string());
       }
     }
   }
@@ -133,19 +117,20 @@ ReplaySettings parse_replay_settings(const YAML::Node& section, const SourceCont
     try {
       s.start_utc_ns = sim::posix_ns_from_iso8601(start, r.path_of("start_time"));
     } catch (const InputError&) {
-      r.fail("start_time", "'" + start + "'",
+      r.fail("start_time",
              "is neither 'now' nor an ISO 8601 UTC time (YYYY-MM-DDThh:mm:ss[.fff]Z)");
     }
   }
-  if (const auto rate = r.number("frame_rate_hz")) {
-    if (!(*rate >= 0.0 && *rate <= 1000.0)) {
-      r.fail("frame_rate_hz", number_text(*rate), "is outside [0, 1000] Hz (0 = unpaced)");
-    }
-    s.frame_rate_hz = *rate;
-  }
-  s.loop = r.flag("loop").value_or(false);
+  s.frame_rate_hz =
+      r.real("frame_rate_hz", config::Bounds::closed(0.0, 1000.0), "Hz", "0 = unpaced")
+          .value_or(0.0);
+  s.loop = r.boolean("loop").value_or(false);
   r.finish();
   return s;
+}
+
+ReplaySettings parse_replay_settings(const YAML::Node& section, const SourceContext& context) {
+  return parse_replay_settings(section_reader(section, context), context);
 }
 
 }  // namespace startrack::plugins

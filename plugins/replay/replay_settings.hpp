@@ -10,6 +10,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "adapters/config/yaml_reader.hpp"
 #include "plugins/frame_source.hpp"
 
 namespace startrack::plugins {
@@ -30,10 +31,13 @@ struct ReplaySettings {
 // File names the replay reads when no pattern is given (lower case; matched ignoring case).
 const std::vector<std::string>& replay_supported_suffixes();
 
-// Parses and validates `section`; lists the folder. Throws InputError naming
-// context.key_path + ".<key>" and the bad value: unknown keys, a missing or unreadable
-// folder, no matching frame in it, frame_rate_hz < 0, a bad start_time, a times_file that
-// cannot be read, has a malformed line (file:line named) or lacks a frame of the folder.
+// Parses and validates the section `r` reads; lists the folder. Throws InputError naming the
+// key path, the bad value, the file and line (adapters/config/yaml_reader.hpp): unknown keys, a
+// missing or unreadable folder, no matching frame in it, frame_rate_hz < 0, a bad start_time, a
+// times_file that cannot be read, has a malformed line (file:line named) or lacks a frame of the
+// folder.
+ReplaySettings parse_replay_settings(config::MapReader r, const SourceContext& context);
+// The same through section_reader(section, context).
 ReplaySettings parse_replay_settings(const YAML::Node& section, const SourceContext& context);
 
 }  // namespace startrack::plugins

@@ -1,8 +1,6 @@
 # The 'sim' frame source, and what it shares with the fake GigE camera (tools/fakecam):
-# startrack_sim_settings = the configuration section parser, the truth JSON-lines writer and
-# the section reader (key-path errors) also used by the replay plugin.
+# startrack_sim_settings = the configuration section parser and the truth JSON-lines writer.
 add_library(startrack_sim_settings STATIC
-  section_reader.cpp
   sim_settings.cpp
   truth_lines.cpp)
 target_link_libraries(startrack_sim_settings

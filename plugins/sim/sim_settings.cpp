@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <utility>
 
@@ -9,51 +10,34 @@
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/sim/synthetic_sky.hpp"
-#include "plugins/sim/section_reader.hpp"
 
 namespace startrack::plugins {
 namespace {
 
-std::filesystem::path resolve(const std::string& path, const std::string& base_dir) {
-  const std::filesystem::path p(path);
-  if (p.is_absolute() || base_dir.empty()) return p;
-  return std::filesystem::path(base_dir) / p;
-}
-
-// A number within [low, high] (inclusive), or nullopt when absent.
-std::optional<double> number_in(SectionReader& r, const std::string& key, double low, double high,
-                                const char* range) {
-  const std::optional<double> value = r.number(key);
-  if (value && !(*value >= low && *value <= high)) {
-    r.fail(key, number_text(*value), std::string("is outside ") + range);
-  }
-  return value;
-}
-
-double positive(SectionReader& r, const std::string& key, double fallback) {
-  const std::optional<double> value = r.number(key);
-  if (!value) return fallback;
-  if (!(*value > 0.0)) r.fail(key, number_text(*value), "must be > 0");
-  return *value;
-}
+using config::Bounds;
+using config::MapReader;
 
 // Keys of the profiles other than `profile` must not be given (they would be silently unused).
-void refuse_unused(SectionReader& r, const std::string& key, sim::MotionProfile profile) {
-  if (r.has(key)) {
-    r.fail(key, "(given)",
-           std::string("is not used by the '") + sim::to_string(profile) + "' motion profile");
+void refuse_unused(MapReader& m, const char* key, sim::MotionProfile profile) {
+  if (m.has(key)) {
+    m.fail(key, std::string("is not used by the '") + sim::to_string(profile) + "' motion profile");
   }
 }
 
-void parse_motion(SectionReader m, sim::MotionSpec& motion) {
-  const std::string profile_text = m.text("profile").value_or("static");
-  try {
-    motion.profile = sim::motion_profile_from_string(profile_text, m.path_of("profile"));
-  } catch (const InputError&) {
-    m.fail("profile", "'" + profile_text + "'", "is not one of static, leading, ship");
-  }
-  const bool is_static = motion.profile == sim::MotionProfile::kStatic;
-  const bool is_ship = motion.profile == sim::MotionProfile::kShip;
+double degrees_in(MapReader& m, const std::string& key, double lo, double hi, double fallback) {
+  return m.real(key, Bounds::closed(lo, hi), "deg").value_or(fallback);
+}
+
+void parse_motion(MapReader m, sim::MotionSpec& motion) {
+  using sim::MotionProfile;
+  motion.profile =
+      m.enumeration<MotionProfile>(
+           "profile", {{sim::to_string(MotionProfile::kStatic), MotionProfile::kStatic},
+                       {sim::to_string(MotionProfile::kLeading), MotionProfile::kLeading},
+                       {sim::to_string(MotionProfile::kShip), MotionProfile::kShip}})
+          .value_or(MotionProfile::kStatic);
+  const bool is_static = motion.profile == MotionProfile::kStatic;
+  const bool is_ship = motion.profile == MotionProfile::kShip;
   for (const char* key : {"ra_deg", "dec_deg", "roll_deg"}) {
     if (!is_static) refuse_unused(m, key, motion.profile);
   }
@@ -63,33 +47,63 @@ void parse_motion(SectionReader m, sim::MotionSpec& motion) {
     if (!is_ship) refuse_unused(m, key, motion.profile);
   }
   if (is_static) {
-    const auto ra = number_in(m, "ra_deg", 0.0, 360.0, "[0, 360] deg");
-    const auto dec = number_in(m, "dec_deg", -90.0, 90.0, "[-90, 90] deg");
-    if (!ra) m.fail("ra_deg", "(missing)", "is required by the 'static' motion profile");
-    if (!dec) m.fail("dec_deg", "(missing)", "is required by the 'static' motion profile");
+    const auto ra = m.real("ra_deg", Bounds::closed(0.0, 360.0), "deg");
+    const auto dec = m.real("dec_deg", Bounds::closed(-90.0, 90.0), "deg");
+    if (!ra) m.fail_missing("ra_deg", "required by the 'static' motion profile");
+    if (!dec) m.fail_missing("dec_deg", "required by the 'static' motion profile");
     motion.ra_rad = deg_to_rad(*ra);
     motion.dec_rad = deg_to_rad(*dec);
-    motion.roll_rad =
-        deg_to_rad(number_in(m, "roll_deg", -360.0, 360.0, "[-360, 360] deg").value_or(0.0));
+    motion.roll_rad = deg_to_rad(degrees_in(m, "roll_deg", -360.0, 360.0, 0.0));
   }
   if (is_ship) {
-    motion.heading_rad =
-        deg_to_rad(number_in(m, "heading_deg", -360.0, 360.0, "[-360, 360] deg").value_or(0.0));
+    motion.heading_rad = deg_to_rad(degrees_in(m, "heading_deg", -360.0, 360.0, 0.0));
     motion.heading_rate_rad_per_s = deg_to_rad(
-        number_in(m, "heading_rate_deg_s", -30.0, 30.0, "[-30, 30] deg/s").value_or(0.0));
+        m.real("heading_rate_deg_s", Bounds::closed(-30.0, 30.0), "deg/s").value_or(0.0));
     const auto oscillation = [&](const std::string& name, double max_amplitude_deg,
                                  double default_period_s, double& amplitude_rad, double& period_s) {
-      const std::string range = "[0, " + number_text(max_amplitude_deg) + "] deg";
       amplitude_rad =
-          deg_to_rad(number_in(m, name + "_amplitude_deg", 0.0, max_amplitude_deg, range.c_str())
-                         .value_or(0.0));
-      period_s = positive(m, name + "_period_s", default_period_s);
+          deg_to_rad(degrees_in(m, name + "_amplitude_deg", 0.0, max_amplitude_deg, 0.0));
+      period_s = m.real(name + "_period_s", Bounds::positive(), "s").value_or(default_period_s);
     };
     oscillation("roll", 90.0, 10.0, motion.roll_amplitude_rad, motion.roll_period_s);
     oscillation("pitch", 90.0, 8.0, motion.pitch_amplitude_rad, motion.pitch_period_s);
     oscillation("yaw", 180.0, 60.0, motion.yaw_amplitude_rad, motion.yaw_period_s);
   }
   m.finish();
+}
+
+std::optional<astro::Site> parse_site(MapReader& r) {
+  if (!r.has("site")) return std::nullopt;
+  MapReader site = r.map("site");
+  const auto lon = site.real("lon_deg", Bounds::closed(-180.0, 360.0), "deg");
+  const auto lat = site.real("lat_deg", Bounds::closed(-90.0, 90.0), "deg");
+  const double height = site.real("height_m", Bounds::closed(-500.0, 20000.0), "m").value_or(0.0);
+  if (!lon) site.fail_missing("lon_deg", "required in a site");
+  if (!lat) site.fail_missing("lat_deg", "required in a site");
+  site.finish();
+  return astro::make_site_deg(*lon, *lat, height, site.key_path() + " in " + site.where());
+}
+
+astro::Weather parse_weather(MapReader weather) {
+  astro::Weather w;
+  w.pressure_hpa = weather.real("pressure_hpa", Bounds::closed(0.0, 1200.0), "hPa").value_or(0.0);
+  w.temperature_c = weather.real("temperature_c", Bounds::closed(-90.0, 60.0), "C").value_or(10.0);
+  w.relative_humidity = weather.real("relative_humidity", Bounds::closed(0.0, 1.0)).value_or(0.5);
+  w.wavelength_um = weather.real("wavelength_um", Bounds::closed(0.3, 30.0), "um").value_or(0.55);
+  weather.finish();
+  astro::validate_weather(w, weather.key_path() + " in " + weather.where());
+  return w;
+}
+
+// "now" (nullopt) or an ISO 8601 UTC time.
+std::optional<std::int64_t> parse_start_time(MapReader& r) {
+  const std::string start = r.text("start_time").value_or("now");
+  if (start == "now") return std::nullopt;
+  try {
+    return sim::posix_ns_from_iso8601(start, r.path_of("start_time"));
+  } catch (const InputError&) {
+    r.fail("start_time", "is neither 'now' nor an ISO 8601 UTC time (YYYY-MM-DDThh:mm:ss[.fff]Z)");
+  }
 }
 
 }  // namespace
@@ -100,121 +114,81 @@ double real_sky_stars_per_sq_deg(double magnitude_limit) {
   return std::pow(10.0, 0.444 * magnitude_limit - 3.59);
 }
 
-SimSettings parse_sim_settings(const YAML::Node& section, const SourceContext& context) {
-  SectionReader r(section, context.key_path);
+SimSettings parse_sim_settings(config::MapReader r, const SourceContext& context) {
   SimSettings s;
-
-  const std::optional<std::string> sensor_file = r.text("sensor_file");
-  if (!sensor_file || sensor_file->empty()) {
-    r.fail("sensor_file", "(missing)",
-           "is required: a sensor description (YAML, e.g. config/sensors/wide-10deg.yaml), "
-           "relative to the config file's folder");
+  if (!r.has("sensor_file")) {
+    r.fail_missing("sensor_file",
+                   "required: a sensor description (YAML, e.g. config/sensors/wide-10deg.yaml), "
+                   "relative to the config file's folder");
   }
-  s.sensor_file = resolve(*sensor_file, context.config_dir);
+  s.sensor_file = *r.existing_file("sensor_file");
   try {
     s.sensor = sim_output::load_sensor_description(s.sensor_file);
   } catch (const InputError& e) {
-    throw InputError(r.path_of("sensor_file") + ": '" + *sensor_file + "': " + e.what());
+    throw InputError(r.path_of("sensor_file") + " (from " + r.where("sensor_file") +
+                     "): " + e.what());
   }
 
-  s.synthetic_sky = r.flag("synthetic_sky").value_or(false);
-  const std::optional<std::string> catalog = r.text("catalog");
+  s.synthetic_sky = r.boolean("synthetic_sky").value_or(false);
   if (s.synthetic_sky) {
-    if (catalog)
-      r.fail("catalog", "'" + *catalog + "'", "and synthetic_sky: true exclude each other");
+    if (r.has("catalog")) r.fail("catalog", "and synthetic_sky: true exclude each other");
     s.synthetic_stars_per_sq_deg =
-        positive(r, "synthetic_stars_per_sq_deg",
-                 real_sky_stars_per_sq_deg(s.sensor.optics.magnitude_limit));
-    if (s.synthetic_stars_per_sq_deg > 10000.0) {
-      r.fail("synthetic_stars_per_sq_deg", number_text(s.synthetic_stars_per_sq_deg),
-             "is above 10000 stars per square degree");
-    }
+        r.real("synthetic_stars_per_sq_deg", Bounds::above(0.0, 10000.0), "stars per square degree")
+            .value_or(real_sky_stars_per_sq_deg(s.sensor.optics.magnitude_limit));
   } else {
     if (r.has("synthetic_stars_per_sq_deg")) {
-      r.fail("synthetic_stars_per_sq_deg", "(given)", "is only used with synthetic_sky: true");
+      r.fail("synthetic_stars_per_sq_deg", "is only used with synthetic_sky: true");
     }
-    s.catalog = catalog ? resolve(*catalog, context.config_dir)
-                        : std::filesystem::path(context.state_dir) / "catalog.stcat";
-    std::error_code error;
-    if (!std::filesystem::is_regular_file(s.catalog, error)) {
-      r.fail("catalog", "'" + s.catalog.string() + "'",
-             catalog ? "is not a readable file"
-                     : "(the default, <state_dir>/catalog.stcat) does not exist: give "
-                       "catalog: <file>, or synthetic_sky: true");
+    if (const auto catalog = r.existing_file("catalog")) {
+      s.catalog = *catalog;
+    } else {
+      s.catalog = std::filesystem::path(context.state_dir) / "catalog.stcat";
+      std::error_code error;
+      if (!std::filesystem::is_regular_file(s.catalog, error)) {
+        r.fail("catalog", "is not given, and the default <state_dir>/catalog.stcat (" +
+                              s.catalog.string() +
+                              ") does not exist: give catalog: <file>, or synthetic_sky: true");
+      }
     }
   }
 
-  s.frame_rate_hz = positive(r, "frame_rate_hz", 2.0);
-  if (s.frame_rate_hz > 1000.0) {
-    r.fail("frame_rate_hz", number_text(s.frame_rate_hz), "is above 1000 Hz");
-  }
-  const std::string start = r.text("start_time").value_or("now");
-  if (start != "now") {
-    try {
-      s.start_utc_ns = sim::posix_ns_from_iso8601(start, r.path_of("start_time"));
-    } catch (const InputError&) {
-      r.fail("start_time", "'" + start + "'",
-             "is neither 'now' nor an ISO 8601 UTC time (YYYY-MM-DDThh:mm:ss[.fff]Z)");
-    }
-  }
-  s.frames = r.count("frames").value_or(0);
-  s.sequence.seed = r.count("seed").value_or(1);
-  s.exposure_s = positive(r, "exposure_s", s.sensor.exposure_s);
-  if (s.exposure_s > 3600.0) r.fail("exposure_s", number_text(s.exposure_s), "is above 3600 s");
+  s.frame_rate_hz = r.real("frame_rate_hz", Bounds::positive(), "Hz").value_or(2.0);
+  if (s.frame_rate_hz > 1000.0) r.fail("frame_rate_hz", "is above 1000 Hz");
+  s.start_utc_ns = parse_start_time(r);
+  constexpr long long kMax = std::numeric_limits<long long>::max();
+  s.frames = static_cast<std::uint64_t>(r.integer("frames", 0, kMax, "0 = unlimited").value_or(0));
+  s.sequence.seed = static_cast<std::uint64_t>(r.integer("seed", 0, kMax).value_or(1));
+  s.exposure_s =
+      r.real("exposure_s", Bounds::above(0.0, 3600.0), "s").value_or(s.sensor.exposure_s);
   s.sequence.earth_orientation.dut1_s =
-      number_in(r, "dut1_s", -astro::kMaxAbsDut1_s, astro::kMaxAbsDut1_s, "[-0.9, 0.9] s")
+      r.real("dut1_s", Bounds::closed(-astro::kMaxAbsDut1_s, astro::kMaxAbsDut1_s), "s")
           .value_or(0.0);
-
-  if (const auto steps = r.count("smear_steps")) {
-    if (*steps < 1 || *steps > 64)
-      r.fail("smear_steps", std::to_string(*steps), "is outside [1, 64]");
-    s.sequence.smear_steps = static_cast<int>(*steps);
-  }
-  parse_motion(r.child("motion"), s.sequence.motion);
-
-  if (r.has("site")) {
-    SectionReader site = r.child("site");
-    const auto lon = number_in(site, "lon_deg", -180.0, 360.0, "[-180, 360] deg");
-    const auto lat = number_in(site, "lat_deg", -90.0, 90.0, "[-90, 90] deg");
-    const double height =
-        number_in(site, "height_m", -500.0, 20000.0, "[-500, 20000] m").value_or(0.0);
-    if (!lon) site.fail("lon_deg", "(missing)", "is required in a site");
-    if (!lat) site.fail("lat_deg", "(missing)", "is required in a site");
-    site.finish();
-    s.sequence.site = astro::make_site_deg(*lon, *lat, height, site.key_path());
-  } else {
-    (void)r.child("site");
-  }
+  s.sequence.smear_steps =
+      static_cast<int>(r.integer("smear_steps", 1, 64).value_or(s.sequence.smear_steps));
+  parse_motion(r.map("motion"), s.sequence.motion);
+  s.sequence.site = parse_site(r);
   if (s.sequence.motion.profile != sim::MotionProfile::kStatic && !s.sequence.site) {
-    r.fail("site", "(missing)",
-           std::string("is required by the '") + sim::to_string(s.sequence.motion.profile) +
-               "' motion profile (lon_deg, lat_deg, height_m)");
+    r.fail_missing("site", std::string("required by the '") +
+                               sim::to_string(s.sequence.motion.profile) +
+                               "' motion profile (lon_deg, lat_deg, height_m)");
   }
+  s.sequence.weather = parse_weather(r.map("weather"));
 
-  SectionReader weather = r.child("weather");
-  s.sequence.weather.pressure_hpa =
-      number_in(weather, "pressure_hpa", 0.0, 1200.0, "[0, 1200] hPa").value_or(0.0);
-  s.sequence.weather.temperature_c =
-      number_in(weather, "temperature_c", -90.0, 60.0, "[-90, 60] C").value_or(10.0);
-  s.sequence.weather.relative_humidity =
-      number_in(weather, "relative_humidity", 0.0, 1.0, "[0, 1]").value_or(0.5);
-  s.sequence.weather.wavelength_um =
-      number_in(weather, "wavelength_um", 0.3, 30.0, "[0.3, 30] um").value_or(0.55);
-  weather.finish();
-  astro::validate_weather(s.sequence.weather, weather.key_path());
-
-  if (const auto truth = r.text("truth_file")) {
-    if (truth->empty()) r.fail("truth_file", "''", "is empty");
-    s.truth_file = resolve(*truth, context.config_dir);
+  if (const auto truth = r.path("truth_file")) {
+    s.truth_file = *truth;
     const std::filesystem::path folder =
         s.truth_file.has_parent_path() ? s.truth_file.parent_path() : ".";
     std::error_code error;
     if (!std::filesystem::is_directory(folder, error)) {
-      r.fail("truth_file", "'" + s.truth_file.string() + "'", "is in a folder that does not exist");
+      r.fail("truth_file", "is in a folder that does not exist (" + folder.string() + ")");
     }
   }
   r.finish();
   return s;
+}
+
+SimSettings parse_sim_settings(const YAML::Node& section, const SourceContext& context) {
+  return parse_sim_settings(section_reader(section, context), context);
 }
 
 sim::StarSource make_star_source(const SimSettings& settings, const SourceContext& context) {

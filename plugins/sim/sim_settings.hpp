@@ -8,6 +8,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "adapters/config/yaml_reader.hpp"
 #include "core/sim/sensor_description.hpp"
 #include "core/sim/sky_scene.hpp"
 #include "core/sim/sky_sequence.hpp"
@@ -34,13 +35,15 @@ struct SimSettings {
   std::filesystem::path truth_file;  // JSON-lines truth output; empty = none
 };
 
-// Parses and validates `section` (a map; absent or null is refused for the missing
-// sensor_file). Every error is an InputError naming context.key_path + ".<key>" and the bad
-// value: unknown keys, missing sensor_file, an unreadable or invalid sensor file, a missing
-// catalog file, frame_rate_hz <= 0, exposure_s <= 0, a bad start_time, an unknown motion
-// profile, angles out of range, a non-positive period with a non-zero amplitude, a site
-// profile (leading, ship) without a site, an impossible site or weather, |dut1_s| > 0.9,
-// an unwritable truth_file folder.
+// Parses and validates the section `r` reads (a map; absent or null is refused for the missing
+// sensor_file). Every error is an InputError naming the key path, the bad value, the file
+// and line (adapters/config/yaml_reader.hpp): unknown keys, missing sensor_file, an unreadable or
+// invalid sensor file, a missing catalog file, frame_rate_hz <= 0, exposure_s <= 0, a bad
+// start_time, an unknown motion profile, angles out of range, a non-positive period with a non-zero
+// amplitude, a site profile (leading, ship) without a site, an impossible site or weather, |dut1_s|
+// > 0.9, an unwritable truth_file folder.
+SimSettings parse_sim_settings(config::MapReader r, const SourceContext& context);
+// The same through section_reader(section, context).
 SimSettings parse_sim_settings(const YAML::Node& section, const SourceContext& context);
 
 // About the number of real stars per square degree down to V = magnitude_limit (the sky

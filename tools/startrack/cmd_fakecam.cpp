@@ -15,6 +15,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "adapters/config/yaml_reader.hpp"
 #include "core/common/input_error.hpp"
 #include "plugins/sim/sim_settings.hpp"
 #include "tools/fakecam/fake_camera.hpp"
@@ -104,22 +105,18 @@ std::unique_ptr<fakecam::SceneRenderer> build(const FakecamArgs& a,
     const char* state = std::getenv("STARTRACK_STATE_DIR");
     context.state_dir = state ? state : STARTRACK_STATE_DIR;
     if (!a.config.empty()) {
-      YAML::Node file;
-      try {
-        file = YAML::LoadFile(a.config);
-      } catch (const YAML::Exception& e) {
-        throw InputError("--config " + a.config + ": " + e.what());
-      }
+      const YAML::Node file = config::load_yaml_file(a.config);
+      context.source_name = a.config;
       // A daemon config (source.sim), a file with a sim: section, or the section itself.
       if (file["source"] && file["source"]["sim"]) {
         section = file["source"]["sim"];
-        context.key_path = a.config + ": source.sim";
+        context.key_path = "source.sim";
       } else if (file["sim"]) {
         section = file["sim"];
-        context.key_path = a.config + ": sim";
+        context.key_path = "sim";
       } else {
         section = file;
-        context.key_path = a.config;
+        context.key_path = "";
       }
       context.config_dir = std::filesystem::absolute(a.config).parent_path().string();
     } else {

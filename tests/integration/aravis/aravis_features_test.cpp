@@ -106,9 +106,9 @@ TEST(AravisFeatures, InvalidConfigurationIsRefusedBeforeAnyNetwork) {
     }
     return std::string();
   };
-  EXPECT_NE(
-      refused("address: 127.0.0.1\nexposure: 1\n").find("source.aravis.exposure: unknown key"),
-      std::string::npos);
+  const std::string unknown = refused("address: 127.0.0.1\nexposure: 1\n");
+  EXPECT_NE(unknown.find("'source.aravis.exposure'"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("is unknown"), std::string::npos) << unknown;
   EXPECT_NE(refused("address: 300.1.2.3\n").find("source.aravis.address '300.1.2.3'"),
             std::string::npos);
   EXPECT_NE(refused("address: 127.0.0.1\nserial: X\n").find("exactly one of"), std::string::npos);
@@ -120,7 +120,7 @@ TEST(AravisFeatures, InvalidConfigurationIsRefusedBeforeAnyNetwork) {
       refused("address: 127.0.0.1\ntime: {mode: gps}\n").find("source.aravis.time.mode 'gps'"),
       std::string::npos);
   EXPECT_NE(refused("address: 127.0.0.1\nframe_rate_hz: 1\nloss_timeout_s: 1\n")
-                .find("source.aravis.loss_timeout_s 1"),
+                .find("source.aravis.loss_timeout_s '1'"),
             std::string::npos);
 }
 

@@ -45,7 +45,7 @@ inline YAML::Node camera_section(const std::string& extra_yaml = "") {
 }
 
 inline plugins::SourceContext context() {
-  return {"source.aravis", "", ""};
+  return {"source.aravis", "", "", ""};
 }
 
 // The first frame within `timeout` (polling next_frame in 100 ms calls).

@@ -25,7 +25,7 @@ TEST(ExampleConfig, SimSectionIsAcceptedByTheSimPlugin) {
   ASSERT_FALSE(section["catalog"].IsDefined());
   section["synthetic_sky"] = true;
   const plugins::SourceContext context{s.source.key_path, s.config_dir.string(),
-                                       s.state_dir.string()};
+                                       s.state_dir.string(), s.source_name};
   const plugins::SimSettings sim = plugins::parse_sim_settings(section, context);
   EXPECT_EQ(sim.sensor_file,
             std::filesystem::path(STARTRACK_SOURCE_DIR) / "config" / "sensors" / "wide-10deg.yaml");

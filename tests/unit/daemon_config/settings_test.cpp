@@ -15,6 +15,7 @@
 #include "core/common/units.hpp"
 #include "daemon/config/settings.hpp"
 #include "daemon/config/solver_options.hpp"
+#include "plugins/registry.hpp"
 
 namespace startrack::daemon {
 namespace {
@@ -431,6 +432,86 @@ TEST(Settings, MissingSourceTypeOrSectionIsAnError) {
   const Settings s = parse(model + "source: {type: sim, sim: ~}\n");
   EXPECT_TRUE(s.source.section.IsMap());
   EXPECT_EQ(s.source.section.size(), 0U);
+}
+
+// source.type is one of the plugin registry's names, whatever they are; the settings name no
+// plugin of their own.
+TEST(Settings, SourceTypeComesFromThePluginRegistry) {
+  const std::string model =
+      "sensor_model: {type: physical, width_px: 10, height_px: 10, focal_px: 50}\n";
+  const std::vector<std::string>& types = plugins::source_types();
+  ASSERT_FALSE(types.empty());
+  std::string listed;
+  for (const auto& type : types) {
+    listed += (listed.empty() ? "" : ", ") + type;
+    const Settings s = parse(model + "source: {type: " + type + ", " + type + ": {}}\n");
+    EXPECT_EQ(s.source.type, type);
+    EXPECT_EQ(s.source.key_path, "source." + type);
+  }
+  expect_error(model + "source: {type: camera}\n",
+               {"source.type", "'camera'", "line 2", "is not one of " + listed});
+  // A section for a name that is not registered is an unknown key, listing the registry.
+  expect_error(model + "source: {type: sim, sim: {}, gige: {}}\n",
+               {"'source.gige'", "unknown", "known: type, " + listed});
+}
+
+// Each section refuses a key it does not know, naming the file, the line and the known keys.
+TEST(Settings, UnknownKeysAreRefusedInEverySection) {
+  struct Case {
+    std::string text;
+    std::string key;
+    std::string known;
+  };
+  const std::vector<Case> cases = {
+      {"dds: {domain: 1}\n", "dds.domain", "domain_id"},
+      {"site: {lon_deg: 1, lat_deg: 2, alt_m: 3}\n", "site.alt_m", "height_m"},
+      {"position: {from_dds: true, age_s: 3}\n", "position.age_s", "max_age_s"},
+      {"time: {dut1: 0.1}\n", "time.dut1", "dut1_s"},
+      {"weather: {pressure: 1000}\n", "weather.pressure", "pressure_hpa"},
+      {"solver: {match_radius: 2}\n", "solver.match_radius", "match_radius_px"},
+      {"calibration: {frames: 3}\n", "calibration.frames", "max_frames"},
+      {"health: {period: 1}\n", "health.period", "period_s"},
+      {"systemd: {watch_dog: true}\n", "systemd.watch_dog", "watchdog"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.key);
+    expect_error(std::string(kMinimal) + c.text,
+                 {"'" + c.key + "' (from test.yaml line 4)", "unknown", c.known});
+  }
+  expect_error(R"(
+sensor_model: {type: physical, width_px: 10, height_px: 10, focal_px: 50, focal_mm: 5}
+source: {type: sim, sim: {}}
+)",
+               {"'sensor_model.focal_mm'", "line 2", "unknown", "focal_px"});
+}
+
+// A whole number far outside an integer key's range says the range, not only "integer".
+TEST(Settings, IntegerOutOfRangeStatesTheRange) {
+  expect_error(std::string(kMinimal) + "pipeline: {workers: 1e23}\n",
+               {"pipeline.workers", "'1e23'", "line 4", "is outside [0, 64]"});
+  expect_error(std::string(kMinimal) + "solver: {max_stars: 99999999999999999999}\n",
+               {"solver.max_stars", "'99999999999999999999'", "is outside [4, 1000]"});
+  expect_error(std::string(kMinimal) + "pipeline: {workers: 2.5}\n",
+               {"pipeline.workers", "'2.5'", "must be an integer in [0, 64]"});
+  // 1e1 is the integer 10: one number rule.
+  EXPECT_EQ(parse(std::string(kMinimal) + "pipeline: {workers: 1e1}\n").pipeline.workers, 10);
+}
+
+// The one alias rule: an angle parameter in radians by its name or in arcsec as _arcsec.
+TEST(Settings, AngleParameterInRadiansOrArcsecondsNotBoth) {
+  const Settings s = parse(R"(
+sensor_model: {type: affine6, width_px: 10, height_px: 10, focal_px: 50,
+               params: {t1_arcsec: 36, t2_rad: 0.001}}
+source: {type: sim, sim: {}}
+)");
+  EXPECT_NEAR(s.sensor_model.model.params()[2], arcsec_to_rad(36.0), 1e-18);
+  EXPECT_EQ(s.sensor_model.model.params()[3], 0.001);
+  expect_error(R"(
+sensor_model: {type: physical, width_px: 10, height_px: 10, focal_px: 50,
+               params: {rz_rad: 0.001, rz_arcsec: 200}}
+source: {type: sim, sim: {}}
+)",
+               {"sensor_model.params.rz_arcsec", "'200'", "line 3", "twice", "rz_rad"});
 }
 
 TEST(Settings, BadSensorIdIsAnError) {

@@ -223,5 +223,20 @@ TEST_F(ReplaySourceTest, ErrorsNameTheKeyPathAndTheValue) {
   expect_error("folder: frames\ntimes_file: none.txt\n", {"source.replay.times_file", "none.txt"});
 }
 
+// Errors carry the configuration file and the line, and an unknown key names the known ones.
+TEST_F(ReplaySourceTest, ErrorsNameTheFileAndLineAndTheKnownKeys) {
+  context_.source_name = "startrackd.yaml";
+  const std::string unknown = error_of("folder: frames\nfrme_rate_hz: 2\n");
+  for (const char* part : {"'source.replay.frme_rate_hz' (from startrackd.yaml line 2)", "unknown",
+                           "frame_rate_hz", "times_file"}) {
+    EXPECT_NE(unknown.find(part), std::string::npos) << part << " not in: " << unknown;
+  }
+  const std::string rate = error_of("folder: frames\nloop: false\nframe_rate_hz: 2000\n");
+  EXPECT_NE(rate.find("source.replay.frame_rate_hz '2000' (from startrackd.yaml line 3) is outside "
+                      "[0, 1000] Hz"),
+            std::string::npos)
+      << rate;
+}
+
 }  // namespace
 }  // namespace startrack::plugins

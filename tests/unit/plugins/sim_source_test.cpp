@@ -153,6 +153,40 @@ TEST_F(SimSourceTest, ErrorsNameTheKeyPathAndTheValue) {
   expect_error(YAML::Load("[1, 2]"), {"source.sim", "a list"});
 }
 
+// Errors carry the configuration file and the line of the value (the section was handed to
+// the plugin's reader by the daemon), and an unknown key in any section names the known ones.
+TEST_F(SimSourceTest, ErrorsNameTheFileAndLineAndRefuseUnknownKeysInEverySection) {
+  context_.source_name = "startrackd.yaml";
+  const auto expect_error = [&](const YAML::Node& node, const std::vector<std::string>& parts) {
+    const std::string message = error_of(node);
+    for (const std::string& part : parts) {
+      EXPECT_NE(message.find(part), std::string::npos) << "'" << part << "' not in: " << message;
+    }
+  };
+  // section() holds four lines; the extra key is on line 5.
+  expect_error(section("frame_rate_hz: -1\n"),
+               {"source.sim.frame_rate_hz '-1' (from startrackd.yaml line 5)", "> 0"});
+  expect_error(section("frames: 1e23\n"), {"source.sim.frames '1e23' (from startrackd.yaml line 5)",
+                                           "is outside [0, 9223372036854775807]"});
+  expect_error(
+      section("frame_rat_hz: 3\n"),
+      {"'source.sim.frame_rat_hz' (from startrackd.yaml line 5)", "unknown", "frame_rate_hz"});
+  expect_error(
+      YAML::Load("sensor_file: sensor.yaml\nsynthetic_sky: true\n"
+                 "motion: {ra_deg: 1, dec_deg: 2, rol_deg: 3}\n"),
+      {"'source.sim.motion.rol_deg' (from startrackd.yaml line 3)", "unknown", "roll_deg"});
+  expect_error(section("site: {lon_deg: 1, lat_deg: 2, altitude: 3}\n"),
+               {"'source.sim.site.altitude' (from startrackd.yaml line 5)", "height_m"});
+  expect_error(section("weather: {pressur_hpa: 1000}\n"),
+               {"'source.sim.weather.pressur_hpa' (from startrackd.yaml line 5)", "pressure_hpa"});
+  // An error inside the sensor file names that file and its line, after the key that chose it.
+  dir_.write("broken.yaml", testing::small_sensor_yaml() + "colour: red\n");
+  expect_error(YAML::Load("sensor_file: broken.yaml\nsynthetic_sky: true\n"
+                          "motion: {ra_deg: 1, dec_deg: 2}\n"),
+               {"source.sim.sensor_file (from startrackd.yaml line 1)",
+                (dir_.path() / "broken.yaml").string() + " line 17", "'colour'"});
+}
+
 // Frames come at frame_rate_hz on the steady clock, with the simulated UTC start + i / rate,
 // consecutive sequence numbers, and the truth line of each frame is in the file when the frame
 // is returned.

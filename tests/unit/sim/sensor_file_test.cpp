@@ -61,6 +61,31 @@ TEST(SensorFile, ReadsAGoodDescription) {
   EXPECT_EQ(s.true_model_params[0], s.focal_length_px());             // fx nominal
 }
 
+// The alias rule of the daemon's sensor_model holds here too: an angle is given in radians by
+// its own name or in arcseconds as <base>_arcsec.
+TEST(SensorFile, AngleParametersTakeRadiansOrArcseconds) {
+  const sim::SensorDescription s =
+      parse_sensor_description(replaced("rz_arcsec: 200", "rz_rad: 0.001"), "good.yaml");
+  EXPECT_EQ(s.true_model_params[11], 0.001);  // rz_rad as given
+  const std::string both = error_of(replaced("rz_arcsec: 200", "rz_arcsec: 200\n  rz_rad: 0.001"));
+  EXPECT_NE(both.find("true_model.rz_arcsec"), std::string::npos) << both;
+  EXPECT_NE(both.find("twice"), std::string::npos) << both;
+  EXPECT_NE(both.find("bad.yaml line 19"), std::string::npos) << both;
+}
+
+// Errors name the key path with the file and its line, and an integer out of range states
+// the range.
+TEST(SensorFile, ErrorsNameTheLineAndTheRange) {
+  const std::string width = error_of(replaced("width_px: 1024", "width_px: 1e23"));
+  EXPECT_NE(width.find("detector.width_px '1e23' (from bad.yaml line 4)"), std::string::npos)
+      << width;
+  EXPECT_NE(width.find("[1, 100000]"), std::string::npos) << width;
+  const std::string unknown = error_of(replaced("psf_sigma_px: 1.0", "psf_sigma: 1.0"));
+  EXPECT_NE(unknown.find("'detector.psf_sigma' (from bad.yaml line 11)"), std::string::npos)
+      << unknown;
+  EXPECT_NE(unknown.find("psf_sigma_px"), std::string::npos) << unknown;  // the known keys
+}
+
 // Every example sensor of config/sensors parses and validates.
 TEST(SensorFile, ExampleSensorsLoad) {
   for (const char* name : {"seed-2deg", "wide-10deg", "wide-20deg"}) {
@@ -96,7 +121,9 @@ TEST(SensorFile, RejectsBadDescriptionsNamingKeyAndFile) {
       {replaced("psf_sigma_px: 1.0", "psf_sigma: 1.0"), "psf_sigma"},
       {replaced("type: physical", "type: fisheye"), "fisheye"},
       {replaced("k1: 0.5", "k9: 0.5"), "k9"},
-      {replaced("rz_arcsec: 200", "rz_rad: 0.001"), "rz_rad"},
+      // The one alias rule (adapters/config/sensor_model_yaml.hpp): rz_rad and rz_arcsec are
+      // the same parameter, so giving both is refused, naming both.
+      {replaced("rz_arcsec: 200", "rz_arcsec: 200\n  rz_rad: 0.001"), "rz_rad"},
       {replaced("bit_depth: 16", "bit_depth: 10"), "bit_depth"},
       {"detector: [1, 2", "YAML"},
       {"", "detector"},
