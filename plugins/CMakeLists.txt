@@ -1,8 +1,11 @@
 # Frame sources behind plugins/frame_source.hpp. Each plugin is a library; the registry
 # (startrack_plugins) links them all and is the only thing the daemon links.
 add_library(startrack_frame_source frame_source.cpp)
-target_link_libraries(startrack_frame_source
-  PUBLIC opencv_core yaml-cpp startrack_config PRIVATE startrack_warnings)
+target_link_libraries(startrack_frame_source PUBLIC opencv_core yaml-cpp PRIVATE startrack_warnings)
+# The reader of a plugin's section (adapters/config's reader with the file and key path).
+add_library(startrack_section_reader STATIC section_reader.cpp)
+target_link_libraries(startrack_section_reader
+  PUBLIC startrack_frame_source startrack_config PRIVATE startrack_warnings)
 
 add_subdirectory(sim)
 add_subdirectory(replay)

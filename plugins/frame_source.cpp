@@ -2,11 +2,6 @@
 
 namespace startrack::plugins {
 
-config::MapReader section_reader(const YAML::Node& section, const SourceContext& context) {
-  return config::MapReader(section, context.key_path,
-                           config::Origin{context.source_name, context.config_dir});
-}
-
 const char* to_string(FrameTimeSource source) {
   switch (source) {
     case FrameTimeSource::kSimulated:

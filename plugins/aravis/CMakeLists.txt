@@ -6,5 +6,5 @@ add_library(startrack_plugin_aravis
   camera_session.cpp
   aravis_source.cpp)
 target_link_libraries(startrack_plugin_aravis
-  PUBLIC startrack_frame_source
+  PUBLIC startrack_section_reader
   PRIVATE PkgConfig::ARAVIS startrack_astro startrack_warnings)

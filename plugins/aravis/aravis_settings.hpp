@@ -10,6 +10,7 @@
 
 #include "adapters/config/yaml_reader.hpp"
 #include "plugins/frame_source.hpp"
+#include "plugins/section_reader.hpp"
 
 namespace startrack::plugins::aravis {
 

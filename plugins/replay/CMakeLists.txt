@@ -3,5 +3,5 @@ add_library(startrack_plugin_replay STATIC
   replay_settings.cpp
   replay_source.cpp)
 target_link_libraries(startrack_plugin_replay
-  PUBLIC startrack_frame_source
+  PUBLIC startrack_section_reader
   PRIVATE startrack_sim_sequence startrack_fits startrack_warnings)

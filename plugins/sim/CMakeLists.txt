@@ -4,7 +4,7 @@ add_library(startrack_sim_settings STATIC
   sim_settings.cpp
   truth_lines.cpp)
 target_link_libraries(startrack_sim_settings
-  PUBLIC startrack_frame_source startrack_sim_sequence nlohmann_json::nlohmann_json yaml-cpp
+  PUBLIC startrack_section_reader startrack_sim_sequence nlohmann_json::nlohmann_json yaml-cpp
   PRIVATE startrack_sim_output startrack_warnings)
 
 add_library(startrack_plugin_sim STATIC sim_source.cpp)

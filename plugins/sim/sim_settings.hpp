@@ -13,6 +13,7 @@
 #include "core/sim/sky_scene.hpp"
 #include "core/sim/sky_sequence.hpp"
 #include "plugins/frame_source.hpp"
+#include "plugins/section_reader.hpp"
 
 namespace startrack::plugins {
 

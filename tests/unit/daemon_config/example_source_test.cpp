@@ -7,7 +7,12 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <string>
 
+#include <unistd.h>
+
+#include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "daemon/config/settings.hpp"
 #include "plugins/sim/sim_settings.hpp"
@@ -49,6 +54,37 @@ TEST(ExampleConfig, SimSectionIsAcceptedByTheSimPlugin) {
   EXPECT_EQ(sim.sequence.site->longitude_rad, s.site->longitude_rad);
   EXPECT_EQ(sim.sequence.site->latitude_rad, s.site->latitude_rad);
   EXPECT_EQ(sim.sequence.site->height_m, s.site->height_m);
+}
+
+// A plugin's error names the daemon's configuration file and the line within that file: the
+// section the daemon hands over keeps its place in the document.
+TEST(ExampleConfig, PluginErrorsNameTheConfigFileAndLine) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("startrack-example-test-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path config = dir / "startrackd.yaml";
+  std::ofstream(config) << "sensor_model: {type: physical, width_px: 64, height_px: 64, "
+                           "focal_px: 300}\n"
+                           "source:\n"
+                           "  type: sim\n"
+                           "  sim:\n"
+                           "    synthetic_sky: true\n"
+                           "    sensor_file: " STARTRACK_SOURCE_DIR
+                           "/config/sensors/wide-10deg.yaml\n"
+                           "    frame_rate_hz: 0\n";
+  const Settings s = load_settings(config);
+  const plugins::SourceContext context{s.source.key_path, s.config_dir.string(),
+                                       s.state_dir.string(), s.source_name};
+  std::string message;
+  try {
+    (void)plugins::parse_sim_settings(s.source.section, context);
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  std::filesystem::remove_all(dir);
+  EXPECT_NE(message.find("source.sim.frame_rate_hz '0' (from " + config.string() + " line 7)"),
+            std::string::npos)
+      << message;
 }
 
 }  // namespace
