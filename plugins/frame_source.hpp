@@ -89,6 +89,7 @@ struct SourceContext {
   std::string key_path;    // of the section in the daemon's config, e.g. "source.sim", for errors
   std::string config_dir;  // folder of the config file, to resolve relative paths
   std::string state_dir;   // state directory (catalog, pattern database, calibrations)
+  std::string source_name;  // the configuration file the section came from, for errors
 };
 
 // Builds a source from its configuration section. Throws startrack::InputError naming the
@@ -96,7 +97,7 @@ struct SourceContext {
 using SourceFactory =
     std::function<std::unique_ptr<FrameSource>(const YAML::Node& section, const SourceContext&)>;
 
-// The compiled-in plugins by name ("sim", "replay", "aravis").
+// The compiled-in plugins by name (their names in order: plugins/registry.hpp).
 const std::map<std::string, SourceFactory>& source_registry();
 
 // Throws InputError naming `type` and the known names when it is not registered.
