@@ -14,6 +14,11 @@ option(STARTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSani
 option(STARTRACK_BUILD_BENCH "Build the benchmarks under bench/" ON)
 option(STARTRACK_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 
+# A shared library is recorded as needed only when an executable uses one of its symbols: a
+# static library's PUBLIC dependency (Ceres through the header-only sensor models, say) then
+# costs a process nothing it does not call. Every library loaded is ~0.5-1 ms of start-up.
+add_link_options(LINKER:--as-needed)
+
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(Warnings)
 include(Dependencies)

@@ -8,8 +8,10 @@ add_custom_target(startrack_unit_tests)
 function(startrack_add_test)
   cmake_parse_arguments(ARG "" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS;FIXTURES" ${ARGN})
   add_executable(${ARG_NAME} ${ARG_SOURCES})
+  # Tests may compare and write frames with OpenCV (core/image/opencv_interop.hpp); startrack's
+  # own libraries do not link it.
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main
-                        startrack_warnings)
+                        opencv_core startrack_warnings)
   target_compile_definitions(${ARG_NAME} PRIVATE
     STARTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     STARTRACK_STATE_DIR="${STARTRACK_STATE_DIR}"

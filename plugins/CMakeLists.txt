@@ -1,7 +1,7 @@
 # Frame sources behind plugins/frame_source.hpp. Each plugin is a library; the registry
 # (startrack_plugins) links them all and is the only thing the daemon links.
 add_library(startrack_frame_source frame_source.cpp)
-target_link_libraries(startrack_frame_source PUBLIC opencv_core yaml-cpp PRIVATE startrack_warnings)
+target_link_libraries(startrack_frame_source PUBLIC startrack_image yaml-cpp PRIVATE startrack_warnings)
 
 add_subdirectory(sim)
 add_subdirectory(replay)

@@ -15,8 +15,9 @@
 #include <string>
 #include <vector>
 
-#include <opencv2/core.hpp>
 #include <yaml-cpp/yaml.h>
+
+#include "core/image/image.hpp"
 
 namespace startrack::plugins {
 
@@ -28,8 +29,8 @@ struct Frame {
   // The source's frame counter, +1 per frame the source produced, including frames it then
   // lost (so a gap here is a counted loss, never a silent one).
   std::uint64_t source_sequence = 0;
-  cv::Mat pixels;     // CV_8UC1 or CV_16UC1, row-major, (0,0) = first pixel; owned by the frame
-  int bit_depth = 16;  // significant bits (8, 10, 12, 14, 16)
+  image::Image pixels;  // 8- or 16-bit, row-major, (0,0) = first pixel; owned by the frame
+  int bit_depth = 16;   // significant bits (8, 10, 12, 14, 16)
   // Mid-exposure time, UTC as POSIX nanoseconds, and its 1-sigma uncertainty.
   std::int64_t utc_mid_exposure_ns = 0;
   FrameTimeSource time_source = FrameTimeSource::kHostCorrected;
@@ -47,16 +48,16 @@ const char* to_string(CameraState state);
 // Counters a source keeps (monotonic since start) and its current state.
 struct SourceHealth {
   CameraState state = CameraState::kConnecting;
-  std::string detail;                     // last error or status line, human readable
-  std::uint64_t frames_delivered = 0;     // returned by next_frame()
-  std::uint64_t dropped_incomplete = 0;   // buffers with missing packets
-  std::uint64_t dropped_timeout = 0;      // buffers timed out
-  std::uint64_t dropped_other = 0;        // size mismatch, aborted, unreadable file, ...
+  std::string detail;                    // last error or status line, human readable
+  std::uint64_t frames_delivered = 0;    // returned by next_frame()
+  std::uint64_t dropped_incomplete = 0;  // buffers with missing packets
+  std::uint64_t dropped_timeout = 0;     // buffers timed out
+  std::uint64_t dropped_other = 0;       // size mismatch, aborted, unreadable file, ...
   std::uint64_t camera_losses = 0;
   std::uint64_t reconnections = 0;
-  double exposure_s = 0.0;            // NaN when unknown
-  double gain = 0.0;                  // NaN when unknown
-  double sensor_temperature_c = 0.0;  // NaN when unknown
+  double exposure_s = 0.0;                     // NaN when unknown
+  double gain = 0.0;                           // NaN when unknown
+  double sensor_temperature_c = 0.0;           // NaN when unknown
   std::map<std::string, std::uint64_t> other;  // source-specific counters, by name
 };
 
@@ -78,7 +79,7 @@ class FrameSource {
 
 // What a plugin gets besides its own configuration section.
 struct SourceContext {
-  std::string key_path;   // of the section in the daemon's config, e.g. "source.sim", for errors
+  std::string key_path;    // of the section in the daemon's config, e.g. "source.sim", for errors
   std::string config_dir;  // folder of the config file, to resolve relative paths
   std::string state_dir;   // state directory (catalog, pattern database, calibrations)
 };

@@ -1,12 +1,13 @@
-# adapters/fits: FITS and image file I/O (owned by the image-extraction work). The raster
-# codecs are the system libraries themselves (libjpeg-turbo, libpng, libtiff), never OpenCV's
-# imgcodecs: that one drags ~140 shared libraries (GDAL, GDCM, HDF5...) into every process.
+# adapters/fits: FITS and image file I/O. The raster codecs are the system libraries
+# themselves (libjpeg-turbo, libpng, libtiff), never OpenCV's imgcodecs: that one drags ~140
+# shared libraries (GDAL, GDCM, HDF5...) into every process.
 find_package(JPEG REQUIRED)  # libjpeg62-turbo-dev
 find_package(PNG REQUIRED)   # libpng-dev
 find_package(TIFF REQUIRED)  # libtiff-dev
-# cfitsio is loaded with dlopen on the first FITS access (cfitsio_library.hpp: its libcurl
-# dependencies cost every process ~30 shared libraries otherwise); the soname to load is read
-# from the library found by pkg-config.
+# FITS frames are read by our own reader (fits_reader.hpp); cfitsio, used to write them, is
+# loaded with dlopen on the first FITS write (cfitsio_library.hpp: its libcurl dependencies
+# cost a process ~27 shared libraries); the soname to load is read from the library found by
+# pkg-config.
 find_library(STARTRACK_CFITSIO_LIBRARY NAMES cfitsio HINTS ${CFITSIO_LIBRARY_DIRS} REQUIRED)
 execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${STARTRACK_CFITSIO_LIBRARY}
                 OUTPUT_VARIABLE cfitsio_dump RESULT_VARIABLE cfitsio_dump_result)
@@ -15,19 +16,31 @@ if(NOT cfitsio_dump_result EQUAL 0 OR NOT CMAKE_MATCH_1)
   message(FATAL_ERROR "cannot read the SONAME of ${STARTRACK_CFITSIO_LIBRARY} with objdump")
 endif()
 set(STARTRACK_CFITSIO_SONAME "${CMAKE_MATCH_1}" CACHE INTERNAL "soname of cfitsio (dlopen)")
+# libtiff likewise, on the first TIFF read (libtiff_library.hpp: its codecs are 7 more libraries).
+find_library(STARTRACK_TIFF_LIBRARY NAMES tiff REQUIRED)
+execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${STARTRACK_TIFF_LIBRARY}
+                OUTPUT_VARIABLE tiff_dump RESULT_VARIABLE tiff_dump_result)
+string(REGEX MATCH "SONAME[ \t]+([^ \t\n]+)" tiff_soname_line "${tiff_dump}")
+if(NOT tiff_dump_result EQUAL 0 OR NOT CMAKE_MATCH_1)
+  message(FATAL_ERROR "cannot read the SONAME of ${STARTRACK_TIFF_LIBRARY} with objdump")
+endif()
+set(STARTRACK_LIBTIFF_SONAME "${CMAKE_MATCH_1}" CACHE INTERNAL "soname of libtiff (dlopen)")
 add_library(startrack_fits STATIC
   image_io.cpp
+  fits_reader.cpp
   cfitsio_library.cpp
+  libtiff_library.cpp
   jpeg_reader.cpp
   png_codec.cpp
   tiff_reader.cpp
   pgm_reader.cpp)
 target_compile_definitions(startrack_fits PRIVATE
-  STARTRACK_CFITSIO_SONAME="${STARTRACK_CFITSIO_SONAME}")
-target_include_directories(startrack_fits PRIVATE ${CFITSIO_INCLUDE_DIRS})
+  STARTRACK_CFITSIO_SONAME="${STARTRACK_CFITSIO_SONAME}"
+  STARTRACK_LIBTIFF_SONAME="${STARTRACK_LIBTIFF_SONAME}")
+target_include_directories(startrack_fits PRIVATE ${CFITSIO_INCLUDE_DIRS} ${TIFF_INCLUDE_DIR})
 target_link_libraries(startrack_fits
-  PUBLIC opencv_core
-  PRIVATE JPEG::JPEG PNG::PNG TIFF::TIFF ${CMAKE_DL_LIBS} startrack_warnings)
+  PUBLIC startrack_image
+  PRIVATE JPEG::JPEG PNG::PNG ${CMAKE_DL_LIBS} startrack_warnings)
 
 # Observation metadata from FITS keywords (time, site, weather, DUT1) for calibrate/solve
 # (calibration helper).

@@ -1,10 +1,9 @@
-// dlopen of cfitsio. See cfitsio_library.hpp.
+// dlopen of cfitsio (the FITS writer). See cfitsio_library.hpp.
 #include "adapters/fits/cfitsio_library.hpp"
-
-#include <dlfcn.h>
 
 #include <string>
 
+#include "adapters/fits/dynamic_library.hpp"
 #include "core/common/input_error.hpp"
 
 #ifndef STARTRACK_CFITSIO_SONAME
@@ -19,37 +18,15 @@ struct Loaded {
   std::string error;  // empty when every symbol resolved
 };
 
-template <typename Pointer>
-void resolve(void* library, const char* symbol, Pointer& out, std::string& error) {
-  void* address = ::dlsym(library, symbol);
-  if (address == nullptr) {
-    if (error.empty()) error = std::string("symbol ") + symbol + " missing";
-    return;
-  }
-  out = reinterpret_cast<Pointer>(address);
-}
-
 Loaded load() {
   Loaded l;
   // Never closed: the library stays for the life of the process, as a linked one would.
-  void* library = ::dlopen(STARTRACK_CFITSIO_SONAME, RTLD_NOW | RTLD_LOCAL);
-  if (library == nullptr) {
-    const char* why = ::dlerror();
-    l.error = why != nullptr ? why : "dlopen failed";
-    return l;
-  }
+  void* library = open_library(STARTRACK_CFITSIO_SONAME, l.error);
+  if (library == nullptr) return l;
   Cfitsio& a = l.api;
   resolve(library, "ffgerr", a.get_errstatus, l.error);
   resolve(library, "ffgmsg", a.read_errmsg, l.error);
   resolve(library, "ffclos", a.close_file, l.error);
-  resolve(library, "ffgipr", a.get_img_param, l.error);
-  resolve(library, "ffgiet", a.get_img_equivtype, l.error);
-  resolve(library, "ffghadll", a.get_hduaddrll, l.error);
-  resolve(library, "ffgpxv", a.read_pix, l.error);
-  resolve(library, "ffghsp", a.get_hdrspace, l.error);
-  resolve(library, "ffgkyn", a.read_keyn, l.error);
-  resolve(library, "ffdkopn", a.open_diskfile, l.error);
-  resolve(library, "ffomem", a.open_memfile, l.error);
   resolve(library, "ffinit", a.create_file, l.error);
   resolve(library, "ffcrim", a.create_img, l.error);
   resolve(library, "ffuky", a.update_key, l.error);

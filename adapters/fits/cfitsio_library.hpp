@@ -1,10 +1,10 @@
 #pragma once
-// cfitsio, loaded on the first FITS read or write (dlopen) instead of linked into every
-// process: Debian's libcfitsio is built with libcurl-gnutls (remote files), which brings ~30
-// shared libraries (GnuTLS, Kerberos, LDAP, SSH, ...) that cost a process ~10-20 ms of dynamic
-// loading on this VM even when it never touches a FITS file (`startrack solve` on a JPEG). The
-// pointers have the exact types of fitsio.h's declarations (decltype), so every call is
-// type-checked as with direct linking. Internal to adapters/fits.
+// cfitsio, the FITS writer (fits_reader.hpp reads), loaded on the first FITS write (dlopen)
+// instead of linked into every process: Debian's libcfitsio is built with libcurl-gnutls (remote
+// files), which brings ~30 shared libraries (GnuTLS, Kerberos, LDAP, SSH, ...) that cost a process
+// ~10-20 ms of dynamic loading on this VM even when it never touches a FITS file (`startrack solve`
+// on a JPEG). The pointers have the exact types of fitsio.h's declarations (decltype), so every
+// call is type-checked as with direct linking. Internal to adapters/fits.
 
 #include <fitsio.h>
 
@@ -16,14 +16,6 @@ struct Cfitsio {
   decltype(&ffgerr) get_errstatus;
   decltype(&ffgmsg) read_errmsg;
   decltype(&ffclos) close_file;
-  decltype(&ffgipr) get_img_param;
-  decltype(&ffgiet) get_img_equivtype;
-  decltype(&ffghadll) get_hduaddrll;
-  decltype(&ffgpxv) read_pix;
-  decltype(&ffghsp) get_hdrspace;
-  decltype(&ffgkyn) read_keyn;
-  decltype(&ffdkopn) open_diskfile;
-  decltype(&ffomem) open_memfile;
   decltype(&ffinit) create_file;
   decltype(&ffcrim) create_img;
   decltype(&ffuky) update_key;

@@ -1,8 +1,9 @@
 #pragma once
-// Image files in and out: FITS (read and write, via cfitsio), JPEG (read, libjpeg-turbo),
-// PNG (read and write, libpng), TIFF (read, libtiff) and binary PGM (read). OpenCV is used for
-// the cv::Mat container only (opencv_core; never imgcodecs, whose dependencies cost a process
-// ~0.2 s of dynamic loading). Rows are kept in stored order: the first stored row of a FITS
+// Image files in and out: FITS (read by our own reader of primary images, fits_reader.hpp;
+// written via cfitsio), JPEG (read, libjpeg-turbo), PNG (read and write, libpng), TIFF (read,
+// libtiff) and binary PGM (read), into startrack's own image container (core/image/image.hpp;
+// never OpenCV, whose core library alone costs a process 20 shared libraries). Rows are kept
+// in stored order: the first stored row of a FITS
 // file (FITS y = 1) becomes row y = 0 (project pixel convention, see
 // docs/image-and-extraction.md); EXIF orientation tags are not applied. Every failure
 // (missing, truncated or malformed file, unsupported pixel type, 0-sized or oversized image)
@@ -16,7 +17,7 @@
 #include <variant>
 #include <vector>
 
-#include <opencv2/core.hpp>
+#include "core/image/image.hpp"
 
 namespace startrack::adapters {
 
@@ -35,7 +36,7 @@ struct FitsKeyword {
 };
 
 struct LoadedImage {
-  cv::Mat pixels;                // CV_8UC1, CV_16UC1 or CV_32FC1 (float FITS, may hold NaN)
+  image::Image pixels;           // 8-bit, 16-bit or float pixels (float FITS, may hold NaN)
   int bit_depth = 0;             // 8, 16 (or 32 for float data)
   std::string format;            // "fits", "png", "tiff", "jpeg" or "pgm"
   std::vector<FitsCard> header;  // FITS only
@@ -55,13 +56,13 @@ LoadedImage read_image(const std::filesystem::path& path);
 // The same from bytes in memory; `name` is used in error messages.
 LoadedImage read_image_from_memory(std::span<const std::byte> bytes, std::string_view name);
 
-// Writes a FITS primary image: CV_8UC1 -> BITPIX 8, CV_16UC1 -> BITPIX 16 with BZERO 32768,
-// CV_32FC1 -> BITPIX -32. Keywords are written after the mandatory ones. The file is written
-// to a temporary name and renamed, so a reader never sees half a file.
-void write_fits(const std::filesystem::path& path, const cv::Mat& image,
+// Writes a FITS primary image (via cfitsio): 8-bit -> BITPIX 8, 16-bit -> BITPIX 16 with
+// BZERO 32768, float -> BITPIX -32. Keywords are written after the mandatory ones. The file is
+// written to a temporary name and renamed, so a reader never sees half a file.
+void write_fits(const std::filesystem::path& path, const image::ImageView& image,
                 std::span<const FitsKeyword> keywords = {});
 
 // Writes an 8- or 16-bit PNG (a quick look; 16-bit values are kept).
-void write_png(const std::filesystem::path& path, const cv::Mat& image);
+void write_png(const std::filesystem::path& path, const image::ImageView& image);
 
 }  // namespace startrack::adapters

@@ -55,7 +55,7 @@ struct JpegDecoder {
 // False (with d.error.message set) when libjpeg reported an error. Throws InputError for a
 // frame beyond the size limit.
 bool run_decoder(JpegDecoder& d, std::span<const std::byte> bytes, std::string_view name,
-                 cv::Mat& pixels) {
+                 image::Image& pixels) {
   d.cinfo.err = jpeg_std_error(&d.error.manager);
   d.error.manager.error_exit = on_error_exit;
   d.error.manager.emit_message = on_message;
@@ -76,14 +76,14 @@ bool run_decoder(JpegDecoder& d, std::span<const std::byte> bytes, std::string_v
                   d.cinfo.output_components);
     return false;
   }
-  pixels.create(static_cast<int>(d.cinfo.output_height), static_cast<int>(d.cinfo.output_width),
-                CV_8UC1);
+  pixels = image::Image(static_cast<int>(d.cinfo.output_width),
+                        static_cast<int>(d.cinfo.output_height), image::PixelType::kU8);
   JSAMPROW rows[8];
   while (d.cinfo.output_scanline < d.cinfo.output_height) {
     const JDIMENSION first = d.cinfo.output_scanline;
     JDIMENSION n = 0;
     for (; n < 8 && first + n < d.cinfo.output_height; ++n) {
-      rows[n] = pixels.ptr<JSAMPLE>(static_cast<int>(first + n));
+      rows[n] = pixels.row<JSAMPLE>(static_cast<int>(first + n));
     }
     if (jpeg_read_scanlines(&d.cinfo, rows, n) == 0) {
       std::snprintf(d.error.message, sizeof d.error.message, "no data at row %u", first);

@@ -88,12 +88,13 @@ LoadedImage decode_pgm(std::span<const std::byte> bytes, std::string_view name) 
   LoadedImage image;
   image.format = "pgm";
   image.bit_depth = wide ? 16 : 8;
-  image.pixels.create(static_cast<int>(height), static_cast<int>(width), wide ? CV_16UC1 : CV_8UC1);
+  image.pixels = image::Image(static_cast<int>(width), static_cast<int>(height),
+                              wide ? image::PixelType::kU16 : image::PixelType::kU8);
   const auto* in = reinterpret_cast<const std::uint8_t*>(bytes.data()) + start;
   if (!wide) {
-    std::copy(in, in + count, image.pixels.ptr<std::uint8_t>(0));
+    std::copy(in, in + count, image.pixels.row<std::uint8_t>(0));
   } else {
-    auto* out = image.pixels.ptr<std::uint16_t>(0);
+    auto* out = image.pixels.row<std::uint16_t>(0);
     for (std::size_t i = 0; i < count; ++i) {
       out[i] = static_cast<std::uint16_t>((in[2 * i] << 8) | in[2 * i + 1]);
     }

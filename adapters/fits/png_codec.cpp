@@ -90,9 +90,11 @@ bool run_decoder(PngReader& r, std::string_view name, LoadedImage& image) {
     png_error(r.png, "unexpected pixel layout after conversion to grey");
   }
   image.bit_depth = wide ? 16 : 8;
-  image.pixels.create(static_cast<int>(height), static_cast<int>(width), wide ? CV_16UC1 : CV_8UC1);
+  image.pixels = image::Image(static_cast<int>(width), static_cast<int>(height),
+                              wide ? image::PixelType::kU16 : image::PixelType::kU8);
   r.rows.resize(height);
-  for (png_uint_32 y = 0; y < height; ++y) r.rows[y] = image.pixels.ptr(static_cast<int>(y));
+  for (png_uint_32 y = 0; y < height; ++y)
+    r.rows[y] = image.pixels.row<png_byte>(static_cast<int>(y));
   png_read_image(r.png, r.rows.data());
   png_read_end(r.png, nullptr);  // the chunks after the pixels, with their CRCs
   return true;
@@ -113,7 +115,7 @@ struct PngWriter {
   }
 };
 
-bool run_encoder(PngWriter& w, const cv::Mat& image) {
+bool run_encoder(PngWriter& w, const image::ImageView& image) {
   w.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &w.message, on_error, on_warning);
   if (w.png == nullptr) {
     std::snprintf(w.message.text, sizeof w.message.text, "cannot create the writer");
@@ -123,17 +125,17 @@ bool run_encoder(PngWriter& w, const cv::Mat& image) {
   w.info = png_create_info_struct(w.png);
   if (w.info == nullptr) png_error(w.png, "cannot create the info structure");
   png_init_io(w.png, w.file);
-  const bool wide = image.type() == CV_16UC1;
-  png_set_IHDR(w.png, w.info, static_cast<png_uint_32>(image.cols),
-               static_cast<png_uint_32>(image.rows), wide ? 16 : 8, PNG_COLOR_TYPE_GRAY,
+  const bool wide = image.type == image::PixelType::kU16;
+  png_set_IHDR(w.png, w.info, static_cast<png_uint_32>(image.width_px),
+               static_cast<png_uint_32>(image.height_px), wide ? 16 : 8, PNG_COLOR_TYPE_GRAY,
                PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   // zlib level 1, the fastest (OpenCV's imwrite default, which wrote these files before).
   png_set_compression_level(w.png, 1);
   png_write_info(w.png, w.info);
   if (wide) png_set_swap(w.png);
-  w.rows.resize(static_cast<std::size_t>(image.rows));
-  for (int y = 0; y < image.rows; ++y) {
-    w.rows[static_cast<std::size_t>(y)] = const_cast<png_bytep>(image.ptr<png_byte>(y));
+  w.rows.resize(static_cast<std::size_t>(image.height_px));
+  for (int y = 0; y < image.height_px; ++y) {
+    w.rows[static_cast<std::size_t>(y)] = const_cast<png_bytep>(image.row<png_byte>(y));
   }
   png_write_image(w.png, w.rows.data());
   png_write_end(w.png, nullptr);
@@ -159,12 +161,12 @@ LoadedImage decode_png(std::span<const std::byte> bytes, std::string_view name) 
   return image;
 }
 
-void encode_png(const std::filesystem::path& path, const cv::Mat& image) {
+void encode_png(const std::filesystem::path& path, const image::ImageView& image) {
   const std::string name = path.string();
-  if (image.type() != CV_8UC1 && image.type() != CV_16UC1) {
+  if (image.type != image::PixelType::kU8 && image.type != image::PixelType::kU16) {
     throw InputError(name + ": PNG output needs an 8- or 16-bit single-channel image");
   }
-  check_dimensions(name, image.cols, image.rows);
+  check_dimensions(name, image.width_px, image.height_px);
   const std::filesystem::path temporary = name + ".tmp";
   bool ok = false;
   std::string detail;

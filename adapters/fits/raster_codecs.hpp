@@ -39,6 +39,6 @@ LoadedImage decode_tiff(std::span<const std::byte> bytes, std::string_view name)
 LoadedImage decode_pgm(std::span<const std::byte> bytes, std::string_view name);
 
 // 8- or 16-bit single-channel PNG, written to a temporary name and renamed.
-void encode_png(const std::filesystem::path& path, const cv::Mat& image);
+void encode_png(const std::filesystem::path& path, const image::ImageView& image);
 
 }  // namespace startrack::adapters::detail

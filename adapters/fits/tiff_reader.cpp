@@ -1,7 +1,9 @@
-// TIFF via libtiff, from memory. See raster_codecs.hpp.
+// TIFF via libtiff (loaded on the first TIFF, libtiff_library.hpp), from memory. See
+// raster_codecs.hpp.
 #include <tiffio.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdarg>
 #include <cstdint>
 #include <cstdio>
@@ -10,11 +12,17 @@
 #include <string>
 #include <vector>
 
+#include "adapters/fits/libtiff_library.hpp"
 #include "adapters/fits/raster_codecs.hpp"
 #include "core/common/input_error.hpp"
 
 namespace startrack::adapters::detail {
 namespace {
+
+// The loaded library; only called once decode_tiff has loaded it (or thrown).
+const Libtiff& tiff_api() {
+  return libtiff("");
+}
 
 struct MemoryFile {
   const std::byte* data = nullptr;
@@ -86,11 +94,11 @@ int on_warning(TIFF*, void*, const char*, const char*, va_list) {
 }
 
 struct TiffCloser {
-  void operator()(TIFF* t) const { TIFFClose(t); }
+  void operator()(TIFF* t) const { tiff_api().TIFFClose(t); }
 };
 
 struct OptionsFree {
-  void operator()(TIFFOpenOptions* o) const { TIFFOpenOptionsFree(o); }
+  void operator()(TIFFOpenOptions* o) const { tiff_api().TIFFOpenOptionsFree(o); }
 };
 
 // Largest decoding buffer (one strip or tile) accepted from a header.
@@ -100,33 +108,34 @@ class TiffDecoder {
  public:
   TiffDecoder(std::span<const std::byte> bytes, std::string_view name) : name_(name) {
     file_ = {bytes.data(), bytes.size(), 0};
-    std::unique_ptr<TIFFOpenOptions, OptionsFree> options(TIFFOpenOptionsAlloc());
+    std::unique_ptr<TIFFOpenOptions, OptionsFree> options(tiff_api().TIFFOpenOptionsAlloc());
     if (!options) fail("cannot allocate libtiff options");
-    TIFFOpenOptionsSetErrorHandlerExtR(options.get(), on_error, &message_);
-    TIFFOpenOptionsSetWarningHandlerExtR(options.get(), on_warning, nullptr);
-    TIFFOpenOptionsSetMaxSingleMemAlloc(options.get(), kMaxBlockBytes);
-    tiff_.reset(TIFFClientOpenExt(name_.c_str(), "r", &file_, read_proc, write_proc, seek_proc,
-                                  close_proc, size_proc, map_proc, unmap_proc, options.get()));
+    tiff_api().TIFFOpenOptionsSetErrorHandlerExtR(options.get(), on_error, &message_);
+    tiff_api().TIFFOpenOptionsSetWarningHandlerExtR(options.get(), on_warning, nullptr);
+    tiff_api().TIFFOpenOptionsSetMaxSingleMemAlloc(options.get(), kMaxBlockBytes);
+    tiff_.reset(tiff_api().TIFFClientOpenExt(name_.c_str(), "r", &file_, read_proc, write_proc,
+                                             seek_proc, close_proc, size_proc, map_proc, unmap_proc,
+                                             options.get()));
     if (!tiff_) fail("not a readable TIFF file");
   }
 
   LoadedImage decode() {
     TIFF* t = tiff_.get();
     std::uint32_t width = 0, height = 0;
-    if (TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &width) != 1 ||
-        TIFFGetField(t, TIFFTAG_IMAGELENGTH, &height) != 1) {
+    if (tiff_api().TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &width) != 1 ||
+        tiff_api().TIFFGetField(t, TIFFTAG_IMAGELENGTH, &height) != 1) {
       fail("TIFF without image width or length");
     }
     check_dimensions(name_, width, height);
     width_ = static_cast<int>(width);
     height_ = static_cast<int>(height);
     std::uint16_t bits = 1, samples = 1, planar = PLANARCONFIG_CONTIG, format = SAMPLEFORMAT_UINT;
-    TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &bits);
-    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &samples);
-    TIFFGetFieldDefaulted(t, TIFFTAG_PLANARCONFIG, &planar);
-    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &format);
+    tiff_api().TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &bits);
+    tiff_api().TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &samples);
+    tiff_api().TIFFGetFieldDefaulted(t, TIFFTAG_PLANARCONFIG, &planar);
+    tiff_api().TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &format);
     std::uint16_t photometric = samples >= 3 ? PHOTOMETRIC_RGB : PHOTOMETRIC_MINISBLACK;
-    TIFFGetField(t, TIFFTAG_PHOTOMETRIC, &photometric);
+    tiff_api().TIFFGetField(t, TIFFTAG_PHOTOMETRIC, &photometric);
     bits_ = bits;
     samples_ = samples;
     format_ = format;
@@ -159,18 +168,19 @@ class TiffDecoder {
     TIFF* t = tiff_.get();
     const auto p = static_cast<std::uint16_t>(plane);
     std::vector<std::uint8_t> block;
-    if (TIFFIsTiled(t) != 0) {
+    if (tiff_api().TIFFIsTiled(t) != 0) {
       std::uint32_t tile_w = 0, tile_h = 0;
-      TIFFGetField(t, TIFFTAG_TILEWIDTH, &tile_w);
-      TIFFGetField(t, TIFFTAG_TILELENGTH, &tile_h);
-      const tmsize_t size = TIFFTileSize(t), row_bytes = TIFFTileRowSize(t);
+      tiff_api().TIFFGetField(t, TIFFTAG_TILEWIDTH, &tile_w);
+      tiff_api().TIFFGetField(t, TIFFTAG_TILELENGTH, &tile_h);
+      const tmsize_t size = tiff_api().TIFFTileSize(t), row_bytes = tiff_api().TIFFTileRowSize(t);
       if (tile_w == 0 || tile_h == 0 || size <= 0 || size > kMaxBlockBytes || row_bytes <= 0) {
         fail("bad tile layout");
       }
       block.resize(static_cast<std::size_t>(size));
       for (std::uint32_t y = 0; y < static_cast<std::uint32_t>(height_); y += tile_h) {
         for (std::uint32_t x = 0; x < static_cast<std::uint32_t>(width_); x += tile_w) {
-          if (TIFFReadTile(t, block.data(), x, y, 0, p) < 0) fail("cannot decode a tile");
+          if (tiff_api().TIFFReadTile(t, block.data(), x, y, 0, p) < 0)
+            fail("cannot decode a tile");
           emit(static_cast<int>(x), static_cast<int>(y),
                static_cast<int>(
                    std::min<std::uint32_t>(tile_w, static_cast<std::uint32_t>(width_) - x)),
@@ -182,15 +192,16 @@ class TiffDecoder {
       return;
     }
     std::uint32_t rows_per_strip = 0;
-    TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &rows_per_strip);
+    tiff_api().TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &rows_per_strip);
     rows_per_strip =
         std::clamp<std::uint32_t>(rows_per_strip, 1, static_cast<std::uint32_t>(height_));
-    const tmsize_t size = TIFFStripSize(t), row_bytes = TIFFScanlineSize(t);
+    const tmsize_t size = tiff_api().TIFFStripSize(t), row_bytes = tiff_api().TIFFScanlineSize(t);
     if (size <= 0 || size > kMaxBlockBytes || row_bytes <= 0) fail("bad strip layout");
     block.resize(static_cast<std::size_t>(size));
     for (std::uint32_t y = 0; y < static_cast<std::uint32_t>(height_); y += rows_per_strip) {
       const auto rows = std::min(rows_per_strip, static_cast<std::uint32_t>(height_) - y);
-      const tmsize_t got = TIFFReadEncodedStrip(t, TIFFComputeStrip(t, y, p), block.data(), size);
+      const tmsize_t got = tiff_api().TIFFReadEncodedStrip(t, tiff_api().TIFFComputeStrip(t, y, p),
+                                                           block.data(), size);
       if (got < static_cast<tmsize_t>(rows) * row_bytes) {
         fail("cannot decode the strip at row " + std::to_string(y) + " (truncated or corrupt?)");
       }
@@ -221,27 +232,34 @@ class TiffDecoder {
     image.format = "tiff";
     const bool unsigned_int = format_ == SAMPLEFORMAT_UINT;
     image.bit_depth = unsigned_int ? bits_ : 32;
-    const int type = !unsigned_int ? CV_32FC1 : bits_ == 8 ? CV_8UC1 : CV_16UC1;
-    image.pixels.create(height_, width_, type);
+    using image::PixelType;
+    const PixelType type = !unsigned_int ? PixelType::kF32
+                           : bits_ == 8  ? PixelType::kU8
+                                         : PixelType::kU16;
+    image.pixels = image::Image(width_, height_, type);
     const std::size_t stride = separate_ ? 1 : samples_;
     const double full_scale = bits_ == 8 ? 255.0 : 65535.0;
-    cv::Mat& out = image.pixels;
+    image::Image& out = image.pixels;
+    const std::size_t pixel_bytes = image::bytes_per_pixel(type);
     for_each_block(0, [&](int x0, int y0, int cols, int rows, const std::uint8_t* block,
                           std::size_t row_bytes) {
       for (int r = 0; r < rows; ++r) {
         const std::uint8_t* in = block + static_cast<std::size_t>(r) * row_bytes;
         if (unsigned_int && stride == 1 && !invert_) {  // the common case: a plain copy
-          std::memcpy(out.ptr(y0 + r) + static_cast<std::size_t>(x0) * out.elemSize(), in,
-                      static_cast<std::size_t>(cols) * out.elemSize());
+          std::memcpy(out.row<std::byte>(y0 + r) + static_cast<std::size_t>(x0) * pixel_bytes, in,
+                      static_cast<std::size_t>(cols) * pixel_bytes);
           continue;
         }
         for (int c = 0; c < cols; ++c) {
           double v = sample(in, static_cast<std::size_t>(c) * stride);
           if (invert_) v = full_scale - v;
-          if (type == CV_32FC1) out.at<float>(y0 + r, x0 + c) = static_cast<float>(v);
-          if (type == CV_8UC1) out.at<std::uint8_t>(y0 + r, x0 + c) = static_cast<std::uint8_t>(v);
-          if (type == CV_16UC1)
+          if (type == PixelType::kF32) out.at<float>(y0 + r, x0 + c) = static_cast<float>(v);
+          if (type == PixelType::kU8) {
+            out.at<std::uint8_t>(y0 + r, x0 + c) = static_cast<std::uint8_t>(v);
+          }
+          if (type == PixelType::kU16) {
             out.at<std::uint16_t>(y0 + r, x0 + c) = static_cast<std::uint16_t>(v);
+          }
         }
       }
     });
@@ -255,7 +273,7 @@ class TiffDecoder {
     LoadedImage image;
     image.format = "tiff";
     image.bit_depth = bits_;
-    cv::Mat sum(height_, width_, CV_32SC1, cv::Scalar(0));
+    image::Raster<std::int32_t> sum(width_, height_, 0);
     const std::uint32_t weights[3] = {kR, kG, kB};
     const int planes = separate_ ? 3 : 1;
     for (int plane = 0; plane < planes; ++plane) {
@@ -263,7 +281,7 @@ class TiffDecoder {
                                 std::size_t row_bytes) {
         for (int r = 0; r < rows; ++r) {
           const std::uint8_t* in = block + static_cast<std::size_t>(r) * row_bytes;
-          auto* acc = sum.ptr<std::int32_t>(y0 + r) + x0;
+          auto* acc = sum.row(y0 + r) + x0;
           for (int c = 0; c < cols; ++c) {
             std::uint32_t v = 0;
             if (separate_) {
@@ -280,31 +298,43 @@ class TiffDecoder {
         }
       });
     }
-    // (sum + 2^13) >> 14, into the sample depth.
-    cv::Mat grey;
-    sum.convertTo(grey, bits_ == 8 ? CV_8UC1 : CV_16UC1, 1.0 / 16384.0);
-    image.pixels = grey;
+    // sum / 2^14 rounded half to even (as OpenCV's convertTo did), into the sample depth.
+    const bool eight_bit = bits_ == 8;
+    image.pixels =
+        image::Image(width_, height_, eight_bit ? image::PixelType::kU8 : image::PixelType::kU16);
+    const double full_scale = eight_bit ? 255.0 : 65535.0;
+    for (int y = 0; y < height_; ++y) {
+      const std::int32_t* in = sum.row(y);
+      for (int x = 0; x < width_; ++x) {
+        const double v = std::clamp(std::nearbyint(in[x] / 16384.0), 0.0, full_scale);
+        if (eight_bit) {
+          image.pixels.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(v);
+        } else {
+          image.pixels.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(v);
+        }
+      }
+    }
     return image;
   }
 
   LoadedImage read_rgba() {
     char why[1024] = {};
-    if (TIFFRGBAImageOK(tiff_.get(), why) != 1) {
+    if (tiff_api().TIFFRGBAImageOK(tiff_.get(), why) != 1) {
       fail(std::string("unsupported TIFF pixel layout: ") + why);
     }
     std::vector<std::uint32_t> raster(static_cast<std::size_t>(width_) *
                                       static_cast<std::size_t>(height_));
-    if (TIFFReadRGBAImageOriented(tiff_.get(), static_cast<std::uint32_t>(width_),
-                                  static_cast<std::uint32_t>(height_), raster.data(),
-                                  ORIENTATION_TOPLEFT, 1) != 1) {
+    if (tiff_api().TIFFReadRGBAImageOriented(tiff_.get(), static_cast<std::uint32_t>(width_),
+                                             static_cast<std::uint32_t>(height_), raster.data(),
+                                             ORIENTATION_TOPLEFT, 1) != 1) {
       fail("cannot decode the image (truncated or corrupt?)");
     }
     LoadedImage image;
     image.format = "tiff";
     image.bit_depth = 8;
-    image.pixels.create(height_, width_, CV_8UC1);
+    image.pixels = image::Image(width_, height_, image::PixelType::kU8);
     for (int y = 0; y < height_; ++y) {
-      auto* out = image.pixels.ptr<std::uint8_t>(y);
+      auto* out = image.pixels.row<std::uint8_t>(y);
       const std::uint32_t* in =
           raster.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(width_);
       for (int x = 0; x < width_; ++x) {
@@ -338,6 +368,7 @@ bool looks_like_tiff(std::span<const std::byte> bytes) {
 }
 
 LoadedImage decode_tiff(std::span<const std::byte> bytes, std::string_view name) {
+  (void)libtiff(name);  // loads it, or throws naming the file
   TiffDecoder decoder(bytes, name);
   return decoder.decode();
 }

@@ -1,5 +1,7 @@
 #include "adapters/sim_output/sim_fits.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 #include <variant>
 #include <vector>
@@ -20,10 +22,10 @@ std::string fits_time(astro::TwoPartJd utc) {
 
 }  // namespace
 
-void write_sim_fits(const std::filesystem::path& path, const cv::Mat& frame,
+void write_sim_fits(const std::filesystem::path& path, const image::Image& frame,
                     const sim::SensorDescription& sensor, const sim::SceneTruth& truth,
                     const std::string& truth_file_name) {
-  if (frame.empty() || (frame.type() != CV_8UC1 && frame.type() != CV_16UC1)) {
+  if (frame.empty() || frame.type() == image::PixelType::kF32) {
     throw InputError("FITS file " + path.string() + ": frame must be 8- or 16-bit, one channel");
   }
   std::vector<adapters::FitsKeyword> k;
@@ -82,25 +84,26 @@ void write_sim_fits(const std::filesystem::path& path, const cv::Mat& frame,
   add("CD2_2", w.cd2_2, "[deg/px]");
   // The extraction side's writer (adapters/fits): BITPIX 8 or 16 (BZERO 32768), first stored
   // row = y = 0, written to a temporary name and renamed.
-  adapters::write_fits(path, frame, k);
+  adapters::write_fits(path, frame.view(), k);
 }
 
-void write_quicklook_png(const std::filesystem::path& path, const cv::Mat& frame) {
-  if (frame.empty() || (frame.type() != CV_8UC1 && frame.type() != CV_16UC1)) {
+void write_quicklook_png(const std::filesystem::path& path, const image::Image& frame) {
+  if (frame.empty() || frame.type() == image::PixelType::kF32) {
     throw InputError("PNG file " + path.string() + ": frame must be 8- or 16-bit, one channel");
   }
   // Histogram percentiles (exact for integer pixels).
-  const int levels = frame.type() == CV_8UC1 ? 256 : 65536;
+  const bool eight_bit = frame.type() == image::PixelType::kU8;
+  const int levels = eight_bit ? 256 : 65536;
   std::vector<std::size_t> histogram(static_cast<std::size_t>(levels), 0);
-  for (int y = 0; y < frame.rows; ++y) {
-    for (int x = 0; x < frame.cols; ++x) {
-      const int v =
-          frame.type() == CV_8UC1 ? frame.at<unsigned char>(y, x) : frame.at<unsigned short>(y, x);
-      ++histogram[static_cast<std::size_t>(v)];
-    }
+  const auto value = [&](int y, int x) -> int {
+    return eight_bit ? frame.at<std::uint8_t>(y, x) : frame.at<std::uint16_t>(y, x);
+  };
+  for (int y = 0; y < frame.height_px(); ++y) {
+    for (int x = 0; x < frame.width_px(); ++x) ++histogram[static_cast<std::size_t>(value(y, x))];
   }
   const auto percentile = [&](double fraction) {
-    const auto target = static_cast<std::size_t>(fraction * static_cast<double>(frame.total()));
+    const auto target =
+        static_cast<std::size_t>(fraction * static_cast<double>(frame.pixel_count()));
     std::size_t sum = 0;
     for (int v = 0; v < levels; ++v) {
       sum += histogram[static_cast<std::size_t>(v)];
@@ -110,9 +113,15 @@ void write_quicklook_png(const std::filesystem::path& path, const cv::Mat& frame
   };
   const double black = percentile(0.5);
   const double white = std::max(black + 1.0, static_cast<double>(percentile(0.999)));
-  cv::Mat out;
-  frame.convertTo(out, CV_8UC1, 255.0 / (white - black), -255.0 * black / (white - black));
-  adapters::write_png(path, out);  // throws InputError naming the file
+  image::Image out(frame.width_px(), frame.height_px(), image::PixelType::kU8);
+  const double scale = 255.0 / (white - black);
+  for (int y = 0; y < frame.height_px(); ++y) {
+    for (int x = 0; x < frame.width_px(); ++x) {
+      out.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(
+          std::clamp(std::nearbyint((value(y, x) - black) * scale), 0.0, 255.0));
+    }
+  }
+  adapters::write_png(path, out.view());  // throws InputError naming the file
 }
 
 }  // namespace startrack::sim_output

@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
       while (std::chrono::steady_clock::now() - start < std::chrono::duration<double>(seconds)) {
         if (auto frame = source->next_frame(std::chrono::milliseconds(500))) {
           ++frames;
-          bytes += frame->pixels.total() * frame->pixels.elemSize();
+          bytes += frame->pixels.size_bytes();
         }
       }
       const double wall =

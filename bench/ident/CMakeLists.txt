@@ -8,3 +8,4 @@ target_link_libraries(ident_report PRIVATE
 target_compile_definitions(ident_report PRIVATE
   STARTRACK_STATE_DIR="${STARTRACK_STATE_DIR}"
   STARTRACK_SENSOR_DIR="${PROJECT_SOURCE_DIR}/config/sensors")
+

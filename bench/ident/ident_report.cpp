@@ -257,7 +257,7 @@ void run(const Config& c, const catalog::StarCatalog& catalog, const std::filesy
 
 struct RenderedFrame {
   sim::SceneTruth truth;
-  cv::Mat pixels;
+  image::Image pixels;
   double t_render_ms = 0.0;
   std::string error;  // a rendering failure (reported by the consumer)
 };

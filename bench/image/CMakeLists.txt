@@ -11,3 +11,7 @@ target_link_libraries(bench_extraction PRIVATE startrack_image startrack_sim_det
 add_executable(compare_sextractor compare_sextractor.cpp)
 target_link_libraries(compare_sextractor PRIVATE startrack_image startrack_sim_detector
                       startrack_fits startrack_warnings)
+# The benches keep OpenCV for frame arithmetic (core/image/opencv_interop.hpp).
+target_link_libraries(extraction_accuracy PRIVATE opencv_core)
+target_link_libraries(bench_extraction PRIVATE opencv_core)
+target_link_libraries(compare_sextractor PRIVATE opencv_core)

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/image/extract.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "core/sim/detector.hpp"
 
 namespace {
@@ -39,7 +40,9 @@ const cv::Mat& frame_for(int size_px, int bits, int stars) {
   startrack::sim::ExposureSpec exposure;
   exposure.sky_e_per_px = 50.0;
   exposure.seed = rng();
-  return cache.emplace(key, startrack::sim::render_frame(d, sources, exposure)).first->second;
+  return cache
+      .emplace(key, startrack::image::to_mat(startrack::sim::render_frame(d, sources, exposure)))
+      .first->second;
 }
 
 void BM_Extract(benchmark::State& state) {

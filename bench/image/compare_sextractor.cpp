@@ -29,6 +29,7 @@
 
 #include "adapters/fits/image_io.hpp"
 #include "core/image/extract.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "core/sim/detector.hpp"
 
 namespace {
@@ -201,10 +202,11 @@ int main(int argc, char** argv) {
       startrack::sim::ExposureSpec exposure;
       exposure.sky_e_per_px = 50.0;
       exposure.seed = rng();
-      const cv::Mat frame = startrack::sim::render_frame(d, stars, exposure);
+      const cv::Mat frame =
+          startrack::image::to_mat(startrack::sim::render_frame(d, stars, exposure));
       const fs::path fits =
           dir / ("frame_" + std::to_string(size) + "_" + std::to_string(f) + ".fits");
-      startrack::adapters::write_fits(fits, frame);
+      startrack::adapters::write_fits(fits, startrack::image::view_of(frame));
 
       // startrack: best CPU time of 5 runs of the extraction; read + extraction once.
       startrack::image::ExtractOptions options;

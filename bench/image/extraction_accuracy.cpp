@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "core/image/extract.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "core/sim/detector.hpp"
 #include "core/sim/psf_fisher.hpp"
 
@@ -130,7 +131,8 @@ Row run_level(const Args& a, double snr, std::mt19937_64& rng) {
     ExposureSpec exposure;
     exposure.sky_e_per_px = a.sky_e;
     exposure.seed = rng();
-    const cv::Mat frame = startrack::sim::render_frame(d, stars, exposure);
+    const cv::Mat frame =
+        startrack::image::to_mat(startrack::sim::render_frame(d, stars, exposure));
     const std::clock_t t0 = std::clock();  // CPU time: the machine may be shared
     const auto result = startrack::image::extract_stars(startrack::image::view_of(frame), options);
     row.time_ms += 1e3 * static_cast<double>(std::clock() - t0) / CLOCKS_PER_SEC;

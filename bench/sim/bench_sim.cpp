@@ -8,6 +8,7 @@
 
 #include "adapters/sim_output/sensor_file.hpp"
 #include "core/common/units.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "core/sim/sky_scene.hpp"
 #include "core/sim/synthetic_sky.hpp"
 
@@ -58,7 +59,7 @@ void BM_RenderScene(benchmark::State& state, const std::string& name) {
       sim::synthetic_sky({density_for(s.optics.magnitude_limit), 0.0, s.optics.magnitude_limit, 1});
   const sim::SceneTruth truth = sim::compute_scene(s, zenith_spec(), stars);
   for (auto _ : state) {
-    const cv::Mat frame = sim::render_scene(s, truth);
+    const cv::Mat frame = startrack::image::to_mat(sim::render_scene(s, truth));
     benchmark::DoNotOptimize(frame.data);
   }
   state.counters["stars"] = static_cast<double>(truth.stars.size());

@@ -4,6 +4,7 @@ add_library(startrack_ident STATIC
   pattern_shape.cpp
   sky_grid.cpp
   pattern_database.cpp
+  verification_stamp.cpp
   false_match.cpp
   identifier.cpp
   star_list_simulation.cpp

@@ -21,6 +21,7 @@
 #include "core/common/units.hpp"
 #include "core/ident/pattern_shape.hpp"
 #include "core/ident/sky_grid.hpp"
+#include "core/ident/verification_stamp.hpp"
 
 namespace startrack::ident {
 namespace {
@@ -348,7 +349,27 @@ void write_database_file(const std::filesystem::path& path, std::span<const std:
   }
 }
 
-PatternDatabase PatternDatabase::open(const std::filesystem::path& path) {
+namespace {
+
+std::string hex_of(const std::uint8_t* bytes, std::size_t count) {
+  static constexpr char kDigits[] = "0123456789abcdef";
+  std::string out;
+  for (std::size_t i = 0; i < count; ++i) {
+    out += kDigits[bytes[i] >> 4];
+    out += kDigits[bytes[i] & 0xFu];
+  }
+  return out;
+}
+
+bool same_identity(const struct stat& a, const struct stat& b) {
+  return a.st_dev == b.st_dev && a.st_ino == b.st_ino && a.st_size == b.st_size &&
+         a.st_mtim.tv_sec == b.st_mtim.tv_sec && a.st_mtim.tv_nsec == b.st_mtim.tv_nsec &&
+         a.st_ctim.tv_sec == b.st_ctim.tv_sec && a.st_ctim.tv_nsec == b.st_ctim.tv_nsec;
+}
+
+}  // namespace
+
+PatternDatabase PatternDatabase::open(const std::filesystem::path& path, Check check) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) {
     throw InputError("pattern database " + path.string() + ": cannot open: " +
@@ -361,15 +382,25 @@ PatternDatabase PatternDatabase::open(const std::filesystem::path& path) {
   }
   const auto size = static_cast<std::size_t>(st.st_size);
   void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
-  ::close(fd);
   if (map == MAP_FAILED) {
+    ::close(fd);
     throw InputError("pattern database " + path.string() +
                      ": mmap failed: " + std::strerror(errno));
   }
   PatternDatabase db;
   db.mapping_ = map;
   db.mapping_size_ = size;
-  db.adopt(static_cast<const std::byte*>(map), size, path.string());  // unmaps on throw via dtor
+  const auto* header = static_cast<const DbHeader*>(map);
+  const std::string claimed = hex_of(header->checksum, sizeof header->checksum);
+  const bool stamped = check == Check::kOncePerFile && stamp_matches(path, st, claimed);
+  // Unmaps on throw via the destructor.
+  db.adopt(static_cast<const std::byte*>(map), size, path.string(), !stamped);
+  if (check == Check::kOncePerFile && !stamped) {
+    // Checked in full: record it, unless the file changed while it was being read.
+    struct stat after {};
+    if (::fstat(fd, &after) == 0 && same_identity(st, after)) write_stamp(path, st, claimed);
+  }
+  ::close(fd);
   return db;
 }
 
@@ -380,7 +411,8 @@ PatternDatabase PatternDatabase::from_image(std::vector<std::byte> image, const 
   return db;
 }
 
-void PatternDatabase::adopt(const std::byte* data, std::size_t size, const std::string& name) {
+void PatternDatabase::adopt(const std::byte* data, std::size_t size, const std::string& name,
+                            bool full) {
   auto fail = [&](const std::string& what) {
     throw InputError("pattern database " + name + ": " + what);
   };
@@ -399,11 +431,13 @@ void PatternDatabase::adopt(const std::byte* data, std::size_t size, const std::
     fail("size " + std::to_string(size) + " bytes differs from the " +
          std::to_string(h->file_bytes) + " its header records (truncated or appended)");
   }
-  std::uint8_t digest[32];
-  checksum_of_image(data, size, h->version, digest);
-  if (std::memcmp(digest, h->checksum, 32) != 0) {
-    fail(std::string(h->version == kDbVersionSha256 ? "SHA-256" : "XXH3-128") +
-         " checksum mismatch (corrupted file)");
+  if (full) {
+    std::uint8_t digest[32];
+    checksum_of_image(data, size, h->version, digest);
+    if (std::memcmp(digest, h->checksum, 32) != 0) {
+      fail(std::string(h->version == kDbVersionSha256 ? "SHA-256" : "XXH3-128") +
+           " checksum mismatch (corrupted file)");
+    }
   }
   auto section = [&](std::uint64_t offset, std::uint64_t count, std::size_t element) {
     if (offset % 8 != 0 || offset > size || count > (size - offset) / element) {
@@ -434,6 +468,9 @@ void PatternDatabase::adopt(const std::byte* data, std::size_t size, const std::
       h->ratio_bins == 0) {
     fail("inconsistent grid or table parameters");
   }
+  // The offset tables and the pattern table were checked, with the checksum, when this very
+  // file was last opened in full (verification_stamp.hpp).
+  if (!full) return;
   auto monotone = [&](std::span<const std::uint32_t> v, std::uint32_t last, const char* what) {
     if (v.front() != 0 || v.back() != last) fail(std::string(what) + " offsets do not add up");
     for (std::size_t i = 1; i < v.size(); ++i) {

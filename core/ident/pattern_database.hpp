@@ -57,10 +57,20 @@ void write_database_file(const std::filesystem::path& path, std::span<const std:
 
 class PatternDatabase {
  public:
+  // How much of the file open() reads to check it.
+  enum class Check {
+    // Header, sizes and section bounds always; the checksum over the whole file and the
+    // pattern table's structure once per file identity, recorded in PATH.verified (see
+    // verification_stamp.hpp for why that stays safe). The default: it saves a one-image
+    // process reading the whole file (the 274 MB 2 deg database: ~60-90 ms).
+    kOncePerFile,
+    kFull,  // everything on every open (`startrack db info`)
+  };
+
   // Memory-maps and validates a database file (magic, version, sizes, offsets, checksum:
   // XXH3-128 for version 2, SHA-256 for version 1; see database_format.hpp).
   // Throws InputError naming the file and the problem.
-  static PatternDatabase open(const std::filesystem::path& path);
+  static PatternDatabase open(const std::filesystem::path& path, Check check = Check::kOncePerFile);
   // Validates and adopts an in-memory image (tests, and a just-built database).
   static PatternDatabase from_image(std::vector<std::byte> image, const std::string& name);
 
@@ -89,7 +99,8 @@ class PatternDatabase {
 
  private:
   PatternDatabase() = default;
-  void adopt(const std::byte* data, std::size_t size, const std::string& name);
+  // full: also the checksum and the pattern table's structure (reads the whole file).
+  void adopt(const std::byte* data, std::size_t size, const std::string& name, bool full = true);
 
   std::vector<std::byte> owned_;
   const void* mapping_ = nullptr;

@@ -5,7 +5,7 @@ add_library(startrack_image STATIC
   centroid.cpp
   extract.cpp)
 target_link_libraries(startrack_image
-  PUBLIC opencv_core Eigen3::Eigen
+  PUBLIC Eigen3::Eigen
   PRIVATE startrack_warnings)
 # The per-pixel loops (detection pass, PSF fit) are written to vectorise; -O3 lets GCC do so.
 set_source_files_properties(extract.cpp centroid.cpp background.cpp PROPERTIES COMPILE_OPTIONS -O3)

@@ -400,7 +400,7 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
       // 2 sigma of a pair mean is sqrt(2) noise: a genuine star passes at every SNR.
       return std::min(pair_x, pair_y) + std::sqrt(2.0) * noise < 0.5 * min_ratio * peak_adu;
     };
-    std::vector<cv::Point> sharp_pixels;
+    std::vector<PixelIndex> sharp_pixels;
     bool sharp = false;
     for (int attempt = 0; attempt < 8 && !saturated; ++attempt) {
       if (!is_sharp(c.peak_x, c.peak_y, star.peak_adu)) break;
@@ -411,7 +411,7 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
       for (int y = c.y_min; y <= c.y_max; ++y) {
         for (int x = c.x_min; x <= c.x_max; ++x) {
           bool far = true;
-          for (const cv::Point& p : sharp_pixels) {
+          for (const PixelIndex& p : sharp_pixels) {
             far = far && std::max(std::abs(p.x - x), std::abs(p.y - y)) >= 2;
           }
           if (!far) continue;
@@ -446,7 +446,7 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
     // Sharp pixels (and their 8 neighbours: a cosmic ray's track is wider than one pixel)
     // are left out of the measurement.
     auto mask_sharp = [&](Patch& p) {
-      for (const cv::Point& q : sharp_pixels) {
+      for (const PixelIndex& q : sharp_pixels) {
         for (int dy = -1; dy <= 1; ++dy) {
           for (int dx = -1; dx <= 1; ++dx) {
             const int i = q.x + dx - p.x0_px, j = q.y + dy - p.y0_px;

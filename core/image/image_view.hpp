@@ -1,7 +1,7 @@
 #pragma once
 // A non-owning, read-only view of a single-channel frame: pointer, size and row stride. The
-// extractor works on views so a frame is never copied (a camera buffer, a cv::Mat or a FITS
-// read buffer are all viewed in place).
+// extractor works on views so a frame is never copied (a camera buffer, an image::Image
+// (core/image/image.hpp) or a file read buffer are all viewed in place).
 //
 // Pixel convention (see docs/image-and-extraction.md): x = column, y = row of the stored
 // image, (0, 0) = centre of the first stored pixel.
@@ -9,9 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include <opencv2/core.hpp>
-
-#include "core/common/input_error.hpp"
+#include "core/common/input_error.hpp"  // for the users that check views
 
 namespace startrack::image {
 
@@ -30,33 +28,15 @@ struct ImageView {
   }
 };
 
+// The integer position of one pixel (column x, row y).
+struct PixelIndex {
+  int x = 0;
+  int y = 0;
+  bool operator==(const PixelIndex&) const = default;
+};
+
 inline std::size_t bytes_per_pixel(PixelType type) {
   return type == PixelType::kU8 ? 1 : (type == PixelType::kU16 ? 2 : 4);
-}
-
-// Views a single-channel cv::Mat of type CV_8UC1, CV_16UC1 or CV_32FC1 (no copy). Throws
-// InputError for any other type.
-inline ImageView view_of(const cv::Mat& mat) {
-  ImageView view;
-  switch (mat.type()) {
-    case CV_8UC1:
-      view.type = PixelType::kU8;
-      break;
-    case CV_16UC1:
-      view.type = PixelType::kU16;
-      break;
-    case CV_32FC1:
-      view.type = PixelType::kF32;
-      break;
-    default:
-      throw InputError("image of OpenCV type " + std::to_string(mat.type()) +
-                       " is not a single-channel 8-bit, 16-bit or float frame");
-  }
-  view.data = reinterpret_cast<const std::byte*>(mat.data);
-  view.width_px = mat.cols;
-  view.height_px = mat.rows;
-  view.stride_bytes = mat.step[0];
-  return view;
 }
 
 }  // namespace startrack::image

@@ -5,7 +5,7 @@ add_library(startrack_sim_detector STATIC
   detector.cpp
   psf_fisher.cpp)
 target_link_libraries(startrack_sim_detector
-  PUBLIC opencv_core Eigen3::Eigen
+  PUBLIC startrack_image Eigen3::Eigen
   PRIVATE startrack_warnings)
 # ---- end of startrack_sim_detector ---------------------------------------------------------
 
@@ -16,7 +16,7 @@ add_library(startrack_sim STATIC
   synthetic_sky.cpp)
 target_link_libraries(startrack_sim
   PUBLIC startrack_sim_detector startrack_calib startrack_frames startrack_attitude
-         startrack_astro opencv_core
+         startrack_astro
   PRIVATE startrack_warnings)
 # ---- end of startrack_sim -------------------------------------------------------------------
 

@@ -34,13 +34,14 @@ void require_non_negative(std::string_view what, double value, std::string_view 
 }
 
 // Adds a separable pixel-integrated Gaussian of `flux_e` to `electrons`.
-void add_gaussian(double x_px, double y_px, double flux_e, double sigma_px, cv::Mat& electrons) {
+void add_gaussian(double x_px, double y_px, double flux_e, double sigma_px,
+                  image::Raster<double>& electrons) {
   if (flux_e == 0.0 || sigma_px <= 0.0) return;
   const double reach = 6.0 * sigma_px + 1.0;
   const int x_lo = std::max(0, static_cast<int>(std::floor(x_px - reach)));
-  const int x_hi = std::min(electrons.cols - 1, static_cast<int>(std::ceil(x_px + reach)));
+  const int x_hi = std::min(electrons.width_px() - 1, static_cast<int>(std::ceil(x_px + reach)));
   const int y_lo = std::max(0, static_cast<int>(std::floor(y_px - reach)));
-  const int y_hi = std::min(electrons.rows - 1, static_cast<int>(std::ceil(y_px + reach)));
+  const int y_hi = std::min(electrons.height_px() - 1, static_cast<int>(std::ceil(y_px + reach)));
   if (x_lo > x_hi || y_lo > y_hi) return;
   std::vector<double> fx(static_cast<std::size_t>(x_hi - x_lo + 1));
   for (int i = x_lo; i <= x_hi; ++i) {
@@ -49,12 +50,13 @@ void add_gaussian(double x_px, double y_px, double flux_e, double sigma_px, cv::
   for (int j = y_lo; j <= y_hi; ++j) {
     const double fy = flux_e * gaussian_pixel_fraction(j, y_px, sigma_px);
     if (fy == 0.0) continue;
-    double* row = electrons.ptr<double>(j);
+    double* row = electrons.row(j);
     for (int i = x_lo; i <= x_hi; ++i) row[i] += fy * fx[static_cast<std::size_t>(i - x_lo)];
   }
 }
 
-void add_streak(const DetectorSpec& detector, const LineSource& line, cv::Mat& electrons) {
+void add_streak(const DetectorSpec& detector, const LineSource& line,
+                image::Raster<double>& electrons) {
   const double length = std::hypot(line.x1_px - line.x0_px, line.y1_px - line.y0_px);
   // Sampled every 0.2 px: finer than any PSF the project uses (sigma >= 0.3 px), so the
   // sampled line is indistinguishable from the continuous one after the PSF blur.
@@ -129,7 +131,8 @@ double gaussian_pixel_fraction(int i, double c_px, double sigma_px) {
   return 0.5 * (std::erf((i + 0.5 - c_px) * scale) - std::erf((i - 0.5 - c_px) * scale));
 }
 
-void add_point_source(const DetectorSpec& detector, const PointSource& source, cv::Mat& electrons) {
+void add_point_source(const DetectorSpec& detector, const PointSource& source,
+                      image::Raster<double>& electrons) {
   const double halo = detector.psf_halo_fraction;
   add_gaussian(source.x_px, source.y_px, source.flux_e * (1.0 - halo), detector.psf_sigma_px,
                electrons);
@@ -139,12 +142,12 @@ void add_point_source(const DetectorSpec& detector, const PointSource& source, c
   }
 }
 
-std::vector<cv::Point> hot_pixel_positions(const DetectorSpec& detector) {
+std::vector<image::PixelIndex> hot_pixel_positions(const DetectorSpec& detector) {
   const auto total = static_cast<std::uint64_t>(detector.width_px) *
                      static_cast<std::uint64_t>(detector.height_px);
   const auto count = static_cast<std::uint64_t>(
       std::llround(detector.hot_pixel_fraction * static_cast<double>(total)));
-  std::vector<cv::Point> positions;
+  std::vector<image::PixelIndex> positions;
   if (count == 0) return positions;
   std::mt19937_64 rng(detector.hot_pixel_seed);
   std::uniform_int_distribution<std::uint64_t> pick(0, total - 1);
@@ -154,20 +157,20 @@ std::vector<cv::Point> hot_pixel_positions(const DetectorSpec& detector) {
     const std::uint64_t index = pick(rng);
     if (!taken.insert(index).second) continue;
     const auto w = static_cast<std::uint64_t>(detector.width_px);
-    positions.emplace_back(static_cast<int>(index % w), static_cast<int>(index / w));
+    positions.push_back({static_cast<int>(index % w), static_cast<int>(index / w)});
   }
   return positions;
 }
 
-cv::Mat render_expected_electrons(const DetectorSpec& detector,
-                                  std::span<const PointSource> sources,
-                                  const ExposureSpec& exposure) {
+image::Raster<double> render_expected_electrons(const DetectorSpec& detector,
+                                                std::span<const PointSource> sources,
+                                                const ExposureSpec& exposure) {
   detector.validate("render_expected_electrons");
   require_non_negative("exposure_s", exposure.exposure_s, "render_expected_electrons");
   require_non_negative("sky_e_per_px", exposure.sky_e_per_px, "render_expected_electrons");
   const double floor_e =
       exposure.sky_e_per_px + detector.dark_current_e_per_s * exposure.exposure_s;
-  cv::Mat electrons(detector.height_px, detector.width_px, CV_64FC1, cv::Scalar(floor_e));
+  image::Raster<double> electrons(detector.width_px, detector.height_px, floor_e);
   for (const PointSource& s : sources) {
     if (!std::isfinite(s.x_px) || !std::isfinite(s.y_px) || !std::isfinite(s.flux_e) ||
         s.flux_e < 0.0) {
@@ -178,66 +181,68 @@ cv::Mat render_expected_electrons(const DetectorSpec& detector,
   }
   for (const LineSource& line : exposure.streaks) add_streak(detector, line, electrons);
   const double hot_e = detector.hot_pixel_current_e_per_s * exposure.exposure_s;
-  for (const cv::Point& p : hot_pixel_positions(detector)) electrons.at<double>(p) += hot_e;
+  for (const image::PixelIndex& p : hot_pixel_positions(detector)) electrons.at(p.y, p.x) += hot_e;
   return electrons;
 }
 
-cv::Mat render_frame_from_expected(const DetectorSpec& detector, const cv::Mat& expected_e,
-                                   const ExposureSpec& exposure) {
+image::Image render_frame_from_expected(const DetectorSpec& detector,
+                                        const image::Raster<double>& expected_e,
+                                        const ExposureSpec& exposure) {
   detector.validate("render_frame");
-  if (expected_e.type() != CV_64FC1 || expected_e.rows != detector.height_px ||
-      expected_e.cols != detector.width_px) {
-    throw InputError(
-        "render_frame: expected-electrons image must be CV_64FC1 of the detector size");
+  if (expected_e.height_px() != detector.height_px || expected_e.width_px() != detector.width_px) {
+    throw InputError("render_frame: expected-electrons image of " +
+                     std::to_string(expected_e.width_px()) + " x " +
+                     std::to_string(expected_e.height_px()) + " px is not of the detector size");
   }
   std::mt19937_64 rng(exposure.seed);
-  cv::Mat electrons(expected_e.size(), CV_64FC1);
-  for (int y = 0; y < expected_e.rows; ++y) {
-    const double* in = expected_e.ptr<double>(y);
-    double* out = electrons.ptr<double>(y);
-    for (int x = 0; x < expected_e.cols; ++x) out[x] = poisson_electrons(in[x], rng);
+  image::Raster<double> electrons(expected_e.width_px(), expected_e.height_px());
+  for (int y = 0; y < expected_e.height_px(); ++y) {
+    const double* in = expected_e.row(y);
+    double* out = electrons.row(y);
+    for (int x = 0; x < expected_e.width_px(); ++x) out[x] = poisson_electrons(in[x], rng);
   }
   // Cosmic rays: straight tracks of 1-8 px at a random angle, energy exponential about the
   // mean, deposited directly in the pixels (charge, not light: no PSF).
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::exponential_distribution<double> energy(1.0 / std::max(1.0, exposure.cosmic_ray_energy_e));
   for (int k = 0; k < exposure.cosmic_ray_count; ++k) {
-    const double x0 = unit(rng) * (electrons.cols - 1);
-    const double y0 = unit(rng) * (electrons.rows - 1);
+    const double x0 = unit(rng) * (electrons.width_px() - 1);
+    const double y0 = unit(rng) * (electrons.height_px() - 1);
     const double angle = unit(rng) * 6.283185307179586;
     const int length = 1 + static_cast<int>(unit(rng) * 8.0);
     const double per_pixel = energy(rng) / length;
     for (int s = 0; s < length; ++s) {
       const int x = static_cast<int>(std::lround(x0 + s * std::cos(angle)));
       const int y = static_cast<int>(std::lround(y0 + s * std::sin(angle)));
-      if (x >= 0 && y >= 0 && x < electrons.cols && y < electrons.rows) {
-        electrons.at<double>(y, x) += per_pixel;
+      if (x >= 0 && y >= 0 && x < electrons.width_px() && y < electrons.height_px()) {
+        electrons.at(y, x) += per_pixel;
       }
     }
   }
   std::normal_distribution<double> read(0.0, detector.read_noise_e);
   const double adc_max = detector.adc_max_adu();
   const bool eight_bit = detector.bit_depth == 8;
-  cv::Mat frame(expected_e.size(), eight_bit ? CV_8UC1 : CV_16UC1);
-  for (int y = 0; y < electrons.rows; ++y) {
-    const double* e = electrons.ptr<double>(y);
-    for (int x = 0; x < electrons.cols; ++x) {
+  image::Image frame(expected_e.width_px(), expected_e.height_px(),
+                     eight_bit ? image::PixelType::kU8 : image::PixelType::kU16);
+  for (int y = 0; y < electrons.height_px(); ++y) {
+    const double* e = electrons.row(y);
+    for (int x = 0; x < electrons.width_px(); ++x) {
       const double collected = std::min(e[x], detector.full_well_e);
       const double noisy = collected + (detector.read_noise_e > 0.0 ? read(rng) : 0.0);
       const double adu =
           std::clamp(std::round(noisy / detector.gain_e_per_adu + detector.bias_adu), 0.0, adc_max);
       if (eight_bit) {
-        frame.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(adu);
+        frame.row<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(adu);
       } else {
-        frame.ptr<std::uint16_t>(y)[x] = static_cast<std::uint16_t>(adu);
+        frame.row<std::uint16_t>(y)[x] = static_cast<std::uint16_t>(adu);
       }
     }
   }
   return frame;
 }
 
-cv::Mat render_frame(const DetectorSpec& detector, std::span<const PointSource> sources,
-                     const ExposureSpec& exposure) {
+image::Image render_frame(const DetectorSpec& detector, std::span<const PointSource> sources,
+                          const ExposureSpec& exposure) {
   return render_frame_from_expected(
       detector, render_expected_electrons(detector, sources, exposure), exposure);
 }

@@ -6,7 +6,7 @@
 //
 // Pixel convention (everywhere in startrack, see docs/image-and-extraction.md):
 //   x = column index, y = row index of the stored image (FITS's first stored row is y = 0);
-//   (0, 0) is the CENTRE of the first stored pixel, as in OpenCV. Pixel (i, j) covers
+//   (0, 0) is the CENTRE of the first stored pixel. Pixel (i, j) covers
 //   x in [i - 0.5, i + 0.5), y in [j - 0.5, j + 0.5). FITS 1-based pixel coordinates are
 //   converted at the file edge (x_fits = x + 1).
 //
@@ -19,7 +19,7 @@
 #include <string_view>
 #include <vector>
 
-#include <opencv2/core.hpp>
+#include "core/image/image.hpp"
 
 namespace startrack::sim {
 
@@ -89,27 +89,29 @@ struct ExposureSpec {
 double gaussian_pixel_fraction(int i, double c_px, double sigma_px);
 
 // Adds the PSF image of `source` (integrated over each pixel, out to 6 sigma of each PSF
-// component) to `electrons` (CV_64FC1, detector-sized).
-void add_point_source(const DetectorSpec& detector, const PointSource& source, cv::Mat& electrons);
+// component) to `electrons` (detector-sized).
+void add_point_source(const DetectorSpec& detector, const PointSource& source,
+                      image::Raster<double>& electrons);
 
-// The noiseless expected electrons per pixel (CV_64FC1): sources + streaks + sky + dark
+// The noiseless expected electrons per pixel: sources + streaks + sky + dark
 // current + hot pixels, before saturation and quantisation. No cosmic rays (they are random).
 // This is the mean of the Poisson process, used for Cramer-Rao bounds and tests.
-cv::Mat render_expected_electrons(const DetectorSpec& detector,
-                                  std::span<const PointSource> sources,
-                                  const ExposureSpec& exposure);
+image::Raster<double> render_expected_electrons(const DetectorSpec& detector,
+                                                std::span<const PointSource> sources,
+                                                const ExposureSpec& exposure);
 
-// A raw frame: CV_8UC1 when bit_depth == 8, otherwise CV_16UC1 (12-bit values 0..4095).
+// A raw frame: 8-bit pixels when bit_depth == 8, otherwise 16-bit (12-bit values 0..4095).
 // Photon noise on the expected electrons, cosmic rays, full-well saturation, read noise,
 // ADU = round(e / gain + bias) clamped to [0, adc_max].
-cv::Mat render_frame(const DetectorSpec& detector, std::span<const PointSource> sources,
-                     const ExposureSpec& exposure);
+image::Image render_frame(const DetectorSpec& detector, std::span<const PointSource> sources,
+                          const ExposureSpec& exposure);
 
 // The same from an already computed expected-electrons image (lets a caller reuse it).
-cv::Mat render_frame_from_expected(const DetectorSpec& detector, const cv::Mat& expected_e,
-                                   const ExposureSpec& exposure);
+image::Image render_frame_from_expected(const DetectorSpec& detector,
+                                        const image::Raster<double>& expected_e,
+                                        const ExposureSpec& exposure);
 
 // Pixel positions (x, y) of the hot pixels of `detector` (its fixed pattern).
-std::vector<cv::Point> hot_pixel_positions(const DetectorSpec& detector);
+std::vector<image::PixelIndex> hot_pixel_positions(const DetectorSpec& detector);
 
 }  // namespace startrack::sim

@@ -29,19 +29,19 @@ CramerRaoBound cramer_rao_bound(const DetectorSpec& detector, const PointSource&
     const PointSource s{x, y, source.flux_e};
     return render_expected_electrons(window, std::span<const PointSource>(&s, 1), exposure);
   };
-  const cv::Mat mu = render(cx, cy);
-  const cv::Mat x_plus = render(cx + kStepPx, cy), x_minus = render(cx - kStepPx, cy);
-  const cv::Mat y_plus = render(cx, cy + kStepPx), y_minus = render(cx, cy - kStepPx);
+  const image::Raster<double> mu = render(cx, cy);
+  const image::Raster<double> x_plus = render(cx + kStepPx, cy), x_minus = render(cx - kStepPx, cy);
+  const image::Raster<double> y_plus = render(cx, cy + kStepPx), y_minus = render(cx, cy - kStepPx);
   const double floor_e = exposure.sky_e_per_px;
   const double extra_var = detector.read_noise_e * detector.read_noise_e +
                            detector.gain_e_per_adu * detector.gain_e_per_adu / 12.0;
   Eigen::Matrix4d fisher = Eigen::Matrix4d::Zero();
-  for (int j = 0; j < mu.rows; ++j) {
-    for (int i = 0; i < mu.cols; ++i) {
-      const double m = mu.at<double>(j, i);
+  for (int j = 0; j < mu.height_px(); ++j) {
+    for (int i = 0; i < mu.width_px(); ++i) {
+      const double m = mu.at(j, i);
       Eigen::Vector4d d;
-      d << (x_plus.at<double>(j, i) - x_minus.at<double>(j, i)) / (2.0 * kStepPx),
-          (y_plus.at<double>(j, i) - y_minus.at<double>(j, i)) / (2.0 * kStepPx),
+      d << (x_plus.at(j, i) - x_minus.at(j, i)) / (2.0 * kStepPx),
+          (y_plus.at(j, i) - y_minus.at(j, i)) / (2.0 * kStepPx),
           source.flux_e > 0.0 ? (m - floor_e) / source.flux_e : 0.0, 1.0;
       fisher += d * d.transpose() / (m + extra_var);
     }

@@ -285,7 +285,7 @@ Eigen::Matrix3d camera_from_icrs(const SceneTruth& truth) {
   return camera_from_nominal * nominal_from_base * truth.base_from_icrs;
 }
 
-cv::Mat render_scene(const SensorDescription& sensor, const SceneTruth& truth) {
+image::Image render_scene(const SensorDescription& sensor, const SceneTruth& truth) {
   const std::vector<PointSource> sources = point_sources(truth);
   return render_frame(sensor.detector, sources, exposure_spec(truth));
 }

@@ -3,7 +3,7 @@
 // frame rendered from it with the detector renderer (core/sim/detector.hpp).
 //
 //   compute_scene(sensor, spec, stars)  -> SceneTruth (positions, fluxes, false objects)
-//   render_scene(sensor, truth)         -> cv::Mat raw frame (8 or 16 bit)
+//   render_scene(sensor, truth)         -> image::Image raw frame (8 or 16 bit)
 //
 // Deterministic: the same inputs and seed give the same truth and the same frame.
 
@@ -14,13 +14,13 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <opencv2/core.hpp>
 
 #include "core/astro/earth_orientation.hpp"
 #include "core/astro/places.hpp"
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/attitude/frames.hpp"
+#include "core/image/image.hpp"
 #include "core/sim/sensor_description.hpp"
 #include "core/sim/truth.hpp"
 
@@ -91,7 +91,7 @@ ExposureSpec exposure_spec(const SceneTruth& truth);
 // pinhole model (no distortion) against this, not against base_from_icrs.
 Eigen::Matrix3d camera_from_icrs(const SceneTruth& truth);
 
-// Renders the frame of `truth`: CV_8UC1 or CV_16UC1 according to sensor.detector.bit_depth.
-cv::Mat render_scene(const SensorDescription& sensor, const SceneTruth& truth);
+// Renders the frame of `truth`: 8- or 16-bit pixels according to sensor.detector.bit_depth.
+image::Image render_scene(const SensorDescription& sensor, const SceneTruth& truth);
 
 }  // namespace startrack::sim

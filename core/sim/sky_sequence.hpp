@@ -36,12 +36,12 @@
 #include <string_view>
 
 #include <Eigen/Core>
-#include <opencv2/core.hpp>
 
 #include "core/astro/earth_orientation.hpp"
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/attitude/frames.hpp"
+#include "core/image/image.hpp"
 #include "core/sim/sensor_description.hpp"
 #include "core/sim/sky_scene.hpp"
 #include "core/sim/truth.hpp"
@@ -89,7 +89,7 @@ struct SequenceSpec {
 // One rendered frame and its exact truth.
 struct SequenceFrame {
   std::uint64_t frame_index = 0;
-  cv::Mat pixels;  // CV_16UC1 (bit depths 12 and 16) or CV_8UC1 (8-bit sensors)
+  image::Image pixels;  // 16-bit (bit depths 12 and 16) or 8-bit pixels (8-bit sensors)
   int bit_depth = 16;
   std::int64_t utc_mid_exposure_ns = 0;
   double exposure_s = 0.0;

@@ -33,29 +33,29 @@ std::size_t payload_size_of(int width, int height, std::uint32_t format) {
   return static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * bits / 8;
 }
 
-cv::Mat copy_pixels(const void* data, std::size_t size, int width, int height,
-                    std::uint32_t format) {
+image::Image copy_pixels(const void* data, std::size_t size, int width, int height,
+                         std::uint32_t format) {
   if (significant_bits_of(format) == 0 || width <= 0 || height <= 0 ||
       size < payload_size_of(width, height, format)) {
     return {};
   }
   const auto* in = static_cast<const std::uint8_t*>(data);
   if (format == kMono8) {
-    cv::Mat out(height, width, CV_8UC1);
-    std::memcpy(out.data, in, payload_size_of(width, height, format));
+    image::Image out(width, height, image::PixelType::kU8);
+    std::memcpy(out.data(), in, payload_size_of(width, height, format));
     return out;
   }
-  cv::Mat out(height, width, CV_16UC1);
+  image::Image out(width, height, image::PixelType::kU16);
   if (format == kMono12 || format == kMono16) {
     // Little-endian containers on a little-endian host: a plain copy.
     static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "big-endian host: swap bytes here");
-    std::memcpy(out.data, in, payload_size_of(width, height, format));
+    std::memcpy(out.data(), in, payload_size_of(width, height, format));
     return out;
   }
   if (width % 2 != 0) return {};
   const bool pfnc = format == kMono12p;
   const std::size_t pairs = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) / 2;
-  auto* px = reinterpret_cast<std::uint16_t*>(out.data);
+  auto* px = out.row<std::uint16_t>(0);
   for (std::size_t i = 0; i < pairs; ++i, in += 3, px += 2) {
     const unsigned b0 = in[0], b1 = in[1], b2 = in[2];
     if (pfnc) {

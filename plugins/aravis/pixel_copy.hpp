@@ -1,14 +1,14 @@
 #pragma once
-// The one copy from an Aravis buffer into a frame: Mono8 -> CV_8UC1, Mono12/Mono16 (16-bit
-// little-endian containers) -> CV_16UC1 by memcpy, Mono12p (PFNC, LSB first) and Mono12Packed
-// (GigE Vision) unpacked straight into CV_16UC1 (the unpack is the copy).
+// The one copy from an Aravis buffer into a frame: Mono8 -> 8-bit, Mono12/Mono16 (16-bit
+// little-endian containers) -> 16-bit by memcpy, Mono12p (PFNC, LSB first) and Mono12Packed
+// (GigE Vision) unpacked straight into 16-bit pixels (the unpack is the copy).
 
 #include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
 
-#include <opencv2/core.hpp>
+#include "core/image/image.hpp"
 
 namespace startrack::plugins::aravis {
 
@@ -22,9 +22,9 @@ std::optional<std::uint32_t> pixel_format_of(const std::string& name);  // nullo
 int significant_bits_of(std::uint32_t format);                          // 8, 12, 16; 0: not ours
 std::size_t payload_size_of(int width, int height, std::uint32_t format);
 
-// Copies (or unpacks) `size` bytes of `data` into a new Mat; empty Mat when the format is
-// not ours, the size is short or a packed width is odd.
-cv::Mat copy_pixels(const void* data, std::size_t size, int width, int height,
-                    std::uint32_t format);
+// Copies (or unpacks) `size` bytes of `data` into a new image; an empty image when the format
+// is not ours, the size is short or a packed width is odd.
+image::Image copy_pixels(const void* data, std::size_t size, int width, int height,
+                         std::uint32_t format);
 
 }  // namespace startrack::plugins::aravis

@@ -171,7 +171,7 @@ class ReplaySource final : public FrameSource {
     const std::string name = path.filename().string();
     try {
       adapters::LoadedImage image = adapters::read_image(path);
-      if (image.pixels.type() != CV_8UC1 && image.pixels.type() != CV_16UC1) {
+      if (image.pixels.type() == startrack::image::PixelType::kF32) {
         throw InputError(path.string() + ": " + std::to_string(image.bit_depth) +
                          "-bit floating-point pixels are not supported (8 or 16-bit only)");
       }

@@ -18,7 +18,9 @@ target_link_libraries(make_fuzz_corpus PRIVATE startrack_fits startrack_warnings
 add_executable(fuzz_image_readers
   fuzz_image_readers.cpp
   ${PROJECT_SOURCE_DIR}/adapters/fits/image_io.cpp
+  ${PROJECT_SOURCE_DIR}/adapters/fits/fits_reader.cpp
   ${PROJECT_SOURCE_DIR}/adapters/fits/cfitsio_library.cpp
+  ${PROJECT_SOURCE_DIR}/adapters/fits/libtiff_library.cpp
   ${PROJECT_SOURCE_DIR}/adapters/fits/jpeg_reader.cpp
   ${PROJECT_SOURCE_DIR}/adapters/fits/png_codec.cpp
   ${PROJECT_SOURCE_DIR}/adapters/fits/tiff_reader.cpp
@@ -28,7 +30,8 @@ add_executable(fuzz_image_readers
   ${PROJECT_SOURCE_DIR}/core/image/centroid.cpp
   ${PROJECT_SOURCE_DIR}/core/image/extract.cpp)
 target_compile_definitions(fuzz_image_readers PRIVATE
-  STARTRACK_CFITSIO_SONAME="${STARTRACK_CFITSIO_SONAME}")
+  STARTRACK_CFITSIO_SONAME="${STARTRACK_CFITSIO_SONAME}"
+  STARTRACK_LIBTIFF_SONAME="${STARTRACK_LIBTIFF_SONAME}")
 target_compile_options(fuzz_image_readers PRIVATE -fsanitize=fuzzer,address,undefined
                        -fno-sanitize-recover=all)
 target_link_options(fuzz_image_readers PRIVATE -fsanitize=fuzzer,address,undefined)

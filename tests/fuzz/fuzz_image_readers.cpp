@@ -15,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto image = startrack::adapters::read_image_from_memory(
         std::as_bytes(std::span<const std::uint8_t>(data, size)), "fuzz-input");
     // Keep iterations fast: extraction on frames up to 1 Mpixel.
-    if (image.pixels.total() <= (1u << 20)) {
+    if (image.pixels.pixel_count() <= (1u << 20)) {
       (void)startrack::image::extract_stars(startrack::image::view_of(image.pixels));
     }
   } catch (const startrack::InputError&) {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "adapters/fits/image_io.hpp"
+#include "core/image/opencv_interop.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 2) {
@@ -25,14 +26,14 @@ int main(int argc, char** argv) {
     }
   }
   const std::vector<startrack::adapters::FitsKeyword> keys{{"EXPTIME", 0.1, "s"}};
-  startrack::adapters::write_fits(dir / "u16.fits", frame, keys);
+  startrack::adapters::write_fits(dir / "u16.fits", startrack::image::view_of(frame), keys);
   cv::Mat byte_frame, float_frame;
   frame.convertTo(byte_frame, CV_8U, 1.0 / 16.0);
   frame.convertTo(float_frame, CV_32F);
   float_frame.at<float>(2, 3) = std::numeric_limits<float>::quiet_NaN();
-  startrack::adapters::write_fits(dir / "u8.fits", byte_frame);
-  startrack::adapters::write_fits(dir / "f32.fits", float_frame);
-  startrack::adapters::write_png(dir / "u16.png", frame);
-  startrack::adapters::write_png(dir / "u8.png", byte_frame);
+  startrack::adapters::write_fits(dir / "u8.fits", startrack::image::view_of(byte_frame));
+  startrack::adapters::write_fits(dir / "f32.fits", startrack::image::view_of(float_frame));
+  startrack::adapters::write_png(dir / "u16.png", startrack::image::view_of(frame));
+  startrack::adapters::write_png(dir / "u8.png", startrack::image::view_of(byte_frame));
   return 0;
 }

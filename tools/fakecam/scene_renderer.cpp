@@ -7,6 +7,7 @@
 
 #include "adapters/fits/image_io.hpp"
 #include "core/common/input_error.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "plugins/sim/truth_lines.hpp"
 
 namespace startrack::fakecam {
@@ -79,7 +80,7 @@ class FolderRenderer final : public SceneRenderer {
     const auto& file = files_[r.frame_index % files_.size()];
     cv::Mat image;
     try {
-      image = adapters::read_image(file).pixels;
+      image = image::as_mat(adapters::read_image(file).pixels).clone();
     } catch (const InputError&) {
       // An unreadable file streams as a black frame, as before.
     }
@@ -120,7 +121,7 @@ class SkyRenderer final : public SceneRenderer {
     const auto frame = sky_->render(r.frame_index, r.utc_mid_exposure_ns + offset_ns_, r.exposure_s,
                                     r.gain_factor);
     RenderedScene scene;
-    cv::Mat full = frame.pixels;
+    cv::Mat full = image::as_mat(frame.pixels);
     if (full.type() == CV_8UC1) {
       full.convertTo(full, CV_16UC1, 256.0);
     } else if (frame.bit_depth < 16) {

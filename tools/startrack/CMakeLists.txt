@@ -1,27 +1,51 @@
-# The `startrack` CLI: one file per subcommand (cmd_*.cpp), wired in main.cpp.
+# The `startrack` CLI: one file per subcommand (cmd_*.cpp). `startrack` itself holds the
+# commands a one-image process needs; calibrate, monitor and fakecam are helper executables
+# `startrack-CMD` that `startrack CMD` executes (external_commands.hpp), so Ceres, Cyclone DDS
+# and Aravis are loaded only by the processes that use them (docs/identification.md, start-up).
+set(startrack_cli_definitions
+  STARTRACK_VERSION="${PROJECT_VERSION}"
+  STARTRACK_STELLARIUM_STARS_DIR="${STARTRACK_STELLARIUM_STARS_DIR}"
+  STARTRACK_STATE_DIR="${STARTRACK_STATE_DIR}")
+add_library(startrack_cli_main STATIC run_cli.cpp state_paths.cpp)
+target_link_libraries(startrack_cli_main PUBLIC CLI11::CLI11 PRIVATE startrack_warnings)
+target_compile_definitions(startrack_cli_main PRIVATE ${startrack_cli_definitions})
+
 add_executable(startrack
   main.cpp
+  external_commands.cpp
   cmd_catalog.cpp
   cmd_simulate.cpp
   cmd_extract.cpp
   cmd_db.cpp
-  cmd_solve.cpp
-  cmd_calibrate.cpp
-  cmd_monitor.cpp
-  cmd_calibrate_remote.cpp
-  cmd_fakecam.cpp)
-target_link_libraries(startrack PRIVATE startrack_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_definitions(startrack PRIVATE
-  STARTRACK_VERSION="${PROJECT_VERSION}"
-  STARTRACK_STELLARIUM_STARS_DIR="${STARTRACK_STELLARIUM_STARS_DIR}"
-  STARTRACK_STATE_DIR="${STARTRACK_STATE_DIR}")
-# Each subcommand's owner adds its libraries here.
+  cmd_solve.cpp)
+target_compile_definitions(startrack PRIVATE ${startrack_cli_definitions})
+target_link_libraries(startrack PRIVATE startrack_cli_main startrack_warnings
+  nlohmann_json::nlohmann_json)
 target_link_libraries(startrack PRIVATE startrack_catalog)
-target_link_libraries(startrack PRIVATE startrack_image startrack_fits)
+target_link_libraries(startrack PRIVATE startrack_image startrack_fits startrack_fits_observation)
 target_link_libraries(startrack PRIVATE startrack_sim_output startrack_sim)
 target_link_libraries(startrack PRIVATE startrack_ident startrack_attitude)
-target_link_libraries(startrack PRIVATE startrack_calib_fit startrack_calibration_frames startrack_fits_observation)
-target_link_libraries(startrack PRIVATE startrack_dds)      # monitor, calibrate --remote
-target_link_libraries(startrack PRIVATE startrack_fakecam)  # fakecam
 target_link_libraries(startrack PRIVATE startrack_solve)
+# solve --calibration reads calibration files (calibration_file.cpp); no Ceres code is pulled in.
+target_link_libraries(startrack PRIVATE startrack_calib_fit)
 target_link_libraries(startrack PRIVATE startrack_fits_wcs)  # solve --wcs-dir
+
+add_executable(startrack-calibrate calibrate_main.cpp cmd_calibrate.cpp cmd_calibrate_remote.cpp)
+target_compile_definitions(startrack-calibrate PRIVATE ${startrack_cli_definitions})
+target_link_libraries(startrack-calibrate PRIVATE startrack_cli_main startrack_warnings
+  nlohmann_json::nlohmann_json startrack_fits startrack_fits_observation startrack_sim_output
+  startrack_ident startrack_calib_fit startrack_calibration_frames startrack_solve
+  startrack_dds)
+
+add_executable(startrack-monitor monitor_main.cpp cmd_monitor.cpp)
+target_compile_definitions(startrack-monitor PRIVATE ${startrack_cli_definitions})
+target_link_libraries(startrack-monitor PRIVATE startrack_cli_main startrack_warnings
+  nlohmann_json::nlohmann_json startrack_dds)
+
+add_executable(startrack-fakecam fakecam_main.cpp cmd_fakecam.cpp)
+target_compile_definitions(startrack-fakecam PRIVATE ${startrack_cli_definitions})
+target_link_libraries(startrack-fakecam PRIVATE startrack_cli_main startrack_warnings
+  startrack_fakecam startrack_sim_settings)
+
+# Building (and testing) `startrack` builds the commands it runs.
+add_dependencies(startrack startrack-calibrate startrack-monitor startrack-fakecam)

@@ -49,7 +49,7 @@
 
 namespace startrack::cli {
 
-std::string default_database_path();  // cmd_db.cpp
+std::string default_database_path();  // state_paths.cpp
 
 // cmd_calibrate_remote.cpp: adds --remote (a request to a running startrackd over DDS) and
 // sets the callback, which runs `offline` without --remote.

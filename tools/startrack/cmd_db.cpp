@@ -16,19 +16,11 @@
 #include "core/ident/pattern_database.hpp"
 #include "tools/startrack/commands.hpp"
 #include "tools/startrack/progress.hpp"
+#include "tools/startrack/state_paths.hpp"
 
 namespace startrack::cli {
 
-// $STARTRACK_STATE_DIR/patterns.stpdb (also used by cmd_solve.cpp).
-std::string default_database_path();
-
 namespace {
-
-std::filesystem::path state_dir() {
-  const char* env = std::getenv("STARTRACK_STATE_DIR");
-  return (env != nullptr && *env != '\0') ? std::filesystem::path(env)
-                                          : std::filesystem::path(STARTRACK_STATE_DIR);
-}
 
 struct DbBuildArgs {
   std::string catalog;
@@ -85,7 +77,7 @@ void run_build(const DbBuildArgs& a) {
 
 void run_info(const std::string& path_option, bool json) {
   const std::string path = path_option.empty() ? default_database_path() : path_option;
-  const auto db = ident::PatternDatabase::open(path);
+  const auto db = ident::PatternDatabase::open(path, ident::PatternDatabase::Check::kFull);
   const auto& h = db.header();
   nlohmann::json j{{"file", path},
                    {"version", h.version},
@@ -110,10 +102,6 @@ void run_info(const std::string& path_option, bool json) {
 }
 
 }  // namespace
-
-std::string default_database_path() {
-  return (state_dir() / "patterns.stpdb").string();
-}
 
 void add_db_command(CLI::App& app) {
   CLI::App* db = app.add_subcommand("db", "Pattern database for lost-in-space identification");

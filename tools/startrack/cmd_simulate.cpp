@@ -207,7 +207,7 @@ void run_simulate(const SimulateOptions& o) {
     spec.extras = {o.false_stars, o.planet, o.streaks, o.cosmic_rays, o.missing_fraction};
     spec.seed = o.seed + static_cast<std::uint64_t>(i);
     const sim::SceneTruth truth = sim::compute_scene(sensor, spec, stars);
-    const cv::Mat frame = sim::render_scene(sensor, truth);
+    const image::Image frame = sim::render_scene(sensor, truth);
 
     char stem[32];
     std::snprintf(stem, sizeof stem, "frame_%04d", i);

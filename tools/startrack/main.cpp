@@ -1,38 +1,15 @@
 // startrack: the command-line interface of the startrack star-sensor attitude service.
+// This executable holds the commands a one-image process needs (catalog, simulate, extract,
+// db, solve); the others run as helper executables (external_commands.hpp).
 
-#include <CLI/CLI.hpp>
-
-#include <cstdio>
-#include <exception>
-
-#include "core/common/input_error.hpp"
 #include "tools/startrack/commands.hpp"
+#include "tools/startrack/external_commands.hpp"
+#include "tools/startrack/run_cli.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{
-      "startrack: star-sensor attitude for ships. Catalog, simulation, star extraction,\n"
-      "identification, attitude and calibration against the stars.",
-      "startrack"};
-  app.set_version_flag("--version", std::string("startrack ") + STARTRACK_VERSION);
-  app.require_subcommand(1);
-  startrack::cli::add_catalog_command(app);
-  startrack::cli::add_simulate_command(app);
-  startrack::cli::add_extract_command(app);
-  startrack::cli::add_db_command(app);
-  startrack::cli::add_solve_command(app);
-  startrack::cli::add_calibrate_command(app);
-  startrack::cli::add_monitor_command(app);
-  startrack::cli::add_fakecam_command(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  } catch (const startrack::InputError& e) {
-    std::fprintf(stderr, "startrack: error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "startrack: internal error: %s\n", e.what());
-    return 3;
-  }
-  return 0;
+  using namespace startrack::cli;
+  if (const int status = exec_external_command(argc, argv); status >= 0) return status;
+  return run_cli(argc, argv,
+                 {add_catalog_command, add_simulate_command, add_extract_command, add_db_command,
+                  add_solve_command, add_external_command_summaries});
 }

@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/common/input_error.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "tests/integration/aravis/fakecam_fixture.hpp"
 
 namespace startrack {
@@ -28,16 +29,16 @@ void expect_pixel_exact(const std::string& format, int expected_type, int expect
   for (int i = 0; i < 40 && checked < 5; ++i) {
     auto frame = source->next_frame(500ms);
     if (!frame) continue;
-    ASSERT_EQ(frame->pixels.type(), expected_type) << format;
+    ASSERT_EQ(startrack::image::to_mat(frame->pixels).type(), expected_type) << format;
     EXPECT_EQ(frame->bit_depth, expected_bits);
-    ASSERT_EQ(frame->pixels.cols, 320);
-    ASSERT_EQ(frame->pixels.rows, 240);
+    ASSERT_EQ(startrack::image::to_mat(frame->pixels).cols, 320);
+    ASSERT_EQ(startrack::image::to_mat(frame->pixels).rows, 240);
     // A fresh camera, no loss: source sequence 1 is the camera's first frame (index 0).
     const auto sent = camera->sent_frame(frame->source_sequence - 1);
     ASSERT_TRUE(sent.has_value()) << "frame id " << frame->source_sequence << " produced "
                                   << camera->frames_produced();
     ASSERT_EQ(sent->values.type(), expected_type);
-    EXPECT_EQ(cv::countNonZero(frame->pixels != sent->values), 0)
+    EXPECT_EQ(cv::countNonZero(startrack::image::to_mat(frame->pixels) != sent->values), 0)
         << format << " frame " << frame->source_sequence << " differs from what was sent";
     // The camera rendered with the exposure and gain the source set and read back.
     EXPECT_DOUBLE_EQ(sent->exposure_s, 0.02);
@@ -86,7 +87,7 @@ TEST(AravisFrames, Mono12FallsBackToPackedWhenOnlyPackedIsOffered) {
   ASSERT_TRUE(frame.has_value()) << source->health().detail;
   const auto sent = camera->sent_frame(frame->source_sequence - 1);
   ASSERT_TRUE(sent.has_value());
-  EXPECT_EQ(cv::countNonZero(frame->pixels != sent->values), 0);
+  EXPECT_EQ(cv::countNonZero(startrack::image::to_mat(frame->pixels) != sent->values), 0);
   EXPECT_NE(source->health().detail.find("Mono12p"), std::string::npos);
 }
 
@@ -98,11 +99,11 @@ TEST(AravisFrames, RegionIsAppliedAndReadBack) {
       test::context());
   auto frame = test::wait_frame(*source, 3s);
   ASSERT_TRUE(frame.has_value()) << source->health().detail;
-  EXPECT_EQ(frame->pixels.cols, 128);
-  EXPECT_EQ(frame->pixels.rows, 64);
+  EXPECT_EQ(startrack::image::to_mat(frame->pixels).cols, 128);
+  EXPECT_EQ(startrack::image::to_mat(frame->pixels).rows, 64);
   const auto sent = camera->sent_frame(frame->source_sequence - 1);
   ASSERT_TRUE(sent.has_value());
-  EXPECT_EQ(cv::countNonZero(frame->pixels != sent->values), 0);
+  EXPECT_EQ(cv::countNonZero(startrack::image::to_mat(frame->pixels) != sent->values), 0);
   // The test pattern at sensor (32 + 10, 16 + 5), exposure 0.01 s of reference 0.05 s, Mono8.
   const double expected = std::round(fakecam::test_pattern_value(42, 21) * 0.2) / 256.0;
   EXPECT_EQ(frame->pixels.at<std::uint8_t>(5, 10), static_cast<std::uint8_t>(expected));
@@ -123,7 +124,7 @@ TEST(AravisFrames, FramesFromAFolderArriveUnchanged) {
       plugins::make_aravis_source(test::camera_section("pixel_format: Mono16\n"), test::context());
   const auto frame = test::wait_frame(*source, 3s);
   ASSERT_TRUE(frame.has_value()) << source->health().detail;
-  EXPECT_EQ(cv::countNonZero(frame->pixels != image), 0);
+  EXPECT_EQ(cv::countNonZero(startrack::image::to_mat(frame->pixels) != image), 0);
   source.reset();
   camera.reset();
   std::filesystem::remove_all(dir);

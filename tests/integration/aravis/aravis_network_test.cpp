@@ -4,6 +4,7 @@
 
 #include <chrono>
 
+#include "core/image/opencv_interop.hpp"
 #include "tests/integration/aravis/fakecam_fixture.hpp"
 
 namespace startrack {
@@ -97,7 +98,7 @@ TEST(AravisNetwork, CameraLostAndReconnected) {
   EXPECT_EQ(h.reconnections, 1u);
   EXPECT_EQ(h.camera_losses, 1u);
   // The settings were re-applied: Mono8 again, exact pixels again.
-  ASSERT_EQ(frame->pixels.type(), CV_8UC1);
+  ASSERT_EQ(startrack::image::to_mat(frame->pixels).type(), CV_8UC1);
 }
 
 TEST(AravisNetwork, CameraAbsentAtStartThenAppears) {

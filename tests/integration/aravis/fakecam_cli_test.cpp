@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/image/opencv_interop.hpp"
 #include "tests/integration/aravis/fakecam_fixture.hpp"
 
 extern char** environ;
@@ -115,12 +116,12 @@ TEST(FakecamCli, SkyFramesWithTruthThenKillAndRestart) {
     auto frame = source->next_frame(1000ms);
     if (!frame) continue;
     ++frames;
-    ASSERT_EQ(frame->pixels.type(), CV_16UC1);
-    ASSERT_EQ(frame->pixels.cols, 1024);
-    ASSERT_EQ(frame->pixels.rows, 1024);
+    ASSERT_EQ(startrack::image::to_mat(frame->pixels).type(), CV_16UC1);
+    ASSERT_EQ(startrack::image::to_mat(frame->pixels).cols, 1024);
+    ASSERT_EQ(startrack::image::to_mat(frame->pixels).rows, 1024);
     // Stars: the brightest pixel far above the median sky (bias 200 ADU + sky).
     double max_value = 0.0;
-    cv::minMaxLoc(frame->pixels, nullptr, &max_value);
+    cv::minMaxLoc(startrack::image::to_mat(frame->pixels), nullptr, &max_value);
     EXPECT_GT(max_value, 2000.0);
     // Its truth line: same sequence, pointing as asked, time within the loopback latency.
     const auto lines = read_truth(truth);

@@ -37,6 +37,7 @@
 #include "core/calib/sensor_model.hpp"
 #include "core/calib/validation.hpp"
 #include "core/common/units.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "tests/integration/support/child_process.hpp"
 
 namespace startrack::testing {
@@ -376,7 +377,7 @@ TEST_F(CalibrateImages, AFrameThatDoesNotSolveIsNamedAndSkipped) {
       {"OBSGEO-L", 121.394444, ""},
       {"OBSGEO-H", 50.0, ""},
       {"PRESSURE", 1013.25, ""}};
-  adapters::write_fits(blank, flat, keywords);
+  adapters::write_fits(blank, image::view_of(flat), keywords);
   const RunResult ok = run(calibrate_argv({fits(0), fits(1), blank.string(), fits(2), fits(4),
                                            "--json", "--out", (*dir_ / "skip-cal.json").string()}),
                            *dir_ / "skip");

@@ -37,7 +37,7 @@ class PrerenderedSource final : public plugins::FrameSource {
     const RenderedFrame& r = frames_[produced_ % frames_.size()];
     plugins::Frame f;
     f.source_sequence = produced_;
-    f.pixels = r.pixels.clone();
+    f.pixels = r.pixels;
     f.bit_depth = 16;
     f.utc_mid_exposure_ns = static_cast<std::int64_t>(produced_);  // index: truth lookup
     f.time_source = plugins::FrameTimeSource::kSimulated;

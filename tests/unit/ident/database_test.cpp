@@ -3,17 +3,21 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <set>
+#include <thread>
 
 #include <Eigen/Dense>
 
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/ident/pattern_shape.hpp"
+#include "core/ident/verification_stamp.hpp"
 
 namespace startrack::ident {
 namespace {
@@ -136,6 +140,39 @@ TEST(PatternDatabase, FileRoundTripAndCorruption) {
   expect_error(version, "a future version");
   std::filesystem::remove(path);
   EXPECT_THROW((void)PatternDatabase::open(path), InputError);  // missing
+}
+
+// The whole-file check runs once per file identity: a settled file (ctime older than
+// kSettleSeconds) gets a PATH.verified stamp, and a later in-place change of one byte (same
+// size, same inode) still fails, because the write moved the file's ctime.
+TEST(PatternDatabase, VerifiedOncePerFileAndChangesStillCaught) {
+  const auto stars = random_stars(2000, 5);
+  const auto image = build_pattern_database(stars, options_20deg(), "catalog-sha");
+  const auto path = temp_path("stamped_db");
+  const std::filesystem::path stamp = path.string() + ".verified";
+  std::filesystem::remove(stamp);
+  write_database_file(path, image);
+  (void)PatternDatabase::open(path);  // fresh file: checked in full, not stamped
+  EXPECT_FALSE(std::filesystem::exists(stamp));
+  std::this_thread::sleep_for(std::chrono::duration<double>(kSettleSeconds + 0.2));
+  (void)PatternDatabase::open(path);
+  ASSERT_TRUE(std::filesystem::exists(stamp));
+  EXPECT_EQ(PatternDatabase::open(path).file_bytes(), image.size());  // through the stamp
+  {
+    std::fstream io(path, std::ios::binary | std::ios::in | std::ios::out);
+    io.seekp(static_cast<std::streamoff>(image.size() / 2));
+    const char flipped =
+        static_cast<char>(std::to_integer<unsigned char>(image[image.size() / 2]) ^ 1u);
+    io.write(&flipped, 1);
+  }
+  try {
+    (void)PatternDatabase::open(path);
+    ADD_FAILURE() << "a byte changed after the stamp was not caught";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("checksum mismatch"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+  std::filesystem::remove(stamp);
 }
 
 TEST(PatternDatabase, RejectsBadOptions) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/common/input_error.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "core/sim/psf_fisher.hpp"
 
 namespace startrack::sim {
@@ -61,7 +62,7 @@ TEST(Detector, ExpectedImageConservesFluxAndCentre) {
   const DetectorSpec d = test_detector();
   const std::vector<PointSource> stars{{20.3, 17.75, 10000.0}};
   ExposureSpec exposure;
-  const cv::Mat e = render_expected_electrons(d, stars, exposure);
+  const cv::Mat e = startrack::image::to_mat(render_expected_electrons(d, stars, exposure));
   double sum = 0.0, sx = 0.0, sy = 0.0;
   for (int y = 0; y < e.rows; ++y) {
     for (int x = 0; x < e.cols; ++x) {
@@ -85,7 +86,7 @@ TEST(Detector, FlatFrameHasPoissonPlusReadNoise) {
   ExposureSpec exposure;
   exposure.sky_e_per_px = 400.0;
   exposure.seed = 7;
-  const cv::Mat frame = render_frame(d, {}, exposure);
+  const cv::Mat frame = startrack::image::to_mat(render_frame(d, {}, exposure));
   ASSERT_EQ(frame.type(), CV_16UC1);
   cv::Scalar mean, stddev;
   cv::meanStdDev(frame, mean, stddev);
@@ -102,13 +103,13 @@ TEST(Detector, SameSeedSameFrameAndSaturation) {
   exposure.sky_e_per_px = 50.0;
   exposure.seed = 3;
   exposure.cosmic_ray_count = 2;
-  const cv::Mat a = render_frame(d, stars, exposure);
-  const cv::Mat b = render_frame(d, stars, exposure);
+  const cv::Mat a = startrack::image::to_mat(render_frame(d, stars, exposure));
+  const cv::Mat b = startrack::image::to_mat(render_frame(d, stars, exposure));
   EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
   // The bright star saturates at the full well: 30000 e- / 1 e-/ADU + 100 bias (+ read noise).
   EXPECT_NEAR(a.at<std::uint16_t>(20, 30), 30100.0, 6.0 * d.read_noise_e);
   exposure.seed = 4;
-  const cv::Mat c = render_frame(d, stars, exposure);
+  const cv::Mat c = startrack::image::to_mat(render_frame(d, stars, exposure));
   EXPECT_GT(cv::norm(a, c, cv::NORM_INF), 0.0);
 }
 
@@ -119,7 +120,7 @@ TEST(Detector, EightBitFrameClampsAtAdcMax) {
   d.gain_e_per_adu = 10.0;
   const std::vector<PointSource> stars{{30.0, 20.0, 1e6}};
   ExposureSpec exposure;
-  const cv::Mat frame = render_frame(d, stars, exposure);
+  const cv::Mat frame = startrack::image::to_mat(render_frame(d, stars, exposure));
   ASSERT_EQ(frame.type(), CV_8UC1);
   EXPECT_EQ(frame.at<std::uint8_t>(20, 30), 255);
 }
@@ -132,8 +133,8 @@ TEST(Detector, HotPixelsAreAFixedPattern) {
   EXPECT_EQ(first, hot_pixel_positions(d));
   ExposureSpec exposure;
   exposure.exposure_s = 0.5;
-  const cv::Mat e = render_expected_electrons(d, {}, exposure);
-  EXPECT_DOUBLE_EQ(e.at<double>(first[0]), 0.5 * d.hot_pixel_current_e_per_s);
+  const cv::Mat e = startrack::image::to_mat(render_expected_electrons(d, {}, exposure));
+  EXPECT_DOUBLE_EQ(e.at<double>(first[0].y, first[0].x), 0.5 * d.hot_pixel_current_e_per_s);
 }
 
 // The numerical Cramer-Rao bound against its closed-form limits for a well-sampled Gaussian

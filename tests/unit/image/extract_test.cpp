@@ -10,6 +10,7 @@
 
 #include "core/common/input_error.hpp"
 #include "core/image/background.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "core/sim/detector.hpp"
 #include "core/sim/psf_fisher.hpp"
 
@@ -74,7 +75,7 @@ TEST(Extract, CentroidRmsReachesCramerRaoBoundAtSnr30) {
     ExposureSpec exposure;
     exposure.sky_e_per_px = sky;
     exposure.seed = rng();
-    const cv::Mat image = sim::render_frame(d, stars, exposure);
+    const cv::Mat image = startrack::image::to_mat(sim::render_frame(d, stars, exposure));
     ExtractOptions options;
     options.gain_e_per_adu = d.gain_e_per_adu;
     const ExtractionResult r = extract_stars(view_of(image), options);
@@ -102,7 +103,7 @@ TEST(Extract, AlternativeCentroidsMeetSnr50Requirement) {
   ExposureSpec exposure;
   exposure.sky_e_per_px = 50.0;
   exposure.seed = 9;
-  const cv::Mat image = sim::render_frame(d, stars, exposure);
+  const cv::Mat image = startrack::image::to_mat(sim::render_frame(d, stars, exposure));
   for (CentroidMethod method : {CentroidMethod::kWindowed, CentroidMethod::kCentreOfGravity}) {
     ExtractOptions options;
     options.method = method;
@@ -127,7 +128,7 @@ TEST(Extract, NoiseFrameHasAlmostNoFalseDetections) {
   ExposureSpec exposure;
   exposure.sky_e_per_px = 100.0;
   exposure.seed = 21;
-  const cv::Mat image = sim::render_frame(d, {}, exposure);
+  const cv::Mat image = startrack::image::to_mat(sim::render_frame(d, {}, exposure));
   const ExtractionResult r = extract_stars(view_of(image));
   EXPECT_LE(r.stars.size(), 2u);
   // The noise estimate: sqrt(sky + read^2) / gain, plus quantisation 1/12 ADU^2. The mesh
@@ -148,9 +149,9 @@ TEST(Extract, RejectsHotPixelsAndCosmicRaysKeepsStars) {
   exposure.cosmic_ray_count = 10;
   exposure.cosmic_ray_energy_e = 8000.0;
   exposure.seed = 4;
-  const cv::Mat image = sim::render_frame(d, stars, exposure);
+  const cv::Mat image = startrack::image::to_mat(sim::render_frame(d, stars, exposure));
   const ExtractionResult r = extract_stars(view_of(image));
-  for (const cv::Point& p : sim::hot_pixel_positions(d)) {
+  for (const startrack::image::PixelIndex& p : sim::hot_pixel_positions(d)) {
     const Star* m = nearest(r, p.x, p.y, 1.0);
     if (m == nullptr) continue;
     // Only a real star may be reported there.
@@ -171,7 +172,7 @@ TEST(Extract, SaturatedStarIsFlaggedAndStillCentred) {
   ExposureSpec exposure;
   exposure.sky_e_per_px = 50.0;
   exposure.seed = 2;
-  const cv::Mat image = sim::render_frame(d, stars, exposure);
+  const cv::Mat image = startrack::image::to_mat(sim::render_frame(d, stars, exposure));
   const ExtractionResult r = extract_stars(view_of(image));
   ASSERT_FALSE(r.stars.empty());
   const Star& s = r.stars.front();
@@ -188,7 +189,7 @@ TEST(Extract, StreakIsRejectedAsElongated) {
   exposure.streaks.push_back({30.0, 40.0, 200.0, 120.0, 4e5});
   exposure.seed = 6;
   const std::vector<PointSource> stars{{60.2, 200.7, 8000.0}};
-  const cv::Mat image = sim::render_frame(d, stars, exposure);
+  const cv::Mat image = startrack::image::to_mat(sim::render_frame(d, stars, exposure));
   const ExtractionResult r = extract_stars(view_of(image));
   EXPECT_GE(r.rejected_elongated, 1);
   ASSERT_EQ(r.stars.size(), 1u);
@@ -208,7 +209,7 @@ TEST(Extract, EightBitFrameAndBrightestFirst) {
   ExposureSpec exposure;
   exposure.sky_e_per_px = 200.0;
   exposure.seed = 8;
-  const cv::Mat image = sim::render_frame(d, stars, exposure);
+  const cv::Mat image = startrack::image::to_mat(sim::render_frame(d, stars, exposure));
   ASSERT_EQ(image.type(), CV_8UC1);
   const ExtractionResult r = extract_stars(view_of(image));
   ASSERT_EQ(r.stars.size(), 3u);
@@ -230,11 +231,12 @@ TEST(Extract, FollowsBackgroundGradient) {
   const auto stars = grid(d, 3000.0, rng);
   ExposureSpec exposure;
   exposure.seed = 14;
-  cv::Mat expected = sim::render_expected_electrons(d, stars, exposure);
+  cv::Mat expected = startrack::image::to_mat(sim::render_expected_electrons(d, stars, exposure));
   for (int y = 0; y < expected.rows; ++y) {
     for (int x = 0; x < expected.cols; ++x) expected.at<double>(y, x) += 100.0 + 200.0 * x / 511.0;
   }
-  const cv::Mat image = sim::render_frame_from_expected(d, expected, exposure);
+  const cv::Mat image = startrack::image::to_mat(
+      sim::render_frame_from_expected(d, startrack::image::to_raster(expected), exposure));
   const ExtractionResult r = extract_stars(view_of(image));
   int found = 0;
   for (const PointSource& s : stars) found += nearest(r, s.x_px, s.y_px, 1.0) != nullptr ? 1 : 0;
@@ -276,7 +278,7 @@ TEST(Extract, TwelveBitFrameSaturatesAtAdcMaximum) {
   ExposureSpec exposure;
   exposure.sky_e_per_px = 50.0;
   exposure.seed = 12;
-  const cv::Mat image = sim::render_frame(d, stars, exposure);
+  const cv::Mat image = startrack::image::to_mat(sim::render_frame(d, stars, exposure));
   ExtractOptions options;
   options.bit_depth = 12;
   const ExtractionResult r = extract_stars(view_of(image), options);
@@ -314,7 +316,7 @@ TEST(Extract, FloatFrameWithNanHoles) {
   exposure.sky_e_per_px = 50.0;
   exposure.seed = 17;
   cv::Mat image;
-  sim::render_frame(d, stars, exposure).convertTo(image, CV_32F);
+  startrack::image::to_mat(sim::render_frame(d, stars, exposure)).convertTo(image, CV_32F);
   for (int y = 0; y < image.rows; ++y) {
     image.at<float>(y, 10) = std::numeric_limits<float>::quiet_NaN();
     image.at<float>(y, 11) = std::numeric_limits<float>::quiet_NaN();
@@ -341,7 +343,7 @@ TEST(Background, IntegerHistogramPathEqualsSelectionPath) {
   sim::ExposureSpec exposure;
   exposure.sky_e_per_px = 300.0;
   exposure.seed = 3;
-  const cv::Mat frame = sim::render_frame(d, stars, exposure);
+  const cv::Mat frame = startrack::image::to_mat(sim::render_frame(d, stars, exposure));
   cv::Mat as_float;
   frame.convertTo(as_float, CV_32F);
   const BackgroundMap a = estimate_background(view_of(frame));

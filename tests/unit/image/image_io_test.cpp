@@ -11,6 +11,7 @@
 
 #include "core/common/input_error.hpp"
 #include "core/image/extract.hpp"
+#include "core/image/opencv_interop.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -56,12 +57,12 @@ TEST(ImageIo, FitsRoundTripKeepsPixelsRowOrderAndKeywords) {
                                         {"DATE-OBS", std::string("2026-12-13T11:00:00.000"), "UTC"},
                                         {"NSTARS", 42LL, ""},
                                         {"SIMUL", true, ""}};
-    write_fits(path, image, keys);
+    write_fits(path, startrack::image::view_of(image), keys);
     const LoadedImage loaded = read_image(path);
     EXPECT_EQ(loaded.format, "fits");
-    ASSERT_EQ(loaded.pixels.type(), type);
-    ASSERT_EQ(loaded.pixels.size(), image.size());
-    EXPECT_EQ(cv::norm(loaded.pixels, image, cv::NORM_INF), 0.0);
+    ASSERT_EQ(startrack::image::to_mat(loaded.pixels).type(), type);
+    ASSERT_EQ(startrack::image::to_mat(loaded.pixels).size(), image.size());
+    EXPECT_EQ(cv::norm(startrack::image::to_mat(loaded.pixels), image, cv::NORM_INF), 0.0);
     EXPECT_EQ(loaded.card("DATE-OBS"), "2026-12-13T11:00:00.000");
     EXPECT_DOUBLE_EQ(std::stod(loaded.card("EXPTIME")), 0.25);
     EXPECT_EQ(loaded.card("NSTARS"), "42");
@@ -73,7 +74,7 @@ TEST(ImageIo, FloatFitsKeepsNan) {
   cv::Mat image = ramp(CV_32FC1);
   image.at<float>(3, 4) = std::numeric_limits<float>::quiet_NaN();
   const fs::path path = temp_path("nan.fits");
-  write_fits(path, image);
+  write_fits(path, startrack::image::view_of(image));
   const LoadedImage loaded = read_image(path);
   EXPECT_TRUE(std::isnan(loaded.pixels.at<float>(3, 4)));
   EXPECT_FLOAT_EQ(loaded.pixels.at<float>(3, 5), image.at<float>(3, 5));
@@ -83,7 +84,7 @@ TEST(ImageIo, FloatFitsKeepsNan) {
 
 TEST(ImageIo, TruncatedAndGarbageFilesAreClearErrors) {
   const fs::path good = temp_path("good.fits");
-  write_fits(good, ramp(CV_16UC1));
+  write_fits(good, startrack::image::view_of(ramp(CV_16UC1)));
   std::vector<char> bytes = file_bytes(good);
   ASSERT_GT(bytes.size(), 2880u * 2);
   for (std::size_t keep : {std::size_t{100}, std::size_t{2880}, bytes.size() - 2000}) {
@@ -126,12 +127,13 @@ TEST(ImageIo, FitsWithoutPixelsIsRejected) {
 TEST(ImageIo, PngRoundTrip16Bit) {
   const cv::Mat image = ramp(CV_16UC1);
   const fs::path path = temp_path("frame.png");
-  write_png(path, image);
+  write_png(path, startrack::image::view_of(image));
   const LoadedImage loaded = read_image(path);
   EXPECT_EQ(loaded.format, "png");
   EXPECT_EQ(loaded.bit_depth, 16);
-  EXPECT_EQ(cv::norm(loaded.pixels, image, cv::NORM_INF), 0.0);
-  EXPECT_THROW(write_png(temp_path("bad.png"), cv::Mat(4, 4, CV_32FC1)), InputError);
+  EXPECT_EQ(cv::norm(startrack::image::to_mat(loaded.pixels), image, cv::NORM_INF), 0.0);
+  EXPECT_THROW(write_png(temp_path("bad.png"), startrack::image::view_of(cv::Mat(4, 4, CV_32FC1))),
+               InputError);
 }
 
 // TIFF (libtiff) and JPEG (libjpeg-turbo); a colour JPEG becomes grey. The codecs in detail:
@@ -142,14 +144,14 @@ TEST(ImageIo, TiffAndJpegAreRead) {
   ASSERT_TRUE(cv::imwrite(tiff.string(), image));
   const LoadedImage t = read_image(tiff);
   EXPECT_EQ(t.format, "tiff");
-  EXPECT_EQ(cv::norm(t.pixels, image, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(startrack::image::to_mat(t.pixels), image, cv::NORM_INF), 0.0);
   cv::Mat colour(40, 30, CV_8UC3, cv::Scalar(10, 120, 200));
   const fs::path jpeg = temp_path("frame.jpg");
   ASSERT_TRUE(cv::imwrite(jpeg.string(), colour));
   const LoadedImage j = read_image(jpeg);
   EXPECT_EQ(j.format, "jpeg");
-  EXPECT_EQ(j.pixels.type(), CV_8UC1);
-  EXPECT_EQ(j.pixels.size(), colour.size());
+  EXPECT_EQ(startrack::image::to_mat(j.pixels).type(), CV_8UC1);
+  EXPECT_EQ(startrack::image::to_mat(j.pixels).size(), colour.size());
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 
 #include "adapters/fits/image_io.hpp"
 #include "core/common/input_error.hpp"
+#include "core/image/opencv_interop.hpp"
 
 namespace startrack::adapters {
 namespace {
@@ -99,12 +100,12 @@ TEST(RasterCodecs, Png8And16BitRoundTripExactly) {
   for (int type : {CV_8UC1, CV_16UC1}) {
     const cv::Mat image = grey_ramp(type);
     const fs::path path = temp_path("grey.png");
-    write_png(path, image);
+    write_png(path, startrack::image::view_of(image));
     const LoadedImage loaded = read_image(path);
     EXPECT_EQ(loaded.format, "png");
     EXPECT_EQ(loaded.bit_depth, type == CV_8UC1 ? 8 : 16);
-    ASSERT_EQ(loaded.pixels.type(), type);
-    EXPECT_EQ(max_difference(loaded.pixels, image), 0.0);
+    ASSERT_EQ(startrack::image::to_mat(loaded.pixels).type(), type);
+    EXPECT_EQ(max_difference(startrack::image::to_mat(loaded.pixels), image), 0.0);
     // And OpenCV reads our file the same.
     EXPECT_EQ(max_difference(cv::imread(path.string(), cv::IMREAD_UNCHANGED), image), 0.0);
   }
@@ -115,19 +116,23 @@ TEST(RasterCodecs, PngWrittenByOpenCvIncludingColourAndAlpha) {
   const fs::path rgb = temp_path("colour.png");
   ASSERT_TRUE(cv::imwrite(rgb.string(), colour));
   const LoadedImage loaded = read_image(rgb);
-  ASSERT_EQ(loaded.pixels.type(), CV_8UC1);
-  EXPECT_LE(max_difference(loaded.pixels, cv::imread(rgb.string(), cv::IMREAD_GRAYSCALE)), 1.0);
+  ASSERT_EQ(startrack::image::to_mat(loaded.pixels).type(), CV_8UC1);
+  EXPECT_LE(max_difference(startrack::image::to_mat(loaded.pixels),
+                           cv::imread(rgb.string(), cv::IMREAD_GRAYSCALE)),
+            1.0);
   cv::Mat with_alpha(colour.size(), CV_8UC4);
   cv::mixChannels(std::vector<cv::Mat>{colour, cv::Mat(colour.size(), CV_8UC1, cv::Scalar(7))},
                   std::vector<cv::Mat>{with_alpha}, {0, 0, 1, 1, 2, 2, 3, 3});
   const fs::path rgba = temp_path("alpha.png");
   ASSERT_TRUE(cv::imwrite(rgba.string(), with_alpha));
-  EXPECT_LE(max_difference(read_image(rgba).pixels, loaded.pixels), 0.0);  // alpha ignored
+  EXPECT_LE(max_difference(startrack::image::to_mat(read_image(rgba).pixels),
+                           startrack::image::to_mat(loaded.pixels)),
+            0.0);  // alpha ignored
 }
 
 TEST(RasterCodecs, TruncatedOrCorruptPngIsAnInputErrorNamingTheFile) {
   const fs::path good = temp_path("good.png");
-  write_png(good, grey_ramp(CV_16UC1));
+  write_png(good, startrack::image::view_of(grey_ramp(CV_16UC1)));
   expect_truncations_rejected(good, ".png");
   std::vector<char> bytes = file_bytes(good);
   bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x55);  // CRC mismatch
@@ -143,10 +148,10 @@ TEST(RasterCodecs, ColourJpegBecomesItsLumaWithinOneDnOfOpenCv) {
   const LoadedImage loaded = read_image(path);
   EXPECT_EQ(loaded.format, "jpeg");
   EXPECT_EQ(loaded.bit_depth, 8);
-  ASSERT_EQ(loaded.pixels.type(), CV_8UC1);
-  ASSERT_EQ(loaded.pixels.size(), colour.size());
+  ASSERT_EQ(startrack::image::to_mat(loaded.pixels).type(), CV_8UC1);
+  ASSERT_EQ(startrack::image::to_mat(loaded.pixels).size(), colour.size());
   const cv::Mat reference = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
-  EXPECT_LE(max_difference(loaded.pixels, reference), 1.0);
+  EXPECT_LE(max_difference(startrack::image::to_mat(loaded.pixels), reference), 1.0);
   // It is the luma of the scene, not of something else (JPEG loses detail: a loose bound).
   cv::Mat luma(colour.size(), CV_8UC1);
   for (int y = 0; y < colour.rows; ++y) {
@@ -156,7 +161,9 @@ TEST(RasterCodecs, ColourJpegBecomesItsLumaWithinOneDnOfOpenCv) {
           cv::saturate_cast<std::uint8_t>(0.114 * p[0] + 0.587 * p[1] + 0.299 * p[2]);
     }
   }
-  EXPECT_LT(cv::norm(loaded.pixels, luma, cv::NORM_L1) / static_cast<double>(luma.total()), 6.0);
+  EXPECT_LT(cv::norm(startrack::image::to_mat(loaded.pixels), luma, cv::NORM_L1) /
+                static_cast<double>(luma.total()),
+            6.0);
 }
 
 TEST(RasterCodecs, GreyAndProgressiveJpegMatchOpenCv) {
@@ -167,7 +174,9 @@ TEST(RasterCodecs, GreyAndProgressiveJpegMatchOpenCv) {
         path.string(), grey,
         {cv::IMWRITE_JPEG_QUALITY, 95, cv::IMWRITE_JPEG_PROGRESSIVE, progressive ? 1 : 0}));
     const LoadedImage loaded = read_image(path);
-    EXPECT_EQ(max_difference(loaded.pixels, cv::imread(path.string(), cv::IMREAD_GRAYSCALE)), 0.0);
+    EXPECT_EQ(max_difference(startrack::image::to_mat(loaded.pixels),
+                             cv::imread(path.string(), cv::IMREAD_GRAYSCALE)),
+              0.0);
   }
 }
 
@@ -213,15 +222,17 @@ TEST(RasterCodecs, TiffGreyAndColourWrittenByOpenCv) {
     const LoadedImage loaded = read_image(path);
     EXPECT_EQ(loaded.format, "tiff");
     EXPECT_EQ(loaded.bit_depth, type == CV_8UC1 ? 8 : 16);
-    ASSERT_EQ(loaded.pixels.type(), type);
-    EXPECT_EQ(max_difference(loaded.pixels, image), 0.0);
+    ASSERT_EQ(startrack::image::to_mat(loaded.pixels).type(), type);
+    EXPECT_EQ(max_difference(startrack::image::to_mat(loaded.pixels), image), 0.0);
   }
   const cv::Mat colour = colour_scene();
   const fs::path path = temp_path("colour.tif");
   ASSERT_TRUE(cv::imwrite(path.string(), colour));
   const LoadedImage loaded = read_image(path);
-  ASSERT_EQ(loaded.pixels.type(), CV_8UC1);
-  EXPECT_LE(max_difference(loaded.pixels, cv::imread(path.string(), cv::IMREAD_GRAYSCALE)), 1.0);
+  ASSERT_EQ(startrack::image::to_mat(loaded.pixels).type(), CV_8UC1);
+  EXPECT_LE(max_difference(startrack::image::to_mat(loaded.pixels),
+                           cv::imread(path.string(), cv::IMREAD_GRAYSCALE)),
+            1.0);
 }
 
 // Written with libtiff directly: 16-bit in 16 x 16 tiles (partial tiles at the right and
@@ -258,8 +269,8 @@ TEST(RasterCodecs, TiledAndPlanarTiffs) {
     TIFFClose(t);
   }
   const LoadedImage t = read_image(tiled);
-  ASSERT_EQ(t.pixels.type(), CV_16UC1);
-  EXPECT_EQ(max_difference(t.pixels, image), 0.0);
+  ASSERT_EQ(startrack::image::to_mat(t.pixels).type(), CV_16UC1);
+  EXPECT_EQ(max_difference(startrack::image::to_mat(t.pixels), image), 0.0);
 
   const fs::path planar = temp_path("planar.tif");
   {
@@ -288,7 +299,7 @@ TEST(RasterCodecs, TiledAndPlanarTiffs) {
     TIFFClose(p);
   }
   const LoadedImage rgb = read_image(planar);
-  ASSERT_EQ(rgb.pixels.type(), CV_16UC1);
+  ASSERT_EQ(startrack::image::to_mat(rgb.pixels).type(), CV_16UC1);
   EXPECT_EQ(rgb.bit_depth, 16);
   for (int y = 0; y < image.rows; ++y) {
     for (int x = 0; x < image.cols; ++x) {
@@ -314,8 +325,8 @@ TEST(RasterCodecs, BinaryPgm8And16Bit) {
     ASSERT_TRUE(cv::imwrite(path.string(), image));
     const LoadedImage loaded = read_image(path);
     EXPECT_EQ(loaded.format, "pgm");
-    ASSERT_EQ(loaded.pixels.type(), type);
-    EXPECT_EQ(max_difference(loaded.pixels, image), 0.0);
+    ASSERT_EQ(startrack::image::to_mat(loaded.pixels).type(), type);
+    EXPECT_EQ(max_difference(startrack::image::to_mat(loaded.pixels), image), 0.0);
     expect_truncations_rejected(path, ".pgm");
   }
   const fs::path huge = temp_path("huge.pgm");

@@ -12,6 +12,7 @@
 #include "adapters/fits/image_io.hpp"
 #include "adapters/sim_output/sim_fits.hpp"
 #include "core/common/input_error.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "core/sim/sky_sequence.hpp"
 #include "core/sim/synthetic_sky.hpp"
 #include "plugins/replay/replay_source.hpp"
@@ -37,16 +38,16 @@ class ReplaySourceTest : public ::testing::Test {
         {"DATE-OBS", std::string("2013-12-14T12:00:01.000"), ""},
         {"EXPTIME", 0.2, ""},
         {"EGAIN", 0.5, ""}};
-    adapters::write_fits(frames_ / "b.fits", test_image(200), b);
+    adapters::write_fits(frames_ / "b.fits", startrack::image::view_of(test_image(200)), b);
     // a.fits: DATE-AVG (mid-exposure) wins over DATE-OBS.
     const std::vector<adapters::FitsKeyword> a{
         {"DATE-OBS", std::string("2013-12-14T11:59:59.950"), ""},
         {"DATE-AVG", std::string("2013-12-14T12:00:00.000"), ""},
         {"EXPTIME", 0.1, ""}};
-    adapters::write_fits(frames_ / "a.fits", test_image(100), a);
+    adapters::write_fits(frames_ / "a.fits", startrack::image::view_of(test_image(100)), a);
     dir_.write("frames/c_bad.fits", "SIMPLE  = T  this is not a FITS file");
     cv::Mat png(8, 12, CV_8UC1, cv::Scalar(40));
-    adapters::write_png(frames_ / "d.png", png);
+    adapters::write_png(frames_ / "d.png", startrack::image::view_of(png));
     dir_.write("frames/notes.txt", "not a frame");
     context_.key_path = "source.replay";
     context_.config_dir = dir_.path().string();
@@ -89,9 +90,9 @@ TEST_F(ReplaySourceTest, ReplaysInNameOrderWithFileTimesAndCountsUnreadableFiles
   EXPECT_EQ(frames[2].utc_mid_exposure_ns,
             sim::posix_ns_from_iso8601("2020-01-01T00:00:03Z", "test"));
   EXPECT_EQ(frames[2].time_source, FrameTimeSource::kSimulated);
-  EXPECT_EQ(frames[0].pixels.type(), CV_16UC1);
+  EXPECT_EQ(startrack::image::to_mat(frames[0].pixels).type(), CV_16UC1);
   EXPECT_EQ(frames[0].pixels.at<std::uint16_t>(3, 4), 100);
-  EXPECT_EQ(frames[2].pixels.type(), CV_8UC1);
+  EXPECT_EQ(startrack::image::to_mat(frames[2].pixels).type(), CV_8UC1);
   EXPECT_EQ(frames[2].bit_depth, 8);
   EXPECT_EQ(frames[1].exposure_s, 0.2);
   EXPECT_EQ(frames[1].gain, 0.5);
@@ -202,7 +203,9 @@ TEST_F(ReplaySourceTest, ReplaysSimulatedFitsAtTheirTruthTime) {
     EXPECT_EQ(frame->utc_mid_exposure_ns, truth.utc_mid_exposure_ns);  // ms in the file
     EXPECT_EQ(frame->time_source, FrameTimeSource::kFile);
     EXPECT_EQ(frame->exposure_s, 0.2);
-    EXPECT_EQ(cv::norm(frame->pixels, truth.pixels, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(startrack::image::to_mat(frame->pixels),
+                       startrack::image::to_mat(truth.pixels), cv::NORM_INF),
+              0.0);
   }
 }
 

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/common/input_error.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "plugins/sim/sim_settings.hpp"
 #include "plugins/sim/sim_source.hpp"
 #include "tests/unit/plugins/plugin_test_support.hpp"
@@ -172,8 +173,8 @@ TEST_F(SimSourceTest, PacesFramesAndWritesTheTruthFirst) {
     EXPECT_EQ(frame->utc_mid_exposure_ns, testing::seed_utc_ns() + i * 100'000'000LL);
     EXPECT_EQ(frame->time_source, FrameTimeSource::kSimulated);
     EXPECT_EQ(frame->time_sigma_s, 0.0);
-    EXPECT_EQ(frame->pixels.type(), CV_16UC1);
-    EXPECT_EQ(frame->pixels.cols, 256);
+    EXPECT_EQ(startrack::image::to_mat(frame->pixels).type(), CV_16UC1);
+    EXPECT_EQ(startrack::image::to_mat(frame->pixels).cols, 256);
     EXPECT_EQ(frame->exposure_s, 0.1);
     if (i == 0) truth.open(dir_.path() / "truth.jsonl");
     std::string line;

@@ -13,6 +13,7 @@
 #include "core/attitude/local_level.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "core/sim/synthetic_sky.hpp"
 #include "tests/unit/plugins/plugin_test_support.hpp"
 
@@ -76,7 +77,7 @@ TEST(SkySequence, LeadingBoresightIsTheZenith) {
     ASSERT_TRUE(frame.base_angles);
     EXPECT_EQ(frame.base_angles->yaw_rad, 0.0);
     EXPECT_GT(frame.stars_rendered, 10);
-    EXPECT_EQ(frame.pixels.type(), CV_16UC1);
+    EXPECT_EQ(startrack::image::to_mat(frame.pixels).type(), CV_16UC1);
   }
 }
 
@@ -163,7 +164,7 @@ TEST(SkySequence, StaticStarsProjectBackToTheTruthPointing) {
       astro::time_scales_from_utc(utc_from_posix_ns(ns), 0.0, "test"));
   const calib::SensorModel model = sensor.true_model();
   cv::Mat pixels;
-  frame.pixels.convertTo(pixels, CV_64F);
+  startrack::image::to_mat(frame.pixels).convertTo(pixels, CV_64F);
   const double background =
       sensor.detector.bias_adu +
       (frame.scene.sky_e_per_px + sensor.detector.dark_current_e_per_s * frame.exposure_s) /
@@ -227,11 +228,15 @@ TEST(SkySequence, GainFactorScalesTheSignal) {
   const SequenceFrame a = sequence.render(1, seed_utc_ns(), 0.1, 1.0);
   const SequenceFrame b = sequence.render(1, seed_utc_ns(), 0.1, 2.0);
   const double bias = sensor.detector.bias_adu;
-  const double signal_a = cv::sum(a.pixels)[0] - bias * static_cast<double>(a.pixels.total());
-  const double signal_b = cv::sum(b.pixels)[0] - bias * static_cast<double>(b.pixels.total());
+  const double signal_a = cv::sum(startrack::image::to_mat(a.pixels))[0] -
+                          bias * static_cast<double>(startrack::image::to_mat(a.pixels).total());
+  const double signal_b = cv::sum(startrack::image::to_mat(b.pixels))[0] -
+                          bias * static_cast<double>(startrack::image::to_mat(b.pixels).total());
   // Rounding to ADU changes each pixel by < 0.5 ADU, a far smaller part of the sums.
   EXPECT_NEAR(signal_b / signal_a, 2.0, 0.02);
-  EXPECT_EQ(cv::norm(a.pixels, sequence.render(1, seed_utc_ns(), 0.1, 1.0).pixels, cv::NORM_INF),
+  EXPECT_EQ(cv::norm(startrack::image::to_mat(a.pixels),
+                     startrack::image::to_mat(sequence.render(1, seed_utc_ns(), 0.1, 1.0).pixels),
+                     cv::NORM_INF),
             0.0);
 }
 
@@ -260,7 +265,7 @@ TEST(SkySequence, SmearSpreadsStarsAlongTheirTrail) {
     return nullptr;
   };
   cv::Mat pixels;
-  frame.pixels.convertTo(pixels, CV_64F);
+  startrack::image::to_mat(frame.pixels).convertTo(pixels, CV_64F);
   const auto& det = sensor.detector;
   const double background =
       det.bias_adu +

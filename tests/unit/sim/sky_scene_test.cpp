@@ -10,6 +10,7 @@
 #include "core/attitude/apparent_directions.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "tests/unit/sim/sim_test_support.hpp"
 
 namespace startrack::sim {
@@ -192,7 +193,8 @@ TEST(SkyScene, DeterministicWithASeedAndDifferentWithAnother) {
     EXPECT_EQ(a.stars[i].x_px, b.stars[i].x_px);
     EXPECT_EQ(a.stars[i].rendered, b.stars[i].rendered);
   }
-  const cv::Mat fa = render_scene(sensor, a), fb = render_scene(sensor, b);
+  const cv::Mat fa = startrack::image::to_mat(render_scene(sensor, a)),
+                fb = startrack::image::to_mat(render_scene(sensor, b));
   EXPECT_EQ(cv::norm(fa, fb, cv::NORM_INF), 0.0);
   spec.seed = 43;
   const SceneTruth c = compute_scene(sensor, spec, synthetic_stars());

@@ -9,6 +9,7 @@
 #include "adapters/sim_output/sim_fits.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "tests/unit/sim/sim_test_support.hpp"
 
 namespace startrack::sim_output {
@@ -82,13 +83,13 @@ TEST(TruthJson, RejectsBrokenFiles) {
 TEST(SimFits, WritesPixelsAndStandardKeywords) {
   const sim::SensorDescription sensor = sim::testing::seed_like_sensor();
   const sim::SceneTruth truth = site_truth();
-  const cv::Mat frame = sim::render_scene(sensor, truth);
+  const cv::Mat frame = startrack::image::to_mat(sim::render_scene(sensor, truth));
   const auto path = std::filesystem::temp_directory_path() / "startrack_sim_test.fits";
   write_sim_fits(path, frame, sensor, truth, "x.truth.json");
   const adapters::LoadedImage image = adapters::read_image(path);
   std::filesystem::remove(path);
-  ASSERT_EQ(image.pixels.type(), CV_16UC1);
-  EXPECT_EQ(cv::norm(image.pixels, frame, cv::NORM_INF), 0.0);
+  ASSERT_EQ(startrack::image::to_mat(image.pixels).type(), CV_16UC1);
+  EXPECT_EQ(cv::norm(startrack::image::to_mat(image.pixels), frame, cv::NORM_INF), 0.0);
   EXPECT_EQ(image.card("DATE-OBS"), "2013-12-14T11:59:59.900");  // start = mid - 0.1 s
   EXPECT_NEAR(std::stod(image.card("OBSGEO-B")), 38.52, 1e-9);
   EXPECT_NEAR(std::stod(image.card("OBSGEO-L")), 121.39, 1e-9);

@@ -17,6 +17,7 @@
 #include "core/sim/synthetic_sky.hpp"
 #include "core/solve/frame_solver.hpp"
 
+#include "core/image/opencv_interop.hpp"
 #include "tests/unit/solve/solve_test_support.hpp"
 
 namespace startrack::solve {
@@ -119,7 +120,7 @@ TEST(FrameSolver, BaseAnglesRemoveRefractionWhenTheWeatherIsGiven) {
   spec.pointing = pointing;
   spec.seed = 5;
   const sim::SceneTruth truth = sim::compute_scene(sensor, spec, testing::sky());
-  const cv::Mat pixels = sim::render_scene(sensor, truth);
+  const cv::Mat pixels = startrack::image::to_mat(sim::render_scene(sensor, truth));
 
   FrameSolver solver(database(), {});
   FrameConditions c;

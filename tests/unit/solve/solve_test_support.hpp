@@ -12,6 +12,7 @@
 #include "core/astro/time_scales.hpp"
 #include "core/common/units.hpp"
 #include "core/ident/pattern_database.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "core/sim/sky_scene.hpp"
 #include "core/sim/synthetic_sky.hpp"
 
@@ -95,7 +96,7 @@ inline RenderedFrame render(double ra_deg, double dec_deg, double roll_deg, std:
   spec.seed = seed;
   RenderedFrame f;
   f.truth = sim::compute_scene(sensor, spec, sky());
-  f.pixels = sim::render_scene(sensor, f.truth);
+  f.pixels = startrack::image::to_mat(sim::render_scene(sensor, f.truth));
   return f;
 }
 
