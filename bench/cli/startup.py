@@ -67,8 +67,10 @@ WRITE_XML N
 """
 
 
-def run_once(command, env=None):
+def run_once(command, env=None, prepare=None):
     """Wall and CPU (user + sys of the children) seconds of one run; fails on a bad exit."""
+    if prepare:
+        prepare()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
@@ -114,8 +116,10 @@ def ensure_inputs(args, work):
         out = work / sensor
         fits = out / "frame_0000.fits"
         if not fits.exists():
+            out.mkdir(parents=True, exist_ok=True)
             startrack_run(st, "simulate", "--sensor", ROOT / "config" / "sensors" / f"{sensor}.yaml",
-                          "--catalog", catalog, "--out", out, "--seed", 7)
+                          "--catalog", catalog, "--out", out, "--seed", 7,
+                          "--ra", 83.8, "--dec", -5.4, "--roll", 30)
         frames[sensor] = fits
     dbs = {}
     specs = {"10deg": (args.db_10deg, ["--fov-min", 8, "--fov-max", 12, "--mag-limit", 7]),
@@ -141,7 +145,7 @@ def main():
     p.add_argument("--db-10deg")
     p.add_argument("--db-2deg")
     p.add_argument("--db-realsky")
-    p.add_argument("--jpeg", default=str(ROOT.parent.parent / "shared/data/real-sky/esa_tetra3"),
+    p.add_argument("--jpeg", default=str(ROOT.parent.parent / "shared/data/real-sky/cedar_medium_fov"),
                    help="a real-sky JPEG/TIFF, or a folder whose first image is used")
     p.add_argument("--work", default="/tmp/startrack_bench_startup")
     p.add_argument("--json", action="store_true", help="also print the results as JSON")
@@ -157,27 +161,38 @@ def main():
     if args.before:
         binaries.insert(0, ("before", Path(args.before)))
     fits10, fits2 = frames["wide-10deg"], frames["seed-2deg"]
+    stamp = Path(str(dbs["2deg"]) + ".verified")
+
+    def forget_stamp():
+        stamp.unlink(missing_ok=True)
+
+    # (title, arguments, run before each run): the stamp of the once-per-file database check
+    # (core/ident/verification_stamp.hpp) removed, so every run checks the 274 MB in full.
     cases = [
-        ("startrack --version", ["--version"]),
-        ("startrack extract --json (1024^2 FITS)", ["extract", "--json", fits10]),
+        ("startrack --version", ["--version"], None),
+        ("startrack extract --json (1024^2 FITS)", ["extract", "--json", fits10], None),
         ("startrack solve --json (1024^2 FITS, 10 deg, 12 MB db)",
-         ["solve", "--json", "--db", dbs["10deg"], "--fov", 10, fits10]),
+         ["solve", "--json", "--db", dbs["10deg"], "--fov", 10, fits10], None),
         ("startrack solve --json (1024^2 FITS, 2 deg, 274 MB db)",
-         ["solve", "--json", "--db", dbs["2deg"], "--fov", 2, fits2]),
+         ["solve", "--json", "--db", dbs["2deg"], "--fov", 2, fits2], None),
+        ("  the same, database checked in full (no stamp)",
+         ["solve", "--json", "--db", dbs["2deg"], "--fov", 2, fits2], forget_stamp),
+        ("startrack db info (274 MB db, always checked in full)", ["db", "info", "--db", dbs["2deg"]],
+         None),
         (f"startrack solve --json ({jpeg.name}, 21 MB real-sky db)",
-         ["solve", "--json", "--db", dbs["realsky"], jpeg]),
+         ["solve", "--json", "--db", dbs["realsky"], jpeg], None),
     ]
     sextractor = ["source-extractor", str(fits10), "-c", str(work / "st.sex"),
                   "-CATALOG_NAME", str(work / "sx_catalog.txt")]
     rows = []
-    for title, tail in cases:
+    for title, tail, prepare in cases:
         samples = {label: ([], []) for label, _ in binaries}
         commands = {label: [str(b), *map(str, tail)] for label, b in binaries}
         for command in commands.values():  # warm the page cache
             run_once(command)
         for _ in range(args.runs):
             for label, _ in binaries:
-                wall, cpu = run_once(commands[label])
+                wall, cpu = run_once(commands[label], prepare=prepare)
                 samples[label][0].append(wall)
                 samples[label][1].append(cpu)
         for label, _ in binaries:
