@@ -3,10 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "core/common/input_error.hpp"
@@ -122,6 +126,83 @@ TEST(ImageIo, FitsWithoutPixelsIsRejected) {
   const fs::path path = temp_path("naxis0.fits");
   write_bytes(path, std::vector<char>(header.begin(), header.end()));
   EXPECT_THROW(read_image(path), InputError);
+}
+
+// A FITS file written by hand (FITS Standard 4.0: 80-character cards in 2880-byte blocks,
+// big-endian data), so the reader is checked against the format rather than against cfitsio.
+std::vector<std::byte> hand_made_fits(const std::vector<std::string>& cards,
+                                      const std::vector<unsigned char>& data) {
+  std::string header;
+  for (const std::string& c : cards) header += (c + std::string(80, ' ')).substr(0, 80);
+  header += (std::string("END") + std::string(80, ' ')).substr(0, 80);
+  header.resize((header.size() + 2879) / 2880 * 2880, ' ');
+  std::vector<std::byte> out;
+  for (char c : header) out.push_back(static_cast<std::byte>(c));
+  for (unsigned char b : data) out.push_back(static_cast<std::byte>(b));
+  out.resize((out.size() + 2879) / 2880 * 2880, std::byte{0});
+  return out;
+}
+
+TEST(ImageIo, FitsReaderAppliesScalingAndKeepsCards) {
+  // BITPIX 16 with BZERO 100, BSCALE 0.5 -> float; values -2, -1, 0, 1, 2, 300 (3 x 2).
+  const auto scaled = hand_made_fits(
+      {"SIMPLE  =                    T", "BITPIX  =                   16",
+       "NAXIS   =                    2", "NAXIS1  =                    3",
+       "NAXIS2  =                    2", "BZERO   =              1.0D+02 / D exponent",
+       "BSCALE  =                  0.5", "OBJECT  = 'it''s M42 '         / quoted",
+       "COMMENT a comment card"},
+      {0xFF, 0xFE, 0xFF, 0xFF, 0x00, 0x00, 0x00, 0x01, 0x00, 0x02, 0x01, 0x2C});
+  const LoadedImage loaded = read_image_from_memory(scaled, "scaled.fits");
+  ASSERT_EQ(loaded.pixels.type(), startrack::image::PixelType::kF32);
+  EXPECT_EQ(loaded.bit_depth, 32);
+  ASSERT_EQ(loaded.pixels.width_px(), 3);
+  ASSERT_EQ(loaded.pixels.height_px(), 2);
+  const float expected[2][3] = {{99.0f, 99.5f, 100.0f}, {100.5f, 101.0f, 250.0f}};
+  for (int y = 0; y < 2; ++y) {
+    for (int x = 0; x < 3; ++x) EXPECT_EQ(loaded.pixels.at<float>(y, x), expected[y][x]);
+  }
+  EXPECT_EQ(loaded.card("OBJECT"), "it's M42");
+  EXPECT_EQ(loaded.card("BZERO"), "1.0D+02");
+  // BITPIX -64, unscaled: doubles narrowed to float, NaN kept.
+  const auto doubles =
+      hand_made_fits({"SIMPLE  =                    T", "BITPIX  =                  -64",
+                      "NAXIS   =                    2", "NAXIS1  =                    2",
+                      "NAXIS2  =                    1"},
+                     {0x3F, 0xF8, 0, 0, 0, 0, 0, 0, 0x7F, 0xF8, 0, 0, 0, 0, 0, 0});
+  const LoadedImage d = read_image_from_memory(doubles, "doubles.fits");
+  EXPECT_EQ(d.pixels.at<float>(0, 0), 1.5f);
+  EXPECT_TRUE(std::isnan(d.pixels.at<float>(0, 1)));
+  // Unsigned 8-bit: read as is.
+  const auto bytes =
+      hand_made_fits({"SIMPLE  =                    T", "BITPIX  =                    8",
+                      "NAXIS   =                    2", "NAXIS1  =                    2",
+                      "NAXIS2  =                    1"},
+                     {7, 250});
+  const LoadedImage b = read_image_from_memory(bytes, "bytes.fits");
+  ASSERT_EQ(b.pixels.type(), startrack::image::PixelType::kU8);
+  EXPECT_EQ(b.pixels.at<std::uint8_t>(0, 1), 250);
+  // No END card, a non-numeric BITPIX, a missing NAXIS2: errors naming the file.
+  auto header_only = scaled;
+  std::fill(header_only.begin(), header_only.end(), std::byte{' '});
+  std::copy_n(scaled.begin(), 80, header_only.begin());
+  const auto bad_bitpix =
+      hand_made_fits({"SIMPLE  =                    T", "BITPIX  =                 'ab'",
+                      "NAXIS   =                    2", "NAXIS1  =                    2",
+                      "NAXIS2  =                    1"},
+                     {0, 0});
+  const auto no_naxis2 =
+      hand_made_fits({"SIMPLE  =                    T", "BITPIX  =                    8",
+                      "NAXIS   =                    2", "NAXIS1  =                    2"},
+                     {0, 0});
+  for (const auto& [bytes_of, what] :
+       {std::pair{header_only, "no END"}, {bad_bitpix, "BITPIX"}, {no_naxis2, "NAXIS2"}}) {
+    try {
+      (void)read_image_from_memory(bytes_of, "bad.fits");
+      ADD_FAILURE() << "no error for " << what;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("bad.fits"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(ImageIo, PngRoundTrip16Bit) {

@@ -85,7 +85,7 @@ TEST(SimFits, WritesPixelsAndStandardKeywords) {
   const sim::SceneTruth truth = site_truth();
   const cv::Mat frame = startrack::image::to_mat(sim::render_scene(sensor, truth));
   const auto path = std::filesystem::temp_directory_path() / "startrack_sim_test.fits";
-  write_sim_fits(path, frame, sensor, truth, "x.truth.json");
+  write_sim_fits(path, startrack::image::to_image(frame), sensor, truth, "x.truth.json");
   const adapters::LoadedImage image = adapters::read_image(path);
   std::filesystem::remove(path);
   ASSERT_EQ(startrack::image::to_mat(image.pixels).type(), CV_16UC1);
