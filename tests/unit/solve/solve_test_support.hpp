@@ -6,13 +6,11 @@
 #include <cstdint>
 #include <vector>
 
-#include <opencv2/core.hpp>
-
 #include "core/astro/places.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/common/units.hpp"
 #include "core/ident/pattern_database.hpp"
-#include "core/image/opencv_interop.hpp"
+#include "core/image/image.hpp"
 #include "core/sim/sky_scene.hpp"
 #include "core/sim/synthetic_sky.hpp"
 
@@ -83,7 +81,7 @@ inline const ident::PatternDatabase& database() {
 
 struct RenderedFrame {
   sim::SceneTruth truth;
-  cv::Mat pixels;
+  image::Image pixels;
 };
 
 inline RenderedFrame render(double ra_deg, double dec_deg, double roll_deg, std::uint64_t seed) {
@@ -96,7 +94,7 @@ inline RenderedFrame render(double ra_deg, double dec_deg, double roll_deg, std:
   spec.seed = seed;
   RenderedFrame f;
   f.truth = sim::compute_scene(sensor, spec, sky());
-  f.pixels = startrack::image::to_mat(sim::render_scene(sensor, f.truth));
+  f.pixels = sim::render_scene(sensor, f.truth);
   return f;
 }
 
