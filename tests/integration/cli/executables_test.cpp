@@ -56,7 +56,7 @@ TEST(CliExecutables, HelperCommandsRunThroughStartrack) {
 
 // The names of the shared objects ld.so loaded for `command`.
 std::string loaded_objects(const std::string& command) {
-  return run("LD_DEBUG=files " + command + " | grep 'generating link map'").output;
+  return run("LD_DEBUG=files " + command + " 2>&1 >/dev/null | grep 'generating link map'").output;
 }
 
 TEST(CliExecutables, OneImageProcessLoadsNoDdsCeresAravisOpenCv) {
