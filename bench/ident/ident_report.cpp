@@ -37,7 +37,6 @@
 #include <vector>
 
 #include <Eigen/Dense>
-#include <opencv2/core.hpp>
 
 #include "adapters/sim_output/sensor_file.hpp"
 #include "core/attitude/boresight.hpp"
@@ -50,6 +49,7 @@
 #include "core/ident/pattern_database.hpp"
 #include "core/ident/star_list_simulation.hpp"
 #include "core/image/extract.hpp"
+#include "core/image/image.hpp"
 #include "core/image/image_view.hpp"
 #include "core/sim/sky_scene.hpp"
 #include "core/solve/frame_solver.hpp"
