@@ -62,7 +62,7 @@ class PatternDatabase {
     // Header, sizes and section bounds always; the checksum over the whole file and the
     // pattern table's structure once per file identity, recorded in PATH.verified (see
     // verification_stamp.hpp for why that stays safe). The default: it saves a one-image
-    // process reading the whole file (the 274 MB 2 deg database: ~60-90 ms).
+    // process reading the whole file (the 274 MB 2 deg database: 40-65 ms of CPU).
     kOncePerFile,
     kFull,  // everything on every open (`startrack db info`)
   };
