@@ -3,7 +3,7 @@
 # startrack_frame_source: the FrameSource interface and its Frame; every plugin and the
 # daemon's pipeline build on it.
 add_library(startrack_frame_source frame_source.cpp)
-target_link_libraries(startrack_frame_source PUBLIC opencv_core yaml-cpp PRIVATE startrack_warnings)
+target_link_libraries(startrack_frame_source PUBLIC startrack_image yaml-cpp PRIVATE startrack_warnings)
 # The reader of a plugin's section (adapters/config's reader with the file and key path).
 add_library(startrack_section_reader STATIC section_reader.cpp)
 target_link_libraries(startrack_section_reader

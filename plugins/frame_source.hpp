@@ -16,7 +16,8 @@
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
-#include <opencv2/core.hpp>
+
+#include "core/image/image.hpp"
 
 namespace startrack::plugins {
 
@@ -43,8 +44,8 @@ struct FrameInfo {
 
 // The metadata (FrameInfo, as a base so sources fill its fields directly) and the pixels.
 struct Frame : FrameInfo {
-  cv::Mat pixels;      // CV_8UC1 or CV_16UC1, row-major, (0,0) = first pixel; owned by the frame
-  int bit_depth = 16;  // significant bits (8, 10, 12, 14, 16)
+  image::Image pixels;  // 8- or 16-bit, row-major, (0,0) = first pixel; owned by the frame
+  int bit_depth = 16;   // significant bits (8, 10, 12, 14, 16)
 
   const FrameInfo& info() const { return *this; }
 };

@@ -223,7 +223,7 @@ double elongation_of(const Patch& patch, double cx, double cy, double noise_adu)
 }
 
 // Pixel positions (x, y).
-using PixelList = std::vector<cv::Point>;
+using PixelList = std::vector<PixelIndex>;
 
 // ---- The stages of extract_stars, in the order it runs them ----
 
@@ -406,7 +406,7 @@ bool skip_sharp_peaks(const FrameContext& f, double level, double noise, Compone
     for (int y = c.y_min; y <= c.y_max; ++y) {
       for (int x = c.x_min; x <= c.x_max; ++x) {
         bool far = true;
-        for (const cv::Point& p : sharp_pixels) {
+        for (const PixelIndex& p : sharp_pixels) {
           far = far && std::max(std::abs(p.x - x), std::abs(p.y - y)) >= 2;
         }
         if (!far) continue;
@@ -432,7 +432,7 @@ bool skip_sharp_peaks(const FrameContext& f, double level, double noise, Compone
 // pixels (and their 8 neighbours: a cosmic ray's track is wider than one pixel) left out.
 Patch cut_masked_patch(const ImageView& image, int x, int y, int half, const StarWindow& w) {
   Patch p = cut_patch(image, x, y, half, static_cast<float>(w.level_adu));
-  for (const cv::Point& q : w.sharp_pixels) {
+  for (const PixelIndex& q : w.sharp_pixels) {
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
         const int i = q.x + dx - p.x0_px, j = q.y + dy - p.y0_px;

@@ -6,7 +6,7 @@ add_library(startrack_sim_detector STATIC
   detector.cpp
   psf_fisher.cpp)
 target_link_libraries(startrack_sim_detector
-  PUBLIC opencv_core Eigen3::Eigen
+  PUBLIC startrack_image Eigen3::Eigen
   PRIVATE startrack_warnings)
 
 # startrack_sim: sky scene with exact ground truth, sensor descriptions, synthetic skies; for
@@ -17,7 +17,7 @@ add_library(startrack_sim STATIC
   synthetic_sky.cpp)
 target_link_libraries(startrack_sim
   PUBLIC startrack_sim_detector startrack_calib startrack_frames startrack_attitude
-         startrack_astro opencv_core
+         startrack_astro
   PRIVATE startrack_warnings)
 
 # startrack_sim_sequence: frames along a motion profile (static, leading, ship); for the sim

@@ -6,12 +6,11 @@
 #include <cstdint>
 #include <vector>
 
-#include <opencv2/core.hpp>
-
 #include "core/astro/places.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/common/units.hpp"
 #include "core/ident/pattern_database.hpp"
+#include "core/image/image.hpp"
 #include "core/sim/sky_scene.hpp"
 #include "core/sim/synthetic_sky.hpp"
 
@@ -82,7 +81,7 @@ inline const ident::PatternDatabase& database() {
 
 struct RenderedFrame {
   sim::SceneTruth truth;
-  cv::Mat pixels;
+  image::Image pixels;
 };
 
 inline RenderedFrame render(double ra_deg, double dec_deg, double roll_deg, std::uint64_t seed) {
