@@ -87,9 +87,9 @@ class FrameSource {
 
 // What a plugin gets besides its own configuration section.
 struct SourceContext {
-  std::string key_path;    // of the section in the daemon's config, e.g. "source.sim", for errors
-  std::string config_dir;  // folder of the config file, to resolve relative paths
-  std::string state_dir;   // state directory (catalog, pattern database, calibrations)
+  std::string key_path;     // of the section in the daemon's config, e.g. "source.sim", for errors
+  std::string config_dir;   // folder of the config file, to resolve relative paths
+  std::string state_dir;    // state directory (catalog, pattern database, calibrations)
   std::string source_name;  // the configuration file the section came from, for errors
 };
 

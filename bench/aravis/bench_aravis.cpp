@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
       section["packet_size"] = packet_size;
       section["frame_rate_hz"] = frame_rate;
       section["exposure_s"] = 0.001;
-      auto source = startrack::plugins::make_aravis_source(section, {"bench", "", ""});
+      auto source = startrack::plugins::make_aravis_source(section, {"bench", "", "", "bench_aravis"});
       // Warm up: the first frames, then measure.
       for (int i = 0; i < 3; ++i) source->next_frame(std::chrono::milliseconds(2000));
       const auto before = source->health();

@@ -224,7 +224,7 @@ TEST(FrameSolver, FoliageOwningTheMedianWidthSolvesOnTheCompactRetry) {
   const sim::SensorDescription sensor = wide_sensor();
   const calib::SensorModel model = sensor.true_model();
   const RenderedFrame f = render(120.0, 25.0, 40.0, 77);
-  const cv::Mat foliage = with_foliage(f.pixels, 5);
+  const cv::Mat foliage = with_foliage(image::to_mat(f.pixels), 5);
   FrameSolver solver(database(), {});
   // Calibrated (the daemon's path): the retry solves, and the attitude is as good as on the
   // clean frame: a plausible draw from its own covariance (chi-square 3 dof, 99.9 %: 16.3).

@@ -8,6 +8,7 @@
 #include "core/attitude/wahba.hpp"
 #include "core/common/units.hpp"
 #include "core/image/image_view.hpp"
+#include "core/image/opencv_interop.hpp"
 #include "core/solve/solve_session.hpp"
 #include "tests/unit/solve/solve_test_support.hpp"
 
