@@ -7,6 +7,10 @@ find_package(TIFF REQUIRED)  # libtiff-dev: writes the tiled and planar TIFFs Op
 startrack_add_test(NAME unit_fits_codecs LABEL unit
   SOURCES raster_codecs_test.cpp LIBS startrack_fits opencv_imgcodecs TIFF::TIFF)
 
+# adapters/fits/dynamic_library.hpp: the dlopen loader of cfitsio and libtiff
+startrack_add_test(NAME unit_fits_dynamic_library LABEL unit
+  SOURCES dynamic_library_test.cpp LIBS ${CMAKE_DL_LIBS})
+
 # adapters/fits/wcs_file: valid FITS records, read back by cfitsio
 startrack_add_test(NAME unit_fits_wcs_file LABEL unit
   SOURCES wcs_file_test.cpp LIBS startrack_fits_wcs PkgConfig::CFITSIO)
