@@ -8,23 +8,12 @@ find_package(TIFF REQUIRED)  # libtiff-dev
 # loaded with dlopen on the first FITS write (cfitsio_library.hpp: its libcurl dependencies
 # cost a process ~27 shared libraries); the soname to load is read from the library found by
 # pkg-config.
+include(Soname)
 find_library(STARTRACK_CFITSIO_LIBRARY NAMES cfitsio HINTS ${CFITSIO_LIBRARY_DIRS} REQUIRED)
-execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${STARTRACK_CFITSIO_LIBRARY}
-                OUTPUT_VARIABLE cfitsio_dump RESULT_VARIABLE cfitsio_dump_result)
-string(REGEX MATCH "SONAME[ \t]+([^ \t\n]+)" cfitsio_soname_line "${cfitsio_dump}")
-if(NOT cfitsio_dump_result EQUAL 0 OR NOT CMAKE_MATCH_1)
-  message(FATAL_ERROR "cannot read the SONAME of ${STARTRACK_CFITSIO_LIBRARY} with objdump")
-endif()
-set(STARTRACK_CFITSIO_SONAME "${CMAKE_MATCH_1}" CACHE INTERNAL "soname of cfitsio (dlopen)")
+startrack_soname_of(STARTRACK_CFITSIO_SONAME ${STARTRACK_CFITSIO_LIBRARY})
 # libtiff likewise, on the first TIFF read (libtiff_library.hpp: its codecs are 7 more libraries).
 find_library(STARTRACK_TIFF_LIBRARY NAMES tiff REQUIRED)
-execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${STARTRACK_TIFF_LIBRARY}
-                OUTPUT_VARIABLE tiff_dump RESULT_VARIABLE tiff_dump_result)
-string(REGEX MATCH "SONAME[ \t]+([^ \t\n]+)" tiff_soname_line "${tiff_dump}")
-if(NOT tiff_dump_result EQUAL 0 OR NOT CMAKE_MATCH_1)
-  message(FATAL_ERROR "cannot read the SONAME of ${STARTRACK_TIFF_LIBRARY} with objdump")
-endif()
-set(STARTRACK_LIBTIFF_SONAME "${CMAKE_MATCH_1}" CACHE INTERNAL "soname of libtiff (dlopen)")
+startrack_soname_of(STARTRACK_LIBTIFF_SONAME ${STARTRACK_TIFF_LIBRARY})
 # startrack_fits: image files in (FITS, JPEG, PNG, TIFF, PGM) and out (FITS, PNG); for the CLI,
 # the replay source, sim_output and the fake camera (the fuzzer compiles the sources itself).
 add_library(startrack_fits STATIC
