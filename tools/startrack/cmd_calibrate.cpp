@@ -47,10 +47,9 @@
 #include "core/solve/frame_solver.hpp"
 #include "tools/startrack/commands.hpp"
 #include "tools/startrack/progress.hpp"
+#include "tools/startrack/state_paths.hpp"
 
 namespace startrack::cli {
-
-std::string default_database_path();  // state_paths.cpp
 
 // cmd_calibrate_remote.cpp: adds --remote (a request to a running startrackd over DDS) and
 // sets the callback, which runs `offline` without --remote.

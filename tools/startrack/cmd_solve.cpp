@@ -46,10 +46,9 @@
 #include "core/solve/solve_session.hpp"
 #include "core/solve/solver_settings.hpp"
 #include "tools/startrack/commands.hpp"
+#include "tools/startrack/state_paths.hpp"
 
 namespace startrack::cli {
-
-std::string default_database_path();  // cmd_db.cpp
 
 namespace {
 
