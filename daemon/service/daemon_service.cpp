@@ -29,6 +29,7 @@
 #include "daemon/pipeline/pipeline.hpp"
 #include "daemon/service/health_report.hpp"
 #include "daemon/service/messages.hpp"
+#include "daemon/service/site_in_use.hpp"
 #include "plugins/frame_source.hpp"
 
 namespace startrack::daemon {
@@ -156,47 +157,6 @@ struct DdsEndpoints {
   dds::Writer<dds::CalibrationStatus> status_writer;
   dds::Reader<dds::CalibrationRequest> request_reader;
   dds::Reader<dds::ShipPosition> position_reader;
-};
-
-// The site in use: the newest ShipPosition for this sensor (position.from_dds) while it is
-// fresh, else the configured one. Written by the wire thread, read by the workers.
-class SiteInUse {
- public:
-  explicit SiteInUse(const Settings& settings) : settings_(settings) {}
-
-  std::optional<astro::Site> current() const {
-    if (settings_.position.from_dds) {
-      std::lock_guard lock(mutex_);
-      if (dds_site_ &&
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - received_).count() <=
-              settings_.position.max_age_s) {
-        return dds_site_;
-      }
-    }
-    return settings_.site;
-  }
-
-  void offer(const dds::ShipPosition& p) {
-    if (!settings_.position.from_dds || dds::to_string(p.sensor_id) != settings_.sensor_id) return;
-    try {
-      astro::Site site{p.lon_rad, p.lat_rad, p.height_m};
-      astro::validate_site(site, "ShipPosition");
-      std::lock_guard lock(mutex_);
-      if (!dds_site_)
-        spdlog::info("ship position from DDS: {:.6f} {:.6f} deg, {:.1f} m", rad_to_deg(p.lon_rad),
-                     rad_to_deg(p.lat_rad), p.height_m);
-      dds_site_ = site;
-      received_ = std::chrono::steady_clock::now();
-    } catch (const InputError& e) {
-      spdlog::warn("ShipPosition refused: {}", e.what());
-    }
-  }
-
- private:
-  const Settings& settings_;
-  mutable std::mutex mutex_;
-  std::optional<astro::Site> dds_site_;
-  std::chrono::steady_clock::time_point received_;
 };
 
 // Stage: CalibrationStatus out (thread-safe: the manager and the wire thread both write).
