@@ -52,11 +52,13 @@ site: &site
   lat_deg: 38.522222   # geodetic (WGS84)
   height_m: 50.0       # above the ellipsoid
 
-# A moving ship's position from the navigation system on DDS (topic startrack/ShipPosition):
-# used while younger than max_age_s, else the static site above serves.
+# A moving ship's position from the navigation system on DDS (topic startrack/ShipPosition),
+# aged by its own time stamp against this host's clock: used while younger than max_age_s,
+# else the static site above serves; one stamped more than max_future_s ahead is refused.
 position:
   from_dds: false
   max_age_s: 5.0
+  max_future_s: 1.0
 
 time:
   dut1_s: 0.0          # UT1 - UTC, s, |dut1_s| < 0.9

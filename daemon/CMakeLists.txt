@@ -9,6 +9,7 @@ add_library(startrack_daemon_service STATIC
   service/messages.cpp
   service/health_report.cpp
   service/site_in_use.cpp
+  service/path_checks.cpp
   service/daemon_service.cpp)
 target_link_libraries(startrack_daemon_service
   PUBLIC startrack_pipeline startrack_dds startrack_calibration_manager startrack_daemon_config

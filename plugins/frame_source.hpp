@@ -84,12 +84,20 @@ class FrameSource {
   virtual SourceHealth health() const = 0;
 };
 
+// A line a plugin wants in the daemon's log (a file skipped, ...): plugins stay free of the
+// daemon's logging library. Called from the plugin's own threads (acquisition, supervisor):
+// the sink must be thread-safe. An empty sink drops the line (the counters in health() and
+// its detail still tell).
+enum class LogLevel { kInfo, kWarn };
+using LogSink = std::function<void(LogLevel level, const std::string& line)>;
+
 // What a plugin gets besides its own configuration section.
 struct SourceContext {
-  std::string key_path;    // of the section in the daemon's config, e.g. "source.sim", for errors
-  std::string config_dir;  // folder of the config file, to resolve relative paths
-  std::string state_dir;   // state directory (catalog, pattern database, calibrations)
+  std::string key_path;     // of the section in the daemon's config, e.g. "source.sim", for errors
+  std::string config_dir;   // folder of the config file, to resolve relative paths
+  std::string state_dir;    // state directory (catalog, pattern database, calibrations)
   std::string source_name;  // the configuration file the section came from, for errors
+  LogSink log = {};         // the daemon's log
 };
 
 // Builds a source from its configuration section. Throws startrack::InputError naming the

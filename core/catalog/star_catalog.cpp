@@ -56,6 +56,10 @@ StarCatalog StarCatalog::open(const std::filesystem::path& path) {
     ::close(fd);
     fail(path, std::string("cannot stat: ") + std::strerror(e));
   }
+  if (S_ISDIR(st.st_mode)) {
+    ::close(fd);
+    fail(path, "is a directory, not a star catalog (.stcat)");
+  }
   const auto size = static_cast<std::size_t>(st.st_size);
   if (size < sizeof(format::FileHeader)) {
     ::close(fd);

@@ -355,6 +355,11 @@ PatternDatabase PatternDatabase::open(const std::filesystem::path& path) {
                      std::strerror(errno) + " (build one with `startrack db build`)");
   }
   struct stat st {};
+  if (::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode)) {
+    ::close(fd);
+    throw InputError("pattern database " + path.string() +
+                     ": is a directory, not a pattern database (.stpdb)");
+  }
   if (::fstat(fd, &st) != 0 || st.st_size < static_cast<off_t>(sizeof(DbHeader))) {
     ::close(fd);
     throw InputError("pattern database " + path.string() + ": truncated (smaller than its header)");

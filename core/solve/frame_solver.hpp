@@ -72,6 +72,9 @@ struct FrameConditions {
   astro::EarthOrientation eop;            // polar motion (zero by default)
   // Refraction for yaw/pitch/roll; nullopt or pressure 0 = none (vacuum).
   std::optional<astro::Weather> weather;
+  // Why `site` is missing when one was expected (e.g. a stale ship's position), for the
+  // attitude's reason; empty otherwise. The solver does not read it.
+  std::string site_missing_reason;
 };
 
 // What tracking needs of an earlier frame: the camera and the catalog-frame attitude its

@@ -303,10 +303,12 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
   }
   {
     MapReader position = r.map("position");
-    position.allow({"from_dds", "max_age_s"});
+    position.allow({"from_dds", "max_age_s", "max_future_s"});
     s.position.from_dds = position.boolean("from_dds").value_or(s.position.from_dds);
     s.position.max_age_s = position.real("max_age_s", Bounds::closed(0.1, 86400.0), "s")
                                .value_or(s.position.max_age_s);
+    s.position.max_future_s = position.real("max_future_s", Bounds::closed(0.0, 3600.0), "s")
+                                  .value_or(s.position.max_future_s);
   }
   if (r.has("time")) {
     MapReader time = r.map("time");

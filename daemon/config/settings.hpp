@@ -51,10 +51,14 @@ struct TimeSettings {
 };
 
 // A moving ship's position from DDS (topic startrack/ShipPosition, idl/startrack.idl).
+// Each position is aged by its own time stamp against this host's UTC clock
+// (daemon/service/site_in_use.hpp).
 struct PositionSettings {
-  bool from_dds = false;   // take the site from ShipPosition samples for this sensor
-  double max_age_s = 5.0;  // a position older than this (receive time) is not used; then the
-                           // static `site` (if any) serves, and yaw/pitch/roll say so
+  bool from_dds = false;      // take the site from ShipPosition samples for this sensor
+  double max_age_s = 5.0;     // a position whose time stamp is older than this is not used;
+                              // then the static `site` (if any) serves, else the attitude has no
+                              // local level and its reason says why
+  double max_future_s = 1.0;  // a time stamp later than the clock by more than this: refused
 };
 
 struct PipelineSettings {

@@ -19,6 +19,7 @@
 #include "core/astro/earth_orientation.hpp"
 #include "core/astro/posix_time.hpp"
 #include "core/astro/time_scales.hpp"
+#include "core/catalog/star_catalog.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/ident/pattern_database.hpp"
@@ -29,6 +30,7 @@
 #include "daemon/pipeline/pipeline.hpp"
 #include "daemon/service/health_report.hpp"
 #include "daemon/service/messages.hpp"
+#include "daemon/service/path_checks.hpp"
 #include "daemon/service/site_in_use.hpp"
 #include "plugins/frame_source.hpp"
 
@@ -53,7 +55,12 @@ CalibrationLimits limits_of(const CalibrationSettings& c) {
 }
 
 plugins::SourceContext source_context_of(const Settings& s) {
-  return {s.source.key_path, s.config_dir.string(), s.state_dir.string(), s.source_name};
+  return {s.source.key_path, s.config_dir.string(), s.state_dir.string(), s.source_name,
+          [](plugins::LogLevel level, const std::string& line) {
+            spdlog::log(
+                level == plugins::LogLevel::kWarn ? spdlog::level::warn : spdlog::level::info, "{}",
+                line);
+          }};
 }
 
 // The model at start-up: the calibration folder's current one, else the configured one.
@@ -93,7 +100,29 @@ std::string status_line(const PipelineCounters& c, const plugins::SourceHealth& 
 }  // namespace
 
 std::string check_service_config(const Settings& settings) {
-  const ident::PatternDatabase db = ident::PatternDatabase::open(settings.database);
+  // Every path of the configuration, as what it is: the directories the daemon writes in,
+  // the files it (or a later start) reads, each opened by its own reader.
+  check_writable_directory(settings.state_dir, "state_dir", "the state directory",
+                           settings.source_name);
+  check_writable_directory(settings.calibration.dir, "calibration.dir",
+                           "where calibrations are written", settings.source_name);
+  const auto opened = [&](const char* key, const char* what, const auto& open) {
+    try {
+      return open();
+    } catch (const InputError& e) {
+      throw InputError(std::string(key) + " (" + what + ", from " + settings.source_name +
+                       "): " + e.what());
+    }
+  };
+  const catalog::StarCatalog catalog = opened(
+      "catalog", "the star catalog", [&] { return catalog::StarCatalog::open(settings.catalog); });
+  const ident::PatternDatabase db = opened("database", "the pattern database", [&] {
+    return ident::PatternDatabase::open(settings.database);
+  });
+  if (settings.time.iers_file) {
+    (void)opened("time.iers_file", "the IERS finals2000A table",
+                 [&] { return astro::IersTable::load_finals2000a(*settings.time.iers_file); });
+  }
   const solve::ModelInUse model = initial_model(settings);
   validate_limits(limits_of(settings.calibration));
   // The plugin validates its own section; a source is built and dropped again at once.
@@ -104,7 +133,8 @@ std::string check_service_config(const Settings& settings) {
   return "configuration " + settings.source_name + " is valid: sensor " + settings.sensor_id +
          ", source " + settings.source.type + ", model " + model.model->name() + " (" +
          model.calibration_id + "), database " + settings.database.string() + " (" +
-         std::to_string(db.stars().size()) + " stars)";
+         std::to_string(db.stars().size()) + " stars), catalog " + settings.catalog.string() +
+         " (" + std::to_string(catalog.size()) + " stars)";
 }
 
 namespace {
@@ -324,7 +354,11 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   // Once per frame, on the worker; carried with the frame to the sink.
   const auto conditions = [&](std::int64_t utc_posix_ns) {
     // Yaw/pitch/roll against observed places (refraction from the weather).
-    return solve::frame_conditions(utc_posix_ns, time_reference, site.current(), settings.weather);
+    SiteChoice choice = site.current();
+    solve::FrameConditions c =
+        solve::frame_conditions(utc_posix_ns, time_reference, choice.site, settings.weather);
+    c.site_missing_reason = std::move(choice.why_none);
+    return c;
   };
 
   StatusPublisher write_status(dds.status_writer, settings.sensor_id);

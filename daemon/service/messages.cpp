@@ -121,7 +121,14 @@ dds::Attitude attitude_message(const ProcessedFrame& frame, const std::string& s
   dds::copy_bounded(a.calibration_id, frame.calibration_id);
   dds::copy_bounded(a.sensor_model, frame.model_name);
   a.latency_ns = static_cast<std::int64_t>(std::llround(frame.latency_s * 1e9));
-  dds::copy_bounded(a.reason, s.reason);
+  std::string reason = s.reason;
+  if (solved && !s.base_angles && frame.conditions &&
+      !frame.conditions->site_missing_reason.empty()) {
+    // Solved, but no local level: say why (e.g. a stale ShipPosition).
+    reason += (reason.empty() ? "no local level: " : "; no local level: ") +
+              frame.conditions->site_missing_reason;
+  }
+  dds::copy_bounded(a.reason, reason);
   return a;
 }
 

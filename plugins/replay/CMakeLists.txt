@@ -1,4 +1,4 @@
-# startrack_plugin_replay: the 'replay' frame source, a folder of FITS/PNG/TIFF/JPEG frames
+# startrack_plugin_replay: the 'replay' frame source, a folder of FITS/PNG/TIFF/JPEG/PGM frames
 # with their times; registered in startrack_plugins.
 add_library(startrack_plugin_replay STATIC
   replay_settings.cpp

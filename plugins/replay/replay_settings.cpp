@@ -80,8 +80,8 @@ std::map<std::string, std::int64_t> read_times_file(const std::filesystem::path&
 }  // namespace
 
 const std::vector<std::string>& replay_supported_suffixes() {
-  static const std::vector<std::string> suffixes{".fits", ".fit",  ".fts", ".png",
-                                                 ".tif",  ".tiff", ".jpg", ".jpeg"};
+  static const std::vector<std::string> suffixes{".fits", ".fit", ".fts",  ".png", ".tif",
+                                                 ".tiff", ".jpg", ".jpeg", ".pgm"};
   return suffixes;
 }
 
@@ -101,7 +101,7 @@ ReplaySettings parse_replay_settings(config::MapReader r, const SourceContext&) 
             [](const auto& a, const auto& b) { return a.filename() < b.filename(); });
   if (s.files.empty()) {
     r.fail(s.pattern.empty() ? "folder" : "pattern",
-           "selects no frame (FITS, PNG, TIFF or JPEG files) in " + s.folder.string());
+           "selects no frame (FITS, PNG, TIFF, JPEG or PGM files) in " + s.folder.string());
   }
 
   if (const auto times = r.existing_file("times_file")) {

@@ -9,6 +9,7 @@
 #include <mutex>
 #include <optional>
 #include <utility>
+#include <vector>
 
 #include "adapters/fits/image_io.hpp"
 #include "core/astro/posix_time.hpp"
@@ -42,9 +43,15 @@ struct ReadFrame {
 // file, else FITS DATE-AVG (mid-exposure), else DATE-OBS (start) + EXPTIME / 2, else
 // start_time + k / frame_rate_hz (k seconds when unpaced). A file that cannot be read is
 // counted in dropped_other (its slot and sequence number are used up), never thrown.
+//
+// Each unreadable file is logged once (context.log, the first time it is skipped; a looped
+// replay does not repeat it) with its reason; health() keeps the count and the last reason.
 class ReplaySource final : public FrameSource {
  public:
-  explicit ReplaySource(ReplaySettings settings) : settings_(std::move(settings)) {
+  ReplaySource(ReplaySettings settings, LogSink log)
+      : settings_(std::move(settings)),
+        log_(std::move(log)),
+        reported_(settings_.files.size(), false) {
     health_.state = CameraState::kConnecting;
     health_.detail = "not started";
     health_.exposure_s = kNaN;
@@ -201,17 +208,25 @@ class ReplaySource final : public FrameSource {
       }
       return r;
     } catch (const std::exception& e) {
+      const std::size_t file = index % file_count();
+      std::string reason = name + " skipped: " + e.what();
+      if (log_ && !reported_[file]) {
+        reported_[file] = true;
+        log_(LogLevel::kWarn, "replay: " + reason);
+      }
       std::lock_guard lock(mutex_);
       ++health_.dropped_other;
-      last_drop_ = name + " skipped: " + e.what();
+      last_drop_ = std::move(reason);
       health_.detail = last_drop_;
       return std::nullopt;
     }
   }
 
   const ReplaySettings settings_;
+  const LogSink log_;
 
   // Acquisition thread only.
+  std::vector<bool> reported_;  // by file: its skip was logged
   bool started_ = false;
   Clock::time_point start_steady_;
   std::int64_t start_utc_ns_ = 0;
@@ -230,7 +245,7 @@ class ReplaySource final : public FrameSource {
 
 std::unique_ptr<FrameSource> make_replay_source(const YAML::Node& section,
                                                 const SourceContext& context) {
-  return std::make_unique<ReplaySource>(parse_replay_settings(section, context));
+  return std::make_unique<ReplaySource>(parse_replay_settings(section, context), context.log);
 }
 
 }  // namespace startrack::plugins
