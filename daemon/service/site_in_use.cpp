@@ -67,7 +67,10 @@ void SiteInUse::refuse(Cause cause, const std::string& what, std::int64_t now_ns
   CauseLog& c = causes_[cause];
   ++c.count;
   ++c.unlogged;
-  if (!dds_site_) last_refusal_ = "ShipPosition refused: " + what;
+  if (!dds_site_) {
+    last_refusal_ =
+        std::string(cause == kInvalid ? "ShipPosition invalid: " : "ShipPosition ") + what;
+  }
   if (c.count == 1) {
     warn_("ShipPosition refused (" + std::string(kCauseNames[cause]) + "): " + what +
           "; further refusals for this cause are logged at most once a minute");
@@ -95,25 +98,22 @@ void SiteInUse::offer(const dds::ShipPosition& p) {
   const double age_s = 1e-9 * static_cast<double>(now_ns - p.time.utc_posix_ns);
   if (age_s > settings_.position.max_age_s) {
     refuse(kStale,
-           "its time stamp is " + seconds(age_s) + " s old (position.max_age_s " +
+           "stamped " + seconds(age_s) + " s ago (position.max_age_s " +
                number(settings_.position.max_age_s) + ")",
            now_ns);
     return;
   }
   if (-age_s > settings_.position.max_future_s) {
     refuse(kFuture,
-           "its time stamp is " + seconds(-age_s) +
-               " s ahead of this host's clock "
-               "(position.max_future_s " +
+           "stamped " + seconds(-age_s) + " s ahead of the clock (position.max_future_s " +
                number(settings_.position.max_future_s) + ")",
            now_ns);
     return;
   }
   if (dds_site_ && p.time.utc_posix_ns < dds_time_ns_) {
     refuse(kOlder,
-           "its time stamp is " +
-               seconds(1e-9 * static_cast<double>(dds_time_ns_ - p.time.utc_posix_ns)) +
-               " s older than the position in use",
+           "stamped " + seconds(1e-9 * static_cast<double>(dds_time_ns_ - p.time.utc_posix_ns)) +
+               " s before the position in use",
            now_ns);
     return;
   }

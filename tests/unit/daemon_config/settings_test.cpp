@@ -642,5 +642,19 @@ TEST(Settings, ShippedExampleIsValidAndHoldsTheDefaults) {
   EXPECT_EQ(s.site->height_m, 50.0);
 }
 
+TEST(Settings, PositionAgeBoundsOfTheShipPositionTimeStamp) {
+  const Settings d = parse(kMinimal);
+  EXPECT_FALSE(d.position.from_dds);
+  EXPECT_EQ(d.position.max_age_s, 5.0);
+  EXPECT_EQ(d.position.max_future_s, 1.0);
+  const Settings s = parse(std::string(kMinimal) +
+                           "position: {from_dds: true, max_age_s: 3, max_future_s: 0.25}\n");
+  EXPECT_TRUE(s.position.from_dds);
+  EXPECT_EQ(s.position.max_age_s, 3.0);
+  EXPECT_EQ(s.position.max_future_s, 0.25);
+  expect_error(std::string(kMinimal) + "position: {max_future_s: -1}\n",
+               {"position.max_future_s", "'-1'", "line 4", "[0, 3600]"});
+}
+
 }  // namespace
 }  // namespace startrack::daemon

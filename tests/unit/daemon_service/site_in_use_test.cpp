@@ -14,6 +14,7 @@
 #include "adapters/dds/bounded_string.hpp"
 #include "adapters/dds/timestamp.hpp"
 #include "core/common/units.hpp"
+#include "daemon/service/messages.hpp"
 
 namespace startrack::daemon {
 namespace {
@@ -139,14 +140,14 @@ TEST(SiteInUse, EachRefusalCauseIsLoggedOnceThenAtMostOnceAMinute) {
   EXPECT_EQ(f.site.refusals().future, 100u);
   EXPECT_EQ(f.site.refusals().invalid, 100u);
   ASSERT_EQ(f.warnings.size(), 3u);  // one per cause
-  EXPECT_NE(f.warnings[0].find("3600.0 s old (position.max_age_s 5)"), std::string::npos)
+  EXPECT_NE(f.warnings[0].find("stamped 3600.0 s ago (position.max_age_s 5)"), std::string::npos)
       << f.warnings[0];
-  EXPECT_NE(f.warnings[1].find("3600.0 s ahead of this host's clock (position.max_future_s 1)"),
+  EXPECT_NE(f.warnings[1].find("stamped 3600.0 s ahead of the clock (position.max_future_s 1)"),
             std::string::npos)
       << f.warnings[1];
   EXPECT_NE(f.warnings[2].find("latitude"), std::string::npos) << f.warnings[2];
   // The frame says why it has no site: the last refusal.
-  EXPECT_NE(f.site.current().why_none.find("ShipPosition refused: "), std::string::npos)
+  EXPECT_NE(f.site.current().why_none.find("ShipPosition invalid: "), std::string::npos)
       << f.site.current().why_none;
   // A minute later, one summary line for a cause that goes on.
   f.now_ns += 61 * kSecond_ns;
@@ -169,6 +170,27 @@ TEST(SiteInUse, AnotherSensorsPositionAndAStaticConfigurationAreIgnored) {
   g.site.offer(position_at(kNow_ns));
   EXPECT_FALSE(g.site.current().site);
   EXPECT_EQ(g.site.current().why_none, "");  // no position expected: no reason
+}
+
+// The frame's conditions carry why it has no site to its Attitude: solved, local_level_valid
+// false, and the reason says why.
+TEST(SiteInUse, TheAttitudeSaysWhyItHasNoLocalLevel) {
+  Fixture f;
+  f.site.offer(position_at(kNow_ns - 7 * kSecond_ns));  // refused: 7 s old
+  ProcessedFrame frame;
+  frame.solution.status = solve::SolveStatus::kValid;
+  frame.conditions = solve::FrameConditions{};
+  const SiteChoice choice = f.site.current();
+  frame.conditions->site = choice.site;
+  frame.conditions->site_missing_reason = choice.why_none;
+  const dds::Attitude a = attitude_message(frame, "unit-site");
+  EXPECT_EQ(a.status, startrack_ATTITUDE_VALID);
+  EXPECT_FALSE(a.local_level_valid);
+  EXPECT_EQ(dds::to_string(a.reason),
+            "no local level: ShipPosition stamped 7.0 s ago (position.max_age_s 5)");
+  // Without position.from_dds nothing is expected: no reason.
+  frame.conditions->site_missing_reason.clear();
+  EXPECT_EQ(dds::to_string(attitude_message(frame, "unit-site").reason), "");
 }
 
 }  // namespace
