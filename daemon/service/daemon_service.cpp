@@ -19,6 +19,7 @@
 #include "core/astro/earth_orientation.hpp"
 #include "core/astro/posix_time.hpp"
 #include "core/astro/time_scales.hpp"
+#include "core/catalog/star_catalog.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/ident/pattern_database.hpp"
@@ -29,6 +30,8 @@
 #include "daemon/pipeline/pipeline.hpp"
 #include "daemon/service/health_report.hpp"
 #include "daemon/service/messages.hpp"
+#include "daemon/service/path_checks.hpp"
+#include "daemon/service/site_in_use.hpp"
 #include "plugins/frame_source.hpp"
 
 namespace startrack::daemon {
@@ -52,7 +55,12 @@ CalibrationLimits limits_of(const CalibrationSettings& c) {
 }
 
 plugins::SourceContext source_context_of(const Settings& s) {
-  return {s.source.key_path, s.config_dir.string(), s.state_dir.string(), s.source_name};
+  return {s.source.key_path, s.config_dir.string(), s.state_dir.string(), s.source_name,
+          [](plugins::LogLevel level, const std::string& line) {
+            spdlog::log(
+                level == plugins::LogLevel::kWarn ? spdlog::level::warn : spdlog::level::info, "{}",
+                line);
+          }};
 }
 
 // The model at start-up: the calibration folder's current one, else the configured one.
@@ -92,7 +100,29 @@ std::string status_line(const PipelineCounters& c, const plugins::SourceHealth& 
 }  // namespace
 
 std::string check_service_config(const Settings& settings) {
-  const ident::PatternDatabase db = ident::PatternDatabase::open(settings.database);
+  // Every path of the configuration, as what it is: the directories the daemon writes in,
+  // the files it (or a later start) reads, each opened by its own reader.
+  check_writable_directory(settings.state_dir, "state_dir", "the state directory",
+                           settings.source_name);
+  check_writable_directory(settings.calibration.dir, "calibration.dir",
+                           "where calibrations are written", settings.source_name);
+  const auto opened = [&](const char* key, const char* what, const auto& open) {
+    try {
+      return open();
+    } catch (const InputError& e) {
+      throw InputError(std::string(key) + " (" + what + ", from " + settings.source_name +
+                       "): " + e.what());
+    }
+  };
+  const catalog::StarCatalog catalog = opened(
+      "catalog", "the star catalog", [&] { return catalog::StarCatalog::open(settings.catalog); });
+  const ident::PatternDatabase db = opened("database", "the pattern database", [&] {
+    return ident::PatternDatabase::open(settings.database);
+  });
+  if (settings.time.iers_file) {
+    (void)opened("time.iers_file", "the IERS finals2000A table",
+                 [&] { return astro::IersTable::load_finals2000a(*settings.time.iers_file); });
+  }
   const solve::ModelInUse model = initial_model(settings);
   validate_limits(limits_of(settings.calibration));
   // The plugin validates its own section; a source is built and dropped again at once.
@@ -103,7 +133,8 @@ std::string check_service_config(const Settings& settings) {
   return "configuration " + settings.source_name + " is valid: sensor " + settings.sensor_id +
          ", source " + settings.source.type + ", model " + model.model->name() + " (" +
          model.calibration_id + "), database " + settings.database.string() + " (" +
-         std::to_string(db.stars().size()) + " stars)";
+         std::to_string(db.stars().size()) + " stars), catalog " + settings.catalog.string() +
+         " (" + std::to_string(catalog.size()) + " stars)";
 }
 
 namespace {
@@ -156,47 +187,6 @@ struct DdsEndpoints {
   dds::Writer<dds::CalibrationStatus> status_writer;
   dds::Reader<dds::CalibrationRequest> request_reader;
   dds::Reader<dds::ShipPosition> position_reader;
-};
-
-// The site in use: the newest ShipPosition for this sensor (position.from_dds) while it is
-// fresh, else the configured one. Written by the wire thread, read by the workers.
-class SiteInUse {
- public:
-  explicit SiteInUse(const Settings& settings) : settings_(settings) {}
-
-  std::optional<astro::Site> current() const {
-    if (settings_.position.from_dds) {
-      std::lock_guard lock(mutex_);
-      if (dds_site_ &&
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - received_).count() <=
-              settings_.position.max_age_s) {
-        return dds_site_;
-      }
-    }
-    return settings_.site;
-  }
-
-  void offer(const dds::ShipPosition& p) {
-    if (!settings_.position.from_dds || dds::to_string(p.sensor_id) != settings_.sensor_id) return;
-    try {
-      astro::Site site{p.lon_rad, p.lat_rad, p.height_m};
-      astro::validate_site(site, "ShipPosition");
-      std::lock_guard lock(mutex_);
-      if (!dds_site_)
-        spdlog::info("ship position from DDS: {:.6f} {:.6f} deg, {:.1f} m", rad_to_deg(p.lon_rad),
-                     rad_to_deg(p.lat_rad), p.height_m);
-      dds_site_ = site;
-      received_ = std::chrono::steady_clock::now();
-    } catch (const InputError& e) {
-      spdlog::warn("ShipPosition refused: {}", e.what());
-    }
-  }
-
- private:
-  const Settings& settings_;
-  mutable std::mutex mutex_;
-  std::optional<astro::Site> dds_site_;
-  std::chrono::steady_clock::time_point received_;
 };
 
 // Stage: CalibrationStatus out (thread-safe: the manager and the wire thread both write).
@@ -364,7 +354,11 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   // Once per frame, on the worker; carried with the frame to the sink.
   const auto conditions = [&](std::int64_t utc_posix_ns) {
     // Yaw/pitch/roll against observed places (refraction from the weather).
-    return solve::frame_conditions(utc_posix_ns, time_reference, site.current(), settings.weather);
+    SiteChoice choice = site.current();
+    solve::FrameConditions c =
+        solve::frame_conditions(utc_posix_ns, time_reference, choice.site, settings.weather);
+    c.site_missing_reason = std::move(choice.why_none);
+    return c;
   };
 
   StatusPublisher write_status(dds.status_writer, settings.sensor_id);
