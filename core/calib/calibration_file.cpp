@@ -161,11 +161,27 @@ namespace {
   throw InputError("calibration file " + p.string() + ": " + what + ": " + std::strerror(errno));
 }
 
-void fsync_directory(const std::filesystem::path& dir) {
-  const int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (fd < 0) io_error("cannot open its directory", dir);
-  ::fsync(fd);
+// The rename is durable only once the directory is: an fsync error is an error.
+void fsync_directory(const std::filesystem::path& dir, const std::filesystem::path& file) {
+  const std::filesystem::path name = dir.empty() ? std::filesystem::path(".") : dir;
+  const int fd = ::open(name.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) io_error("cannot open its directory " + name.string() + " for fsync", file);
+  const int rc = ::fsync(fd);
+  const int saved = errno;
   ::close(fd);
+  if (rc != 0) {
+    errno = saved;
+    io_error("fsync of its directory " + name.string() + " failed", file);
+  }
+}
+
+// Removes the temporary file of a write that failed, then reports the failure.
+[[noreturn]] void failed_write(const std::string& what, const std::filesystem::path& tmp,
+                               const std::filesystem::path& path) {
+  const int saved = errno;
+  ::unlink(tmp.c_str());
+  errno = saved;
+  io_error(what, path);
 }
 
 }  // namespace
@@ -176,23 +192,27 @@ void write_calibration_file(const CalibrationRecord& record, const std::filesyst
   const std::filesystem::path dir = path.parent_path();
   const std::filesystem::path tmp =
       path.string() + ".tmp." + std::to_string(static_cast<long>(::getpid()));
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) io_error("cannot create " + tmp.string(), path);
   std::size_t done = 0;
   while (done < text.size()) {
     const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
     if (w < 0) {
       if (errno == EINTR) continue;
+      const int saved = errno;
       ::close(fd);
-      io_error("write failed", tmp);
+      errno = saved;
+      failed_write("write of " + tmp.string() + " failed", tmp, path);
     }
     done += static_cast<std::size_t>(w);
   }
   if (::fsync(fd) != 0) {
+    const int saved = errno;
     ::close(fd);
-    io_error("fsync failed", tmp);
+    errno = saved;
+    failed_write("fsync of " + tmp.string() + " failed", tmp, path);
   }
-  ::close(fd);
+  if (::close(fd) != 0) failed_write("close of " + tmp.string() + " failed", tmp, path);
   std::error_code ec;
   if (std::filesystem::exists(path)) {
     // Keep the previous calibration under its own id (a hard link: `path` stays complete).
@@ -207,14 +227,17 @@ void write_calibration_file(const CalibrationRecord& record, const std::filesyst
     if (!std::filesystem::exists(kept)) {
       std::filesystem::create_hard_link(path, kept, ec);
       if (ec) std::filesystem::copy_file(path, kept, ec);
-      if (ec)
+      if (ec) {
+        ::unlink(tmp.c_str());
         throw InputError("calibration file " + path.string() +
                          ": cannot keep the previous one as " + kept.string() + ": " +
                          ec.message());
+      }
     }
   }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) io_error("rename failed", path);
-  fsync_directory(dir);
+  if (::rename(tmp.c_str(), path.c_str()) != 0)
+    failed_write("rename of " + tmp.string() + " failed", tmp, path);
+  fsync_directory(dir, path);
 }
 
 CalibrationRecord read_calibration_file(const std::filesystem::path& path) {
