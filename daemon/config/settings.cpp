@@ -147,7 +147,8 @@ astro::Weather read_weather(MapReader& r) {
 }
 
 PipelineSettings read_pipeline(MapReader& r) {
-  r.allow({"workers", "queue_capacity", "max_frame_age_s", "tracking"});
+  r.allow({"workers", "queue_capacity", "max_frame_age_s", "tracking", "stall_timeout_s",
+           "stop_timeout_s"});
   PipelineSettings s;
   s.workers =
       static_cast<int>(r.integer("workers", 0, 64, "0 = one worker per core").value_or(s.workers));
@@ -156,6 +157,10 @@ PipelineSettings read_pipeline(MapReader& r) {
   s.max_frame_age_s =
       r.real("max_frame_age_s", Bounds::above(0.0, 3600.0), "s").value_or(s.max_frame_age_s);
   s.tracking = r.boolean("tracking").value_or(s.tracking);
+  s.stall_timeout_s =
+      r.real("stall_timeout_s", Bounds::closed(0.5, 600.0), "s").value_or(s.stall_timeout_s);
+  s.stop_timeout_s =
+      r.real("stop_timeout_s", Bounds::closed(0.1, 60.0), "s").value_or(s.stop_timeout_s);
   return s;
 }
 

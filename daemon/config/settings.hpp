@@ -65,6 +65,13 @@ struct PipelineSettings {
   int queue_capacity = 4;        // frames waiting for a worker, 1..1024; a full queue drops
   double max_frame_age_s = 2.0;  // a frame older than this when a worker takes it is dropped
   bool tracking = true;          // track from the previous solution before lost-in-space
+  // A pipeline thread that makes no progress for longer than this (the acquisition thread
+  // not back from the source, a worker or the publisher on one frame) stops the watchdog
+  // pings and is named in the log, STATUS and SensorHealth, s, [0.5, 600].
+  double stall_timeout_s = 10.0;
+  // On SIGTERM, every thread is waited for until this long after the signal; one still
+  // running is abandoned and the process exits with kExitStopTimeout, s, [0.1, 60].
+  double stop_timeout_s = 2.0;
 };
 
 // The frame solver's settings: core/solve/solver_settings.hpp (one table of keys, ranges and

@@ -1,5 +1,6 @@
 #include "daemon/pipeline/pipeline.hpp"
 
+#include <cstdio>
 #include <exception>
 #include <limits>
 #include <utility>
@@ -22,6 +23,16 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
+std::int64_t steady_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+double seconds_since_ns(std::int64_t then_ns) {
+  return 1e-9 * static_cast<double>(steady_now_ns() - then_ns);
+}
+
 }  // namespace
 
 Pipeline::Pipeline(plugins::FrameSource& source, solve::SolveSession& session,
@@ -35,7 +46,9 @@ Pipeline::Pipeline(plugins::FrameSource& source, solve::SolveSession& session,
       drops_(std::move(drops)),
       queue_(options.queue_capacity),
       outcomes_(std::numeric_limits<std::size_t>::max() / 2),
-      worker_count_(worker_count_of(options.workers)) {
+      worker_count_(worker_count_of(options.workers)),
+      worker_busy_since_ns_(
+          std::make_unique<std::atomic<std::int64_t>[]>(static_cast<std::size_t>(worker_count_))) {
   if (!(options_.max_frame_age_s > 0.0)) {
     throw_bad_value("max frame age", options_.max_frame_age_s, "pipeline options", "must be > 0 s");
   }
@@ -43,28 +56,66 @@ Pipeline::Pipeline(plugins::FrameSource& source, solve::SolveSession& session,
 
 Pipeline::~Pipeline() {
   stop();
+  // A thread abandoned by a bounded stop() still uses the members: wait for it (a daemon
+  // ends the process instead of getting here).
+  acquisition_.wait_forever();
+  for (auto& w : workers_) w.wait_forever();
+  publisher_.wait_forever();
 }
 
 void Pipeline::start() {
   if (started_) return;
   started_ = true;
-  publisher_ = std::thread([this] { publisher_loop(); });
-  for (int i = 0; i < worker_count_; ++i) workers_.emplace_back([this] { worker_loop(); });
-  acquisition_ = std::thread([this] { acquisition_loop(); });
+  acquisition_beat_ns_ = steady_now_ns();
+  publisher_ = BoundedThread("publisher", [this] { publisher_loop(); });
+  for (int i = 0; i < worker_count_; ++i) {
+    workers_.emplace_back("worker " + std::to_string(i + 1), [this, i] { worker_loop(i); });
+  }
+  acquisition_ = BoundedThread("acquisition", [this] { acquisition_loop(); });
 }
 
-void Pipeline::stop() {
-  if (!started_ || stopped_) return;
+std::vector<std::string> Pipeline::stop(std::chrono::steady_clock::time_point deadline) {
+  if (!started_ || stopped_) return {};
   stopped_ = true;
   stopping_ = true;
   source_.stop();
-  if (acquisition_.joinable()) acquisition_.join();
+  std::vector<std::string> abandoned;
+  if (!acquisition_.join_until(deadline)) abandoned.push_back(acquisition_.name());
   queue_.close();  // the workers drain what is queued, then end
   for (auto& w : workers_) {
-    if (w.joinable()) w.join();
+    if (!w.join_until(deadline)) abandoned.push_back(w.name());
   }
   outcomes_.close();
-  if (publisher_.joinable()) publisher_.join();
+  if (!publisher_.join_until(deadline)) abandoned.push_back(publisher_.name());
+  return abandoned;
+}
+
+std::optional<std::string> Pipeline::stalled(double bound_s) const {
+  if (!started_ || stopped_) return std::nullopt;
+  char text[160];
+  const double acquisition_s = seconds_since_ns(acquisition_beat_ns_);
+  if (acquisition_s > bound_s) {
+    std::snprintf(text, sizeof text,
+                  "acquisition thread: source.next_frame() has not returned for %.1f s (bound "
+                  "%.1f s)",
+                  acquisition_s, bound_s);
+    return std::string(text);
+  }
+  for (int i = 0; i < worker_count_; ++i) {
+    const std::int64_t since = worker_busy_since_ns_[static_cast<std::size_t>(i)];
+    if (since != 0 && seconds_since_ns(since) > bound_s) {
+      std::snprintf(text, sizeof text, "worker %d: one frame for %.1f s (bound %.1f s)", i + 1,
+                    seconds_since_ns(since), bound_s);
+      return std::string(text);
+    }
+  }
+  const std::int64_t publishing = publisher_busy_since_ns_;
+  if (publishing != 0 && seconds_since_ns(publishing) > bound_s) {
+    std::snprintf(text, sizeof text, "publisher: one frame's sink for %.1f s (bound %.1f s)",
+                  seconds_since_ns(publishing), bound_s);
+    return std::string(text);
+  }
+  return std::nullopt;
 }
 
 PipelineCounters Pipeline::counters() const {
@@ -86,6 +137,7 @@ void Pipeline::acquisition_loop() {
   std::uint64_t sequence = 0;
   while (!stopping_) {
     std::optional<plugins::Frame> frame = source_.next_frame(options_.acquisition_poll);
+    acquisition_beat_ns_ = steady_now_ns();
     if (!frame) continue;
     ++received_;
     QueuedFrame queued{sequence++, std::move(*frame)};
@@ -96,8 +148,14 @@ void Pipeline::acquisition_loop() {
   }
 }
 
-void Pipeline::worker_loop() {
+void Pipeline::worker_loop(int index) {
+  std::atomic<std::int64_t>& busy_since = worker_busy_since_ns_[static_cast<std::size_t>(index)];
   while (std::optional<QueuedFrame> item = queue_.pop()) {
+    busy_since = steady_now_ns();
+    struct Idle {
+      std::atomic<std::int64_t>& b;
+      ~Idle() { b = 0; }
+    } idle{busy_since};
     if (seconds_since(item->frame.received) > options_.max_frame_age_s) {
       ++dropped_stale_;
       post_outcome({item->sequence, std::nullopt, "stale"});
@@ -151,7 +209,9 @@ void Pipeline::publisher_loop() {
     ++processed_;
     if (p.solution.status == solve::SolveStatus::kValid) ++valid_;
     if (p.solution.status == solve::SolveStatus::kDegraded) ++degraded_;
+    publisher_busy_since_ns_ = steady_now_ns();
     if (sink_) sink_(p);
+    publisher_busy_since_ns_ = 0;
   };
   while (std::optional<Outcome> outcome = outcomes_.pop()) {
     const std::uint64_t sequence = outcome->sequence;

@@ -8,8 +8,13 @@
 // Nothing here knows DDS or systemd: the daemon wires the sink and reads counters(). The
 // model in use and the prior live in the session (core/solve/solve_session.hpp), not here.
 //
-// Threading: start() once, stop() once (from any thread); counters() from any thread at any
-// time. The sink runs on the publisher thread only, in sequence order.
+// Threading: start() once, stop() once (from any thread); counters() and stalled() from any
+// thread at any time. The sink runs on the publisher thread only, in sequence order.
+//
+// Progress: each thread stamps a heartbeat (the acquisition thread at every return of
+// source.next_frame(), frame or timeout, so a camera that is lost or reconnecting still
+// beats; a worker and the publisher while they hold one frame). stalled() names a thread
+// that has not moved for longer than a bound: the daemon then stops pinging the watchdog.
 
 #include <atomic>
 #include <chrono>
@@ -24,6 +29,7 @@
 
 #include "core/solve/frame_solver.hpp"
 #include "core/solve/solve_session.hpp"
+#include "daemon/pipeline/bounded_thread.hpp"
 #include "daemon/pipeline/frame_queue.hpp"
 #include "plugins/frame_source.hpp"
 
@@ -82,10 +88,19 @@ class Pipeline {
 
   void start();
   // Stops acquisition, lets the workers finish the frames already queued (the queue is
-  // drained, not discarded), flushes the publisher, joins every thread.
-  void stop();
+  // drained, not discarded), flushes the publisher, joins every thread that ends by
+  // `deadline`. Returns the names of the threads that did not ("acquisition", "worker 2",
+  // "publisher"): they are detached, still running, and the caller must end the process
+  // without destroying the pipeline (the destructor would wait for them).
+  std::vector<std::string> stop(std::chrono::steady_clock::time_point deadline =
+                                    std::chrono::steady_clock::time_point::max());
 
   PipelineCounters counters() const;
+
+  // The first thread that has made no progress for more than `bound_s` seconds, as a
+  // sentence ("acquisition thread: source.next_frame() has not returned for 12.3 s"), or
+  // nullopt when every thread moves. Before start() and after stop(): nullopt.
+  std::optional<std::string> stalled(double bound_s) const;
 
  private:
   struct QueuedFrame {
@@ -99,7 +114,7 @@ class Pipeline {
   };
 
   void acquisition_loop();
-  void worker_loop();
+  void worker_loop(int index);
   void publisher_loop();
   void post_outcome(Outcome outcome);
 
@@ -120,9 +135,15 @@ class Pipeline {
       dropped_queue_full_{0}, dropped_stale_{0}, solver_errors_{0};
   int worker_count_ = 0;
 
-  std::thread acquisition_;
-  std::vector<std::thread> workers_;
-  std::thread publisher_;
+  // Heartbeats, steady-clock nanoseconds: the acquisition thread's last return from the
+  // source; the time each worker (and the publisher) took its current frame, 0 when idle.
+  std::atomic<std::int64_t> acquisition_beat_ns_{0};
+  std::unique_ptr<std::atomic<std::int64_t>[]> worker_busy_since_ns_;
+  std::atomic<std::int64_t> publisher_busy_since_ns_{0};
+
+  BoundedThread acquisition_;
+  std::vector<BoundedThread> workers_;
+  BoundedThread publisher_;
   bool started_ = false;
   bool stopped_ = false;
 };
