@@ -8,6 +8,7 @@ add_subdirectory(pipeline)
 add_library(startrack_daemon_service STATIC
   service/messages.cpp
   service/health_report.cpp
+  service/instance_lock.cpp
   service/daemon_service.cpp)
 target_link_libraries(startrack_daemon_service
   PUBLIC startrack_pipeline startrack_dds startrack_calibration_manager startrack_daemon_config

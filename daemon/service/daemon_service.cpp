@@ -2,11 +2,13 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -26,8 +28,10 @@
 #include "core/solve/solve_session.hpp"
 #include "core/solve/solver_settings.hpp"
 #include "daemon/calibration/calibration_manager.hpp"
+#include "daemon/pipeline/bounded_thread.hpp"
 #include "daemon/pipeline/pipeline.hpp"
 #include "daemon/service/health_report.hpp"
+#include "daemon/service/instance_lock.hpp"
 #include "daemon/service/messages.hpp"
 #include "plugins/frame_source.hpp"
 
@@ -55,18 +59,30 @@ plugins::SourceContext source_context_of(const Settings& s) {
   return {s.source.key_path, s.config_dir.string(), s.state_dir.string(), s.source_name};
 }
 
-// The model at start-up: the calibration folder's current one, else the configured one.
-solve::ModelInUse initial_model(const Settings& s) {
+// The model at start-up: the calibration folder's current one, else (current.json or its
+// target corrupt, or for another detector) the last good one, else the configured one.
+// `fallback` (when given) gets why current.json was not used ("" when it was, or is absent).
+solve::ModelInUse initial_model(const Settings& s, std::string* fallback = nullptr) {
   if (!s.sensor_model.calibration_file) {
-    if (auto current = CalibrationManager::load_current(s.calibration.dir)) {
-      if (current->model->geometry().width_px == s.sensor_model.model.geometry().width_px &&
-          current->model->geometry().height_px == s.sensor_model.model.geometry().height_px) {
-        spdlog::info("sensor model: current calibration {} ({}) from {}", current->id,
-                     current->model->name(), current->path.string());
-        return {current->model, current->id};
-      }
-      spdlog::warn("calibration {} in {} is for another detector size; using the configured model",
-                   current->id, s.calibration.dir.string());
+    const calib::NominalGeometry& configured = s.sensor_model.model.geometry();
+    const StartupCalibration start =
+        load_startup_calibration(s.calibration.dir, [&](const calib::SensorModel& m) {
+          if (m.geometry().width_px == configured.width_px &&
+              m.geometry().height_px == configured.height_px)
+            return std::string();
+          return "is for a " + std::to_string(m.geometry().width_px) + " x " +
+                 std::to_string(m.geometry().height_px) + " px detector, the configured one is " +
+                 std::to_string(configured.width_px) + " x " +
+                 std::to_string(configured.height_px) + " px";
+        });
+    if (!start.fallback_reason.empty()) {
+      spdlog::error("calibration in {}: {}", s.calibration.dir.string(), start.fallback_reason);
+      if (fallback) *fallback = start.fallback_reason;
+    }
+    if (start.calibration) {
+      spdlog::info("sensor model: calibration {} ({}) from {}", start.calibration->id,
+                   start.calibration->model->name(), start.calibration->path.string());
+      return {start.calibration->model, start.calibration->id};
     }
   }
   const std::string id = s.sensor_model.calibration_id.empty()
@@ -111,7 +127,8 @@ namespace {
 // Stage: everything the configuration can refuse, opened before any thread starts.
 struct ServiceInputs {
   explicit ServiceInputs(const Settings& settings)
-      : db(ident::PatternDatabase::open(settings.database)), initial(initial_model(settings)) {
+      : db(ident::PatternDatabase::open(settings.database)),
+        initial(initial_model(settings, &calibration_fallback)) {
     spdlog::info("pattern database {} ({} stars)", settings.database.string(), db.stars().size());
     if (settings.time.iers_file)
       iers = astro::IersTable::load_finals2000a(*settings.time.iers_file);
@@ -119,6 +136,7 @@ struct ServiceInputs {
                                   source_context_of(settings));
     spdlog::info("frame source {} ({})", source->name(), settings.source.key_path);
   }
+  std::string calibration_fallback;  // why current.json was not used ("" when it was)
   ident::PatternDatabase db;
   solve::ModelInUse initial;
   std::optional<astro::IersTable> iers;
@@ -287,14 +305,26 @@ void supervise(const Settings& settings, systemd::SignalWaiter& signals,
       settings.systemd.watchdog ? notifier.watchdog_ping_interval() : std::nullopt;
   auto next_health = std::chrono::steady_clock::now() + health_period;
   auto next_watchdog = std::chrono::steady_clock::now();
+  std::optional<std::string> stall;  // a pipeline thread stuck: no watchdog ping
   while (true) {
     const auto now = std::chrono::steady_clock::now();
+    // The watchdog vouches for progress, not for this loop: each next_frame() return (frame
+    // or timeout, a lost camera included) and each frame through a worker and the publisher.
+    const std::optional<std::string> stall_now =
+        pipeline.stalled(settings.pipeline.stall_timeout_s);
+    if (stall_now && !stall) {
+      spdlog::error("pipeline stalled: {}; the watchdog is no longer pinged", *stall_now);
+    } else if (!stall_now && stall) {
+      spdlog::warn("pipeline moving again; watchdog pings resume");
+    }
+    stall = stall_now;
     if (watchdog && now >= next_watchdog) {
-      notifier.watchdog();
+      if (!stall) notifier.watchdog();
       next_watchdog = now + *watchdog;
     }
     if (now >= next_health) {
-      const plugins::SourceHealth sh = source.health();
+      plugins::SourceHealth sh = source.health();
+      if (stall) sh.detail = "STALLED: " + *stall;
       const PipelineCounters pc = pipeline.counters();
       const dds::SensorHealth h = health.report(source.name(), sh, pc);
       try {
@@ -302,7 +332,8 @@ void supervise(const Settings& settings, systemd::SignalWaiter& signals,
       } catch (const std::exception& e) {
         spdlog::error("SensorHealth not published: {}", e.what());
       }
-      notifier.status(status_line(pc, sh, session.model(), h.solve_rate_hz));
+      notifier.status((stall ? "STALLED: " + *stall + "; " : std::string()) +
+                      status_line(pc, sh, session.model(), h.solve_rate_hz));
       next_health = now + health_period;
       if (sh.state == plugins::CameraState::kFinished &&
           pc.processed + pc.dropped_queue_full + pc.dropped_stale >= pc.received) {
@@ -310,7 +341,8 @@ void supervise(const Settings& settings, systemd::SignalWaiter& signals,
         return;
       }
     }
-    auto wait = next_health - std::chrono::steady_clock::now();
+    auto wait = std::min<std::chrono::steady_clock::duration>(
+        next_health - std::chrono::steady_clock::now(), 250ms);  // the stall check's period
     if (watchdog)
       wait = std::min<std::chrono::steady_clock::duration>(
           wait, next_watchdog - std::chrono::steady_clock::now());
@@ -326,6 +358,47 @@ void supervise(const Settings& settings, systemd::SignalWaiter& signals,
       return;
     }
   }
+}
+
+// Stage (start-up, before any of our writers wrote): another participant publishing this
+// sensor id, seen by its SensorHealth (every health period) or Attitude (every frame) within
+// `window`. A sentence naming what was seen, or nullopt.
+std::optional<std::string> other_publisher_of(const Settings& settings, DdsEndpoints& dds,
+                                              std::chrono::milliseconds window) {
+  dds::Reader<dds::SensorHealth> health(dds.participant, dds.health_topic);
+  dds::Reader<dds::Attitude> attitude(dds.participant, dds.attitude_topic);
+  const auto end = std::chrono::steady_clock::now() + window;
+  while (std::chrono::steady_clock::now() < end) {
+    (void)health.wait(50ms);
+    for (const dds::SensorHealth& h : health.take()) {
+      if (dds::to_string(h.sensor_id) == settings.sensor_id)
+        return "SensorHealth of sensor '" + settings.sensor_id + "' (source " +
+               dds::to_string(h.source) + ", " + std::to_string(h.frames_received) +
+               " frames received) from another participant on DDS domain " +
+               std::to_string(settings.dds.domain_id);
+    }
+    for (const dds::Attitude& a : attitude.take()) {
+      if (dds::to_string(a.sensor_id) == settings.sensor_id)
+        return "Attitude of sensor '" + settings.sensor_id +
+               "' from another participant on DDS domain " + std::to_string(settings.dds.domain_id);
+    }
+  }
+  return std::nullopt;
+}
+
+// The idle CalibrationStatus at start-up says which calibration is in use when it is not
+// current.json's, and why (CalibrationStatus.reason, 160 characters; the log has it whole).
+CalibrationStatusUpdate with_start_up_reason(CalibrationStatusUpdate u, const std::string& fallback,
+                                             const std::string& id_in_use) {
+  if (u.state == CalibrationState::kIdle && u.request_id.empty() && !fallback.empty())
+    u.reason = "start-up fallback to " + id_in_use + ": " + fallback;
+  return u;
+}
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
 }
 
 // Stage: the last SensorHealth and the run's summary (after every thread has stopped).
@@ -352,8 +425,29 @@ void report_stopped(const Pipeline& pipeline, plugins::FrameSource& source, Heal
 int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   systemd::ServiceNotifier notifier;
   notifier.status("starting");
+  // One daemon per state directory, for the whole life of the process.
+  std::string refusal;
+  const std::optional<InstanceLock> lock = InstanceLock::acquire(settings.state_dir, refusal);
+  if (!lock) {
+    spdlog::error("{}: not starting", refusal);
+    std::fprintf(stderr, "startrackd: %s: not starting\n", refusal.c_str());
+    return kExitInUse;
+  }
+  for (const std::string& name : remove_stale_temporaries(settings.calibration.dir))
+    spdlog::warn("removed {} in {}: the temporary file of an interrupted write", name,
+                 settings.calibration.dir.string());
   ServiceInputs in(settings);
   DdsEndpoints dds(settings);
+  // Two publishers of one sensor id interleave on every subscriber, which cannot tell the
+  // two attitudes apart: refuse (docs/operations.md, "One instance").
+  const auto window = std::chrono::milliseconds(
+      std::clamp<std::int64_t>(std::llround(2000.0 * settings.health.period_s), 1500, 5000));
+  if (const std::optional<std::string> other = other_publisher_of(settings, dds, window)) {
+    spdlog::error("{}: sensor id '{}' is in use; not starting", *other, settings.sensor_id);
+    std::fprintf(stderr, "startrackd: %s: sensor id '%s' is in use; not starting\n", other->c_str(),
+                 settings.sensor_id.c_str());
+    return kExitInUse;
+  }
 
   // The one model slot and tracking prior: the session. A refit swaps the model in it.
   solve::SolveSession session(in.db, solve::to_options(settings.solver, settings.pipeline.tracking),
@@ -372,7 +466,10 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   calibration_conditions.site_available = settings.site.has_value() || settings.position.from_dds;
   CalibrationManager calibration(
       limits_of(settings.calibration), calibration_conditions, in.initial.model,
-      in.initial.calibration_id, [&](const CalibrationStatusUpdate& u) { write_status(u); },
+      in.initial.calibration_id,
+      [&](const CalibrationStatusUpdate& u) {
+        write_status(with_start_up_reason(u, in.calibration_fallback, in.initial.calibration_id));
+      },
       [&session](std::shared_ptr<const calib::SensorModel> model, const std::string& id) {
         session.set_model({std::move(model), id});
         spdlog::info("sensor model swapped: now {}", id);
@@ -395,7 +492,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
 
   // ShipPositions and calibration requests from the wire, on their own thread.
   std::atomic<bool> stopping{false};
-  std::thread wire([&] {
+  BoundedThread wire("wire", [&] {
     while (!stopping) {
       try {
         take_wire_messages(settings, dds, site, calibration, write_status);
@@ -416,10 +513,30 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
 
   notifier.stopping();
   const auto t_stop = std::chrono::steady_clock::now();
+  // Every thread gets until the same deadline; one still running then is abandoned.
+  const auto deadline = t_stop + std::chrono::microseconds(static_cast<std::int64_t>(
+                                     std::llround(settings.pipeline.stop_timeout_s * 1e6)));
   stopping = true;
-  pipeline.stop();  // drains the queue: every frame taken is published
-  calibration.stop();
-  if (wire.joinable()) wire.join();
+  {
+    // The manager joins its own threads (a fit may be running), in parallel with the
+    // pipeline's drain (on_frame() after its stop is a no-op), bounded the same way.
+    BoundedThread calibration_stop("calibration manager", [&] { calibration.stop(); });
+    // Drains the queue: every frame taken is published.
+    std::vector<std::string> abandoned = pipeline.stop(deadline);
+    if (!calibration_stop.join_until(deadline)) abandoned.push_back(calibration_stop.name());
+    if (!wire.join_until(deadline)) abandoned.push_back(wire.name());
+    if (!abandoned.empty()) {
+      // The abandoned threads still use the pipeline, the source and DDS: no destructor may
+      // run. The log says which, then the process ends here.
+      spdlog::error(
+          "stop: {} did not end within pipeline.stop_timeout_s = {} s of the signal; abandoned, "
+          "exiting with code {}",
+          joined(abandoned), settings.pipeline.stop_timeout_s, kExitStopTimeout);
+      spdlog::default_logger()->flush();
+      std::fflush(stderr);
+      std::_Exit(kExitStopTimeout);
+    }
+  }
   report_stopped(pipeline, *in.source, health, dds, t_stop);
   return kExitOk;
 }

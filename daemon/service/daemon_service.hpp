@@ -13,6 +13,11 @@ namespace startrack::daemon {
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitConfig = 2;   // bad configuration or input files (message says which)
 inline constexpr int kExitRuntime = 3;  // DDS or another resource failed at run time
+// Another startrackd holds the state directory's lock, or publishes the same sensor id on DDS.
+inline constexpr int kExitInUse = 4;
+// A thread did not end within pipeline.stop_timeout_s of SIGTERM (stuck in the camera driver
+// or a blocking call): it was abandoned and the process ended without its destructors.
+inline constexpr int kExitStopTimeout = 5;
 
 // Runs the service. `signals` must have been created before any thread. Returns the exit code.
 int run_service(const Settings& settings, systemd::SignalWaiter& signals);
