@@ -69,3 +69,5 @@ target_compile_definitions(integration_daemon_remote_calibration_conditions PRIV
   STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
 add_dependencies(integration_daemon_remote_calibration_conditions startrackd startrack)
 set_tests_properties(integration_daemon_remote_calibration_conditions PROPERTIES RUN_SERIAL TRUE)
+# The lifecycle test writes calibration files of its own (the corrupt-current fallback).
+target_link_libraries(integration_daemon_lifecycle PRIVATE startrack_calib_fit)

@@ -6,12 +6,14 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <map>
 #include <mutex>
 #include <thread>
 #include <vector>
 
 #include "core/attitude/wahba.hpp"
+#include "daemon/pipeline/bounded_thread.hpp"
 #include "daemon/pipeline/frame_queue.hpp"
 #include "daemon/pipeline/pipeline.hpp"
 #include "daemon/pipeline/reorder_buffer.hpp"
@@ -225,6 +227,76 @@ TEST(Pipeline, ModelSwapTakesEffectForLaterFrames) {
   ASSERT_EQ(ids.size(), 10u);
   EXPECT_EQ(ids.front(), "nominal");
   EXPECT_EQ(ids.back(), "truth");
+}
+
+// A source whose next_frame() blocks, ignoring stop(), until the test releases it (a camera
+// driver or a blocking open(2) stuck in the acquisition thread).
+class BlockedSource final : public plugins::FrameSource {
+ public:
+  std::string name() const override { return "blocked"; }
+  std::optional<plugins::Frame> next_frame(std::chrono::milliseconds timeout) override {
+    std::unique_lock lock(mutex_);
+    if (calls_++ == 0) {
+      released_.wait(lock, [&] { return release_; });
+    } else {
+      released_.wait_for(lock, timeout, [&] { return false; });
+    }
+    return std::nullopt;
+  }
+  void stop() override {}  // the stuck call does not listen
+  plugins::SourceHealth health() const override { return {}; }
+  void release() {
+    std::lock_guard lock(mutex_);
+    release_ = true;
+    released_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable released_;
+  bool release_ = false;
+  int calls_ = 0;
+};
+
+TEST(Pipeline, AStuckSourceIsNamedAndStopIsBounded) {
+  BlockedSource source;
+  solve::SolveSession session(solve::testing::database(), {}, true_model());
+  PipelineOptions options;
+  options.workers = 1;
+  Pipeline pipeline(source, session, options, {}, {});
+  pipeline.start();
+  EXPECT_FALSE(pipeline.stalled(0.3).has_value());  // just started: within the bound
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!pipeline.stalled(0.3) &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const std::optional<std::string> stall = pipeline.stalled(0.3);
+  ASSERT_TRUE(stall.has_value());
+  EXPECT_NE(stall->find("acquisition thread"), std::string::npos) << *stall;
+  const double waited_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(waited_s, 0.25);  // not before the bound (10 ms polling)
+
+  const auto t_stop = std::chrono::steady_clock::now();
+  const std::vector<std::string> abandoned = pipeline.stop(t_stop + std::chrono::milliseconds(300));
+  const double stop_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_stop).count();
+  EXPECT_EQ(abandoned, std::vector<std::string>{"acquisition"});
+  EXPECT_LT(stop_s, 1.0);  // 0.3 s bound; the workers and publisher end at once
+  source.release();        // the destructor then waits for the abandoned thread's end
+}
+
+TEST(BoundedThread, JoinsWhatEndsAndAbandonsWhatDoesNot) {
+  BoundedThread quick("quick", [] {});
+  EXPECT_TRUE(quick.join_until(std::chrono::steady_clock::now() + std::chrono::seconds(5)));
+  std::atomic<bool> go{false};
+  BoundedThread slow("slow", [&] {
+    while (!go) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  });
+  EXPECT_FALSE(slow.join_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(50)));
+  go = true;
+  slow.wait_forever();  // the detached thread's end is still seen
 }
 
 }  // namespace
