@@ -1,5 +1,6 @@
 #include "daemon/pipeline/pipeline.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <limits>
@@ -22,6 +23,8 @@ int worker_count_of(int requested) {
 double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
+
+constexpr std::chrono::milliseconds kSignalledGrace{200};
 
 std::int64_t steady_now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -79,14 +82,20 @@ std::vector<std::string> Pipeline::stop(std::chrono::steady_clock::time_point de
   stopped_ = true;
   stopping_ = true;
   source_.stop();
+  // A thread told to end only after the deadline (the one before it was stuck) still gets
+  // a moment to wake and end.
+  const auto signalled = [&] {
+    return std::max(deadline, std::chrono::steady_clock::now() + kSignalledGrace);
+  };
   std::vector<std::string> abandoned;
   if (!acquisition_.join_until(deadline)) abandoned.push_back(acquisition_.name());
   queue_.close();  // the workers drain what is queued, then end
+  const auto workers_deadline = signalled();
   for (auto& w : workers_) {
-    if (!w.join_until(deadline)) abandoned.push_back(w.name());
+    if (!w.join_until(workers_deadline)) abandoned.push_back(w.name());
   }
   outcomes_.close();
-  if (!publisher_.join_until(deadline)) abandoned.push_back(publisher_.name());
+  if (!publisher_.join_until(signalled())) abandoned.push_back(publisher_.name());
   return abandoned;
 }
 

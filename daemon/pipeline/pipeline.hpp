@@ -89,9 +89,11 @@ class Pipeline {
   void start();
   // Stops acquisition, lets the workers finish the frames already queued (the queue is
   // drained, not discarded), flushes the publisher, joins every thread that ends by
-  // `deadline`. Returns the names of the threads that did not ("acquisition", "worker 2",
-  // "publisher"): they are detached, still running, and the caller must end the process
-  // without destroying the pipeline (the destructor would wait for them).
+  // `deadline` (the workers and the publisher, told to end only once the thread before
+  // them ended, get at least 0.2 s each after that: at most deadline + 0.4 s in all). Returns the
+  // names of the threads that did not ("acquisition", "worker 2", "publisher"): they are detached,
+  // still running, and the caller must end the process without destroying the pipeline (the
+  // destructor would wait for them).
   std::vector<std::string> stop(std::chrono::steady_clock::time_point deadline =
                                     std::chrono::steady_clock::time_point::max());
 

@@ -523,8 +523,10 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
     BoundedThread calibration_stop("calibration manager", [&] { calibration.stop(); });
     // Drains the queue: every frame taken is published.
     std::vector<std::string> abandoned = pipeline.stop(deadline);
-    if (!calibration_stop.join_until(deadline)) abandoned.push_back(calibration_stop.name());
-    if (!wire.join_until(deadline)) abandoned.push_back(wire.name());
+    // Both were told at t_stop; past the deadline they still get 0.2 s to be seen ended.
+    const auto late = std::max(deadline, std::chrono::steady_clock::now() + 200ms);
+    if (!calibration_stop.join_until(late)) abandoned.push_back(calibration_stop.name());
+    if (!wire.join_until(late)) abandoned.push_back(wire.name());
     if (!abandoned.empty()) {
       // The abandoned threads still use the pipeline, the source and DDS: no destructor may
       // run. The log says which, then the process ends here.
