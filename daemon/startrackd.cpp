@@ -59,7 +59,9 @@ int main(int argc, char** argv) {
       "`startrack monitor`. The DDS network is Cyclone's: set CYCLONEDDS_URI.\n"
       "Configuration reference: docs/operations.md; example: config/startrackd.yaml.\n"
       "Exit codes: 0 stopped cleanly (SIGTERM/SIGINT, or a replay ended), 2 bad configuration\n"
-      "or input file (the message names the key or file), 3 run-time failure.",
+      "or input file (the message names the key or file), 3 run-time failure, 4 another\n"
+      "startrackd holds the state directory or publishes the same sensor id on DDS, 5 a\n"
+      "thread did not stop within pipeline.stop_timeout_s and was abandoned.",
       "startrackd"};
   std::string config_file = "/etc/startrack/startrackd.yaml";
   bool check_only = false;

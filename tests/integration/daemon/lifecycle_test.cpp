@@ -200,6 +200,7 @@ TEST(DaemonLifecycle, StuckAcquisitionStopsTheWatchdogAndStopIsBounded) {
   const double stop_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_term).count();
   ASSERT_TRUE(code.has_value()) << "SIGTERM not obeyed within 3 s\n" << daemon.stderr_text();
+  std::printf("stuck acquisition: SIGTERM to exit %.2f s, exit code %d\n", stop_s, *code);
   EXPECT_LT(stop_s, 3.0);
   EXPECT_EQ(*code, 5) << daemon.stderr_text();
   const std::string err = daemon.stderr_text();
