@@ -268,6 +268,32 @@ TEST(DaemonLifecycle, CorruptCurrentCalibrationFallsBackToTheLastGoodOne) {
   EXPECT_EQ(daemon.wait(5s).value_or(-1), 0) << daemon.stderr_text();
 }
 
+// The history of current.json decides what "last good" is: a newer calibration that was
+// never made current (e.g. fitted while the daemon stopped) is not preferred to it.
+TEST(DaemonLifecycle, CorruptCurrentFallsBackAlongItsHistory) {
+  const auto dir = scratch_dir("calhistory");
+  const auto cal_dir = dir / "calibrations";
+  std::filesystem::create_directories(cal_dir);
+  const std::string was_current = write_calibration(cal_dir, "2026-12-01T12:00:00Z", false);
+  const std::string never_current = write_calibration(cal_dir, "2026-12-02T12:00:00Z", false);
+  std::ofstream(cal_dir / "cal-0badc0de0badc0de.json") << "{";
+  std::ofstream(cal_dir / "current.history") << was_current << ".json\ncal-0badc0de0badc0de.json\n";
+  std::filesystem::create_symlink("cal-0badc0de0badc0de.json", cal_dir / "current.json");
+  DaemonConfig config;
+  config.sensor_id = "it-calhistory";
+  const auto config_file = write_config(dir, config);
+  Subscriber sub(config.sensor_id);
+  ChildProcess daemon(daemon_argv(config_file), loopback_env(), dir / "startrackd");
+  ASSERT_TRUE(
+      sub.wait_until([](const Subscriber::Received& r) { return !r.attitudes.empty(); }, 40s))
+      << daemon.stderr_text();
+  EXPECT_EQ(dds::to_string(sub.snapshot().attitudes.back().calibration_id), was_current)
+      << "not " << never_current << "\n"
+      << daemon.stderr_text();
+  daemon.signal(SIGTERM);
+  EXPECT_EQ(daemon.wait(5s).value_or(-1), 0) << daemon.stderr_text();
+}
+
 // Issue 13 item 5: a second daemon on the same state directory is refused (exit 4) naming
 // the first one's pid; a third with the same sensor id on another state directory is
 // refused for the sensor id seen on DDS.
