@@ -10,6 +10,7 @@ add_library(startrack_daemon_service STATIC
   service/health_report.cpp
   service/site_in_use.cpp
   service/path_checks.cpp
+  service/instance_lock.cpp
   service/daemon_service.cpp)
 target_link_libraries(startrack_daemon_service
   PUBLIC startrack_pipeline startrack_dds startrack_calibration_manager startrack_daemon_config
