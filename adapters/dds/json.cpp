@@ -114,7 +114,9 @@ nlohmann::json status_to_json(const CalibrationStatus& s) {
           {"calibration_id_new", to_string(s.calibration_id_new)},
           {"model", to_string(s.model)},
           {"time", timestamp_to_json(s.time)},
-          {"reason", to_string(s.reason)}};
+          {"reason", to_string(s.reason)},
+          {"requester", to_string(s.requester)},
+          {"overrides", to_string(s.overrides)}};
 }
 
 nlohmann::json request_to_json(const CalibrationRequest& r) {
@@ -128,7 +130,8 @@ nlohmann::json request_to_json(const CalibrationRequest& r) {
                    {"site_override", r.site_override},
                    {"weather_override", r.weather_override},
                    {"dut1_s", number(r.dut1_s)},
-                   {"dry_run", r.dry_run}};
+                   {"dry_run", r.dry_run},
+                   {"cancel", r.cancel}};
   if (r.site_override) {
     j["site_lon_deg"] = deg(r.site_lon_rad);
     j["site_lat_deg"] = deg(r.site_lat_rad);

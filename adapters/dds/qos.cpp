@@ -20,6 +20,14 @@ Qos topic_qos(TopicId topic) {
       dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kRequestDepth);
       break;
     case TopicId::kCalibrationStatus:
+      // State, as below; and a writer's liveliness lease of kStatusLivelinessLease, so that a
+      // requester sees a daemon that died (kill -9, power) within that time, not only after
+      // the participant's 10 s discovery lease (`startrack calibrate --remote`, exit 7).
+      dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, kStatusLivelinessLease);
+      dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, kReliableMaxBlocking);
+      dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+      dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
+      break;
     case TopicId::kSensorHealth:
     case TopicId::kShipPosition:
       // State: a late subscriber gets the current state of each sensor at once.

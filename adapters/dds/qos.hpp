@@ -4,7 +4,8 @@
 //   topic                         reliability  durability       history
 //   startrack/Attitude            best effort  volatile         keep last kAttitudeDepth
 //   startrack/CalibrationRequest  reliable     volatile         keep last kRequestDepth
-//   startrack/CalibrationStatus   reliable     transient-local  keep last 1 (per sensor)
+//   startrack/CalibrationStatus   reliable     transient-local  keep last 1 (per sensor),
+//                                 liveliness automatic, lease kStatusLivelinessLease
 //   startrack/SensorHealth        reliable     transient-local  keep last 1 (per sensor)
 //   startrack/ShipPosition        reliable     transient-local  keep last 1 (per sensor)
 //
@@ -29,6 +30,10 @@ enum class TopicId {
 inline constexpr std::int32_t kAttitudeDepth = 8;  // samples kept per sensor for a slow reader
 inline constexpr std::int32_t kRequestDepth = 16;  // requests kept per sensor (a burst)
 inline constexpr dds_duration_t kReliableMaxBlocking = DDS_MSECS(100);  // write() may block
+// CalibrationStatus writers: automatic liveliness with this lease (asserted by Cyclone for
+// the participant); a reader sees the writer lost within about this time after its process
+// stopped without a goodbye. A reader from another DDS must request no shorter lease.
+inline constexpr dds_duration_t kStatusLivelinessLease = DDS_SECS(2);
 
 // An owned dds_qos_t (move-only).
 class Qos {

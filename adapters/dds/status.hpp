@@ -23,6 +23,12 @@ bool wait_for_matched_readers(dds_entity_t writer, std::uint32_t count,
 bool wait_for_matched_writers(dds_entity_t reader, std::uint32_t count,
                               std::chrono::milliseconds timeout);
 
+// Whether the writer with instance handle `publication` (a sample's publication_handle) is
+// still matched with `reader` and alive: false once its process is gone (its liveliness
+// lease, or the participant's, expired; or it left). For a requester that must know its
+// daemon is still there.
+bool writer_alive(dds_entity_t reader, dds_instance_handle_t publication);
+
 // Peers refused so far because their QoS did not fit: readers refused by `writer`
 // (offered-incompatible), writers refused by `reader` (requested-incompatible).
 std::uint32_t offered_incompatible_qos_count(dds_entity_t writer);

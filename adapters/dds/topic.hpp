@@ -129,8 +129,10 @@ class Reader {
   }
 
   // Takes (removes) up to `max` samples with data, oldest first; dispose and unregister
-  // notices are removed and not returned. Loans are returned before it returns.
-  std::vector<T> take(std::size_t max = 256) {
+  // notices are removed and not returned. Loans are returned before it returns. `writers`
+  // (optional): the publication handle of each returned sample's writer, same order.
+  std::vector<T> take(std::size_t max = 256,
+                      std::vector<dds_instance_handle_t>* writers = nullptr) {
     std::vector<T> out;
     constexpr std::size_t kBatch = 32;
     std::array<void*, kBatch> buffers{};
@@ -143,7 +145,9 @@ class Reader {
                                    std::string("dds_take(") + TopicTraits<T>::kName + ")");
       for (dds_return_t k = 0; k < n; ++k) {
         const auto i = static_cast<std::size_t>(k);
-        if (infos[i].valid_data) out.push_back(*static_cast<const T*>(buffers[i]));
+        if (!infos[i].valid_data) continue;
+        out.push_back(*static_cast<const T*>(buffers[i]));
+        if (writers != nullptr) writers->push_back(infos[i].publication_handle);
       }
       if (n > 0) check(dds_return_loan(entity_.handle(), buffers.data(), n), "dds_return_loan");
       if (static_cast<std::size_t>(n) < want) break;
@@ -152,6 +156,10 @@ class Reader {
   }
 
   std::uint32_t matched_writers() const { return dds::matched_writers(entity_.handle()); }
+  // The writer `publication` (from take's `writers`) is matched and alive (status.hpp).
+  bool writer_alive(dds_instance_handle_t publication) const {
+    return dds::writer_alive(entity_.handle(), publication);
+  }
   bool wait_for_writers(std::uint32_t count, std::chrono::milliseconds timeout) const {
     return wait_for_matched_writers(entity_.handle(), count, timeout);
   }

@@ -10,6 +10,7 @@
 
 #include "core/calib/calibration_file.hpp"
 #include "core/calib/calibration_run.hpp"
+#include "core/calib/validation.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 
@@ -58,6 +59,24 @@ nlohmann::json frames_provenance(const std::vector<solve::MatchedFrame>& collect
   return out;
 }
 
+// What a request overrode, with the values, for the provenance ("none" when nothing).
+nlohmann::json overrides_json(const CalibrationRequestSpec& spec) {
+  nlohmann::json out = nlohmann::json::object();
+  if (spec.site) {
+    out["site"] = {{"longitude_deg", rad_to_deg(spec.site->longitude_rad)},
+                   {"latitude_deg", rad_to_deg(spec.site->latitude_rad)},
+                   {"height_m", spec.site->height_m}};
+  }
+  if (spec.weather) {
+    out["weather"] = {{"pressure_hpa", spec.weather->pressure_hpa},
+                      {"temperature_c", spec.weather->temperature_c},
+                      {"relative_humidity", spec.weather->relative_humidity}};
+  }
+  if (spec.dut1_s) out["dut1_s"] = *spec.dut1_s;
+  if (out.empty()) return "none";
+  return out;
+}
+
 // The parameter name of a fit warning "parameter X is not observable ..." ("" for others).
 std::string unobservable_parameter(const std::string& warning) {
   const std::string head = "parameter ";
@@ -80,6 +99,8 @@ CalibrationManager::CalibrationManager(CalibrationLimits limits, CalibrationCond
       calibration_id_(std::move(calibration_id_in_use)) {
   validate_limits(limits_);
   if (!model_) throw InputError("calibration manager: no sensor model in use given");
+  commissioned_ = limits_.commissioned ? limits_.commissioned : model_;
+  commissioned_id_ = limits_.commissioned ? limits_.commissioned_id : calibration_id_;
   {
     std::lock_guard lock(mutex_);
     CalibrationStatusUpdate idle;
@@ -143,6 +164,8 @@ CalibrationStatusUpdate CalibrationManager::base_status_locked(const Calibration
   u.state = state;
   u.frames_wanted = spec.frames;
   u.model = spec.model;
+  u.requester = spec.requester;
+  u.overrides = overrides_of(spec);
   return u;
 }
 
@@ -163,6 +186,39 @@ void CalibrationManager::publish(CalibrationStatusUpdate update) {
   publish_locked(std::move(update));
 }
 
+std::string CalibrationManager::flood_problem_locked(const CalibrationRequestSpec& spec,
+                                                     Clock::time_point now) {
+  constexpr auto kWindow = std::chrono::seconds(60);
+  constexpr std::size_t kMaxRequesters = 1024;  // a requester name per request cannot grow it
+  const auto prune = [&](std::deque<Clock::time_point>& times) {
+    while (!times.empty() && now - times.front() > kWindow) times.pop_front();
+  };
+  for (auto it = requests_by_requester_.begin(); it != requests_by_requester_.end();) {
+    prune(it->second);
+    it = it->second.empty() ? requests_by_requester_.erase(it) : std::next(it);
+  }
+  if (requests_by_requester_.size() >= kMaxRequesters &&
+      requests_by_requester_.count(spec.requester) == 0) {
+    auto oldest = std::min_element(
+        requests_by_requester_.begin(), requests_by_requester_.end(),
+        [](const auto& a, const auto& b) { return a.second.back() < b.second.back(); });
+    requests_by_requester_.erase(oldest);
+  }
+  std::deque<Clock::time_point>& mine = requests_by_requester_[spec.requester];
+  mine.push_back(now);
+  if (mine.size() > limits_.max_requests_per_minute) {
+    return "flood: more than " + std::to_string(limits_.max_requests_per_minute) +
+           " requests from '" + spec.requester +
+           "' in the last minute (max_requests_per_minute, per requester)";
+  }
+  prune(accepted_times_);
+  if (accepted_times_.size() >= limits_.max_requests_per_minute) {
+    return "flood: " + std::to_string(accepted_times_.size()) +
+           " requests accepted in the last minute (max_requests_per_minute)";
+  }
+  return "";
+}
+
 bool CalibrationManager::submit(const CalibrationRequestSpec& spec) {
   std::lock_guard lock(mutex_);
   const auto reject = [&](const std::string& reason) {
@@ -174,14 +230,12 @@ bool CalibrationManager::submit(const CalibrationRequestSpec& spec) {
     return false;
   };
   if (stopping_) return reject("the calibration manager is stopping");
+  // A request that does not say who it is in a loggable way is refused before it is counted:
+  // it has no requester to count against.
+  if (const std::string problem = identity_problem(spec); !problem.empty()) return reject(problem);
   const auto now = Clock::now();
-  while (!request_times_.empty() && now - request_times_.front() > std::chrono::seconds(60)) {
-    request_times_.pop_front();
-  }
-  request_times_.push_back(now);
-  if (request_times_.size() > limits_.max_requests_per_minute) {
-    return reject("flood: more than " + std::to_string(limits_.max_requests_per_minute) +
-                  " requests in the last minute (max_requests_per_minute)");
+  if (const std::string flood = flood_problem_locked(spec, now); !flood.empty()) {
+    return reject(flood);
   }
   const std::string problem = request_problem(spec, limits_, conditions_);
   if (!problem.empty()) return reject(problem);
@@ -190,12 +244,34 @@ bool CalibrationManager::submit(const CalibrationRequestSpec& spec) {
                   active_->spec.requester + "' (" + to_string(active_->state) +
                   "): rejected, not queued");
   }
+  accepted_times_.push_back(now);
   Active a;
   a.spec = spec;
   a.started = now;
   a.last_progress = now;
   active_ = std::move(a);
   publish_progress_locked(*active_);
+  work_cv_.notify_all();
+  return true;
+}
+
+bool CalibrationManager::cancel(const std::string& request_id, const std::string& requester) {
+  std::lock_guard lock(mutex_);
+  if (!active_ || active_->spec.request_id != request_id || !active_->cancelled_by.empty()) {
+    CalibrationStatusUpdate u;
+    u.request_id = request_id;
+    u.state = CalibrationState::kRejected;
+    u.requester = requester;
+    u.reason = active_ ? "cancel: request '" + request_id + "' is not running (running: '" +
+                             active_->spec.request_id + "')"
+                       : "cancel: request '" + request_id + "' is not running (none is)";
+    publish_locked(std::move(u));
+    if (active_ && active_last_) publish_locked(*active_last_, true);
+    return false;
+  }
+  active_->cancelled_by = requester;
+  cancel_reason_ = "cancelled by '" + requester + "'";
+  cancel_fit_ = true;  // a running fit stops at its next iteration
   work_cv_.notify_all();
   return true;
 }
@@ -260,20 +336,32 @@ void CalibrationManager::worker_loop() {
       }
       return;
     }
-    const auto deadline =
-        active_->started + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(limits_.max_duration_s));
-    const bool done =
-        work_cv_.wait_until(lock, deadline, [&] { return stopping_ || active_->collection_done; });
+    const double bound_s = std::min(limits_.max_duration_s, limits_.max_collection_s);
+    const auto deadline = active_->started + std::chrono::duration_cast<Clock::duration>(
+                                                 std::chrono::duration<double>(bound_s));
+    const bool done = work_cv_.wait_until(lock, deadline, [&] {
+      return stopping_ || active_->collection_done || !active_->cancelled_by.empty();
+    });
     if (stopping_) continue;  // cancelled above
     Active& a = *active_;
+    if (!a.cancelled_by.empty()) {
+      CalibrationStatusUpdate u = base_status_locked(a.spec, CalibrationState::kFailed);
+      u.frames_collected = static_cast<std::uint32_t>(a.frames.size());
+      u.reason = "cancelled by '" + a.cancelled_by + "' while collecting";
+      active_.reset();
+      active_last_.reset();
+      cancel_fit_ = false;
+      publish_locked(std::move(u));
+      continue;
+    }
     if (!done || a.frames.size() < limits_.min_frames) {
       CalibrationStatusUpdate u = base_status_locked(a.spec, CalibrationState::kFailed);
       u.frames_collected = static_cast<std::uint32_t>(a.frames.size());
       std::ostringstream m;
       if (!done) {
-        m << "collection timed out after max_duration_s " << limits_.max_duration_s << " s with "
-          << a.frames.size() << " usable frames";
+        m << "collection timed out after " << bound_s << " s (max_collection_s "
+          << limits_.max_collection_s << " s, max_duration_s " << limits_.max_duration_s
+          << " s) with " << a.frames.size() << " usable frames";
       } else {
         m << "only " << a.frames.size() << " usable frames collected (min_frames "
           << limits_.min_frames << ")";
@@ -289,11 +377,13 @@ void CalibrationManager::worker_loop() {
       continue;
     }
     a.state = CalibrationState::kFitting;
+    cancel_fit_ = false;  // only a cancel() from now on, or stop(), stops this fit
     const CalibrationRequestSpec spec = a.spec;
     std::vector<solve::MatchedFrame> frames = std::move(a.frames);
     lock.unlock();
     CalibrationStatusUpdate final_state = process(spec, std::move(frames));
     lock.lock();
+    if (stopping_) cancel_fit_ = true;  // stop() during the fit: no later fit may run
     active_.reset();  // before the final state is out: a client may send the next request then
     active_last_.reset();
     publish_locked(std::move(final_state));
@@ -305,6 +395,10 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
   std::shared_ptr<const calib::SensorModel> before;
   std::string id_before;
   CalibrationStatusUpdate u;
+  const auto cancelled_reason = [&] {
+    std::lock_guard lock(mutex_);
+    return stopping_ ? std::string("cancelled: the daemon is stopping") : cancel_reason_;
+  };
   {
     std::lock_guard lock(mutex_);
     before = model_;
@@ -335,6 +429,11 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
     options.before = *before;
     const calib::CalibrationRun run = calib::run_calibration(calibration_frames, options);
     const calib::MultiFrameResult& fit = run.fit;
+    if (cancel_fit_) {
+      u.state = CalibrationState::kFailed;
+      u.reason = cancelled_reason() + " while fitting";
+      return u;
+    }
 
     u.state = CalibrationState::kValidating;
     u.stars_used = static_cast<std::uint32_t>(fit.stars_used);
@@ -348,9 +447,14 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
         run.before_out_of_sample.value_or(calib::Table1Statistics{});
     const calib::InstallationAngles change =
         run.installation_change.value_or(calib::InstallationAngles{});
-    const double tilt_change_arcsec =
-        rad_to_arcsec(std::hypot(change.tilt_x_rad, change.tilt_y_rad));
-    const double roll_change_arcsec = rad_to_arcsec(std::fabs(change.roll_rad));
+    // The acceptance bound is on the total change from the commissioned installation; the
+    // step from the model in use is reported in the provenance.
+    const calib::InstallationAngles total =
+        calib::installation_difference(fit.model, *commissioned_);
+    const double tilt_change_arcsec = rad_to_arcsec(std::hypot(total.tilt_x_rad, total.tilt_y_rad));
+    const double roll_change_arcsec = rad_to_arcsec(std::fabs(total.roll_rad));
+    const double step_tilt_arcsec = rad_to_arcsec(std::hypot(change.tilt_x_rad, change.tilt_y_rad));
+    const double step_roll_arcsec = rad_to_arcsec(std::fabs(change.roll_rad));
     u.rms_out_of_sample_rad = arcsec_to_rad(t_out.total_true_rms_arcsec);
     u.rms_before_rad = arcsec_to_rad(t_before.total_true_rms_arcsec);
 
@@ -381,8 +485,9 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
     }
     if (!(std::max(tilt_change_arcsec, roll_change_arcsec) <=
           limits_.accept_max_installation_change_arcsec)) {
-      m << "installation change (tilt " << tilt_change_arcsec << "\", roll " << roll_change_arcsec
-        << "\") above the bound " << limits_.accept_max_installation_change_arcsec << "\"";
+      m << "installation off the commissioned " << commissioned_id_ << " by tilt "
+        << tilt_change_arcsec << "\", roll " << roll_change_arcsec << "\" (above the bound "
+        << limits_.accept_max_installation_change_arcsec << "\")";
       problems.push_back(m.str());
       m.str("");
     }
@@ -410,10 +515,14 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
         {"conditions",
          "each frame's as solved (time scales, polar motion, site, weather), the request's "
          "overrides applied"},
-        {"overrides",
-         {{"site", spec.site.has_value()},
-          {"weather", spec.weather.has_value()},
-          {"dut1_s", spec.dut1_s.has_value()}}},
+        {"overrides", overrides_json(spec)},
+        {"overrides_allowed", limits_.allow_request_overrides},
+        {"commissioned_calibration_id", commissioned_id_},
+        {"installation_vs_commissioned_arcsec",
+         {{"tilt", tilt_change_arcsec},
+          {"roll", roll_change_arcsec},
+          {"bound", limits_.accept_max_installation_change_arcsec}}},
+        {"installation_step_arcsec", {{"tilt", step_tilt_arcsec}, {"roll", step_roll_arcsec}}},
         {"first_utc", astro::format_utc_iso8601(frames.front().conditions.time->utc)},
         {"last_utc", astro::format_utc_iso8601(frames.back().conditions.time->utc)},
         {"frames", frames_provenance(frames, calibration_frames, limits_.holdout_every)}};
@@ -429,10 +538,10 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
     u.calibration_id_new = record.id;
     {
       std::lock_guard lock(mutex_);
-      if (stopping_) {
+      if (stopping_ || cancel_fit_) {
         u.state = CalibrationState::kFailed;
-        u.reason =
-            "cancelled: the daemon is stopping (fit written to " + path.string() + ", not applied)";
+        u.reason = (stopping_ ? std::string("cancelled: the daemon is stopping") : cancel_reason_) +
+                   " (fit written to " + path.string() + ", not applied)";
         return u;
       }
     }
@@ -450,8 +559,7 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
     return u;
   } catch (const std::exception& e) {
     u.state = CalibrationState::kFailed;
-    u.reason = cancel_fit_ ? std::string("cancelled: the daemon is stopping (") + e.what() + ")"
-                           : std::string(e.what());
+    u.reason = cancel_fit_ ? cancelled_reason() + " (" + e.what() + ")" : std::string(e.what());
     return u;
   }
 }

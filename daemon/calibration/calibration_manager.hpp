@@ -14,7 +14,13 @@
 // manager's submit()/stop().
 //
 // One request at a time: a request while another runs is REJECTED (not queued) with a reason
-// naming the running request; the running one is not disturbed.
+// naming the running request; the running one is not disturbed. cancel() ends it.
+//
+// Acceptance is against the COMMISSIONED installation (limits.commissioned: the configured
+// sensor model), never against the model in use, so that a chain of accepted requests cannot
+// walk the installation away. Flood control counts per requester (every request) and the
+// accepted requests of all requesters; a rejected request never counts against another
+// requester.
 
 #include <atomic>
 #include <chrono>
@@ -23,6 +29,7 @@
 #include <deque>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -58,6 +65,12 @@ class CalibrationManager {
   // the reason (request_problem, "busy with request ...", "flood: ...", "stopping").
   bool submit(const CalibrationRequestSpec& spec);
 
+  // Ends the running request `request_id` (collecting: at once; fitting: at the fit's next
+  // iteration): it ends FAILED "cancelled by '<requester>'". True when it was running; else
+  // a REJECTED status for `request_id` says "cancel: ..." and nothing else changes. Anyone
+  // who may send a request may cancel one (the same channel); the log names who did.
+  bool cancel(const std::string& request_id, const std::string& requester);
+
   // Called by the daemon for every solved frame, in frame order, from its publisher thread,
   // with the frame's conditions as the solver used them (FrameInfo). Cheap: copies the
   // matched stars and the conditions under a mutex while COLLECTING (nothing otherwise).
@@ -88,6 +101,7 @@ class CalibrationManager {
     bool collection_done = false;
     std::chrono::steady_clock::time_point started;
     std::chrono::steady_clock::time_point last_progress;
+    std::string cancelled_by;  // set by cancel(): the requester who cancelled it
   };
 
   void worker_loop();
@@ -98,6 +112,10 @@ class CalibrationManager {
                                   std::vector<solve::MatchedFrame> frames);
   CalibrationStatusUpdate base_status_locked(const CalibrationRequestSpec& spec,
                                              CalibrationState state) const;
+  // "flood: ..." when `spec` is over its requester's or the accepted-request limit, else "".
+  // Counts the request against its requester.
+  std::string flood_problem_locked(const CalibrationRequestSpec& spec,
+                                   std::chrono::steady_clock::time_point now);
   // keep_time: a re-publication of a state (its time stays when it was entered).
   void publish_locked(CalibrationStatusUpdate update, bool keep_time = false);
   void publish(CalibrationStatusUpdate update);
@@ -116,7 +134,11 @@ class CalibrationManager {
   bool status_done_ = false;
   std::optional<Active> active_;
   std::optional<CalibrationStatusUpdate> active_last_;  // last published state of active_
-  std::deque<std::chrono::steady_clock::time_point> request_times_;
+  std::string cancel_reason_;                           // why cancel_fit_ was set
+  std::map<std::string, std::deque<std::chrono::steady_clock::time_point>> requests_by_requester_;
+  std::deque<std::chrono::steady_clock::time_point> accepted_times_;
+  std::shared_ptr<const calib::SensorModel> commissioned_;
+  std::string commissioned_id_;
   std::deque<CalibrationStatusUpdate> status_queue_;
   CalibrationStatusUpdate last_status_;
   std::shared_ptr<const calib::SensorModel> model_;

@@ -1,6 +1,8 @@
 #include "daemon/calibration/calibration_request.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "core/calib/sensor_model.hpp"
@@ -49,12 +51,80 @@ std::string non_finite_weather_field(const astro::Weather& w) {
   return "";
 }
 
+bool printable(char c) {
+  return c >= ' ' && c <= '~';
+}
+
+bool id_char(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '.' ||
+         c == '_' || c == ':' || c == '-';
+}
+
+constexpr std::size_t kMaxRequestIdChars = 40;
+constexpr std::size_t kMaxRequesterChars = 64;
+
 }  // namespace
+
+std::string overrides_of(const CalibrationRequestSpec& spec) {
+  std::string out;
+  const auto add = [&](bool given, const char* name) {
+    if (!given) return;
+    if (!out.empty()) out += ',';
+    out += name;
+  };
+  add(spec.site.has_value(), "site");
+  add(spec.weather.has_value(), "weather");
+  add(spec.dut1_s.has_value(), "dut1");
+  return out;
+}
+
+std::string escape_for_log(std::string_view text, std::size_t max_chars) {
+  std::string out;
+  const std::size_t n = std::min(text.size(), max_chars);
+  out.reserve(n + 8);
+  for (std::size_t k = 0; k < n; ++k) {
+    const char c = text[k];
+    if (c == '\\') {
+      out += "\\\\";
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (printable(c)) {
+      out += c;
+    } else {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02X",
+                    static_cast<unsigned>(static_cast<unsigned char>(c)));
+      out += hex;
+    }
+  }
+  if (text.size() > max_chars) out += "...";
+  return out;
+}
+
+std::string identity_problem(const CalibrationRequestSpec& spec) {
+  const std::string& id = spec.request_id;
+  if (id.empty()) return "request_id is empty";
+  if (id.size() > kMaxRequestIdChars || !std::all_of(id.begin(), id.end(), id_char)) {
+    return "request_id \"" + escape_for_log(id, kMaxRequestIdChars) +
+           "\" refused: 1..40 characters of A-Z a-z 0-9 . _ : - only";
+  }
+  const std::string& who = spec.requester;
+  if (who.empty()) return "requester is empty (who asks, for the log and the provenance)";
+  if (who.size() > kMaxRequesterChars || !std::all_of(who.begin(), who.end(), printable)) {
+    return "requester \"" + escape_for_log(who, kMaxRequesterChars) +
+           "\" refused: 1..64 printable ASCII characters only";
+  }
+  return "";
+}
 
 std::string request_problem(const CalibrationRequestSpec& spec, const CalibrationLimits& limits,
                             const CalibrationConditions& conditions) {
   std::ostringstream m;
-  if (spec.request_id.empty()) return "request_id is empty";
+  if (std::string p = identity_problem(spec); !p.empty()) return p;
   try {
     (void)calib::sensor_model_type_from_string(spec.model, "the request's model");
   } catch (const InputError& e) {
@@ -110,6 +180,13 @@ std::string request_problem(const CalibrationRequestSpec& spec, const Calibratio
     return "leading mode needs a site: none is configured (site, or position.from_dds) and the "
            "request gives none";
   }
+  if (spec.mode == calib::CalibrationMode::kLeading && !limits.allow_request_overrides) {
+    if (const std::string o = overrides_of(spec); !o.empty()) {
+      return "override refused: a leading request may not set its own " + o +
+             " (calibration.allow_request_overrides is off): the daemon's configured "
+             "conditions are used";
+    }
+  }
   return "";
 }
 
@@ -137,6 +214,7 @@ void validate_limits(const CalibrationLimits& limits) {
   positive("accept_max_installation_change_arcsec", limits.accept_max_installation_change_arcsec);
   positive("progress_max_rate_hz", limits.progress_max_rate_hz);
   positive("max_fit_time_s", limits.max_fit_time_s);
+  positive("max_collection_s", limits.max_collection_s);
   if (limits.max_requests_per_minute == 0) {
     throw_bad_value("max_requests_per_minute", limits.max_requests_per_minute, source,
                     "must be >= 1");

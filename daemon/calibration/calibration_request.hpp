@@ -7,12 +7,15 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/calib/multi_frame_fit.hpp"
+#include "core/calib/sensor_model.hpp"
 #include "core/solve/frame_solver.hpp"
 
 namespace startrack::daemon {
@@ -47,6 +50,10 @@ struct CalibrationRequestSpec {
   bool dry_run = false;                   // fit and validate only
 };
 
+// The overrides a request gives, for the log, the status and the provenance: "site",
+// "weather", "dut1" joined by ',' in that order, "" for none.
+std::string overrides_of(const CalibrationRequestSpec& spec);
+
 // One published state (idl CalibrationStatus without the sensor id).
 struct CalibrationStatusUpdate {
   std::string request_id;  // "" for the idle state at start-up
@@ -64,6 +71,8 @@ struct CalibrationStatusUpdate {
   std::string model;                           // the model type requested
   std::chrono::system_clock::time_point time;  // when the state was entered
   std::string reason;                          // why rejected/failed; warnings of the fit otherwise
+  std::string requester;  // who asked (the request's requester; "" for the idle state)
+  std::string overrides;  // overrides_of(the request): "" none, else e.g. "site,dut1"
 };
 
 // Limits and acceptance criteria, from the daemon's settings.
@@ -78,14 +87,31 @@ struct CalibrationLimits {
   // New held-out RMS must be below this times the old model's on the same frames (1.0:
   // strictly better; a little above 1 lets an equally good refit of a good model through).
   double accept_max_rms_ratio = 1.0;
-  // Bound on the change of the installation (centre-ray tilt and roll) against the model in use.
+  // Bound on the change of the installation (centre-ray tilt and roll) against the
+  // COMMISSIONED installation (`commissioned` below), not the model in use: a chain of
+  // requests cannot walk the installation away by this much each.
   double accept_max_installation_change_arcsec = 600.0;
+  // The installation the operator commissioned: the configured sensor model (sensor_model
+  // in the daemon's configuration). Null: the model in use when the manager starts.
+  std::shared_ptr<const calib::SensorModel> commissioned;
+  std::string commissioned_id;  // for messages and provenance ("" with commissioned null)
+  // Leading mode: a request's own site, weather or DUT1 is refused unless this is set
+  // (calibration.allow_request_overrides): the conditions of a leading fit decide the
+  // installation it finds, so they come from the daemon's own configuration or sources.
+  bool allow_request_overrides = false;
+  // Wall-clock bound of any collection, s (calibration.max_collection_s): a request that has
+  // not collected its frames or duration by then fails, and the manager is free again.
+  double max_collection_s = 900.0;
   // Wall-clock bound of the whole fit (split over its rejection rounds); a fit stopped by it
   // is rejected as not converged.
   double max_fit_time_s = 60.0;
-  std::uint32_t max_requests_per_minute = 6;  // more: rejected "flood"
-  double progress_max_rate_hz = 5.0;          // collecting updates at most this often
-  std::filesystem::path calibration_dir;      // where calibrations are written
+  // Flood control, per requester and by outcome: more than this many requests from one
+  // requester in the last minute are rejected "flood" (that requester only); more than this
+  // many ACCEPTED requests in the last minute, from anyone, too. Rejected requests of one
+  // requester never lock out another.
+  std::uint32_t max_requests_per_minute = 6;
+  double progress_max_rate_hz = 5.0;      // collecting updates at most this often
+  std::filesystem::path calibration_dir;  // where calibrations are written
 };
 
 // What the configuration promises about the frames' conditions, to check a request before
@@ -105,12 +131,24 @@ struct FrameInfo {
   solve::FrameConditions conditions;  // no time: the frame is not used
 };
 
+// Wire strings: request_id is 1..40 characters of [A-Za-z0-9._:-]; requester 1..64
+// printable ASCII characters (space to '~'). "" when `spec` satisfies both, else the reason
+// (the offending value escaped by escape_for_log).
+std::string identity_problem(const CalibrationRequestSpec& spec);
+
+// A foreign string made safe for one log line: printable ASCII (space to '~') stays, a
+// backslash is doubled, newline, carriage return and tab become \n \r \t, any other byte
+// \xHH; cut after `max_chars` input bytes with "..." appended. The one function through
+// which the daemon logs a string that came from the wire.
+std::string escape_for_log(std::string_view text, std::size_t max_chars = 160);
+
 // Why `spec` cannot be run with `limits` and `conditions` ("" = it can). Checks the content
-// only (not whether another request runs, nor the request rate): empty request_id, unknown
+// only (not whether another request runs, nor the request rate): identity_problem, unknown
 // model, neither frames nor duration, frames > max_frames ("huge frame count"), frames below
 // min_frames, duration negative, non-finite or above max_duration_s, site or weather override
 // non-finite or out of range, |dut1_s| > 0.9 s, leading mode without any site (neither the
-// request's nor conditions.site_available).
+// request's nor conditions.site_available), and last, a leading request with a (valid) site,
+// weather or DUT1 override when limits.allow_request_overrides is off.
 std::string request_problem(const CalibrationRequestSpec& spec, const CalibrationLimits& limits,
                             const CalibrationConditions& conditions);
 

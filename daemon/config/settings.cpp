@@ -189,7 +189,8 @@ SolverSettings read_solver(MapReader& r) {
 CalibrationSettings read_calibration(MapReader& r, const std::filesystem::path& state_dir) {
   r.allow({"dir", "max_frames", "max_duration_s", "min_frames", "holdout_every",
            "accept_max_rms_out_of_sample_arcsec", "accept_max_rms_ratio",
-           "accept_max_installation_change_arcsec", "max_requests_per_minute"});
+           "accept_max_installation_change_arcsec", "max_requests_per_minute",
+           "allow_request_overrides", "max_collection_s"});
   CalibrationSettings s;
   s.dir = r.path("dir").value_or(state_dir / "calibrations");
   const auto integer = [&](const char* key, int& out, int lo, int hi, const char* note = "") {
@@ -209,6 +210,10 @@ CalibrationSettings read_calibration(MapReader& r, const std::filesystem::path& 
       r.real("accept_max_installation_change_arcsec", Bounds::above(0.0, 648000.0), "arcsec")
           .value_or(s.accept_max_installation_change_arcsec);
   integer("max_requests_per_minute", s.max_requests_per_minute, 1, 600);
+  s.allow_request_overrides =
+      r.boolean("allow_request_overrides").value_or(s.allow_request_overrides);
+  s.max_collection_s =
+      r.real("max_collection_s", Bounds::above(0.0, 86400.0), "s").value_or(s.max_collection_s);
   const bool min_given = r.has("min_frames");
   if (s.min_frames < s.holdout_every) {
     r.fail(min_given ? "min_frames" : "holdout_every",

@@ -85,7 +85,12 @@ struct CalibrationSettings {
   double accept_max_rms_ratio = 1.0;
   // Acceptance: largest change of the installation (mounting) rotation, arcsec.
   double accept_max_installation_change_arcsec = 3600.0;
-  int max_requests_per_minute = 10;  // flood limit: requests beyond it are rejected
+  // Flood limit: per requester, and on the accepted requests of all (rejected requests of one
+  // requester never lock out another).
+  int max_requests_per_minute = 10;
+  // Leading mode: a request may give its own site, weather or DUT1 only when this is true.
+  bool allow_request_overrides = false;
+  double max_collection_s = 900.0;  // wall-clock bound of any collection, s
 };
 
 struct HealthSettings {

@@ -37,8 +37,21 @@ namespace {
 
 using namespace std::chrono_literals;
 
-CalibrationLimits limits_of(const CalibrationSettings& c) {
+// The id of the configured sensor model (the commissioned installation).
+std::string configured_model_id(const Settings& s) {
+  return s.sensor_model.calibration_id.empty()
+             ? std::string("configured-") + s.sensor_model.model.name()
+             : s.sensor_model.calibration_id;
+}
+
+// The calibration limits; the commissioned installation is the configured sensor model's.
+CalibrationLimits limits_of(const Settings& s) {
+  const CalibrationSettings& c = s.calibration;
   CalibrationLimits l;
+  l.commissioned = std::make_shared<const calib::SensorModel>(s.sensor_model.model);
+  l.commissioned_id = configured_model_id(s);
+  l.allow_request_overrides = c.allow_request_overrides;
+  l.max_collection_s = c.max_collection_s;
   l.max_frames = static_cast<std::uint32_t>(c.max_frames);
   l.max_duration_s = c.max_duration_s;
   l.min_frames = static_cast<std::uint32_t>(c.min_frames);
@@ -69,10 +82,7 @@ solve::ModelInUse initial_model(const Settings& s) {
                    current->id, s.calibration.dir.string());
     }
   }
-  const std::string id = s.sensor_model.calibration_id.empty()
-                             ? std::string("configured-") + s.sensor_model.model.name()
-                             : s.sensor_model.calibration_id;
-  return {std::make_shared<const calib::SensorModel>(s.sensor_model.model), id};
+  return {std::make_shared<const calib::SensorModel>(s.sensor_model.model), configured_model_id(s)};
 }
 
 std::string status_line(const PipelineCounters& c, const plugins::SourceHealth& h,
@@ -94,7 +104,7 @@ std::string status_line(const PipelineCounters& c, const plugins::SourceHealth& 
 std::string check_service_config(const Settings& settings) {
   const ident::PatternDatabase db = ident::PatternDatabase::open(settings.database);
   const solve::ModelInUse model = initial_model(settings);
-  validate_limits(limits_of(settings.calibration));
+  validate_limits(limits_of(settings));
   // The plugin validates its own section; a source is built and dropped again at once.
   {
     auto source = plugins::make_source(settings.source.type, settings.source.section,
@@ -213,11 +223,13 @@ class StatusPublisher {
     } catch (const std::exception& e) {
       spdlog::error("CalibrationStatus not published: {}", e.what());
     }
+    // Request ids, requesters and reasons quoting them came from the wire: escaped.
     if (u.state == CalibrationState::kRejected || u.state == CalibrationState::kFailed) {
-      spdlog::warn("calibration {}: {}: {}", u.request_id, to_string(u.state), u.reason);
+      spdlog::warn("calibration {}: {}: {}", escape_for_log(u.request_id), to_string(u.state),
+                   escape_for_log(u.reason, 400));
     } else if (u.state != CalibrationState::kCollecting) {
-      spdlog::info("calibration {}: {}{}{}", u.request_id, to_string(u.state),
-                   u.reason.empty() ? "" : ": ", u.reason);
+      spdlog::info("calibration {}: {}{}{}", escape_for_log(u.request_id), to_string(u.state),
+                   u.reason.empty() ? "" : ": ", escape_for_log(u.reason, 400));
     }
   }
 
@@ -235,9 +247,17 @@ void take_wire_messages(const Settings& settings, DdsEndpoints& dds, SiteInUse& 
   for (const dds::CalibrationRequest& m : dds.request_reader.take()) {
     const WireRequest w = request_from_message(m);
     if (w.sensor_id != settings.sensor_id) continue;  // another sensor's request
-    spdlog::info("calibration request {} from '{}': {} {} frames {} duration {} s{}",
-                 w.spec.request_id, w.spec.requester, calib::to_string(w.spec.mode), w.spec.model,
-                 w.spec.frames, w.spec.duration_s, w.spec.dry_run ? " (dry run)" : "");
+    if (w.cancel) {
+      spdlog::info("calibration cancel of {} from '{}'", escape_for_log(w.spec.request_id),
+                   escape_for_log(w.spec.requester));
+    } else {
+      const std::string overrides = overrides_of(w.spec);
+      spdlog::info("calibration request {} from '{}': {} {} frames {} duration {} s{}{}{}",
+                   escape_for_log(w.spec.request_id), escape_for_log(w.spec.requester),
+                   calib::to_string(w.spec.mode), escape_for_log(w.spec.model), w.spec.frames,
+                   w.spec.duration_s, w.spec.dry_run ? " (dry run)" : "",
+                   overrides.empty() ? "" : ", overrides ", overrides);
+    }
     if (!w.wire_problem.empty()) {
       CalibrationStatusUpdate u;
       u.request_id = w.spec.request_id;
@@ -247,6 +267,20 @@ void take_wire_messages(const Settings& settings, DdsEndpoints& dds, SiteInUse& 
       u.time = std::chrono::system_clock::now();
       u.reason = "malformed request: " + w.wire_problem;
       write_status(u);
+      continue;
+    }
+    if (w.cancel) {
+      if (const std::string problem = identity_problem(w.spec); !problem.empty()) {
+        CalibrationStatusUpdate u;
+        u.request_id = w.spec.request_id;
+        u.state = CalibrationState::kRejected;
+        u.calibration_id_in_use = calibration.calibration_id_in_use();
+        u.time = std::chrono::system_clock::now();
+        u.reason = "cancel refused: " + problem;
+        write_status(u);
+        continue;
+      }
+      calibration.cancel(w.spec.request_id, w.spec.requester);
       continue;
     }
     calibration.submit(w.spec);
@@ -371,8 +405,8 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   CalibrationConditions calibration_conditions;
   calibration_conditions.site_available = settings.site.has_value() || settings.position.from_dds;
   CalibrationManager calibration(
-      limits_of(settings.calibration), calibration_conditions, in.initial.model,
-      in.initial.calibration_id, [&](const CalibrationStatusUpdate& u) { write_status(u); },
+      limits_of(settings), calibration_conditions, in.initial.model, in.initial.calibration_id,
+      [&](const CalibrationStatusUpdate& u) { write_status(u); },
       [&session](std::shared_ptr<const calib::SensorModel> model, const std::string& id) {
         session.set_model({std::move(model), id});
         spdlog::info("sensor model swapped: now {}", id);

@@ -145,6 +145,8 @@ dds::CalibrationStatus status_message(const CalibrationStatusUpdate& u,
   const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(u.time.time_since_epoch());
   m.time = dds::timestamp_from_utc_posix_ns(static_cast<std::int64_t>(ns.count()));
   dds::copy_bounded(m.reason, u.reason);
+  dds::copy_bounded(m.requester, u.requester);
+  dds::copy_bounded(m.overrides, u.overrides);
   return m;
 }
 
@@ -191,6 +193,7 @@ WireRequest request_from_message(const dds::CalibrationRequest& m) {
   }
   if (m.dut1_s != 0.0) s.dut1_s = m.dut1_s;
   s.dry_run = m.dry_run;
+  w.cancel = m.cancel;
   return w;
 }
 

@@ -25,6 +25,7 @@ struct WireRequest {
   std::string sensor_id;
   CalibrationRequestSpec spec;
   std::string wire_problem;  // "" when the sample itself is well formed
+  bool cancel = false;       // a cancel of the running request spec.request_id
 };
 WireRequest request_from_message(const dds::CalibrationRequest& message);
 

@@ -3,9 +3,14 @@
 // follows startrack/CalibrationStatus for that id (a progress bar on stderr while
 // collecting, then fitting / validating) and prints the final statistics on stdout.
 //
-// Exit codes: 0 applied (or dry run done), 4 rejected, 5 failed, 6 timeout (no daemon
-// matched, or no final state in time), 130 interrupted (the daemon goes on), 2 bad values
-// (CLI11's own code, > 100, for a command line it cannot parse).
+// `--cancel ID` instead asks the daemon to cancel its running request ID.
+//
+// Exit codes: 0 applied (or dry run done; with --cancel: cancelled), 4 rejected (--cancel:
+// ID was not running), 5 failed, 6 timeout (no daemon matched, or no final state in time),
+// 7 daemon lost (its CalibrationStatus writer went away before a final state: the daemon
+// stopped or died; seen within about 2 s, the writer's liveliness lease), 130 interrupted
+// (the daemon goes on), 2 bad values (CLI11's own code, > 100, for a command line it cannot
+// parse).
 #include <unistd.h>
 
 #include <chrono>
@@ -18,6 +23,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "adapters/dds/bounded_string.hpp"
 #include "adapters/dds/enum_names.hpp"
@@ -37,6 +43,7 @@ namespace {
 constexpr int kExitRejected = 4;
 constexpr int kExitFailed = 5;
 constexpr int kExitTimeout = 6;
+constexpr int kExitDaemonLost = 7;
 constexpr int kExitInterrupted = 130;
 
 volatile std::sig_atomic_t g_interrupted = 0;
@@ -77,6 +84,7 @@ struct RemoteArgs {
   std::optional<double> pressure_hpa, temperature_c, humidity;
   std::optional<double> dut1_s;
   std::string requester;
+  std::string cancel_id;  // --cancel: the request to cancel
   double timeout_s = 600.0;
   double match_timeout_s = 10.0;
   std::optional<dds_domainid_t> domain;
@@ -119,6 +127,16 @@ void check_range(const std::optional<double>& v, double lo, double hi, const cha
     range << "is outside [" << lo << ", " << hi << "] " << unit;
     throw_bad_value(what, *v, option, range.str());
   }
+}
+
+dds::CalibrationRequest build_cancel(const RemoteArgs& a) {
+  if (a.sensor_id.empty()) throw InputError("calibrate --remote: --sensor-id is required");
+  dds::CalibrationRequest r{};
+  fill(r.sensor_id, a.sensor_id, "--sensor-id");
+  fill(r.request_id, a.cancel_id, "--cancel");
+  fill(r.requester, a.requester.empty() ? default_requester() : a.requester, "--requester");
+  r.cancel = true;
+  return r;
 }
 
 dds::CalibrationRequest build_request(const RemoteArgs& a, const std::string& mode,
@@ -194,8 +212,10 @@ void print_final(const dds::CalibrationStatus& s, bool json) {
 
 int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& model) {
   if (!(a.timeout_s > 0)) throw_bad_value("timeout", a.timeout_s, "--timeout", "is not > 0 s");
-  const std::string request_id = fresh_request_id();
-  const dds::CalibrationRequest request = build_request(a, mode, model, request_id);
+  const bool cancel = !a.cancel_id.empty();
+  const std::string request_id = cancel ? a.cancel_id : fresh_request_id();
+  const dds::CalibrationRequest request =
+      cancel ? build_cancel(a) : build_request(a, mode, model, request_id);
 
   dds::Participant participant(a.domain);
   dds::Topic<dds::CalibrationStatus> status_topic(participant);
@@ -221,20 +241,41 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
   // The status writer too, so the first state is not missed (it is transient-local anyway).
   status.wait_for_writers(1, std::chrono::milliseconds(std::llround(match_s * 1e3)));
   writer.write(request);
-  std::printf("request %s sent to %s (%s, %s, %s%s)\n", request_id.c_str(), a.sensor_id.c_str(),
-              mode.c_str(), model.c_str(),
-              a.frames > 0 ? (std::to_string(a.frames) + " frames").c_str()
-                           : (std::to_string(a.duration_s) + " s").c_str(),
-              a.dry_run ? ", dry run" : "");
+  if (cancel) {
+    std::printf("cancel of request %s sent to %s\n", request_id.c_str(), a.sensor_id.c_str());
+  } else {
+    std::printf("request %s sent to %s (%s, %s, %s%s)\n", request_id.c_str(), a.sensor_id.c_str(),
+                mode.c_str(), model.c_str(),
+                a.frames > 0 ? (std::to_string(a.frames) + " frames").c_str()
+                             : (std::to_string(a.duration_s) + " s").c_str(),
+                a.dry_run ? ", dry run" : "");
+  }
   std::fflush(stdout);
 
   std::optional<ProgressBar> bar;
   std::optional<startrack_CalibrationState> last_state;
+  // The daemon's CalibrationStatus writer, known from its first sample for this sensor (the
+  // transient-local current state arrives on matching); watched until the final state.
+  std::optional<dds_instance_handle_t> daemon_writer;
   while (g_interrupted == 0 && std::chrono::steady_clock::now() < deadline) {
+    if (daemon_writer && !status.writer_alive(*daemon_writer)) {
+      if (bar) bar->finish();
+      std::fprintf(stderr,
+                   "startrack calibrate: startrackd (%s) is gone: its CalibrationStatus writer "
+                   "lost liveliness before request %s ended (last state: %s); the request did "
+                   "not complete\n",
+                   a.sensor_id.c_str(), request_id.c_str(),
+                   last_state ? dds::to_string(*last_state).c_str() : "none received");
+      return kExitDaemonLost;
+    }
     if (!status.wait(std::chrono::milliseconds(100))) continue;
-    for (const dds::CalibrationStatus& s : status.take()) {
-      if (dds::to_string(s.sensor_id) != a.sensor_id || dds::to_string(s.request_id) != request_id)
-        continue;
+    std::vector<dds_instance_handle_t> writers;
+    const std::vector<dds::CalibrationStatus> samples = status.take(256, &writers);
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      const dds::CalibrationStatus& s = samples[k];
+      if (dds::to_string(s.sensor_id) != a.sensor_id) continue;
+      daemon_writer = writers[k];
+      if (dds::to_string(s.request_id) != request_id) continue;
       if (s.state == startrack_CALIBRATION_COLLECTING) {
         const std::size_t total = s.frames_wanted > 0 ? s.frames_wanted : 100;
         if (!bar) bar.emplace("collecting", total);
@@ -249,6 +290,11 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
       if (!dds::is_final(s.state)) continue;
       if (bar) bar->finish();
       print_final(s, a.json);
+      if (cancel) {
+        const bool cancelled = s.state == startrack_CALIBRATION_FAILED &&
+                               dds::to_string(s.reason).rfind("cancelled", 0) == 0;
+        return cancelled ? 0 : kExitRejected;
+      }
       switch (s.state) {
         case startrack_CALIBRATION_APPLIED:
         case startrack_CALIBRATION_DRY_RUN_DONE:
@@ -288,9 +334,13 @@ void add_calibrate_remote_options(CLI::App& c, std::shared_ptr<const std::string
       "--remote", a->remote,
       "ask a running startrackd over DDS instead of fitting here: publish a CalibrationRequest, "
       "follow CalibrationStatus. Exit code 0 applied (or dry run done), 4 rejected, 5 failed, "
-      "6 timeout, 130 interrupted");
+      "6 timeout, 7 daemon lost (startrackd stopped or died before the final state; seen within "
+      "about 2 s), 130 interrupted");
   const auto remote_only = [&](CLI::Option* o) { o->needs(remote); };
   remote_only(c.add_option("--sensor-id", a->sensor_id, "the sensor to calibrate"));
+  remote_only(c.add_option("--cancel", a->cancel_id,
+                           "cancel the daemon's running request ID instead (exit 0 cancelled, 4 "
+                           "not running)"));
   remote_only(c.add_option("--frames", a->frames, "frames to collect"));
   remote_only(c.add_option("--duration", a->duration_s, "or collect for S seconds"));
   remote_only(c.add_flag("--dry-run", a->dry_run, "fit and validate, do not apply the result"));

@@ -198,6 +198,9 @@ CalibrationLimits test_limits(const fs::path& dir) {
   l.accept_max_installation_change_arcsec = 600.0;
   l.max_requests_per_minute = 100;
   l.calibration_dir = dir;
+  // Several tests calibrate under a request's own site or DUT1; the default (off) has its
+  // own test, LeadingOverridesAreRefusedUnlessConfigured.
+  l.allow_request_overrides = true;
   return l;
 }
 
@@ -752,6 +755,237 @@ TEST(CalibrationManager, BadLimitsAreRefused) {
   EXPECT_THROW(CalibrationManager(test_limits(temp_dir("limits")), test_conditions(), nullptr, "x",
                                   nullptr, nullptr),
                InputError);
+}
+
+// --- Issue 13: the remote calibration against a hostile or careless requester -------------
+
+// The seed site moved north by `dlat_deg`.
+astro::Site site_moved_deg(double dlat_deg) {
+  astro::Site s = seed_site();
+  s.latitude_rad += deg_to_rad(dlat_deg);
+  return s;
+}
+
+TEST(CalibrationManager, RatchetOfLeadingSiteOverridesIsCappedByTheCommissionedInstallation) {
+  // The installation is commissioned as the true one. Two leading requests with the site
+  // moved 0.5 deg, then 1.0 deg north: each moves the installation by ~1800" from the model
+  // in use. Against a cap of 2500" on the total change from the commissioned installation the
+  // first is applied (1800") and the second rejected (3600"), however many steps it took.
+  const fs::path dir = temp_dir("ratchet");
+  CalibrationLimits limits = test_limits(dir);
+  limits.accept_max_installation_change_arcsec = 2500.0;
+  auto commissioned = std::make_shared<const calib::SensorModel>(seed_sensor().true_model());
+  limits.commissioned = commissioned;
+  limits.commissioned_id = "cal-commissioned";
+  StatusLog log;
+  std::shared_ptr<const calib::SensorModel> applied = commissioned;
+  CalibrationManager m(
+      limits, test_conditions(), commissioned, "cal-commissioned",
+      [&](const CalibrationStatusUpdate& u) { log.add(u); },
+      [&](std::shared_ptr<const calib::SensorModel> model, const std::string&) {
+        applied = std::move(model);
+      });
+  const auto run = [&](const std::string& id, double dlat_deg) {
+    auto r = leading_request(id);
+    r.requester = "hostile";
+    r.site = site_moved_deg(dlat_deg);
+    EXPECT_TRUE(m.submit(r));
+    for (const SimFrame& f : frames()) m.on_frame(f.solution, f.info);
+    const auto final = log.wait_final(id, 60s);
+    EXPECT_TRUE(final.has_value());
+    return final.value_or(CalibrationStatusUpdate{});
+  };
+  const auto tilt_from_commissioned_arcsec = [&] {
+    const calib::InstallationAngles a = calib::installation_difference(*applied, *commissioned);
+    return rad_to_arcsec(std::hypot(a.tilt_x_rad, a.tilt_y_rad));
+  };
+  const CalibrationStatusUpdate first = run("ratchet-1", 0.5);
+  std::printf("first: %s (%s); installation %.0f\" from the commissioned one\n",
+              to_string(first.state), first.reason.c_str(), tilt_from_commissioned_arcsec());
+  EXPECT_EQ(first.state, CalibrationState::kApplied) << first.reason;
+  EXPECT_EQ(first.requester, "hostile");
+  EXPECT_EQ(first.overrides, "site");
+  // 0.5 deg = 1800" of tilt, to the fit's noise (well under 1%).
+  EXPECT_NEAR(tilt_from_commissioned_arcsec(), 1800.0, 20.0);
+  const CalibrationStatusUpdate second = run("ratchet-2", 1.0);
+  std::printf("second: %s (%s); installation %.0f\" from the commissioned one\n",
+              to_string(second.state), second.reason.c_str(), tilt_from_commissioned_arcsec());
+  EXPECT_EQ(second.state, CalibrationState::kRejected);
+  EXPECT_NE(second.reason.find("commissioned cal-commissioned"), std::string::npos)
+      << second.reason;
+  EXPECT_EQ(second.overrides, "site");
+  EXPECT_EQ(second.calibration_id_in_use, first.calibration_id_new);
+  EXPECT_LE(tilt_from_commissioned_arcsec(), limits.accept_max_installation_change_arcsec);
+  // The applied record states who asked, what was overridden and the distance from the
+  // commissioned installation.
+  const calib::CalibrationRecord record =
+      calib::read_calibration_file(dir / (first.calibration_id_new + ".json"));
+  EXPECT_EQ(record.provenance.at("requester"), "hostile");
+  EXPECT_NEAR(record.provenance.at("overrides").at("site").at("latitude_deg").get<double>(),
+              rad_to_deg(site_moved_deg(0.5).latitude_rad), 1e-9);
+  EXPECT_EQ(record.provenance.at("commissioned_calibration_id"), "cal-commissioned");
+  EXPECT_NEAR(record.provenance.at("installation_vs_commissioned_arcsec").at("tilt").get<double>(),
+              1800.0, 20.0);
+  m.stop();
+  fs::remove_all(dir);
+}
+
+TEST(CalibrationManager, LeadingOverridesAreRefusedUnlessConfigured) {
+  const fs::path dir = temp_dir("nooverride");
+  CalibrationLimits limits = test_limits(dir);
+  limits.allow_request_overrides = false;  // the configuration's default
+  StatusLog log;
+  CalibrationManager m(
+      limits, test_conditions(), nominal_model(), "cal-initial",
+      [&](const CalibrationStatusUpdate& u) { log.add(u); }, nullptr);
+  auto site = leading_request("ov-site");
+  site.site = site_moved_deg(0.5);
+  auto dut1 = leading_request("ov-dut1");
+  dut1.dut1_s = 0.3;
+  auto weather = leading_request("ov-weather");
+  weather.weather = kWeather;
+  for (const auto& [r, what] :
+       {std::pair{site, "site"}, std::pair{dut1, "dut1"}, std::pair{weather, "weather"}}) {
+    EXPECT_FALSE(m.submit(r)) << r.request_id;
+    const auto u = log.wait_final(r.request_id, 2s);
+    ASSERT_TRUE(u.has_value());
+    EXPECT_EQ(u->state, CalibrationState::kRejected);
+    EXPECT_NE(u->reason.find("override refused"), std::string::npos) << u->reason;
+    EXPECT_NE(u->reason.find("allow_request_overrides"), std::string::npos) << u->reason;
+    EXPECT_EQ(u->overrides, what);
+  }
+  // Optical mode does not depend on the site: its overrides stay allowed.
+  auto optical = leading_request("ov-optical");
+  optical.mode = calib::CalibrationMode::kOptical;
+  optical.dut1_s = 0.3;
+  EXPECT_TRUE(m.submit(optical));
+  m.stop();
+  fs::remove_all(dir);
+}
+
+TEST(CalibrationManager, RejectedRequestsOfOneRequesterDoNotLockOutAnother) {
+  const fs::path dir = temp_dir("floodby");
+  CalibrationLimits limits = test_limits(dir);
+  limits.max_requests_per_minute = 5;
+  StatusLog log;
+  CalibrationManager m(
+      limits, test_conditions(), nominal_model(), "cal-initial",
+      [&](const CalibrationStatusUpdate& u) { log.add(u); }, nullptr);
+  for (int i = 0; i < 100; ++i) {
+    auto r = leading_request("hostile-" + std::to_string(i), 1);  // below min_frames
+    r.requester = "hostile";
+    EXPECT_FALSE(m.submit(r));
+  }
+  const auto last_hostile = log.wait_final("hostile-99", 2s);
+  ASSERT_TRUE(last_hostile.has_value());
+  EXPECT_NE(last_hostile->reason.find("flood"), std::string::npos) << last_hostile->reason;
+  EXPECT_NE(last_hostile->reason.find("hostile"), std::string::npos) << last_hostile->reason;
+  auto legit = leading_request("operator-1");
+  legit.requester = "operator@bridge";
+  EXPECT_TRUE(m.submit(legit)) << log.of("operator-1").back().reason;
+  m.stop();
+  fs::remove_all(dir);
+}
+
+TEST(CalibrationManager, CancelEndsACollectionAndFreesTheManager) {
+  Harness h("cancel");
+  ASSERT_TRUE(h.manager.submit(leading_request("long-1", 200)));
+  h.feed(3);
+  EXPECT_FALSE(h.manager.cancel("other-id", "operator"));  // not the running one
+  const auto not_running = h.log.wait_final("other-id", 2s);
+  ASSERT_TRUE(not_running.has_value());
+  EXPECT_EQ(not_running->state, CalibrationState::kRejected);
+  EXPECT_NE(not_running->reason.find("cancel: request 'other-id' is not running"),
+            std::string::npos)
+      << not_running->reason;
+  EXPECT_TRUE(h.manager.busy());  // undisturbed
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_TRUE(h.manager.cancel("long-1", "operator"));
+  const auto final = h.log.wait_final("long-1", 2s);
+  ASSERT_TRUE(final.has_value());
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 500ms);
+  EXPECT_EQ(final->state, CalibrationState::kFailed);
+  EXPECT_EQ(final->reason, "cancelled by 'operator' while collecting");
+  EXPECT_EQ(final->frames_collected, 3u);
+  EXPECT_FALSE(h.manager.busy());
+  EXPECT_TRUE(h.manager.submit(leading_request("after-cancel")));
+  EXPECT_EQ(h.apply_calls, 0);
+}
+
+TEST(CalibrationManager, CancelDuringTheFitStopsIt) {
+  // 192 frames (the 24 simulated ones, 8 times): a fit of about a second on this machine.
+  Harness h("cancelfit");
+  ASSERT_TRUE(h.manager.submit(leading_request("fit-1", 192)));
+  for (int k = 0; k < 8; ++k) h.feed(kFrames);
+  // Wait for the fit to start, then cancel.
+  for (int i = 0; i < 2000 && h.log.of("fit-1").back().state == CalibrationState::kCollecting; ++i)
+    std::this_thread::sleep_for(1ms);
+  ASSERT_TRUE(h.manager.cancel("fit-1", "operator"));
+  const auto final = h.log.wait_final("fit-1", 20s);
+  ASSERT_TRUE(final.has_value());
+  EXPECT_EQ(final->state, CalibrationState::kFailed);
+  EXPECT_EQ(final->reason.rfind("cancelled by 'operator'", 0), 0u) << final->reason;
+  EXPECT_EQ(h.apply_calls, 0);
+  EXPECT_TRUE(h.manager.submit(leading_request("after-cancel")));
+}
+
+TEST(CalibrationManager, CollectionIsBoundedByMaxCollection) {
+  const fs::path dir = temp_dir("maxcollect");
+  CalibrationLimits limits = test_limits(dir);
+  limits.max_collection_s = 0.3;  // wall clock
+  StatusLog log;
+  CalibrationManager m(
+      limits, test_conditions(), nominal_model(), "cal-initial",
+      [&](const CalibrationStatusUpdate& u) { log.add(u); }, nullptr);
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(m.submit(leading_request("slow", 200)));
+  for (std::size_t k = 0; k < 3; ++k) m.on_frame(frames()[k].solution, frames()[k].info);
+  const auto final = log.wait_final("slow", 5s);
+  const double waited_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(final.has_value());
+  EXPECT_EQ(final->state, CalibrationState::kFailed);
+  EXPECT_NE(final->reason.find("max_collection_s"), std::string::npos) << final->reason;
+  // The bound, plus the worker's wake-up (tens of ms even under sanitizers).
+  EXPECT_GE(waited_s, 0.3);
+  EXPECT_LT(waited_s, 1.3);
+  EXPECT_FALSE(m.busy());
+  m.stop();
+  fs::remove_all(dir);
+}
+
+TEST(CalibrationManager, RequesterAndRequestIdMustBePrintableAndBounded) {
+  Harness h("identity");
+  auto injected = leading_request("inj-1");
+  injected.requester = "ops\n[error] FAKE: attitude invalid, call bridge";
+  auto bad_id = leading_request("id with space");
+  auto long_id = leading_request(std::string(41, 'a'));
+  auto control = leading_request("ctl-1");
+  control.requester = std::string("ops\x1b[31m");
+  auto empty_requester = leading_request("anon-1");
+  empty_requester.requester = "";
+  for (const auto& r : {injected, bad_id, long_id, control, empty_requester}) {
+    EXPECT_FALSE(h.manager.submit(r)) << r.request_id;
+    const auto u = h.log.wait_final(r.request_id, 2s);
+    ASSERT_TRUE(u.has_value()) << r.request_id;
+    EXPECT_EQ(u->state, CalibrationState::kRejected);
+    EXPECT_TRUE(u->reason.find("requester") != std::string::npos ||
+                u->reason.find("request_id") != std::string::npos)
+        << u->reason;
+    // The reason quotes the value escaped: one printable line.
+    for (char c : u->reason) EXPECT_TRUE(c >= ' ' && c <= '~') << u->reason;
+  }
+  EXPECT_NE(h.log.of("inj-1").back().reason.find("ops\\n[error] FAKE"), std::string::npos);
+  EXPECT_FALSE(h.manager.busy());
+  EXPECT_TRUE(h.manager.submit(leading_request("ok_id-1.2:3")));  // the allowed characters
+}
+
+TEST(CalibrationManager, EscapeForLogKeepsForeignTextOnOneLine) {
+  EXPECT_EQ(escape_for_log("plain text ~!"), "plain text ~!");
+  EXPECT_EQ(escape_for_log("a\nb\r\tc\\d"), "a\\nb\\r\\tc\\\\d");
+  EXPECT_EQ(escape_for_log(std::string("\x1b[0m\x7f\xff", 6)), "\\x1B[0m\\x7F\\xFF");
+  EXPECT_EQ(escape_for_log(std::string("x\0y", 3)), "x\\x00y");
+  EXPECT_EQ(escape_for_log("abcdef", 3), "abc...");
 }
 
 }  // namespace
