@@ -198,7 +198,7 @@ class SiteInUse {
       dds_site_ = site;
       received_ = std::chrono::steady_clock::now();
     } catch (const InputError& e) {
-      spdlog::warn("ShipPosition refused: {}", e.what());
+      spdlog::warn("ShipPosition refused: {}", escape_for_log(e.what(), 400));
     }
   }
 
@@ -434,7 +434,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
       try {
         take_wire_messages(settings, dds, site, calibration, write_status);
       } catch (const std::exception& e) {
-        spdlog::error("calibration requests: {}", e.what());
+        spdlog::error("calibration requests: {}", escape_for_log(e.what(), 400));
         std::this_thread::sleep_for(200ms);
       }
     }
