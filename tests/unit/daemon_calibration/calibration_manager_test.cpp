@@ -882,7 +882,10 @@ TEST(CalibrationManager, RejectedRequestsOfOneRequesterDoNotLockOutAnother) {
   EXPECT_NE(last_hostile->reason.find("hostile"), std::string::npos) << last_hostile->reason;
   auto legit = leading_request("operator-1");
   legit.requester = "operator@bridge";
-  EXPECT_TRUE(m.submit(legit)) << log.of("operator-1").back().reason;
+  if (!m.submit(legit)) {
+    const auto u = log.wait_final("operator-1", 2s);
+    ADD_FAILURE() << "the operator's request was rejected: " << (u ? u->reason : "no status");
+  }
   m.stop();
   fs::remove_all(dir);
 }
@@ -918,8 +921,11 @@ TEST(CalibrationManager, CancelDuringTheFitStopsIt) {
   ASSERT_TRUE(h.manager.submit(leading_request("fit-1", 192)));
   for (int k = 0; k < 8; ++k) h.feed(kFrames);
   // Wait for the fit to start, then cancel.
-  for (int i = 0; i < 2000 && h.log.of("fit-1").back().state == CalibrationState::kCollecting; ++i)
-    std::this_thread::sleep_for(1ms);
+  const auto collecting = [&] {
+    const auto seen = h.log.of("fit-1");
+    return seen.empty() || seen.back().state == CalibrationState::kCollecting;
+  };
+  for (int i = 0; i < 2000 && collecting(); ++i) std::this_thread::sleep_for(1ms);
   ASSERT_TRUE(h.manager.cancel("fit-1", "operator"));
   const auto final = h.log.wait_final("fit-1", 20s);
   ASSERT_TRUE(final.has_value());
