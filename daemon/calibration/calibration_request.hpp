@@ -78,8 +78,8 @@ struct CalibrationStatusUpdate {
 // Limits and acceptance criteria, from the daemon's settings.
 struct CalibrationLimits {
   std::uint32_t max_frames = 2000;  // larger requests: "huge frame count"
-  double max_duration_s = 3600.0;   // larger duration_s rejected; also the wall-clock bound
-                                    // of any collection
+  double max_duration_s = 3600.0;   // larger duration_s rejected; the wall-clock bound of
+                                    // a collection is the smaller of it and max_collection_s
   std::uint32_t min_frames = 8;     // fewer requested frames rejected; fewer collected: failed
   std::uint32_t holdout_every = 4;  // every n-th collected frame is held out (>= 2)
   std::uint32_t min_stars_per_frame = 5;  // a solved frame with fewer matched stars is skipped
