@@ -101,7 +101,10 @@ calibration:
   accept_max_rms_out_of_sample_arcsec: 5.0  # the new model's out-of-sample RMS must be below
   accept_max_rms_ratio: 1.0  # ... and below this times the old model's on the same frames
   accept_max_installation_change_arcsec: 3600.0  # largest change of the mounting rotation
-  max_requests_per_minute: 10  # flood limit: requests beyond it are rejected with a reason
+                                                 # from the commissioned (configured) model
+  max_requests_per_minute: 10  # flood limit, per requester and on accepted requests
+  allow_request_overrides: false  # leading mode: a request's own site/weather/dut1 refused
+  max_collection_s: 900.0  # wall-clock bound of any collection, s
 
 health:
   period_s: 1.0            # SensorHealth publication period
