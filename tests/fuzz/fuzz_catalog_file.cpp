@@ -5,10 +5,11 @@
 // format defines into the header, as the writer does) so the fuzzer reaches the index checks
 // behind it. No entry point skips the check in the reader itself. The only acceptable
 // outcomes are a catalog or startrack::InputError.
-#include <openssl/sha.h>
+#include <openssl/evp.h>
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <span>
 #include <vector>
@@ -46,12 +47,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   format::FileHeader h;
   std::memcpy(&h, data, sizeof h);
   if (h.header_size > size) return 0;
-  SHA256_CTX ctx;
-  SHA256_Init(&ctx);
-  SHA256_Update(&ctx, data, format::kChecksummedHeaderBytes);
-  SHA256_Update(&ctx, data + h.header_size, size - h.header_size);
   std::vector<std::uint8_t> sealed(data, data + size);
-  SHA256_Final(sealed.data() + offsetof(format::FileHeader, content_sha256), &ctx);
+  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  unsigned int n = 0;
+  if (ctx == nullptr || EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) != 1 ||
+      EVP_DigestUpdate(ctx, data, format::kChecksummedHeaderBytes) != 1 ||
+      EVP_DigestUpdate(ctx, data + h.header_size, size - h.header_size) != 1 ||
+      EVP_DigestFinal_ex(ctx, sealed.data() + offsetof(format::FileHeader, content_sha256), &n) !=
+          1) {
+    std::abort();
+  }
+  EVP_MD_CTX_free(ctx);
   open_and_query(sealed);
   return 0;
 }

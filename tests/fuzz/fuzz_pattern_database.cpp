@@ -7,12 +7,14 @@
 // writes it) so the fuzzer reaches the structural checks behind it. No entry point skips the
 // check in the reader itself. The only acceptable outcomes are a database or
 // startrack::InputError.
-#include <openssl/sha.h>
+#include <openssl/evp.h>
+#define XXH_INLINE_ALL
 #include <xxhash.h>
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -55,11 +57,15 @@ std::vector<std::byte> sealed(const std::uint8_t* data, std::size_t size) {
   std::memset(h.checksum, 0, sizeof h.checksum);
   std::uint8_t digest[32] = {};
   if (h.version == startrack::ident::kDbVersionSha256) {
-    SHA256_CTX ctx;
-    SHA256_Init(&ctx);
-    SHA256_Update(&ctx, &h, sizeof h);
-    SHA256_Update(&ctx, data + sizeof h, size - sizeof h);
-    SHA256_Final(digest, &ctx);
+    EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+    unsigned int n = 0;
+    if (ctx == nullptr || EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) != 1 ||
+        EVP_DigestUpdate(ctx, &h, sizeof h) != 1 ||
+        EVP_DigestUpdate(ctx, data + sizeof h, size - sizeof h) != 1 ||
+        EVP_DigestFinal_ex(ctx, digest, &n) != 1) {
+      std::abort();
+    }
+    EVP_MD_CTX_free(ctx);
   } else {
     XXH3_state_t* state = XXH3_createState();
     XXH3_128bits_reset(state);

@@ -50,7 +50,8 @@ calib::CalibrationRecord calibration(calib::SensorModelType type) {
   const std::size_t n = r.model.params().size();
   r.param_free.assign(n, true);
   r.covariance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
-  for (Eigen::Index i = 0; i < r.covariance.rows(); ++i) r.covariance(i, i) = 1e-6 * (i + 1);
+  for (Eigen::Index i = 0; i < r.covariance.rows(); ++i)
+    r.covariance(i, i) = 1e-6 * static_cast<double>(i + 1);
   r.statistics = {{"out_of_sample", {{"total_rms_arcsec", 1.2}}}};
   r.provenance = {{"frames", 12}, {"site", {{"lat_deg", 38.5}, {"lon_deg", 121.4}}}};
   r.warnings = {"seed"};
@@ -104,7 +105,7 @@ int main(int argc, char** argv) {
   for (std::uint32_t i = 0; i < cat.size(); ++i) {
     ident::DatabaseStarInput s;
     s.icrs_unit = cat.unit_vector(i);
-    s.vmag = cat[i].vmag;
+    s.vmag = static_cast<double>(cat[i].vmag);
     s.astrometry = catalog::to_astrometry(cat[i]);
     s.catalog_id = cat[i].id;
     s.catalog_index = i;
