@@ -13,6 +13,47 @@
 namespace startrack::config {
 namespace {
 
+// yaml-cpp 0.7 loops for ever, allocating, when the implicit first document's root is a ','
+// (a flow entry outside any flow collection: ",", " , x") or a flow collection followed by
+// one ("[a], b"); found by tests/fuzz/fuzz_daemon_config. Both are invalid YAML. True when
+// `text` has that shape, so it is refused before yaml-cpp sees it.
+bool root_flow_entry(const std::string& text) {
+  std::size_t i = 0;
+  const auto skip_blank_and_comments = [&] {
+    while (i < text.size()) {
+      const char c = text[i];
+      if (c == ' ' || c == '\t' || c == '\r' || c == '\n') {
+        ++i;
+      } else if (c == '#') {
+        while (i < text.size() && text[i] != '\n') ++i;
+      } else {
+        break;
+      }
+    }
+  };
+  skip_blank_and_comments();
+  if (i < text.size() && (text[i] == '[' || text[i] == '{')) {
+    int depth = 0;
+    for (; i < text.size(); ++i) {
+      const char c = text[i];
+      if (c == '\'' || c == '"') {  // quoted: '' and \" do not end it
+        for (++i; i < text.size() && text[i] != c; ++i) {
+          if (c == '"' && text[i] == '\\') ++i;
+        }
+      } else if (c == '#' && i > 0 && (text[i - 1] == ' ' || text[i - 1] == '\t')) {
+        while (i < text.size() && text[i] != '\n') ++i;
+      } else if (c == '[' || c == '{') {
+        ++depth;
+      } else if ((c == ']' || c == '}') && --depth == 0) {
+        ++i;
+        break;
+      }
+    }
+    skip_blank_and_comments();
+  }
+  return i < text.size() && text[i] == ',';
+}
+
 std::string shown(const YAML::Node& node) {
   if (!node.IsDefined()) return "(missing)";
   if (node.IsNull()) return "(empty)";
@@ -35,6 +76,10 @@ std::string with_note(std::string problem, std::string_view note) {
 }  // namespace
 
 YAML::Node parse_yaml_text(const std::string& text, std::string_view name) {
+  if (root_flow_entry(text)) {
+    throw InputError(std::string(name) +
+                     ": not YAML: a ',' outside any [...] or {...} at the top level");
+  }
   try {
     const std::vector<YAML::Node> documents = YAML::LoadAll(text);
     if (documents.size() > 1) {

@@ -429,9 +429,13 @@ void PatternDatabase::adopt(const std::byte* data, std::size_t size, const std::
                h->pattern_count};
   // Structural consistency (a valid checksum over a file written by a buggy builder, or by
   // hand, must still not make queries read out of bounds).
+  // The cell size is checked before the grid is computed from it: 0, NaN or a tiny cell
+  // would overflow the band count (found by tests/fuzz/fuzz_pattern_database).
+  if (!(h->cell_size_rad >= 1e-6 && h->cell_size_rad <= kPi)) {
+    fail("cell size " + std::to_string(h->cell_size_rad) + " rad is outside [1e-6, pi]");
+  }
   const detail::SkyGrid grid = detail::SkyGrid::with_cell_size(h->cell_size_rad);
-  if (!(h->cell_size_rad > 0.0) || grid.band_count != h->band_count || h->bucket_count == 0 ||
-      h->ratio_bins == 0) {
+  if (grid.band_count != h->band_count || h->bucket_count == 0 || h->ratio_bins == 0) {
     fail("inconsistent grid or table parameters");
   }
   auto monotone = [&](std::span<const std::uint32_t> v, std::uint32_t last, const char* what) {
@@ -484,9 +488,9 @@ astro::CatalogAstrometry PatternDatabase::star_astrometry(std::uint32_t i) const
   astro::CatalogAstrometry a;
   a.ra_rad = rd.ra_rad;
   a.dec_rad = rd.dec_rad;
-  a.pm_ra_rad_per_yr = s.pm_ra_rad_per_yr;
-  a.pm_dec_rad_per_yr = s.pm_dec_rad_per_yr;
-  a.parallax_arcsec = s.parallax_arcsec;
+  a.pm_ra_rad_per_yr = static_cast<double>(s.pm_ra_rad_per_yr);
+  a.pm_dec_rad_per_yr = static_cast<double>(s.pm_dec_rad_per_yr);
+  a.parallax_arcsec = static_cast<double>(s.parallax_arcsec);
   return a;
 }
 

@@ -64,8 +64,8 @@ set_tests_properties(fuzz_image_readers PROPERTIES LABELS fuzz
 # executables of the build, so the libraries stay uninstrumented and only the harnesses
 # guide the fuzzer.)
 if(STARTRACK_SANITIZE)
-  foreach(lib startrack_config startrack_calib startrack_calib_fit startrack_catalog
-              startrack_ident startrack_astro)
+  foreach(lib startrack_config startrack_calib startrack_catalog startrack_ident
+              startrack_astro)
     target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link)
   endforeach()
 else()
@@ -77,11 +77,16 @@ endif()
 # and the request's path need the struct and the header-only bounded strings only.
 set(dds_types_include ${PROJECT_BINARY_DIR}/adapters/dds)
 
-add_executable(make_fuzz_seeds make_fuzz_seeds.cpp)
+# core/calib/calibration_file.cpp is compiled into the targets that read or write calibrations
+# (its library, startrack_calib_fit, would bring the whole Ceres fit along).
+set(calibration_file_cpp ${PROJECT_SOURCE_DIR}/core/calib/calibration_file.cpp)
+
+add_executable(make_fuzz_seeds make_fuzz_seeds.cpp ${calibration_file_cpp})
 target_include_directories(make_fuzz_seeds PRIVATE ${dds_types_include})
 add_dependencies(make_fuzz_seeds startrack_dds_types_generate)
-target_link_libraries(make_fuzz_seeds PRIVATE startrack_calib_fit startrack_catalog
-                      startrack_ident CycloneDDS::ddsc startrack_warnings)
+target_link_libraries(make_fuzz_seeds PRIVATE startrack_calib startrack_catalog startrack_ident
+                      CycloneDDS::ddsc OpenSSL::Crypto nlohmann_json::nlohmann_json
+                      startrack_warnings)
 
 set(seeds ${CMAKE_CURRENT_BINARY_DIR}/seeds)
 add_test(NAME fuzz_reader_seeds COMMAND make_fuzz_seeds ${PROJECT_SOURCE_DIR} ${seeds})
@@ -113,21 +118,22 @@ endfunction()
 # daemon/config/settings.cpp is compiled into the target, with the frame-source names of
 # fuzz_source_types.cpp instead of the plugin registry (which would link every plugin: the
 # simulator, the image readers, Aravis): parse_settings needs only those names.
-startrack_fuzz_reader(daemon_config startrack_config startrack_calib_fit startrack_solve
-                      startrack_astro)
+startrack_fuzz_reader(daemon_config startrack_config startrack_solve startrack_astro
+                      OpenSSL::Crypto nlohmann_json::nlohmann_json)
 target_sources(fuzz_daemon_config PRIVATE ${PROJECT_SOURCE_DIR}/daemon/config/settings.cpp
-               fuzz_source_types.cpp)
+               fuzz_source_types.cpp ${calibration_file_cpp})
 target_compile_definitions(fuzz_daemon_config PRIVATE
   STARTRACK_FUZZ_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
-startrack_fuzz_reader(calibration_file startrack_calib_fit OpenSSL::Crypto
+startrack_fuzz_reader(calibration_file startrack_calib OpenSSL::Crypto
                       nlohmann_json::nlohmann_json)
+target_sources(fuzz_calibration_file PRIVATE ${calibration_file_cpp})
 startrack_fuzz_reader(catalog_file startrack_catalog OpenSSL::Crypto)
 startrack_fuzz_reader(pattern_database startrack_ident OpenSSL::Crypto)
 startrack_fuzz_reader(iers_table startrack_astro)
 # The two files of the request's path are compiled into the target (their libraries would
 # link the whole daemon), with the DDS time stamp conversion messages.cpp uses.
-startrack_fuzz_reader(calibration_request startrack_frames startrack_calib startrack_astro
-                      CycloneDDS::ddsc)
+startrack_fuzz_reader(calibration_request startrack_solve startrack_frames startrack_calib startrack_astro
+                      opencv_core CycloneDDS::ddsc)
 target_sources(fuzz_calibration_request PRIVATE
                ${PROJECT_SOURCE_DIR}/daemon/service/messages.cpp
                ${PROJECT_SOURCE_DIR}/daemon/calibration/calibration_request.cpp
