@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <optional>
@@ -105,7 +106,11 @@ int main(int argc, char** argv) {
       std::printf("%s\n", startrack::daemon::check_service_config(settings).c_str());
       return startrack::daemon::kExitOk;
     }
-    return startrack::daemon::run_service(settings, signals);
+    // Signals stay blocked until the process ends: a SIGTERM that arrives while the daemon is
+    // already stopping (its source finished, or a second stop request) must not kill it with
+    // status 143 after run_service has chosen its exit code. std::exit skips the destructor of
+    // `signals`, which would unblock them; static objects are still destroyed, stdio flushed.
+    std::exit(startrack::daemon::run_service(settings, signals));
   } catch (const startrack::InputError& e) {
     spdlog::error("{}", e.what());
     std::fprintf(stderr, "startrackd: error: %s\n", e.what());
