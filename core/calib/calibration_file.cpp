@@ -19,7 +19,9 @@ namespace {
 constexpr const char* kFormat = "startrack-calibration";
 constexpr int kVersion = 1;
 
-std::string content_id(nlohmann::json document) {
+}  // namespace
+
+std::string calibration_content_id(nlohmann::json document) {
   document.erase("id");
   const std::string text = document.dump();
   unsigned char digest[SHA256_DIGEST_LENGTH];
@@ -32,8 +34,6 @@ std::string content_id(nlohmann::json document) {
   }
   return id;
 }
-
-}  // namespace
 
 nlohmann::json to_json(const CalibrationRecord& r) {
   nlohmann::json j;
@@ -69,7 +69,7 @@ nlohmann::json to_json(const CalibrationRecord& r) {
 
 void finalize_record(CalibrationRecord& record) {
   record.id.clear();
-  record.id = content_id(to_json(record));
+  record.id = calibration_content_id(to_json(record));
 }
 
 CalibrationRecord record_from_json(const nlohmann::json& j, const std::string& source) {
@@ -144,7 +144,7 @@ CalibrationRecord record_from_json(const nlohmann::json& j, const std::string& s
     r.statistics = j.value("statistics", nlohmann::json::object());
     r.provenance = j.value("provenance", nlohmann::json::object());
     r.warnings = j.value("warnings", std::vector<std::string>{});
-    const std::string expected = content_id(j);
+    const std::string expected = calibration_content_id(j);
     if (expected != r.id) {
       fail("its id " + r.id + " does not match its content (" + expected +
            "): the file was edited or damaged after it was written");

@@ -35,6 +35,10 @@ struct CalibrationRecord {
 // The JSON document of a record (with its id when set).
 nlohmann::json to_json(const CalibrationRecord& record);
 
+// The id of a document: "cal-" + 16 hex digits of the SHA-256 of its JSON text without the
+// "id" member (any id present is ignored).
+std::string calibration_content_id(nlohmann::json document);
+
 // Sets record.id from the content (see above). Call after every other field is set.
 void finalize_record(CalibrationRecord& record);
 
