@@ -399,7 +399,7 @@ bool skip_sharp_peaks(const FrameContext& f, double level, double noise, Compone
   bool sharp = false;
   for (int attempt = 0; attempt < 8; ++attempt) {
     if (!is_sharp(c.peak_x, c.peak_y, star.peak_adu)) break;
-    sharp_pixels.emplace_back(c.peak_x, c.peak_y);
+    sharp_pixels.push_back(PixelIndex{c.peak_x, c.peak_y});
     sharp = true;
     double best = 3.0 * noise;  // an alternative peak must stand 3 sigma above the sky
     int best_x = -1, best_y = -1;
