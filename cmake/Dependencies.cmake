@@ -19,3 +19,4 @@ pkg_check_modules(ERFA REQUIRED IMPORTED_TARGET erfa)              # liberfa-dev
 pkg_check_modules(CFITSIO REQUIRED IMPORTED_TARGET cfitsio)        # libcfitsio-dev
 pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)      # libaravis-dev, libusb-1.0-0-dev
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)     # libsystemd-dev
+pkg_check_modules(LIBYAML REQUIRED IMPORTED_TARGET yaml-0.1)      # libyaml-dev: the YAML syntax gate (adapters/config)

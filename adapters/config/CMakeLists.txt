@@ -6,4 +6,4 @@ add_library(startrack_config STATIC
   sensor_model_yaml.cpp)
 target_link_libraries(startrack_config
   PUBLIC startrack_calib yaml-cpp
-  PRIVATE startrack_warnings)
+  PRIVATE PkgConfig::LIBYAML startrack_warnings)

@@ -5,53 +5,73 @@
 #include <cmath>
 #include <fstream>
 #include <set>
-#include <sstream>
 #include <system_error>
+
+#include <yaml.h>
 
 #include "core/common/input_error.hpp"
 
 namespace startrack::config {
 namespace {
 
-// yaml-cpp 0.7 loops for ever, allocating, when the implicit first document's root is a ','
-// (a flow entry outside any flow collection: ",", " , x") or a flow collection followed by
-// one ("[a], b"); found by tests/fuzz/fuzz_daemon_config. Both are invalid YAML. True when
-// `text` has that shape, so it is refused before yaml-cpp sees it.
-bool root_flow_entry(const std::string& text) {
-  std::size_t i = 0;
-  const auto skip_blank_and_comments = [&] {
-    while (i < text.size()) {
-      const char c = text[i];
-      if (c == ' ' || c == '\t' || c == '\r' || c == '\n') {
-        ++i;
-      } else if (c == '#') {
-        while (i < text.size() && text[i] != '\n') ++i;
-      } else {
-        break;
-      }
-    }
-  };
-  skip_blank_and_comments();
-  if (i < text.size() && (text[i] == '[' || text[i] == '{')) {
-    int depth = 0;
-    for (; i < text.size(); ++i) {
-      const char c = text[i];
-      if (c == '\'' || c == '"') {  // quoted: '' and \" do not end it
-        for (++i; i < text.size() && text[i] != c; ++i) {
-          if (c == '"' && text[i] == '\\') ++i;
-        }
-      } else if (c == '#' && i > 0 && (text[i - 1] == ' ' || text[i - 1] == '\t')) {
-        while (i < text.size() && text[i] != '\n') ++i;
-      } else if (c == '[' || c == '{') {
-        ++depth;
-      } else if ((c == ']' || c == '}') && --depth == 0) {
-        ++i;
-        break;
-      }
-    }
-    skip_blank_and_comments();
+// yaml-cpp 0.7's LoadAll loops for ever, allocating gigabytes, on some invalid YAML (its
+// parser accepts a document it cannot consume, and LoadAll then appends empty documents
+// without end: yaml-cpp issue 1040, fixed upstream after 0.8.0 by PR 1319; found here by
+// tests/fuzz/fuzz_daemon_config: ",", "[a], b", "! a\n,b"), and it has no nesting limit.
+// libyaml, the reference C parser, is the gate: the text must be a well-formed YAML stream
+// in libyaml's judgement, within the limits below, and hold at most one document; only then
+// does yaml-cpp build the tree (with the line marks every message carries), through Load,
+// which reads one document and never loops. A configuration needs neither deep nesting nor
+// many anchors; both are how hostile documents exhaust a reader.
+constexpr int kMaxNestingDepth = 64;
+constexpr int kMaxAliases = 64;
+// A configuration or sensor file is a few KiB; a larger file is refused before it is parsed.
+constexpr std::size_t kMaxDocumentBytes = 1024 * 1024;
+
+// The number of documents in `text`; throws InputError (line, column, libyaml's problem).
+int documents_by_libyaml(const std::string& text, std::string_view name) {
+  yaml_parser_t parser;
+  if (yaml_parser_initialize(&parser) == 0) {
+    throw InputError(std::string(name) + ": the YAML parser cannot start (out of memory)");
   }
-  return i < text.size() && text[i] == ',';
+  yaml_parser_set_input_string(&parser, reinterpret_cast<const unsigned char*>(text.data()),
+                               text.size());
+  const auto refuse = [&](const std::string& problem, std::size_t line, std::size_t column) {
+    const std::string where = std::string(name) + " line " + std::to_string(line + 1) + " column " +
+                              std::to_string(column + 1);
+    yaml_parser_delete(&parser);
+    throw InputError(where + ": not valid YAML: " + problem);
+  };
+  int depth = 0;
+  int aliases = 0;
+  int documents = 0;
+  for (;;) {
+    yaml_event_t event;
+    if (yaml_parser_parse(&parser, &event) == 0) {
+      const std::string problem = parser.problem != nullptr ? parser.problem : "syntax error";
+      const std::string context =
+          parser.context != nullptr ? std::string(" ") + parser.context : std::string();
+      refuse(problem + context, parser.problem_mark.line, parser.problem_mark.column);
+    }
+    const yaml_event_type_t type = event.type;
+    const yaml_mark_t mark = event.start_mark;
+    yaml_event_delete(&event);
+    if (type == YAML_STREAM_END_EVENT) break;
+    if (type == YAML_DOCUMENT_START_EVENT) ++documents;
+    if (type == YAML_SEQUENCE_START_EVENT || type == YAML_MAPPING_START_EVENT) {
+      if (++depth > kMaxNestingDepth) {
+        refuse("nested deeper than " + std::to_string(kMaxNestingDepth) + " levels", mark.line,
+               mark.column);
+      }
+    } else if (type == YAML_SEQUENCE_END_EVENT || type == YAML_MAPPING_END_EVENT) {
+      --depth;
+    } else if (type == YAML_ALIAS_EVENT && ++aliases > kMaxAliases) {
+      refuse("more than " + std::to_string(kMaxAliases) + " aliases (*name)", mark.line,
+             mark.column);
+    }
+  }
+  yaml_parser_delete(&parser);
+  return documents;
 }
 
 std::string shown(const YAML::Node& node) {
@@ -76,17 +96,14 @@ std::string with_note(std::string problem, std::string_view note) {
 }  // namespace
 
 YAML::Node parse_yaml_text(const std::string& text, std::string_view name) {
-  if (root_flow_entry(text)) {
-    throw InputError(std::string(name) +
-                     ": not YAML: a ',' outside any [...] or {...} at the top level");
+  const int documents = documents_by_libyaml(text, name);
+  if (documents > 1) {
+    throw InputError(std::string(name) + " holds " + std::to_string(documents) +
+                     " YAML documents (separated by ---): one is expected");
   }
+  if (documents == 0) return YAML::Node();
   try {
-    const std::vector<YAML::Node> documents = YAML::LoadAll(text);
-    if (documents.size() > 1) {
-      throw InputError(std::string(name) + " holds " + std::to_string(documents.size()) +
-                       " YAML documents (separated by ---): one is expected");
-    }
-    return documents.empty() ? YAML::Node() : documents.front();
+    return YAML::Load(text);
   } catch (const YAML::Exception& e) {
     std::string where(name);
     if (!e.mark.is_null()) {
@@ -98,11 +115,24 @@ YAML::Node parse_yaml_text(const std::string& text, std::string_view name) {
 }
 
 YAML::Node load_yaml_file(const std::filesystem::path& file) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);
+  if (!ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    throw InputError(file.string() + " is not a regular file (a directory, device or pipe)");
+  }
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file.string() + " cannot be read (missing or not readable)");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_yaml_text(text.str(), file.string());
+  std::string text;
+  char chunk[65536];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+    text.append(chunk, static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxDocumentBytes) {
+      throw InputError(file.string() + " is larger than " +
+                       std::to_string(kMaxDocumentBytes / 1024) +
+                       " KiB: not a configuration or sensor file");
+    }
+  }
+  return parse_yaml_text(text, file.string());
 }
 
 std::optional<double> parse_real(std::string_view text) {

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -134,6 +135,44 @@ TEST(YamlFiles, SyntaxErrorsNameLineAndColumn) {
                {"x.yaml", "2 YAML documents"});
   expect_parts(error_of([] { load_yaml_file("/nonexistent/x.yaml"); }),
                {"/nonexistent/x.yaml", "cannot be read"});
+}
+
+// Invalid YAML on which yaml-cpp 0.7 loops for ever (tests/fuzz/regressions/daemon_config) is
+// refused by the libyaml gate, naming line and column; so are hostile shapes a configuration
+// never needs: deep nesting, many aliases, a huge or non-regular file.
+TEST(YamlFiles, InvalidAndHostileDocumentsAreRefusedBeforeYamlCpp) {
+  for (const char* looping : {",", " , x", "[a], b", "{a: 1}, b"}) {
+    expect_parts(error_of([&] { parse_yaml_text(looping, "x.yaml"); }),
+                 {"x.yaml line 1 column ", "not valid YAML"});
+  }
+  // libyaml reads these as one scalar (the ',' line continues it); yaml-cpp's LoadAll looped
+  // on them. One document is read, with Load, and the call returns.
+  for (const char* continued : {"! a\n,b", "&x a\n, b"}) {
+    EXPECT_TRUE(parse_yaml_text(continued, "x.yaml").IsScalar()) << continued;
+  }
+  std::string deep(65, '[');
+  deep += std::string(65, ']');
+  expect_parts(error_of([&] { parse_yaml_text(deep, "x.yaml"); }),
+               {"x.yaml line 1 column 65", "nested deeper than 64 levels"});
+  std::string nested(64, '[');
+  nested += std::string(64, ']');
+  EXPECT_NO_THROW(parse_yaml_text(nested, "x.yaml"));
+  std::string aliases = "a: &x 1\nb: [";
+  for (int i = 0; i < 65; ++i) aliases += "*x, ";
+  aliases += "*x]\n";
+  expect_parts(error_of([&] { parse_yaml_text(aliases, "x.yaml"); }),
+               {"x.yaml line 2 column ", "more than 64 aliases"});
+  expect_parts(error_of([] { load_yaml_file("/tmp"); }), {"/tmp is not a regular file"});
+  const std::string big = ::testing::TempDir() + "/big.yaml";
+  {
+    std::FILE* out = std::fopen(big.c_str(), "w");
+    ASSERT_NE(out, nullptr);
+    const std::string line = "# " + std::string(1000, 'x') + "\n";
+    for (int i = 0; i < 1100; ++i) std::fputs(line.c_str(), out);
+    std::fclose(out);
+  }
+  expect_parts(error_of([&] { load_yaml_file(big); }), {big, "larger than 1024 KiB"});
+  std::remove(big.c_str());
 }
 
 }  // namespace
