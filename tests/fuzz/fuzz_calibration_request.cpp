@@ -28,6 +28,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   m.weather_override = (raw & 1) != 0;
   std::memcpy(&raw, &m.dry_run, 1);
   m.dry_run = (raw & 1) != 0;
+  std::memcpy(&raw, &m.cancel, 1);
+  m.cancel = (raw & 1) != 0;
   std::uint32_t mode = 0;
   std::memcpy(&mode, &m.mode, sizeof mode < sizeof m.mode ? sizeof mode : sizeof m.mode);
   m.mode = (mode & 1) != 0 ? startrack_CALIBRATION_LEADING : startrack_CALIBRATION_OPTICAL;
