@@ -3,7 +3,8 @@
 # every frame source's section and the simulator's sensor files.
 add_library(startrack_config STATIC
   yaml_reader.cpp
-  sensor_model_yaml.cpp)
+  sensor_model_yaml.cpp
+  dds_security_yaml.cpp)
 target_link_libraries(startrack_config
   PUBLIC startrack_calib yaml-cpp
   PRIVATE startrack_warnings)

@@ -10,7 +10,8 @@
 //
 // Declare the participant first and the topic before its writers and readers (destruction
 // runs the other way). write() is thread-safe; use one Reader from one thread at a time.
-// Errors throw DdsError (dds_error.hpp).
+// Errors throw DdsError (dds_error.hpp); creating an entity that DDS Security's permissions
+// do not allow throws InputError (Participant::check_created).
 
 #include <dds/dds.h>
 
@@ -34,7 +35,7 @@ template <TopicType T>
 class Topic {
  public:
   explicit Topic(const Participant& participant)
-      : entity_(check(
+      : entity_(participant.check_created(
             dds_create_topic(participant.handle(), TopicTraits<T>::descriptor(),
                              TopicTraits<T>::kName, topic_qos(TopicTraits<T>::kId).get(), nullptr),
             std::string("dds_create_topic(") + TopicTraits<T>::kName + ")")) {}
@@ -56,15 +57,16 @@ template <TopicType T>
 class Writer {
  public:
   Writer(const Participant& participant, const Topic<T>& topic)
-      : entity_(check(dds_create_writer(participant.handle(), topic.handle(),
-                                        topic_qos(TopicTraits<T>::kId).get(), nullptr),
-                      std::string("dds_create_writer(") + TopicTraits<T>::kName + ")")) {}
+      : entity_(participant.check_created(
+            dds_create_writer(participant.handle(), topic.handle(),
+                              topic_qos(TopicTraits<T>::kId).get(), nullptr),
+            std::string("dds_create_writer(") + TopicTraits<T>::kName + ")")) {}
 
   // The same with a deeper writer history (keep last `history_depth` per instance): every
   // sample of a burst reaches a live reliable reader instead of the latest replacing the
   // unacknowledged ones; a late joiner then gets up to that many per instance, last = current.
   Writer(const Participant& participant, const Topic<T>& topic, std::int32_t history_depth)
-      : entity_(check(
+      : entity_(participant.check_created(
             dds_create_writer(participant.handle(), topic.handle(),
                               deeper_history(TopicTraits<T>::kId, history_depth).get(), nullptr),
             std::string("dds_create_writer(") + TopicTraits<T>::kName + ")")) {}
@@ -94,9 +96,10 @@ template <TopicType T>
 class Reader {
  public:
   Reader(const Participant& participant, const Topic<T>& topic)
-      : entity_(check(dds_create_reader(participant.handle(), topic.handle(),
-                                        topic_qos(TopicTraits<T>::kId).get(), nullptr),
-                      std::string("dds_create_reader(") + TopicTraits<T>::kName + ")")),
+      : entity_(participant.check_created(
+            dds_create_reader(participant.handle(), topic.handle(),
+                              topic_qos(TopicTraits<T>::kId).get(), nullptr),
+            std::string("dds_create_reader(") + TopicTraits<T>::kName + ")")),
         waitset_(check(dds_create_waitset(participant.handle()), "dds_create_waitset")),
         condition_(check(dds_create_readcondition(entity_.handle(), DDS_ANY_STATE),
                          "dds_create_readcondition")) {
@@ -106,7 +109,7 @@ class Reader {
   // reader that must see every state change of a keep-last-1 topic (tests, the monitor).
   // History is not a request-offered QoS, so it still matches every startrack writer.
   Reader(const Participant& participant, const Topic<T>& topic, std::int32_t history_depth)
-      : entity_(check(
+      : entity_(participant.check_created(
             dds_create_reader(participant.handle(), topic.handle(),
                               deeper_history(TopicTraits<T>::kId, history_depth).get(), nullptr),
             std::string("dds_create_reader(") + TopicTraits<T>::kName + ")")),

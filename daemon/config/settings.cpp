@@ -4,6 +4,7 @@
 #include <thread>
 #include <vector>
 
+#include "adapters/config/dds_security_yaml.hpp"
 #include "adapters/config/sensor_model_yaml.hpp"
 #include "adapters/config/yaml_reader.hpp"
 #include "core/astro/time_scales.hpp"
@@ -234,6 +235,28 @@ CalibrationSettings read_calibration(MapReader& r, const std::filesystem::path& 
   return s;
 }
 
+// dds.security (the six files) or dds.security_file (a file of them); neither = unsecured.
+std::optional<dds::SecurityFiles> read_dds_security(MapReader& dds) {
+  const bool inline_given = dds.has("security") && !dds.node("security").IsNull();
+  if (inline_given && dds.has("security_file")) {
+    dds.fail("security_file",
+             "cannot be combined with dds.security: give the identity's files in one place");
+  }
+  if (inline_given) {
+    MapReader security = dds.map("security");
+    return config::read_security_files(security);
+  }
+  if (const std::optional<std::filesystem::path> file = dds.existing_file("security_file")) {
+    try {
+      return config::load_security_file(*file);
+    } catch (const InputError& e) {
+      throw InputError(dds.path_of("security_file") + " (from " + dds.where("security_file") +
+                       ") cannot be used: " + e.what());
+    }
+  }
+  return std::nullopt;
+}
+
 // source: the type, one of the plugin registry's names, and its section, handed to the
 // plugin untouched (the sections of the other types are allowed and not read).
 SourceSettings read_source(MapReader& root) {
@@ -303,8 +326,9 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
   s.database = r.path("database").value_or(s.state_dir / "patterns.stpdb");
   {
     MapReader dds = r.map("dds");
-    dds.allow({"domain_id"});
+    dds.allow({"domain_id", "security", "security_file"});
     s.dds.domain_id = static_cast<int>(dds.integer("domain_id", 0, 230).value_or(s.dds.domain_id));
+    s.dds.security = read_dds_security(dds);
   }
   s.sensor_model = read_sensor_model_section(r);
   if (r.has("site") && !r.node("site").IsNull()) {

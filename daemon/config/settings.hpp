@@ -19,6 +19,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "adapters/dds/security_files.hpp"
 #include "core/astro/site.hpp"
 #include "core/calib/sensor_model.hpp"
 #include "core/solve/solver_settings.hpp"
@@ -30,6 +31,10 @@ const char* to_string(LogLevel level);  // "trace", "debug", "info", "warn", "er
 
 struct DdsSettings {
   int domain_id = 0;  // DDS domain, 0..230
+  // DDS Security (adapters/dds/security.hpp): the daemon's identity, from `dds.security` (the
+  // six files) or `dds.security_file` (a file of the six, as make-security.sh writes it).
+  // nullopt = unsecured (a lab; the daemon warns at start).
+  std::optional<dds::SecurityFiles> security;
 };
 
 // The sensor model the attitude is computed with at start-up (the calibration manager may

@@ -16,6 +16,7 @@
 
 #include "adapters/dds/bounded_string.hpp"
 #include "adapters/dds/participant.hpp"
+#include "adapters/dds/security.hpp"
 #include "adapters/dds/topic.hpp"
 #include "adapters/systemd/service_notifier.hpp"
 #include "core/astro/earth_orientation.hpp"
@@ -43,6 +44,18 @@ namespace startrack::daemon {
 namespace {
 
 using namespace std::chrono_literals;
+
+// DDS Security as configured, for --check-config and the start-up log.
+std::string dds_security_text(const Settings& s) {
+  if (!s.dds.security) {
+    return "DDS Security OFF: UNSECURED (any process on the network may publish "
+           "CalibrationRequest, ShipPosition or Attitude under this sensor id; lab use only; "
+           "give dds.security or dds.security_file, docs/operations.md \"DDS Security\")";
+  }
+  return "DDS Security on: identity " + s.dds.security->identity_certificate.string() +
+         ", permissions " + s.dds.security->permissions.string() + " (from " +
+         s.dds.security->source + ")";
+}
 
 // The id of the configured sensor model (the commissioned installation).
 std::string configured_model_id(const Settings& s) {
@@ -149,6 +162,7 @@ std::string check_service_config(const Settings& settings) {
     (void)opened("time.iers_file", "the IERS finals2000A table",
                  [&] { return astro::IersTable::load_finals2000a(*settings.time.iers_file); });
   }
+  if (settings.dds.security) dds::check_security_files(*settings.dds.security);
   const solve::ModelInUse model = initial_model(settings);
   validate_limits(limits_of(settings));
   // The plugin validates its own section; a source is built and dropped again at once.
@@ -160,7 +174,7 @@ std::string check_service_config(const Settings& settings) {
          ", source " + settings.source.type + ", model " + model.model->name() + " (" +
          model.calibration_id + "), database " + settings.database.string() + " (" +
          std::to_string(db.stars().size()) + " stars), catalog " + settings.catalog.string() +
-         " (" + std::to_string(catalog.size()) + " stars)";
+         " (" + std::to_string(catalog.size()) + " stars), " + dds_security_text(settings);
 }
 
 namespace {
@@ -187,7 +201,7 @@ struct ServiceInputs {
 // Stage: the DDS participant, its topics, writers and readers.
 struct DdsEndpoints {
   explicit DdsEndpoints(const Settings& settings)
-      : participant(static_cast<dds_domainid_t>(settings.dds.domain_id)),
+      : participant(static_cast<dds_domainid_t>(settings.dds.domain_id), settings.dds.security),
         attitude_topic(participant),
         health_topic(participant),
         status_topic(participant),
@@ -203,6 +217,11 @@ struct DdsEndpoints {
         position_reader(participant, position_topic) {
     spdlog::info("DDS domain {} up; publishing as sensor '{}'", participant.domain_id(),
                  settings.sensor_id);
+    if (settings.dds.security) {
+      spdlog::info("{}", dds_security_text(settings));
+    } else {
+      spdlog::warn("{}", dds_security_text(settings));
+    }
   }
   dds::Participant participant;
   dds::Topic<dds::Attitude> attitude_topic;

@@ -30,17 +30,22 @@ target_link_libraries(startrack PRIVATE startrack_solve)
 target_link_libraries(startrack PRIVATE startrack_calib_fit)
 target_link_libraries(startrack PRIVATE startrack_fits_wcs)  # solve --wcs-dir
 
+# The DDS Security options of the DDS commands (calibrate --remote, monitor).
+add_library(startrack_cli_dds_security STATIC dds_security_options.cpp)
+target_link_libraries(startrack_cli_dds_security PUBLIC CLI11::CLI11
+  PRIVATE startrack_config startrack_warnings)
+
 add_executable(startrack-calibrate calibrate_main.cpp cmd_calibrate.cpp cmd_calibrate_remote.cpp)
 target_compile_definitions(startrack-calibrate PRIVATE ${startrack_cli_definitions})
 target_link_libraries(startrack-calibrate PRIVATE startrack_cli_main startrack_warnings
   nlohmann_json::nlohmann_json startrack_fits startrack_fits_observation startrack_sim_output
   startrack_ident startrack_calib_fit startrack_calibration_frames startrack_solve
-  startrack_dds)
+  startrack_dds startrack_cli_dds_security)
 
 add_executable(startrack-monitor monitor_main.cpp cmd_monitor.cpp)
 target_compile_definitions(startrack-monitor PRIVATE ${startrack_cli_definitions})
 target_link_libraries(startrack-monitor PRIVATE startrack_cli_main startrack_warnings
-  nlohmann_json::nlohmann_json startrack_dds)
+  nlohmann_json::nlohmann_json startrack_dds startrack_cli_dds_security)
 
 add_executable(startrack-fakecam fakecam_main.cpp cmd_fakecam.cpp)
 target_compile_definitions(startrack-fakecam PRIVATE ${startrack_cli_definitions})

@@ -10,7 +10,8 @@
 // 7 daemon lost (its CalibrationStatus writer went away before a final state: the daemon
 // stopped or died; seen within about 2 s, the writer's liveliness lease), 130 interrupted
 // (the daemon goes on), 2 bad values (CLI11's own code, > 100, for a command line it cannot
-// parse).
+// parse; also a DDS Security file that is missing or refused, or permissions that do not
+// allow writing CalibrationRequest).
 #include <unistd.h>
 
 #include <chrono>
@@ -34,6 +35,7 @@
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "tools/startrack/commands.hpp"
+#include "tools/startrack/dds_security_options.hpp"
 #include "tools/startrack/progress.hpp"
 
 namespace startrack::cli {
@@ -89,6 +91,7 @@ struct RemoteArgs {
   double match_timeout_s = 10.0;
   std::optional<dds_domainid_t> domain;
   bool json = false;
+  SecurityArgs security;
 };
 
 // Fills a bounded string, refusing (rather than cutting) a value that does not fit.
@@ -217,7 +220,7 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
   const dds::CalibrationRequest request =
       cancel ? build_cancel(a) : build_request(a, mode, model, request_id);
 
-  dds::Participant participant(a.domain);
+  dds::Participant participant(a.domain, security_from(a.security));
   dds::Topic<dds::CalibrationStatus> status_topic(participant);
   dds::Topic<dds::CalibrationRequest> request_topic(participant);
   dds::Reader<dds::CalibrationStatus> status(participant, status_topic, 64);  // every state change
@@ -359,6 +362,7 @@ void add_calibrate_remote_options(CLI::App& c, std::shared_ptr<const std::string
                            "wait at most S seconds for the daemon to subscribe "
                            "(default 10)"));
   remote_only(c.add_option("--domain", a->domain, "DDS domain id"));
+  for (CLI::Option* o : add_security_options(c, a->security)) remote_only(o);
   for (const char* name :
        {"FRAMES", "--holdout", "--out", "--report", "--fix", "--loss", "--validate"}) {
     if (CLI::Option* o = c.get_option_no_throw(name)) remote->excludes(o);

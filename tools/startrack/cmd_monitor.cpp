@@ -19,6 +19,7 @@
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "tools/startrack/commands.hpp"
+#include "tools/startrack/dds_security_options.hpp"
 
 namespace startrack::cli {
 
@@ -58,6 +59,7 @@ struct MonitorArgs {
   bool json = false;
   long long count = 0;
   double timeout_s = 0.0;
+  SecurityArgs security;
 };
 
 void print_json(const char* topic, nlohmann::json j) {
@@ -128,7 +130,7 @@ void print_status(const dds::CalibrationStatus& s) {
 void run(const MonitorArgs& args) {
   if (args.count < 0) throw_bad_value("count", args.count, "--count", "is negative");
   if (args.timeout_s < 0) throw_bad_value("timeout", args.timeout_s, "--timeout", "is negative");
-  dds::Participant participant(args.domain);
+  dds::Participant participant(args.domain, security_from(args.security));
   dds::Topic<dds::Attitude> attitude_topic(participant);
   dds::Topic<dds::SensorHealth> health_topic(participant);
   dds::Topic<dds::CalibrationStatus> status_topic(participant);
@@ -201,7 +203,9 @@ void add_monitor_command(CLI::App& app) {
       "(transient-local topics); attitude from the next frame on.\n"
       "Ends after --count attitude samples, after --timeout seconds, or on Ctrl-C/SIGTERM.\n"
       "Exit code: 0 if at least one attitude sample arrived, 1 if none did (with a hint),\n"
-      "2 on bad values. The network comes from CYCLONEDDS_URI (docs/interfaces.md).");
+      "2 on bad values (also a DDS Security file that is missing or refused). The network\n"
+      "comes from CYCLONEDDS_URI (docs/interfaces.md); the identity on a secured domain from\n"
+      "--security (docs/operations.md, DDS Security).");
   c->add_option("--sensor-id", args->sensor_id, "show only this sensor (default: every sensor)");
   c->add_option("--domain", args->domain, "DDS domain id (default: Cyclone's configured one, 0)");
   c->add_flag("--json", args->json,
@@ -209,6 +213,7 @@ void add_monitor_command(CLI::App& app) {
               "calibration_status (angles in deg/arcsec, names carry units)");
   c->add_option("--count", args->count, "stop after N attitude samples (0: no limit)");
   c->add_option("--timeout", args->timeout_s, "stop after S seconds (0: no limit)");
+  add_security_options(*c, args->security);
   c->callback([args] { run(*args); });
 }
 

@@ -55,6 +55,27 @@ target_compile_definitions(integration_daemon_gige_camera PRIVATE
   STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
 add_dependencies(integration_daemon_gige_camera startrackd startrack)
 set_tests_properties(integration_daemon_gige_camera PROPERTIES RESOURCE_LOCK gige_127_0_0_1 RUN_SERIAL TRUE)
+# DDS Security end to end (issue 14): the identities of deploy/security/make-security.sh, the
+# daemon secured, refused/never-matching participants, and a tcpdump capture of lo (root;
+# tcpdump from scripts/debian-packages.txt: without it the test fails, it does not skip).
+find_program(STARTRACK_TCPDUMP tcpdump PATHS /usr/sbin /usr/bin)
+if(NOT STARTRACK_TCPDUMP)
+  set(STARTRACK_TCPDUMP "")
+endif()
+startrack_add_test(NAME integration_daemon_dds_security LABEL integration
+  SOURCES dds_security_test.cpp
+  LIBS startrack_dds startrack_attitude startrack_config nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 600)
+target_compile_definitions(integration_daemon_dds_security PRIVATE
+  STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>"
+  TCPDUMP_BIN="${STARTRACK_TCPDUMP}")
+add_executable(dds_security_probe dds_security_probe.cpp)
+target_link_libraries(dds_security_probe PRIVATE startrack_dds startrack_config startrack_warnings)
+target_compile_definitions(integration_daemon_dds_security PRIVATE
+  DDS_SECURITY_PROBE="$<TARGET_FILE:dds_security_probe>")
+add_dependencies(integration_daemon_dds_security startrackd startrack dds_security_probe)
+# The capture sees all of lo: alone on the machine, and no other test's daemon in it.
+set_tests_properties(integration_daemon_dds_security PROPERTIES RUN_SERIAL TRUE)
 # The remote calibration checks the attitude never pauses while the fit runs: alone on the
 # machine, so another test's load does not make the simulator skip frames.
 set_tests_properties(integration_daemon_remote_calibration PROPERTIES RUN_SERIAL TRUE)

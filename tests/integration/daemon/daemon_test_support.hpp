@@ -169,8 +169,11 @@ inline double cross_boresight_error_arcsec(const dds::Attitude& a, const Eigen::
 class Subscriber {
  public:
   // Keeps only the samples of `sensor_id` (tests may run side by side on one domain).
-  explicit Subscriber(std::string sensor_id)
+  // `security`: the participant's DDS Security identity (nullopt = unsecured).
+  explicit Subscriber(std::string sensor_id,
+                      const std::optional<dds::SecurityFiles>& security = std::nullopt)
       : sensor_id_(std::move(sensor_id)),
+        participant_(std::nullopt, security),
         attitude_topic_(participant_),
         health_topic_(participant_),
         status_topic_(participant_),
