@@ -25,6 +25,9 @@ state_dir: /var/lib/startrack
 
 dds:
   domain_id: 0        # 0..230; the network itself is CYCLONEDDS_URI's (deploy/cyclonedds.xml)
+  # DDS Security (docs/operations.md): the daemon's identity, as deploy/security/make-security.sh
+  # makes it. Without it the daemon runs UNSECURED (a lab) and warns at start.
+  # security_file: /etc/startrack/security/identities/startrackd-startrack/security.yaml
 
 # The sensor model until a calibration is applied (required; at start-up
 # <calibration.dir>/current.json, when present, takes precedence over a model by type). Either

@@ -196,8 +196,8 @@ class DdsSecurity : public ::testing::Test {
     const auto r = subscriber_->snapshot();
     return r.statuses.empty() ? "" : dds::to_string(r.statuses.back().calibration_id_in_use);
   }
-  static bool has_status_of(const std::string& request_id) {
-    for (const auto& s : subscriber_->snapshot().statuses) {
+  static bool has_status_of(const Subscriber::Received& r, const std::string& request_id) {
+    for (const auto& s : r.statuses) {
       if (dds::to_string(s.request_id) == request_id) return true;
     }
     return false;
@@ -282,8 +282,8 @@ TEST_F(DdsSecurity, UnpermittedIdentitiesCalibrationRequestNeverReachesTheDaemon
   EXPECT_NE(intruder.out.find("created in"), std::string::npos) << intruder.out << intruder.err;
   EXPECT_NE(intruder.out.find("wrote intruder-request-1"), std::string::npos) << intruder.out;
   // The daemon answers a request within a second (REJECTED or COLLECTING); nothing in 10 s.
-  EXPECT_FALSE(
-      subscriber_->wait_until([](const auto&) { return has_status_of("intruder-request-1"); }, 10s))
+  EXPECT_FALSE(subscriber_->wait_until(
+      [](const auto& r) { return has_status_of(r, "intruder-request-1"); }, 10s))
       << "the daemon answered the intruder's request";
   EXPECT_EQ(in_use_now(), in_use_before);
   EXPECT_EQ(files_in(dir_ / "calibrations"), calibrations_before);
