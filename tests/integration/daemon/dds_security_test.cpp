@@ -104,8 +104,8 @@ class LoopbackCapture {
              "scripts/debian-packages.txt): the wire capture cannot be made";
     }
     process_ = std::make_unique<ChildProcess>(
-        std::vector<std::string>{TCPDUMP_BIN, "-i", "lo", "-n", "--immediate-mode", "-U", "-Z",
-                                 "root", "-w", file_.string(), "udp"},
+        std::vector<std::string>{TCPDUMP_BIN, "-i", "lo", "-n", "--immediate-mode", "-U", "-B",
+                                 "32768", "-Z", "root", "-w", file_.string(), "udp"},
         std::map<std::string, std::string>{}, file_.string() + ".tcpdump");
     const auto deadline = Clock::now() + 20s;
     while (Clock::now() < deadline) {
@@ -379,6 +379,43 @@ TEST_F(DdsSecurity, PermittedEngineerRequestIsApplied) {
   EXPECT_TRUE(std::filesystem::exists(dir_ / "calibrations" / (in_use_after + ".json")))
       << in_use_after;
   EXPECT_NE(daemon_->stderr_text().find("dds-security-test"), std::string::npos);
+}
+
+// `startrackd --check-config`: the secured configuration passes and says so; an identity
+// whose key is readable by every user is refused, the key and the file named, exit 2; an
+// unsecured one passes with the warning.
+TEST_F(DdsSecurity, CheckConfigChecksTheIdentityFiles) {
+  const auto check = [&](const std::string& security_file, const std::string& name) {
+    DaemonConfig config;
+    config.sensor_id = kSensor;
+    const auto d = dir_ / ("check-" + name);
+    std::filesystem::create_directories(d);
+    if (!security_file.empty()) config.extra = "dds:\n  security_file: " + security_file + "\n";
+    std::vector<std::string> argv = daemon_argv(write_config(d, config));
+    argv.push_back("--check-config");
+    ChildProcess p(argv, loopback_env(), d / "check");
+    const int code = p.wait(60s).value_or(-1);
+    return std::make_pair(code, p.stdout_text() + p.stderr_text());
+  };
+  const auto ok = check(security_yaml(pki_, "startrackd-lab1"), "ok");
+  EXPECT_EQ(ok.first, 0) << ok.second;
+  EXPECT_NE(ok.second.find("DDS Security on"), std::string::npos) << ok.second;
+
+  // The daemon's identity copied, its key made world-readable (the copy's security.yaml
+  // names the same CA files: ../../ca).
+  const auto loose = pki_ / "identities" / "loose";
+  std::filesystem::copy(pki_ / "identities" / "startrackd-lab1", loose);
+  std::filesystem::permissions(loose / "key.pem", std::filesystem::perms::others_read,
+                               std::filesystem::perm_options::add);
+  const auto bad = check((loose / "security.yaml").string(), "loose");
+  EXPECT_EQ(bad.first, kExitBadInput) << bad.second;
+  EXPECT_NE(bad.second.find("private_key " + (loose / "key.pem").string()), std::string::npos)
+      << bad.second;
+  EXPECT_NE(bad.second.find("readable by every user"), std::string::npos) << bad.second;
+
+  const auto plain = check("", "plain");
+  EXPECT_EQ(plain.first, 0) << plain.second;
+  EXPECT_NE(plain.second.find("DDS Security OFF: UNSECURED"), std::string::npos) << plain.second;
 }
 
 // Captures lo until `done()` holds (at most 90 s).
