@@ -375,8 +375,10 @@ void supervise(const Settings& settings, systemd::SignalWaiter& signals,
       } catch (const std::exception& e) {
         spdlog::error("SensorHealth not published: {}", e.what());
       }
+      // Unsecured: said in every STATUS= line too (`systemctl status`), not only at start.
       notifier.status((stall ? "STALLED: " + *stall + "; " : std::string()) +
-                      status_line(pc, sh, session.model(), h.solve_rate_hz));
+                      status_line(pc, sh, session.model(), h.solve_rate_hz) +
+                      (settings.dds.security ? "" : "; DDS UNSECURED"));
       next_health = now + health_period;
       if (sh.state == plugins::CameraState::kFinished &&
           pc.processed + pc.dropped_queue_full + pc.dropped_stale >= pc.received) {

@@ -101,6 +101,8 @@ TEST(DaemonLifecycle, NotifyProtocolAndCleanStop) {
   ASSERT_TRUE(notify.wait_for("READY=1", 30s)) << notify.all() << daemon.stderr_text();
   EXPECT_TRUE(notify.wait_for("WATCHDOG=1", 3s)) << notify.all();
   EXPECT_TRUE(notify.wait_for("STATUS=camera streaming", 5s)) << notify.all();
+  // No dds.security: every STATUS= line says the daemon is unsecured (issue 14).
+  EXPECT_NE(notify.all().find("; DDS UNSECURED"), std::string::npos) << notify.all();
   const auto t_term = std::chrono::steady_clock::now();
   daemon.signal(SIGTERM);
   const auto code = daemon.wait(5s);
