@@ -28,11 +28,14 @@ include(Testing)
 include_directories(${PROJECT_SOURCE_DIR})
 
 # Where the CLI and tests look for stellarium-data, and where development state (catalog,
-# pattern database, calibrations) goes. Deployment uses /var/lib/startrack instead.
+# pattern database, calibrations) goes for the tests and benchmarks. The programs' own
+# defaults are the installed ones (cmake/Packaging.cmake: /var/lib/startrack).
 set(STARTRACK_STELLARIUM_STARS_DIR "/usr/share/stellarium/stars/default" CACHE PATH
     "Stellarium's default star catalog folder (Debian package stellarium-data)")
 set(STARTRACK_STATE_DIR "${PROJECT_BINARY_DIR}/state" CACHE PATH "Development state directory")
 file(MAKE_DIRECTORY ${STARTRACK_STATE_DIR})
+# The installed locations compiled into the programs (generated/install_paths.hpp).
+include(InstallPaths)
 
 enable_testing()
 
@@ -45,3 +48,6 @@ add_subdirectory(tests)
 if(STARTRACK_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# Install rules and the Debian package (scripts/package.sh), after every target exists.
+include(Packaging)

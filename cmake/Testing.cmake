@@ -3,6 +3,8 @@
 # `ctest -L unit` runs the unit layer alone (the sanitizer build does exactly that).
 # Every unit-labelled test executable, so the sanitizer build of .ci/run can build the unit
 # layer alone (`cmake --build ... --target startrack_unit_tests`).
+# Every test runs with STARTRACK_STATE_DIR=build/state: a CLI default (catalog, database) then
+# means the build's state, never the installed /var/lib/startrack.
 add_custom_target(startrack_unit_tests)
 
 function(startrack_add_test)
@@ -24,7 +26,7 @@ function(startrack_add_test)
     set(ARG_TIMEOUT 300)
   endif()
   set_tests_properties(${ARG_NAME} PROPERTIES LABELS "${ARG_LABEL}" TIMEOUT ${ARG_TIMEOUT}
-                       ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
+                       ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml;STARTRACK_STATE_DIR=${STARTRACK_STATE_DIR}")
   if(ARG_FIXTURES)
     set_tests_properties(${ARG_NAME} PROPERTIES FIXTURES_REQUIRED "${ARG_FIXTURES}")
   endif()

@@ -9,6 +9,7 @@
 #include "core/astro/time_scales.hpp"
 #include "core/calib/calibration_file.hpp"
 #include "core/common/input_error.hpp"
+#include "generated/install_paths.hpp"
 #include "plugins/registry.hpp"
 
 namespace startrack::daemon {
@@ -294,13 +295,13 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
                                                       {"warn", LogLevel::kWarn},
                                                       {"error", LogLevel::kError}})
                     .value_or(s.log_level);
-  s.state_dir = r.path("state_dir").value_or("/var/lib/startrack");
+  s.state_dir = r.path("state_dir").value_or(install_paths::kStateDir);
   if (state_dir_override) {
     if (state_dir_override->empty()) throw InputError("the state directory override is empty");
     s.state_dir = std::filesystem::absolute(*state_dir_override).lexically_normal();
   }
-  s.catalog = r.path("catalog").value_or(s.state_dir / "catalog.stcat");
-  s.database = r.path("database").value_or(s.state_dir / "patterns.stpdb");
+  s.catalog = r.path("catalog").value_or(s.state_dir / install_paths::kCatalogFileName);
+  s.database = r.path("database").value_or(s.state_dir / install_paths::kDatabaseFileName);
   {
     MapReader dds = r.map("dds");
     dds.allow({"domain_id"});

@@ -4,10 +4,11 @@
 # and Aravis are loaded only by the processes that use them (docs/identification.md, start-up).
 set(startrack_cli_definitions
   STARTRACK_VERSION="${PROJECT_VERSION}"
-  STARTRACK_STELLARIUM_STARS_DIR="${STARTRACK_STELLARIUM_STARS_DIR}"
-  STARTRACK_STATE_DIR="${STARTRACK_STATE_DIR}")
+  # The installed paths (state directory, stellarium-data): generated/install_paths.hpp.
+)
 add_library(startrack_cli_main STATIC run_cli.cpp state_paths.cpp)
-target_link_libraries(startrack_cli_main PUBLIC CLI11::CLI11 PRIVATE startrack_warnings)
+target_link_libraries(startrack_cli_main PUBLIC CLI11::CLI11 startrack_install_paths
+  PRIVATE startrack_warnings)
 target_compile_definitions(startrack_cli_main PRIVATE ${startrack_cli_definitions})
 
 add_executable(startrack

@@ -395,8 +395,7 @@ void run(const CalibrateArgs& a) {
                     {"images", in.images},  {"images_skipped", skipped}};
   calib::finalize_record(rec);
   const std::filesystem::path out =
-      a.out.empty() ? std::filesystem::path(STARTRACK_STATE_DIR) / "calibration.json"
-                    : std::filesystem::path(a.out);
+      a.out.empty() ? state_dir() / "calibration.json" : std::filesystem::path(a.out);
   if (out.has_parent_path()) {
     std::error_code error;
     std::filesystem::create_directories(out.parent_path(), error);

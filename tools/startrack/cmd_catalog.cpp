@@ -25,20 +25,13 @@
 #include "core/catalog/stellarium_import.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
+#include "generated/install_paths.hpp"
 #include "tools/startrack/commands.hpp"
 #include "tools/startrack/progress.hpp"
+#include "tools/startrack/state_paths.hpp"
 
 namespace startrack::cli {
 namespace {
-
-constexpr const char* kDefaultKstars = "/usr/share/kstars/stars.dat";
-
-// $STARTRACK_STATE_DIR/catalog.stcat, else the build's state directory.
-std::string default_catalog_path() {
-  const char* env = std::getenv("STARTRACK_STATE_DIR");
-  const std::string dir = (env != nullptr && *env != '\0') ? env : STARTRACK_STATE_DIR;
-  return (std::filesystem::path(dir) / "catalog.stcat").string();
-}
 
 std::string flag_names(std::uint32_t flags) {
   std::string s;
@@ -57,8 +50,8 @@ std::string flag_names(std::uint32_t flags) {
 
 // ---------------------------------------------------------------- build
 struct BuildOptions {
-  std::string stars_dir = STARTRACK_STELLARIUM_STARS_DIR;
-  std::string kstars = kDefaultKstars;
+  std::string stars_dir = install_paths::kStellariumStarsDir;
+  std::string kstars = install_paths::kKstarsStarsDat;
   std::string out;
 };
 
@@ -373,8 +366,7 @@ void add_catalog_command(CLI::App& app) {
                    "to skip it and flag every high-proper-motion star suspect)")
       ->capture_default_str();
   build->add_option("--out", build_options->out,
-                    "output file (default $STARTRACK_STATE_DIR/catalog.stcat, else " +
-                        default_catalog_path() + ")");
+                    "output file (default " + default_catalog_path() + ")");
   build->callback([build_options] { run_build(*build_options); });
 
   auto info_path = std::make_shared<std::string>();

@@ -35,8 +35,7 @@ struct DbBuildArgs {
 
 void run_build(const DbBuildArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
-  const std::string catalog_path =
-      a.catalog.empty() ? (state_dir() / "catalog.stcat").string() : a.catalog;
+  const std::string catalog_path = a.catalog.empty() ? default_catalog_path() : a.catalog;
   const std::string out = a.out.empty() ? default_database_path() : a.out;
   if (!(a.fov_min_deg > 0.0) || !(a.fov_max_deg >= a.fov_min_deg) || !(a.fov_max_deg <= 60.0)) {
     throw_bad_value("field of view range",
@@ -114,7 +113,7 @@ void add_db_command(CLI::App& app) {
       "limit (atomic write). Typical: --fov-min 10 --fov-max 20 --mag-limit 7 for 10-20 deg "
       "sensors; --fov-min 1.5 --fov-max 2.5 --mag-limit 10.5 for a 2 deg sensor.");
   build->add_option("--catalog", args->catalog,
-                    "catalog file (default $STARTRACK_STATE_DIR/catalog.stcat)");
+                    "catalog file (default " + default_catalog_path() + ")");
   build->add_option("--out", args->out, "output file (default " + default_database_path() + ")");
   build
       ->add_option("--fov-min", args->fov_min_deg,

@@ -21,6 +21,7 @@
 #include "tools/fakecam/fake_camera.hpp"
 #include "tools/fakecam/scene_renderer.hpp"
 #include "tools/startrack/commands.hpp"
+#include "tools/startrack/state_paths.hpp"
 
 namespace startrack::cli {
 namespace {
@@ -102,8 +103,7 @@ std::unique_ptr<fakecam::SceneRenderer> build(const FakecamArgs& a,
   if (!a.config.empty() || !a.sensor.empty()) {
     YAML::Node section;
     plugins::SourceContext context;
-    const char* state = std::getenv("STARTRACK_STATE_DIR");
-    context.state_dir = state ? state : STARTRACK_STATE_DIR;
+    context.state_dir = state_dir().string();
     if (!a.config.empty()) {
       const YAML::Node file = config::load_yaml_file(a.config);
       context.source_name = a.config;

@@ -25,6 +25,7 @@
 #include "core/sim/synthetic_sky.hpp"
 #include "tools/startrack/commands.hpp"
 #include "tools/startrack/progress.hpp"
+#include "tools/startrack/state_paths.hpp"
 
 namespace startrack::cli {
 namespace {
@@ -62,12 +63,6 @@ struct SimulateOptions {
   double synthetic_sky_density = 0.0;  // > 0: synthetic stars instead of the catalog
   bool png = true;
 };
-
-std::string default_catalog_path() {
-  const char* env = std::getenv("STARTRACK_STATE_DIR");
-  const std::string dir = (env != nullptr && *env != '\0') ? env : STARTRACK_STATE_DIR;
-  return (std::filesystem::path(dir) / "catalog.stcat").string();
-}
 
 // The star source: the catalog (kept open by the returned pointer) or a synthetic sky.
 sim::StarSource make_star_source(const SimulateOptions& o,
