@@ -17,6 +17,8 @@
 #include "core/common/input_error.hpp"
 #include "daemon/config/settings.hpp"
 #include "daemon/service/daemon_service.hpp"
+#include "daemon/service/first_start.hpp"
+#include "generated/install_paths.hpp"
 
 namespace {
 
@@ -64,8 +66,9 @@ int main(int argc, char** argv) {
       "startrackd holds the state directory or publishes the same sensor id on DDS, 5 a\n"
       "thread did not stop within pipeline.stop_timeout_s and was abandoned.",
       "startrackd"};
-  std::string config_file = "/etc/startrack/startrackd.yaml";
+  std::string config_file = startrack::install_paths::kConfigFile;
   bool check_only = false;
+  bool prepare_only = false;
   std::string log_level;
   std::string state_dir;
   app.add_option("-c,--config", config_file, "configuration file (YAML)")->capture_default_str();
@@ -74,6 +77,9 @@ int main(int argc, char** argv) {
                  "calibrations)");
   app.add_flag("--check-config", check_only,
                "validate the configuration (and the files it names) and exit");
+  app.add_flag("--prepare", prepare_only,
+               "build what a first start needs and is missing (the star catalog from "
+               "stellarium-data, the pattern database for the configured sensor) and exit");
   app.add_option("--log-level", log_level, "override log_level: trace|debug|info|warn|error");
   app.set_version_flag("--version", std::string("startrackd ") + STARTRACK_VERSION);
   try {
@@ -102,6 +108,10 @@ int main(int argc, char** argv) {
       }
     }
     spdlog::set_level(spdlog_level(settings.log_level));
+    if (prepare_only) {
+      std::printf("%s\n", startrack::daemon::prepare_state(settings).c_str());
+      return startrack::daemon::kExitOk;
+    }
     if (check_only) {
       std::printf("%s\n", startrack::daemon::check_service_config(settings).c_str());
       return startrack::daemon::kExitOk;

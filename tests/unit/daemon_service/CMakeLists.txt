@@ -1,3 +1,6 @@
 # daemon/service: the site in use (ShipPosition aged by its own time stamp)
 startrack_add_test(NAME unit_daemon_site_in_use LABEL unit TIMEOUT 60
   SOURCES site_in_use_test.cpp LIBS startrack_daemon_service)
+# daemon/service: `startrackd --prepare` (first start's catalog and pattern database)
+startrack_add_test(NAME unit_daemon_first_start LABEL unit TIMEOUT 60
+  SOURCES first_start_test.cpp LIBS startrack_daemon_service)
