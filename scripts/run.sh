@@ -3,7 +3,8 @@
 # attitude shown by `startrack monitor`.
 #
 # Installs what is missing (scripts/setup.sh), builds, builds the star catalog and the 10 deg
-# pattern database once into build/state, writes a demo configuration there (the sim source:
+# pattern database once into build/state (wide-10deg.stpdb, also as patterns.stpdb: the name
+# the programs default to), writes a demo configuration there (the sim source:
 # a ship rolling and pitching at the seed paper's site, E 121d23'40" N 38d31'20", with the
 # sensor of config/sensors/wide-10deg.yaml), starts startrackd, and prints its attitude and
 # health for DURATION seconds (default 30), then stops it with SIGTERM.
@@ -24,6 +25,9 @@ mkdir -p "$state"
 [[ -f "$state/wide-10deg.stpdb" ]] ||
   "$startrack" db build --catalog "$state/catalog.stcat" --fov-min 8 --fov-max 12 \
     --mag-limit 7 --out "$state/wide-10deg.stpdb"
+# The name the programs default to in a state directory: the CLI on these files
+# (STARTRACK_STATE_DIR=build/state startrack solve IMAGE) finds the demo's database.
+[[ -e "$state/patterns.stpdb" ]] || ln -s wide-10deg.stpdb "$state/patterns.stpdb"
 config="$state/startrackd-demo.yaml"
 cat >"$config" <<YAML
 # Written by scripts/run.sh: startrackd on the sim source (reference: docs/operations.md).
@@ -62,4 +66,5 @@ echo "startrackd running (pid $daemon, log $state/startrackd-demo.log); attitude
 "$startrack" monitor --sensor-id demo --timeout "$duration" "$@" || true
 kill -TERM $daemon
 wait $daemon && echo "startrackd stopped cleanly"
+echo "the CLI on the demo's catalog and database: STARTRACK_STATE_DIR=$state $startrack solve IMAGE"
 trap - EXIT
