@@ -151,6 +151,11 @@ step "4. the installed programs with their installed defaults"
   echo "$check"
   grep -q 'configuration /etc/startrack/startrackd.yaml is valid' <<<"$check" ||
     fail "unexpected --check-config output: $check"
+  # Bash completion: the subcommands and options come from the installed programs' --help.
+  words="$(bash -c 'source /usr/share/bash-completion/completions/startrack &&
+    _startrack_help_words startrack db build | tr "\n" " "')"
+  grep -q -- '--fov-min' <<<"$words" || fail "completion of 'startrack db build': $words"
+  bash -n /usr/share/bash-completion/completions/startrackd || fail "startrackd completion: syntax"
   # The first-start step is a no-op now, and says so.
   prepared="$(runuser -u startrack -- startrackd --prepare 2>&1)"
   grep -q 'database /var/lib/startrack/patterns.stpdb: present, kept' <<<"$prepared" ||
