@@ -19,6 +19,7 @@ startrack_soname_of(STARTRACK_LIBTIFF_SONAME ${STARTRACK_TIFF_LIBRARY})
 add_library(startrack_fits STATIC
   image_io.cpp
   fits_reader.cpp
+  fits_table.cpp
   cfitsio_library.cpp
   libtiff_library.cpp
   jpeg_reader.cpp

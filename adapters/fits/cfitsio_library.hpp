@@ -8,7 +8,10 @@
 
 #include <fitsio.h>
 
+#include <span>
 #include <string_view>
+
+#include "adapters/fits/image_io.hpp"
 
 namespace startrack::adapters::detail {
 
@@ -20,10 +23,43 @@ struct Cfitsio {
   decltype(&ffcrim) create_img;
   decltype(&ffuky) update_key;
   decltype(&ffppx) write_pix;
+  decltype(&ffprec) write_record;
+  // Binary tables (fits_table.hpp): read and write.
+  decltype(&ffopen) open_file;
+  decltype(&ffmahd) move_abs_hdu;
+  decltype(&ffgnrw) get_num_rows;
+  decltype(&ffgcno) get_colnum;
+  decltype(&ffgcv) read_col;
+  decltype(&ffgky) read_key;
+  decltype(&ffcrtb) create_tbl;
+  decltype(&ffpcl) write_col;
 };
 
 // The library (STARTRACK_CFITSIO_SONAME, found at configure time), loaded once per process
 // (thread-safe). Throws InputError naming `file` when it cannot be loaded.
 const Cfitsio& cfitsio(std::string_view file);
+
+// Throws InputError "<name>: <what> (cfitsio <status>: <text>; <message stack>)", clearing
+// cfitsio's message stack.
+[[noreturn]] void throw_fits(std::string_view name, std::string_view what, int status);
+
+// The library (loaded here, InputError naming the file if it cannot be) and the open file,
+// closed on every path out.
+struct FitsHandle {
+  const Cfitsio* api;
+  fitsfile* file = nullptr;
+  explicit FitsHandle(std::string_view name) : api(&cfitsio(name)) {}
+  FitsHandle(const FitsHandle&) = delete;
+  FitsHandle& operator=(const FitsHandle&) = delete;
+  ~FitsHandle() {
+    if (file != nullptr) {
+      int status = 0;
+      api->close_file(file, &status);
+    }
+  }
+};
+
+// Writes `keywords` into the current HDU of `fits` (throws naming `name` and the keyword).
+void write_keywords(FitsHandle& fits, std::string_view name, std::span<const FitsKeyword> keywords);
 
 }  // namespace startrack::adapters::detail

@@ -31,38 +31,8 @@ void detail::check_dimensions(std::string_view name, long long width, long long 
 namespace {
 
 using detail::check_dimensions;
-
-[[noreturn]] void throw_fits(std::string_view name, std::string_view what, int status) {
-  const detail::Cfitsio& cf = detail::cfitsio(name);
-  char text[FLEN_STATUS] = {};
-  cf.get_errstatus(status, text);
-  // cfitsio keeps a message stack; its messages are folded into ours, then cleared.
-  std::string detail;
-  char message[FLEN_ERRMSG] = {};
-  while (cf.read_errmsg(message) != 0) {
-    if (!detail.empty()) detail += "; ";
-    detail += message;
-  }
-  throw InputError(std::string(name) + ": " + std::string(what) + " (cfitsio " +
-                   std::to_string(status) + ": " + text + (detail.empty() ? "" : "; " + detail) +
-                   ")");
-}
-
-// The library (loaded here, InputError naming the file if it cannot be) and the open file,
-// closed on every path out.
-struct FitsHandle {
-  const detail::Cfitsio* api;
-  fitsfile* file = nullptr;
-  explicit FitsHandle(std::string_view name) : api(&detail::cfitsio(name)) {}
-  FitsHandle(const FitsHandle&) = delete;
-  FitsHandle& operator=(const FitsHandle&) = delete;
-  ~FitsHandle() {
-    if (file != nullptr) {
-      int status = 0;
-      api->close_file(file, &status);
-    }
-  }
-};
+using detail::FitsHandle;
+using detail::throw_fits;
 
 bool looks_like_fits(std::span<const std::byte> head) {
   static constexpr char kMagic[] = "SIMPLE  =";
@@ -121,6 +91,11 @@ LoadedImage read_image_from_memory(std::span<const std::byte> bytes, std::string
 
 void write_fits(const std::filesystem::path& path, const image::ImageView& image,
                 std::span<const FitsKeyword> keywords) {
+  write_fits(path, image, keywords, {});
+}
+
+void write_fits(const std::filesystem::path& path, const image::ImageView& image,
+                std::span<const FitsKeyword> keywords, std::string_view header_cards) {
   const std::string name = path.string();
   int bitpix = 0, datatype = 0;
   switch (image.type) {
@@ -152,22 +127,19 @@ void write_fits(const std::filesystem::path& path, const image::ImageView& image
     if (fits.api->create_img(fits.file, bitpix, 2, naxes, &status) != 0) {
       throw_fits(name, "cannot create the image HDU", status);
     }
-    for (const FitsKeyword& k : keywords) {
-      char* comment = const_cast<char*>(k.comment.c_str());
-      if (const auto* s = std::get_if<std::string>(&k.value)) {
-        fits.api->update_key(fits.file, TSTRING, k.name.c_str(), const_cast<char*>(s->c_str()),
-                             comment, &status);
-      } else if (const auto* d = std::get_if<double>(&k.value)) {
-        double v = *d;
-        fits.api->update_key(fits.file, TDOUBLE, k.name.c_str(), &v, comment, &status);
-      } else if (const auto* i = std::get_if<long long>(&k.value)) {
-        LONGLONG v = *i;
-        fits.api->update_key(fits.file, TLONGLONG, k.name.c_str(), &v, comment, &status);
-      } else if (const auto* b = std::get_if<bool>(&k.value)) {
-        int v = *b ? 1 : 0;
-        fits.api->update_key(fits.file, TLOGICAL, k.name.c_str(), &v, comment, &status);
+    detail::write_keywords(fits, name, keywords);
+    for (std::size_t at = 0; at + 80 <= header_cards.size(); at += 80) {
+      const std::string card(header_cards.substr(at, 80));
+      std::string keyword = card.substr(0, 8);
+      keyword.erase(keyword.find_last_not_of(' ') + 1);
+      if (keyword == "SIMPLE" || keyword == "BITPIX" || keyword.rfind("NAXIS", 0) == 0 ||
+          keyword == "EXTEND" || keyword == "END" ||
+          card.find_first_not_of(' ') == std::string::npos) {
+        continue;  // the image's own structure
       }
-      if (status != 0) throw_fits(name, "cannot write keyword " + k.name, status);
+      if (fits.api->write_record(fits.file, card.c_str(), &status) != 0) {
+        throw_fits(name, "cannot write header card " + keyword, status);
+      }
     }
     long first[2] = {1, 1};
     if (fits.api->write_pix(fits.file, datatype, first, static_cast<LONGLONG>(packed.pixel_count()),

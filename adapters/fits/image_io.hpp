@@ -61,6 +61,11 @@ LoadedImage read_image_from_memory(std::span<const std::byte> bytes, std::string
 // written to a temporary name and renamed, so a reader never sees half a file.
 void write_fits(const std::filesystem::path& path, const image::ImageView& image,
                 std::span<const FitsKeyword> keywords = {});
+// The same, with the cards of a FITS header text (whole 80-character cards, e.g.
+// wcs_file.hpp's wcs_header_text) copied verbatim after `keywords`, except the structural
+// ones the image's own header has (SIMPLE, BITPIX, NAXISn, EXTEND, END) and blank cards.
+void write_fits(const std::filesystem::path& path, const image::ImageView& image,
+                std::span<const FitsKeyword> keywords, std::string_view header_cards);
 
 // Writes an 8- or 16-bit PNG (a quick look; 16-bit values are kept).
 void write_png(const std::filesystem::path& path, const image::ImageView& image);

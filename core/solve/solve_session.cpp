@@ -71,4 +71,17 @@ SessionResult SolveSession::solve(const image::ImageView& pixels, int bit_depth,
   return out;
 }
 
+SessionResult SolveSession::solve_centroids(const std::vector<Centroid>& centroids, int width_px,
+                                            int height_px, std::uint64_t sequence,
+                                            std::optional<std::int64_t> utc_posix_ns,
+                                            const FrameConditions& conditions) {
+  SessionResult out;
+  out.model = model();
+  const std::optional<TrackingPrior> prior = prior_for(utc_posix_ns, &out.propagated);
+  out.solution = solver_.solve_centroids(centroids, width_px, height_px, out.model.model.get(),
+                                         conditions, prior ? &*prior : nullptr);
+  record(sequence, utc_posix_ns, out.solution);
+  return out;
+}
+
 }  // namespace startrack::solve

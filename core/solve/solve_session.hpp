@@ -19,6 +19,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/calib/sensor_model.hpp"
 #include "core/ident/pattern_database.hpp"
@@ -52,6 +53,11 @@ class SolveSession {
   SessionResult solve(const image::ImageView& pixels, int bit_depth, std::uint64_t sequence,
                       std::optional<std::int64_t> utc_posix_ns, const FrameConditions& conditions);
 
+  // The same from a list of star positions (FrameSolver::solve_centroids) measured on a
+  // `width_px` x `height_px` frame.
+  SessionResult solve_centroids(const std::vector<Centroid>& centroids, int width_px, int height_px,
+                                std::uint64_t sequence, std::optional<std::int64_t> utc_posix_ns,
+                                const FrameConditions& conditions);
   void set_model(ModelInUse model);
   ModelInUse model() const;
   const FrameSolver& solver() const { return solver_; }

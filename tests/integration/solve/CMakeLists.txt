@@ -30,3 +30,13 @@ startrack_add_test(NAME integration_solve_refraction LABEL integration
 target_compile_definitions(integration_solve_refraction PRIVATE
   STARTRACK_BIN="$<TARGET_FILE:startrack>")
 add_dependencies(integration_solve_refraction startrack)
+
+# solve-field's habits in `startrack solve`: stdin names, --ra/--dec/--radius, --scale-*,
+# the database-range reason, --centroids (JSON lines, FITS .xyls), --corr-dir,
+# --new-fits-dir, exit codes and the nearest subcommand.
+startrack_add_test(NAME integration_solve_field_habits LABEL integration
+  SOURCES solve_field_cli_test.cpp LIBS startrack_fits startrack_astro nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 300)
+target_compile_definitions(integration_solve_field_habits PRIVATE
+  STARTRACK_BIN="$<TARGET_FILE:startrack>")
+add_dependencies(integration_solve_field_habits startrack)
