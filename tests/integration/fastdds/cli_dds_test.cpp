@@ -122,8 +122,9 @@ TEST_F(CliDds, RemoteBadInputIsTwoAndSendsNothing) {
   EXPECT_EQ(run({"calibrate", "--remote", "--sensor-id", std::string(40, 'x'), "--frames", "5"})
                 .exit_code,
             2);  // longer than string<32>
-  // A remote-only option without --remote: CLI11's own parse error code (> 100).
-  EXPECT_GT(run({"calibrate", "--sensor-id", kSensor}).exit_code, 100);
+  // A remote-only option without --remote: a usage error, 2 like bad input (run_cli.cpp maps
+  // CLI11's own codes, > 100, to 2).
+  EXPECT_EQ(run({"calibrate", "--sensor-id", kSensor}).exit_code, 2);
 }
 
 }  // namespace
