@@ -80,9 +80,12 @@ int run_cli(int argc, char** argv, std::initializer_list<Registration> registrat
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    // --help and --version exit 0. Every usage error exits 2, like bad input (CLI11's own
-    // codes, 100 and above, are not a contract a script can use).
-    if (e.get_exit_code() == 0) return app.exit(e);
+    // --help and --version exit 0, and a command's own status (CLI::RuntimeError(code):
+    // monitor, calibrate --remote) is kept. CLI11's parse errors (codes 100 and above, not a
+    // contract a script can use) exit 2, like bad input.
+    if (e.get_exit_code() < static_cast<int>(CLI::ExitCodes::IncorrectConstruction)) {
+      return app.exit(e);
+    }
     if (const std::string unknown = unknown_command_message(app, argc, argv); !unknown.empty()) {
       std::fprintf(stderr, "%s\n", unknown.c_str());
       return 2;
