@@ -331,13 +331,19 @@ FrameInput centroids_of_json_line(const std::string& line, const SolveArgs& a,
         !star["y"].is_number()) {
       throw InputError(at + ": needs numeric x and y");
     }
+    // The optional fields: a number, or absent (0 = unknown).
+    const auto number = [&](const char* key) {
+      if (!star.contains(key)) return 0.0;
+      if (!star[key].is_number()) throw InputError(at + ": " + key + " is not a number");
+      return star[key].get<double>();
+    };
     solve::Centroid c;
     c.x_px = star["x"].get<double>();
     c.y_px = star["y"].get<double>();
-    c.flux = star.value("flux", 0.0);
-    c.snr = star.value("snr", 0.0);
-    c.fwhm_px = star.value("fwhm_px", 0.0);
-    const double ex = star.value("x_err", 0.0), ey = star.value("y_err", 0.0);
+    c.flux = number("flux");
+    c.snr = number("snr");
+    c.fwhm_px = number("fwhm_px");
+    const double ex = number("x_err"), ey = number("y_err");
     c.sigma_px = ex > 0.0 && ey > 0.0 ? std::sqrt(0.5 * (ex * ex + ey * ey)) : 0.0;
     f.centroids.push_back(c);
   }

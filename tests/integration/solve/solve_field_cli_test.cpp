@@ -230,6 +230,19 @@ TEST_F(SolveFieldCli, CentroidsFromExtractJsonGiveTheImageAttitude) {
   std::printf("centroids (JSON) vs image: %.3f\" (sigma %.2f\" / roll %.2f\")\n", angle, sigma,
               roll_sigma);
   EXPECT_LT(angle, 3.0 * std::hypot(sigma, roll_sigma));
+  // A bad line fails alone, named by file and line; the good one still solves; exit 2.
+  std::ofstream(dir_ / "mixed.jsonl")
+      << "{\"width\": 1024, \"height\": 1024, \"stars\": [{\"x\": 1, \"y\": \"two\"}]}\n"
+      << x.out;
+  const CliRun mixed =
+      run({"solve", "--centroids", (dir_ / "mixed.jsonl").string(), "--db", kDb, "--json"},
+          dir_ / "centroids-mixed");
+  EXPECT_EQ(mixed.status, 2);
+  ASSERT_EQ(mixed.lines.size(), 2u) << mixed.out;
+  EXPECT_NE(mixed.lines[0].value("error", "").find("mixed.jsonl:1: star 0: needs numeric x and y"),
+            std::string::npos)
+      << mixed.lines[0].dump();
+  EXPECT_TRUE(mixed.lines[1].value("solved", false));
 }
 
 // --centroids with a FITS table like solve-field's .xyls: X, Y 1-based (converted), FLUX,
