@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <Eigen/QR>
 
@@ -70,7 +71,8 @@ std::vector<Term> terms(int lo, int order) {
 // Least squares of `targets` (columns) on the monomials `t` of (u, v) / scale; returns the
 // coefficient of each term in unscaled units, one column per target.
 Eigen::MatrixXd fit_monomials(const std::vector<Term>& t, const std::vector<Eigen::Vector2d>& uv,
-                              const Eigen::MatrixXd& targets, double scale) {
+                              const Eigen::MatrixXd& targets, double scale,
+                              bool* full_rank = nullptr) {
   Eigen::MatrixXd m(static_cast<Eigen::Index>(uv.size()), static_cast<Eigen::Index>(t.size()));
   for (std::size_t i = 0; i < uv.size(); ++i) {
     for (std::size_t k = 0; k < t.size(); ++k) {
@@ -78,7 +80,9 @@ Eigen::MatrixXd fit_monomials(const std::vector<Term>& t, const std::vector<Eige
           std::pow(uv[i].x() / scale, t[k].p) * std::pow(uv[i].y() / scale, t[k].q);
     }
   }
-  Eigen::MatrixXd c = m.colPivHouseholderQr().solve(targets);
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(m);
+  if (full_rank != nullptr) *full_rank = qr.rank() == static_cast<Eigen::Index>(t.size());
+  Eigen::MatrixXd c = qr.solve(targets);
   for (std::size_t k = 0; k < t.size(); ++k) {
     c.row(static_cast<Eigen::Index>(k)) /= std::pow(scale, t[k].p + t[k].q);
   }
@@ -194,6 +198,41 @@ std::string refusal(const std::string& what, const char* direction, double error
   return what + msg;
 }
 
+// AP/BP of the forward polynomial `w` (its CD, A, B already set): the lowest order reaching
+// the target, else the best; throws InputError naming `what` above refuse_error_px.
+void fit_inverse_into(TanSipWcs& w, const std::vector<Sample>& fit,
+                      const std::vector<Sample>& check, double scale, const SipFitOptions& options,
+                      const std::string& what) {
+  InverseFit inv;
+  int inv_order = 0;
+  for (int order = 1; order <= options.max_order; ++order) {
+    InverseFit trial = fit_inverse(fit, check, w.cd_deg_per_px, order, scale);
+    if (inv_order == 0 || trial.max_px < inv.max_px) {
+      inv = std::move(trial);
+      inv_order = order;
+    }
+    if (inv.max_px <= options.target_error_px) break;
+  }
+  if (inv.max_px > options.refuse_error_px) {
+    throw InputError(refusal(what, "inverse (AP/BP)", inv.max_px, inv_order, options));
+  }
+  w.inverse_order = inv_order;
+  w.ap = inv.ap;
+  w.bp = inv.bp;
+  w.inverse_max_error_px = inv.max_px;
+}
+
+Eigen::Vector3d direction_of(const TangentFrame& f, const Eigen::Vector2d& std_deg) {
+  const Eigen::Vector2d r = std_deg / kDegPerRad;
+  return (f.centre + r.x() * f.east + r.y() * f.north).normalized();
+}
+
+void set_crval(TanSipWcs& w, const Eigen::Vector3d& d) {
+  w.crval1_deg = std::atan2(d.y(), d.x()) * kDegPerRad;
+  if (w.crval1_deg < 0.0) w.crval1_deg += 360.0;
+  w.crval2_deg = std::asin(std::clamp(d.z(), -1.0, 1.0)) * kDegPerRad;
+}
+
 }  // namespace
 
 Eigen::Vector3d TanSipWcs::pixel_to_direction(double x_px, double y_px) const {
@@ -244,9 +283,7 @@ TanSipWcs fit_tan_sip(const PixelToSky& pixel_to_sky, int width_px, int height_p
   const auto centre = pixel_to_sky(cx, cy);
   if (!centre) throw InputError(name + ": the detector centre has no sky direction");
   const Eigen::Vector3d c = centre->normalized();
-  w.crval1_deg = std::atan2(c.y(), c.x()) * kDegPerRad;
-  if (w.crval1_deg < 0.0) w.crval1_deg += 360.0;
-  w.crval2_deg = std::asin(std::clamp(c.z(), -1.0, 1.0)) * kDegPerRad;
+  set_crval(w, c);
   const TangentFrame f = tangent_frame(w.crval1_deg, w.crval2_deg);
 
   const std::vector<Sample> fit =
@@ -276,23 +313,7 @@ TanSipWcs fit_tan_sip(const PixelToSky& pixel_to_sky, int width_px, int height_p
   if (best_order > 0) {
     w.a = best.a;
     w.b = best.b;
-    InverseFit inv;
-    int inv_order = 0;
-    for (int order = 1; order <= options.max_order; ++order) {
-      InverseFit trial = fit_inverse(fit, check, best.cd, order, scale);
-      if (inv_order == 0 || trial.max_px < inv.max_px) {
-        inv = std::move(trial);
-        inv_order = order;
-      }
-      if (inv.max_px <= options.target_error_px) break;
-    }
-    if (inv.max_px > options.refuse_error_px) {
-      throw InputError(refusal(name, "inverse (AP/BP)", inv.max_px, inv_order, options));
-    }
-    w.inverse_order = inv_order;
-    w.ap = inv.ap;
-    w.bp = inv.bp;
-    w.inverse_max_error_px = inv.max_px;
+    fit_inverse_into(w, fit, check, scale, options, name);
   }
   return w;
 }
@@ -318,6 +339,194 @@ TanSipWcs fit_tan_sip(const ident::PinholeCamera& camera, const Eigen::Matrix3d&
   };
   return fit_tan_sip(sky, camera.width_px, camera.height_px, options,
                      "TAN WCS of the pinhole camera");
+}
+
+namespace {
+
+double angle_arcsec(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * kDegPerRad * 3600.0;
+}
+
+// Per axis, the coefficients of a star fit of `order`: the CRVAL term, CD's row and the SIP
+// terms 2..order.
+int coefficients_per_axis(int order) {
+  return (order + 1) * (order + 2) / 2;
+}
+
+// The forward TAN-SIP of `order` fitted to the stars `use` (CRPIX and size from `tan`, CRVAL
+// moved to the fitted sky of CRPIX); nullopt when the stars do not determine it (rank).
+std::optional<TanSipWcs> fit_forward_to_stars(const TanSipWcs& tan, std::span<const SkyStar> stars,
+                                              const std::vector<std::size_t>& use, int order) {
+  TanSipWcs w;
+  w.width_px = tan.width_px;
+  w.height_px = tan.height_px;
+  w.crpix1 = tan.crpix1;
+  w.crpix2 = tan.crpix2;
+  w.crval1_deg = tan.crval1_deg;
+  w.crval2_deg = tan.crval2_deg;
+  const double scale = 0.5 * std::max(w.width_px, w.height_px);
+  // Two passes with a constant term move CRVAL to the fitted direction of CRPIX; the last
+  // fit, without it, is the SIP form (no constant term exists in SIP).
+  for (int pass = 0; pass < 3; ++pass) {
+    const bool with_constant = pass < 2;
+    const TangentFrame f = tangent_frame(w.crval1_deg, w.crval2_deg);
+    std::vector<Eigen::Vector2d> uv;
+    std::vector<Eigen::Vector2d> xi_eta;
+    for (std::size_t i : use) {
+      const auto p = standard_deg(f, stars[i].icrs_unit.normalized());
+      if (!p) continue;
+      uv.emplace_back(stars[i].x_px + 1.0 - w.crpix1, stars[i].y_px + 1.0 - w.crpix2);
+      xi_eta.push_back(*p);
+    }
+    const std::vector<Term> t = terms(with_constant ? 0 : 1, order);
+    if (uv.size() < t.size()) return std::nullopt;
+    Eigen::MatrixXd targets(static_cast<Eigen::Index>(uv.size()), 2);
+    for (std::size_t i = 0; i < uv.size(); ++i) {
+      targets.row(static_cast<Eigen::Index>(i)) = xi_eta[i].transpose();
+    }
+    bool full_rank = false;
+    const Eigen::MatrixXd c = fit_monomials(t, uv, targets, scale, &full_rank);
+    if (!full_rank) return std::nullopt;
+    if (with_constant) {
+      set_crval(w, direction_of(f, c.row(0).transpose()));
+      continue;
+    }
+    w.cd_deg_per_px << c(0, 0), c(1, 0), c(0, 1), c(1, 1);  // terms (1,0), (0,1)
+    if (!(std::abs(w.cd_deg_per_px.determinant()) > 0.0)) return std::nullopt;
+    const Eigen::Matrix2d cd_inv = w.cd_deg_per_px.inverse();
+    w.sip_order = order;
+    w.a = Eigen::MatrixXd::Zero(order + 1, order + 1);
+    w.b = Eigen::MatrixXd::Zero(order + 1, order + 1);
+    for (std::size_t k = 2; k < t.size(); ++k) {
+      const Eigen::Vector2d ab = cd_inv * c.row(static_cast<Eigen::Index>(k)).transpose();
+      w.a(t[k].p, t[k].q) = ab.x();
+      w.b(t[k].p, t[k].q) = ab.y();
+    }
+  }
+  return w;
+}
+
+// K-fold held-out RMS of `order` (star i in fold i mod K); nullopt when a fold's training
+// stars do not determine the fit.
+std::optional<double> held_out_rms_arcsec(const TanSipWcs& tan, std::span<const SkyStar> stars,
+                                          int order, int folds) {
+  double sum2 = 0.0;
+  for (int fold = 0; fold < folds; ++fold) {
+    std::vector<std::size_t> train;
+    for (std::size_t i = 0; i < stars.size(); ++i) {
+      if (static_cast<int>(i % static_cast<std::size_t>(folds)) != fold) train.push_back(i);
+    }
+    const auto w = fit_forward_to_stars(tan, stars, train, order);
+    if (!w) return std::nullopt;
+    for (std::size_t i = static_cast<std::size_t>(fold); i < stars.size();
+         i += static_cast<std::size_t>(folds)) {
+      const double e =
+          angle_arcsec(w->pixel_to_direction(stars[i].x_px, stars[i].y_px), stars[i].icrs_unit);
+      sum2 += e * e;
+    }
+  }
+  return std::sqrt(sum2 / static_cast<double>(stars.size()));
+}
+
+}  // namespace
+
+double wcs_rms_arcsec(const TanSipWcs& wcs, std::span<const SkyStar> stars) {
+  if (stars.empty()) return 0.0;
+  double sum2 = 0.0;
+  for (const SkyStar& s : stars) {
+    const double e = angle_arcsec(wcs.pixel_to_direction(s.x_px, s.y_px), s.icrs_unit);
+    sum2 += e * e;
+  }
+  return std::sqrt(sum2 / static_cast<double>(stars.size()));
+}
+
+StarSipFit fit_sip_to_stars(const TanSipWcs& tan, std::span<const SkyStar> stars,
+                            const StarSipOptions& options) {
+  if (options.min_order < 2 || options.max_order < options.min_order || options.max_order > 9 ||
+      options.stars_per_coefficient < 1 || options.folds < 2 ||
+      !(options.min_improvement > 0.0 && options.min_improvement <= 1.0)) {
+    throw InputError(
+        "SIP fit to stars: options out of range (2 <= min_order <= max_order <= 9, "
+        "stars_per_coefficient >= 1, folds >= 2, 0 < min_improvement <= 1)");
+  }
+  StarSipFit out;
+  out.wcs = tan;
+  out.stars = static_cast<int>(stars.size());
+  out.tan_rms_arcsec = wcs_rms_arcsec(tan, stars);
+  out.rms_arcsec = out.tan_rms_arcsec;
+  const int k = options.stars_per_coefficient;
+  if (out.stars < k * coefficients_per_axis(options.min_order)) {
+    out.reason = "tan: " + std::to_string(out.stars) + " matched stars; SIP order " +
+                 std::to_string(options.min_order) + " needs at least " +
+                 std::to_string(k * coefficients_per_axis(options.min_order)) + " (" +
+                 std::to_string(k) + " per coefficient, " +
+                 std::to_string(coefficients_per_axis(options.min_order)) + " per axis)";
+    return out;
+  }
+  std::vector<std::size_t> all(stars.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  const SipOrderScore* best = nullptr;
+  for (int order = options.min_order; order <= options.max_order; ++order) {
+    if (out.stars < k * coefficients_per_axis(order)) break;
+    const auto cv = held_out_rms_arcsec(tan, stars, order, options.folds);
+    const auto w = fit_forward_to_stars(tan, stars, all, order);
+    if (!cv || !w) continue;  // degenerate star layout at this order
+    out.orders.push_back({order, coefficients_per_axis(order), wcs_rms_arcsec(*w, stars), *cv});
+  }
+  for (const SipOrderScore& s : out.orders) {
+    if (best == nullptr || s.held_out_rms_arcsec < best->held_out_rms_arcsec) best = &s;
+  }
+  if (best == nullptr) {
+    out.reason = "tan: the matched stars do not determine a SIP polynomial (degenerate layout)";
+    return out;
+  }
+  if (!(best->held_out_rms_arcsec < options.min_improvement * out.tan_rms_arcsec)) {
+    char text[240];
+    std::snprintf(text, sizeof text,
+                  "tan: SIP does not help: the best order (%d) has a held-out RMS of %.2f\" "
+                  "against %.2f\" for TAN (needs < %.2f x)",
+                  best->order, best->held_out_rms_arcsec, out.tan_rms_arcsec,
+                  options.min_improvement);
+    out.reason = text;
+    return out;
+  }
+  TanSipWcs w = *fit_forward_to_stars(tan, stars, all, best->order);
+  {
+    // AP/BP of the fitted forward polynomial over the whole detector.
+    const TangentFrame f = tangent_frame(w.crval1_deg, w.crval2_deg);
+    const PixelToSky forward = [&](double x, double y) -> std::optional<Eigen::Vector3d> {
+      return w.pixel_to_direction(x, y);
+    };
+    const double cx = w.crpix1 - 1.0, cy = w.crpix2 - 1.0;
+    const std::string what = "TAN-SIP WCS fitted to the matched stars";
+    const SipFitOptions& o = options.inverse;
+    try {
+      const std::vector<Sample> fit =
+          sample_grid(forward, f, w.width_px, w.height_px, o.fit_grid_per_axis, cx, cy, what);
+      const std::vector<Sample> check =
+          sample_grid(forward, f, w.width_px, w.height_px, o.check_grid_per_axis, cx, cy, what);
+      fit_inverse_into(w, fit, check, 0.5 * std::max(w.width_px, w.height_px), o, what);
+    } catch (const InputError& e) {
+      out.reason = std::string("tan: order ") + std::to_string(best->order) +
+                   " would help, but its inverse is not representable: " + e.what();
+      return out;
+    }
+  }
+  w.stars_fitted = out.stars;
+  w.star_rms_arcsec = best->in_sample_rms_arcsec;
+  w.star_held_out_rms_arcsec = best->held_out_rms_arcsec;
+  out.wcs = w;
+  out.sip = true;
+  out.order = best->order;
+  out.rms_arcsec = best->in_sample_rms_arcsec;
+  out.held_out_rms_arcsec = best->held_out_rms_arcsec;
+  char text[240];
+  std::snprintf(text, sizeof text,
+                "sip order %d: the lowest held-out RMS of the orders tried, %.2f\" (%d-fold), "
+                "against %.2f\" for TAN",
+                best->order, best->held_out_rms_arcsec, options.folds, out.tan_rms_arcsec);
+  out.reason = text;
+  return out;
 }
 
 }  // namespace startrack::solve

@@ -22,6 +22,9 @@
 
 #include <functional>
 #include <optional>
+#include <span>
+#include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -54,6 +57,11 @@ struct TanSipWcs {
   double max_error_px = 0.0;
   double rms_error_px = 0.0;
   double inverse_max_error_px = 0.0;
+  // Fitted to matched stars (fit_sip_to_stars) instead of a model: how many, and their RMS
+  // in-sample and cross-validated, arcsec (0 stars: fitted to a model, the errors above).
+  int stars_fitted = 0;
+  double star_rms_arcsec = 0.0;
+  double star_held_out_rms_arcsec = 0.0;
 
   bool is_sip() const { return sip_order > 0; }
   // Pixel (project convention) -> ICRS unit direction, through the SIP forward polynomials.
@@ -80,5 +88,67 @@ TanSipWcs fit_tan_sip(const calib::SensorModel& model, const Eigen::Matrix3d& ba
 // point at the detector centre this is pure TAN (sip_order 0, error ~1e-9 px).
 TanSipWcs fit_tan_sip(const ident::PinholeCamera& camera, const Eigen::Matrix3d& sensor_from_icrs,
                       const SipFitOptions& options = {});
+
+// ---- SIP fitted to matched stars (an uncalibrated image: the lens distortion is unknown) ----
+//
+// The WCS above reproduces a KNOWN model. Without a calibration the only model is the
+// identification's pinhole (pure TAN), and a real lens's distortion stays in the residuals
+// (pleiades.jpg: 24"). fit_sip_to_stars fits TAN-SIP to the matched stars themselves: per
+// order n, CD, A_p_q and B_p_q (2 <= p + q <= n) by linear least squares on the stars'
+// standard coordinates (the same monomial fit as above), CRVAL moved to the fitted sky of
+// CRPIX (two passes with a constant term, then the final fit without), AP/BP fitted to the
+// forward polynomial over the detector grid as for a model.
+//
+// The order is chosen by the data: K-fold cross-validation (star i in fold i mod K) gives
+// each order's held-out RMS (the angle between a held-out star's catalog direction and the
+// WCS direction of its pixel, fitted without it); an order is a candidate only with at least
+// stars_per_coefficient stars per coefficient and axis ((n + 1)(n + 2) / 2 with the CRVAL
+// term). The lowest held-out RMS wins, and SIP is refused ("tan") unless that held-out RMS is
+// below the TAN WCS's own RMS on all the stars (in-sample for TAN, since the pinhole was
+// fitted to them: the comparison leans towards TAN) by the factor min_improvement.
+
+// One matched star: its measured pixel (project convention) and catalog direction (ICRS).
+struct SkyStar {
+  double x_px = 0.0, y_px = 0.0;
+  Eigen::Vector3d icrs_unit = Eigen::Vector3d::UnitZ();
+};
+
+struct StarSipOptions {
+  int min_order = 2;
+  int max_order = 5;
+  int stars_per_coefficient = 3;  // per coefficient and axis (k)
+  int folds = 10;                 // K of the K-fold cross-validation
+  double min_improvement = 0.95;  // held-out SIP RMS must be below this x the TAN RMS
+  SipFitOptions inverse;          // AP/BP over the detector (target_error_px, refuse_error_px)
+};
+
+struct SipOrderScore {
+  int order = 0;
+  int coefficients = 0;  // per axis, the CRVAL term included
+  double in_sample_rms_arcsec = 0.0;
+  double held_out_rms_arcsec = 0.0;
+};
+
+struct StarSipFit {
+  TanSipWcs wcs;       // the chosen WCS: TAN-SIP, or the TAN given when refused
+  bool sip = false;    // false: "tan" (refused or not enough stars)
+  int order = 0;       // the chosen SIP order (0 for "tan")
+  std::string reason;  // why this order (or why TAN), with the figures
+  int stars = 0;
+  double tan_rms_arcsec = 0.0;        // the TAN WCS on all the stars (before)
+  double rms_arcsec = 0.0;            // the chosen WCS on all the stars (after; = tan when refused)
+  double held_out_rms_arcsec = 0.0;   // the chosen order's cross-validated RMS (tan: 0)
+  std::vector<SipOrderScore> orders;  // every order scored
+};
+
+// RMS, arcsec, of the angle between each star's catalog direction and wcs's direction of its
+// pixel.
+double wcs_rms_arcsec(const TanSipWcs& wcs, std::span<const SkyStar> stars);
+
+// Chooses and fits (above). `tan` is the TAN WCS of the solution (its CRPIX, CRVAL start and
+// detector size); returned unchanged in `wcs` when SIP is refused. Never throws for too few
+// or degenerate stars (reason says so); throws InputError for options out of range.
+StarSipFit fit_sip_to_stars(const TanSipWcs& tan, std::span<const SkyStar> stars,
+                            const StarSipOptions& options = {});
 
 }  // namespace startrack::solve

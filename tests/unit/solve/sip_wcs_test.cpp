@@ -189,5 +189,149 @@ TEST(SipWcs, RefusesPixelsWithoutDirection) {
   EXPECT_THROW(fit_tan_sip(blind, 1024, 1024, SipFitOptions{}, "half-blind map"), InputError);
 }
 
+// ---- SIP fitted to matched stars (fit_sip_to_stars) ----
+
+// Stars at random pixels of the model's detector, their catalog direction the model's sky of
+// the true pixel, their measured pixel off by Gaussian noise of sigma_px per axis.
+std::vector<SkyStar> noisy_stars(const PixelToSky& sky, int width, int height, int count,
+                                 double sigma_px, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> ux(0.0, width - 1.0), uy(0.0, height - 1.0);
+  std::normal_distribution<double> noise(0.0, sigma_px);
+  std::vector<SkyStar> stars;
+  for (int i = 0; i < count; ++i) {
+    const double x = ux(rng), y = uy(rng);
+    stars.push_back({x + noise(rng), y + noise(rng), *sky(x, y)});
+  }
+  return stars;
+}
+
+// The undistorted sensor (the nominal physical model: a centred pinhole in the base frame).
+const calib::SensorModel& nominal_sensor() {
+  static const calib::SensorModel m =
+      calib::SensorModel::nominal(calib::SensorModelType::kPhysical, wide_geometry());
+  return m;
+}
+
+// The pure TAN a solve without calibration writes: the nominal focal length, centred.
+TanSipWcs pinhole_tan(const Eigen::Matrix3d& base_from_icrs) {
+  return fit_tan_sip(nominal_sensor(), base_from_icrs);
+}
+
+// The RMS angle that centroid noise alone leaves: sqrt(2) sigma (two axes) x the pixel scale.
+double noise_rms_arcsec(double sigma_px) {
+  return std::sqrt(2.0) * sigma_px * rad_to_arcsec(1.0 / wide_geometry().focal_length_px);
+}
+
+TEST(StarSip, DistortedLensChoosesSipDownToTheCentroidNoise) {
+  const calib::SensorModel model = distorted_physical();
+  const Eigen::Matrix3d r = base_from_icrs_at(56.75, 24.1, 15.0);
+  const PixelToSky sky = [&](double x, double y) -> std::optional<Eigen::Vector3d> {
+    return Eigen::Vector3d(r.transpose() * *model.pixel_to_base_direction({x, y}));
+  };
+  const double sigma_px = 0.1;
+  const auto stars = noisy_stars(sky, 2048, 1536, 250, sigma_px, 7);
+  const StarSipFit fit = fit_sip_to_stars(pinhole_tan(r), stars);
+  ASSERT_TRUE(fit.sip) << fit.reason;
+  // k1 is a cubic term: order 2 cannot follow it.
+  EXPECT_GE(fit.order, 3) << fit.reason;
+  EXPECT_TRUE(fit.wcs.is_sip());
+  EXPECT_EQ(fit.wcs.sip_order, fit.order);
+  EXPECT_EQ(fit.stars, 250);
+  // The pinhole TAN is off by pixels; the SIP fit comes down to the noise: its held-out RMS
+  // within 25 % of the noise floor (above it by the estimation noise of ~2 x 21 coefficients
+  // in 500 equations, ~5 %).
+  const double floor_arcsec = noise_rms_arcsec(sigma_px);
+  EXPECT_GT(fit.tan_rms_arcsec, 10.0 * floor_arcsec);
+  EXPECT_LT(fit.held_out_rms_arcsec, 1.25 * floor_arcsec) << fit.reason;
+  EXPECT_GT(fit.held_out_rms_arcsec, 0.8 * floor_arcsec) << fit.reason;
+  EXPECT_LE(fit.rms_arcsec, fit.held_out_rms_arcsec);  // in-sample is the optimistic one
+  EXPECT_DOUBLE_EQ(fit.rms_arcsec, wcs_rms_arcsec(fit.wcs, stars));
+  // Every order 2..5 was scored (250 stars allow 3 x 21 = 63 for order 5).
+  ASSERT_EQ(fit.orders.size(), 4u);
+  EXPECT_EQ(fit.orders.front().order, 2);
+  EXPECT_EQ(fit.orders.back().coefficients, 21);
+  EXPECT_NE(fit.reason.find("sip order " + std::to_string(fit.order)), std::string::npos)
+      << fit.reason;
+  // The noise-free sky of any pixel within a few tenths of the noise floor (the fit's own
+  // coefficient noise), and AP/BP inverts the forward polynomial over the whole detector.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> ux(0.0, 2047.0), uy(0.0, 1535.0);
+  double sum2 = 0.0, back_px = 0.0;
+  for (int i = 0; i < 500; ++i) {
+    const double x = ux(rng), y = uy(rng);
+    const Eigen::Vector3d d = fit.wcs.pixel_to_direction(x, y);
+    sum2 += std::pow(rad_to_arcsec(angle_rad(d, *sky(x, y))), 2);
+    const auto p = fit.wcs.direction_to_pixel(d);
+    ASSERT_TRUE(p.has_value());
+    back_px = std::max(back_px, std::hypot(p->x() - x, p->y() - y));
+  }
+  EXPECT_LT(std::sqrt(sum2 / 500.0), 0.5 * floor_arcsec);
+  EXPECT_LE(back_px, 0.05);
+  EXPECT_LE(fit.wcs.inverse_max_error_px, 0.05);
+  std::printf(
+      "distorted lens, 250 stars, sigma 0.1 px: %s; TAN %.2f\", SIP %.2f\" (held out %.2f\", "
+      "noise floor %.2f\")\n",
+      fit.reason.c_str(), fit.tan_rms_arcsec, fit.rms_arcsec, fit.held_out_rms_arcsec,
+      floor_arcsec);
+}
+
+TEST(StarSip, UndistortedStarsKeepTan) {
+  // Stars exactly on the pinhole, with noise: SIP can only fit the noise, its held-out RMS is
+  // not below the TAN's, so TAN stays and says why.
+  const Eigen::Matrix3d r = base_from_icrs_at(200.0, -40.0, 70.0);
+  const calib::NominalGeometry g = wide_geometry();
+  const PixelToSky sky = [&](double x, double y) -> std::optional<Eigen::Vector3d> {
+    return Eigen::Vector3d(r.transpose() * *nominal_sensor().pixel_to_base_direction({x, y}));
+  };
+  const TanSipWcs tan = pinhole_tan(r);
+  const auto stars = noisy_stars(sky, g.width_px, g.height_px, 150, 0.2, 5);
+  const StarSipFit fit = fit_sip_to_stars(tan, stars);
+  EXPECT_FALSE(fit.sip) << fit.reason;
+  EXPECT_FALSE(fit.wcs.is_sip());
+  EXPECT_EQ(fit.order, 0);
+  EXPECT_DOUBLE_EQ(fit.wcs.crval1_deg, tan.crval1_deg);
+  EXPECT_DOUBLE_EQ(fit.rms_arcsec, fit.tan_rms_arcsec);
+  EXPECT_NEAR(fit.tan_rms_arcsec, noise_rms_arcsec(0.2), 0.15 * noise_rms_arcsec(0.2));
+  EXPECT_NE(fit.reason.find("tan: SIP does not help"), std::string::npos) << fit.reason;
+  EXPECT_FALSE(fit.orders.empty());  // scored, then refused
+  for (const SipOrderScore& o : fit.orders) {
+    EXPECT_GE(o.held_out_rms_arcsec, 0.95 * fit.tan_rms_arcsec) << o.order;
+  }
+}
+
+TEST(StarSip, TheStarCountLimitsTheOrder) {
+  const calib::SensorModel model = distorted_physical();
+  const Eigen::Matrix3d r = base_from_icrs_at(10.0, 60.0, -20.0);
+  const PixelToSky sky = [&](double x, double y) -> std::optional<Eigen::Vector3d> {
+    return Eigen::Vector3d(r.transpose() * *model.pixel_to_base_direction({x, y}));
+  };
+  // 40 stars: 3 per coefficient allows order 3 (10 per axis: 30), not 4 (15: 45).
+  const StarSipFit forty =
+      fit_sip_to_stars(pinhole_tan(r), noisy_stars(sky, 2048, 1536, 40, 0.1, 3));
+  ASSERT_EQ(forty.orders.size(), 2u);
+  EXPECT_EQ(forty.orders.back().order, 3);
+  EXPECT_TRUE(forty.sip) << forty.reason;
+  // 17 stars: not even order 2 (18).
+  const StarSipFit few = fit_sip_to_stars(pinhole_tan(r), noisy_stars(sky, 2048, 1536, 17, 0.1, 3));
+  EXPECT_FALSE(few.sip);
+  EXPECT_TRUE(few.orders.empty());
+  EXPECT_NE(few.reason.find("17 matched stars; SIP order 2 needs at least 18"), std::string::npos)
+      << few.reason;
+}
+
+TEST(StarSip, StarsOnALineAreDegenerate) {
+  const Eigen::Matrix3d r = base_from_icrs_at(10.0, 0.0, 0.0);
+  const TanSipWcs tan = pinhole_tan(r);
+  std::vector<SkyStar> line;
+  for (int i = 0; i < 60; ++i) {
+    const double x = 20.0 + 30.0 * i;
+    line.push_back({x, 700.0, tan.pixel_to_direction(x + 0.3, 700.0)});
+  }
+  const StarSipFit fit = fit_sip_to_stars(tan, line);
+  EXPECT_FALSE(fit.sip);
+  EXPECT_NE(fit.reason.find("degenerate"), std::string::npos) << fit.reason;
+}
+
 }  // namespace
 }  // namespace startrack::solve
