@@ -142,8 +142,14 @@ std::string wcs_header_text(const solve::TanSipWcs& w, const WcsProvenance& prov
   cards.text("COMMENT",
              "Pixels: FITS (1, 1) is the centre of column 0, row 0 of the image as stored "
              "(FITS y = 1 is row 0).");
-  char fit[200];
-  if (sip) {
+  char fit[240];
+  if (w.stars_fitted > 0) {
+    std::snprintf(fit, sizeof fit,
+                  "SIP order %d fitted to %d matched catalog stars: rms %.3f arcsec, "
+                  "cross-validated %.3f arcsec; inverse (AP/BP) max %.2e px.",
+                  w.sip_order, w.stars_fitted, w.star_rms_arcsec, w.star_held_out_rms_arcsec,
+                  w.inverse_max_error_px);
+  } else if (sip) {
     std::snprintf(fit, sizeof fit,
                   "SIP fit vs the sensor model over the detector: max %.2e px, rms %.2e px; "
                   "inverse (AP/BP) max %.2e px.",

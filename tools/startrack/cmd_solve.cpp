@@ -13,7 +13,9 @@
 //   places: diurnal aberration, and refraction when the pressure is known), refraction;
 //   time_source, site_source, weather_source say where each came from (option or FITS
 //   keyword, adapters/fits/observation_keywords.hpp); with --wcs-dir: wcs,
-//   wcs_type, wcs_max_error_px (or wcs_error when no SIP polynomial reaches the model).
+//   wcs_type, wcs_max_error_px (or wcs_error when no SIP polynomial reaches the model);
+//   uncalibrated, wcs_sip {order (or "tan"), reason, stars, tan_rms_arcsec, rms_arcsec,
+//   held_out_rms_arcsec, orders [...]}: SIP fitted to the matched stars, or refused.
 // Conventions (docs/attitude.md): boresight = direction of the principal point (the image
 // centre for the nominal pinhole); roll = position angle on the sky of the detector's +y axis
 // (towards increasing row index), from north through east.
@@ -98,7 +100,31 @@ void add_wcs(nlohmann::json& out, const SolveArgs& a, const std::string& file,
   adapters::write_wcs_file(path, wcs, {file, sensor_model});
   out["wcs"] = path.string();
   out["wcs_type"] = wcs.is_sip() ? "TAN-SIP" : "TAN";
-  out["wcs_max_error_px"] = wcs.max_error_px;
+  if (wcs.stars_fitted == 0) out["wcs_max_error_px"] = wcs.max_error_px;  // vs the model
+}
+
+// Uncalibrated: TAN-SIP fitted to the matched stars when the data support it, else the
+// pinhole's TAN (core/solve/sip_wcs.hpp fit_sip_to_stars); the choice into out["wcs_sip"].
+solve::TanSipWcs star_fitted_wcs(nlohmann::json& out, const solve::FrameSolution& s,
+                                 const solve::TanSipWcs& tan) {
+  std::vector<solve::SkyStar> stars;
+  for (const solve::SolvedStar& m : s.matched) stars.push_back({m.x_px, m.y_px, m.catalog_unit});
+  const solve::StarSipFit fit = solve::fit_sip_to_stars(tan, stars);
+  nlohmann::json orders = nlohmann::json::array();
+  for (const solve::SipOrderScore& o : fit.orders) {
+    orders.push_back({{"order", o.order},
+                      {"coefficients_per_axis", o.coefficients},
+                      {"rms_arcsec", round_to(o.in_sample_rms_arcsec, 1e3)},
+                      {"held_out_rms_arcsec", round_to(o.held_out_rms_arcsec, 1e3)}});
+  }
+  out["wcs_sip"] = {{"order", fit.sip ? nlohmann::json(fit.order) : nlohmann::json("tan")},
+                    {"reason", fit.reason},
+                    {"stars", fit.stars},
+                    {"tan_rms_arcsec", round_to(fit.tan_rms_arcsec, 1e3)},
+                    {"rms_arcsec", round_to(fit.rms_arcsec, 1e3)},
+                    {"held_out_rms_arcsec", round_to(fit.held_out_rms_arcsec, 1e3)},
+                    {"orders", orders}};
+  return fit.wcs;
 }
 
 struct Context {
@@ -220,7 +246,11 @@ nlohmann::json solve_one(Context& ctx, const std::string& file) {
     const Eigen::Matrix3d sensor_from_icrs =
         frames::nominal_base_from_detector().transpose() * solve::catalog_base_from_icrs(s);
     add_wcs(
-        out, a, file, [&] { return solve::fit_tan_sip(s.identification.camera, sensor_from_icrs); },
+        out, a, file,
+        [&] {
+          return star_fitted_wcs(out, s,
+                                 solve::fit_tan_sip(s.identification.camera, sensor_from_icrs));
+        },
         "pinhole (the identification's fitted focal length)");
   }
   return out;
@@ -360,7 +390,9 @@ void add_solve_command(CLI::App& app) {
                     "status (valid/degraded), sensor_model and calibration_id");
   solve->add_option("--wcs-dir", a->wcs_dir,
                     "write per solved image DIR/<stem>.wcs: a FITS WCS header (TAN, or TAN-SIP "
-                    "with the distortion of the --calibration model, within 0.01 px) mapping "
+                    "with the distortion of the --calibration model, within 0.01 px; "
+                    "uncalibrated: TAN-SIP fitted to the matched stars when it lowers their "
+                    "cross-validated RMS, the order chosen in the JSON's wcs_sip) mapping "
                     "pixels to ICRS catalog places (J2000 astrometric, as plate solvers fit)");
   solve->callback([a] { run_solve(*a); });
 }
