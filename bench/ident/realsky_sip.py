@@ -46,10 +46,20 @@ def main():
         return 0
     files = [json.loads(line)["file"] for line in open(peers_path)]
     workdir = tempfile.mkdtemp(prefix="realsky_sip_")
-    res = subprocess.run([args.startrack, "solve", "--json", "--db", args.db, "--wcs-dir", workdir]
-                         + [os.path.join(args.data, f) for f in files],
-                         capture_output=True, text=True)
-    results = [json.loads(line) for line in res.stdout.splitlines() if line.strip()]
+    # One process per folder, each with its own --wcs-dir: the two folders hold the same
+    # frames under the same stems (TIFF and JPEG), whose headers would overwrite each other.
+    results = []
+    folders = sorted({os.path.dirname(f) for f in files}, key=[os.path.dirname(f) for f in files].index)
+    by_file = {}
+    for folder in folders:
+        these = [f for f in files if os.path.dirname(f) == folder]
+        out = os.path.join(workdir, folder or "top")
+        res = subprocess.run([args.startrack, "solve", "--json", "--db", args.db, "--wcs-dir", out]
+                             + [os.path.join(args.data, f) for f in these],
+                             capture_output=True, text=True)
+        lines = [json.loads(line) for line in res.stdout.splitlines() if line.strip()]
+        by_file.update(zip(these, lines))
+    results = [by_file.get(f, {"solved": False, "reason": "no output"}) for f in files]
     print(f"{'file':58s} {'stars':>5s} {'TAN_rms':>8s} {'order':>5s} {'SIP_rms':>8s} "
           f"{'held_out':>8s}  held-out RMS per order 2..5 (\")")
     rows = []

@@ -204,5 +204,77 @@ TEST_F(WcsReaders, PinholeAsTan) {
       1024, 1024, false);
 }
 
+TEST_F(WcsReaders, SipFittedToMatchedStars) {
+  // An uncalibrated solve's WCS: TAN-SIP fitted to noisy matched stars of a distorted lens
+  // (fit_sip_to_stars). astropy's pixel -> sky of the matched stars must be ours within 1 % of
+  // the fit's RMS (the header carries the fit, not just roughly), so its RMS against the
+  // catalog is the RMS solve reports within 1 %; all_world2pix of the catalog places is our
+  // AP/BP inverse within its 0.05 px bound.
+  const calib::NominalGeometry g{2048, 1536, 1024.0 / std::tan(deg_to_rad(10.0))};
+  const calib::SensorModel lens(calib::SensorModelType::kPhysical, g,
+                                {g.focal_length_px, g.focal_length_px, 1023.5, 767.5, -0.15, 0.06,
+                                 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+                                "test lens");
+  const Eigen::Matrix3d r = some_attitude();
+  const auto sky = [&](double x, double y) {
+    return Eigen::Vector3d(r.transpose() * *lens.pixel_to_base_direction({x, y}));
+  };
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> ux(0.0, g.width_px - 1.0), uy(0.0, g.height_px - 1.0);
+  std::normal_distribution<double> noise(0.0, 0.15);
+  std::vector<solve::SkyStar> stars;
+  for (int i = 0; i < 120; ++i) {
+    const double x = ux(rng), y = uy(rng);
+    stars.push_back({x + noise(rng), y + noise(rng), sky(x, y)});
+  }
+  const solve::TanSipWcs tan =
+      solve::fit_tan_sip(calib::SensorModel::nominal(calib::SensorModelType::kPhysical, g), r);
+  const solve::StarSipFit fit = solve::fit_sip_to_stars(tan, stars);
+  ASSERT_TRUE(fit.sip) << fit.reason;
+  const fs::path header = dir_ / "stars.wcs";
+  adapters::write_wcs_file(header, fit.wcs, {"stars.fits", "pinhole + SIP fitted to stars"});
+  {
+    std::ofstream table(dir_ / "stars.txt");
+    table.precision(17);
+    for (const auto& s : stars) {
+      double ra, dec;
+      radec_of(s.icrs_unit, ra, dec);
+      table << s.x_px << ' ' << s.y_px << ' ' << ra << ' ' << dec << '\n';
+    }
+  }
+  if (!astropy_available()) {
+    GTEST_SKIP() << "python3-astropy is not installed (apt-get install python3-astropy)";
+  }
+  ChildProcess py(
+      {"/usr/bin/python3",
+       std::string(STARTRACK_SOURCE_DIR) + "/tests/integration/solve/check_wcs_astropy.py",
+       header.string(), (dir_ / "stars.txt").string()},
+      {}, dir_ / "stars-astropy");
+  ASSERT_EQ(py.wait(60s).value_or(-1), 0) << py.stderr_text();
+  const nlohmann::json j = nlohmann::json::parse(py.stdout_text());
+  EXPECT_TRUE(j["sip"].get<bool>());
+  EXPECT_EQ(j["ctype"][0].get<std::string>(), "RA---TAN-SIP");
+  double vs_ours_arcsec = 0.0, sum2 = 0.0, back_px = 0.0;
+  for (std::size_t i = 0; i < stars.size(); ++i) {
+    const Eigen::Vector3d astropy = unit_of(j["ra_deg"][i], j["dec_deg"][i]);
+    vs_ours_arcsec = std::max(
+        vs_ours_arcsec, rad_to_arcsec(angle_rad(
+                            astropy, fit.wcs.pixel_to_direction(stars[i].x_px, stars[i].y_px))));
+    sum2 += std::pow(rad_to_arcsec(angle_rad(astropy, stars[i].icrs_unit)), 2);
+    const auto ours = fit.wcs.direction_to_pixel(stars[i].icrs_unit);
+    ASSERT_TRUE(ours.has_value());
+    back_px = std::max(back_px, std::hypot(j["x_px"][i].get<double>() - ours->x(),
+                                           j["y_px"][i].get<double>() - ours->y()));
+  }
+  const double astropy_rms = std::sqrt(sum2 / static_cast<double>(stars.size()));
+  EXPECT_LT(vs_ours_arcsec, 0.01 * fit.rms_arcsec);
+  EXPECT_NEAR(astropy_rms, fit.rms_arcsec, 0.01 * fit.rms_arcsec);
+  EXPECT_LE(back_px, 0.05);
+  std::printf(
+      "stars: %s; astropy vs ours %.2e\" (fit rms %.2f\"), astropy rms vs catalog %.3f\", "
+      "all_world2pix vs our AP/BP %.2e px\n",
+      fit.reason.c_str(), vs_ours_arcsec, fit.rms_arcsec, astropy_rms, back_px);
+}
+
 }  // namespace
 }  // namespace startrack
