@@ -35,7 +35,7 @@ target_compile_definitions(startrack-calibrate PRIVATE ${startrack_cli_definitio
 target_link_libraries(startrack-calibrate PRIVATE startrack_cli_main startrack_warnings
   nlohmann_json::nlohmann_json startrack_fits startrack_fits_observation startrack_sim_output
   startrack_ident startrack_calib_fit startrack_calibration_frames startrack_solve
-  startrack_dds)
+  startrack_dds startrack_svg)  # startrack_svg: --report figures
 
 add_executable(startrack-monitor monitor_main.cpp cmd_monitor.cpp)
 target_compile_definitions(startrack-monitor PRIVATE ${startrack_cli_definitions})

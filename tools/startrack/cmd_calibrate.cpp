@@ -12,8 +12,10 @@
 //     writes one, `seed_experiment --write-frames` too).
 //
 // Output: a calibration file (atomic, previous kept), a summary (or --json), and with
-// --report DIR: report.json, residuals.svg and histograms.svg (residual vector field over the
-// detector).
+// --report DIR: report.json and the figures (adapters/svg): residuals.svg (residual vector
+// field over the detector with a scale arrow), radius.svg (residual against radius),
+// frames.svg (RMS per frame), each before (starting model) and after (calibrated), and
+// histograms.svg. The text summary gives angles in arcsec, never radians.
 #include <algorithm>
 #include <cctype>
 #include <chrono>
@@ -24,6 +26,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -34,6 +37,7 @@
 #include "adapters/fits/image_io.hpp"
 #include "adapters/fits/observation_keywords.hpp"
 #include "adapters/sim_output/sensor_file.hpp"
+#include "adapters/svg/svg_figure.hpp"
 #include "core/calib/calibration_file.hpp"
 #include "core/calib/calibration_run.hpp"
 #include "core/calib/frames_json.hpp"
@@ -252,59 +256,247 @@ void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::stri
   }
 }
 
-// Residual vector field over the detector (exaggerated), one arrow per star.
-void write_residual_svg(const std::filesystem::path& path, const calib::NominalGeometry& g,
-                        const std::vector<std::array<double, 4>>& arrows, double exaggeration) {
-  std::ofstream o(path);
-  const double s = 600.0 / std::max(g.width_px, g.height_px);
-  o << "<svg xmlns='http://www.w3.org/2000/svg' width='640' height='680'>\n"
-    << "<rect x='20' y='20' width='" << g.width_px * s << "' height='" << g.height_px * s
-    << "' fill='white' stroke='black'/>\n";
-  for (const auto& a : arrows) {
-    const double x0 = 20 + a[0] * s, y0 = 20 + a[1] * s;
-    const double x1 = x0 + a[2] * exaggeration * s, y1 = y0 + a[3] * exaggeration * s;
-    o << "<line x1='" << x0 << "' y1='" << y0 << "' x2='" << x1 << "' y2='" << y1
-      << "' stroke='red' stroke-width='1'/><circle cx='" << x0 << "' cy='" << y0
-      << "' r='1.5' fill='black'/>\n";
+// ---- The report's figures (--report DIR): what the fit did, for a person to read ----
+
+// One star of a fitted frame: measured pixel and its residual (measured - model pixel) with
+// the starting model (before) and the fitted one (after), px.
+struct StarResidual {
+  std::size_t frame = 0;  // index into CalibrationRun::fitted
+  double x_px = 0.0, y_px = 0.0;
+  bool has_before = false;
+  double dx_before_px = 0.0, dy_before_px = 0.0;
+  double dx_after_px = 0.0, dy_after_px = 0.0;
+};
+
+struct ReportData {
+  std::vector<StarResidual> stars;
+  std::vector<std::string> frame_names;  // per fitted frame
+  calib::NominalGeometry geometry;
+  double arcsec_per_px = 0.0;  // at the centre, through the nominal focal length
+  double sigma_px = 0.0;       // the stars' stated centroid sigma (the first star's)
+};
+
+// Every star of the used fitted frames (outliers too). Before: the starting model with each
+// frame's attitude solved from its stars through it (optical), or the known base attitude
+// (leading); a frame whose before-attitude cannot be solved has no before residuals.
+ReportData report_data(std::span<const calib::CalibrationFrame> frames,
+                       const calib::CalibrationRun& run, const calib::SensorModel& initial,
+                       const calib::NominalGeometry& geometry) {
+  ReportData d;
+  d.geometry = geometry;
+  d.arcsec_per_px = rad_to_arcsec(1.0 / geometry.focal_length_px);
+  const calib::MultiFrameResult& r = run.fit;
+  for (std::size_t k = 0; k < run.fitted.size(); ++k) {
+    const calib::CalibrationFrame& f = frames[run.fitted[k]];
+    d.frame_names.push_back(f.name);
+    if (!r.frames[k].used) continue;
+    std::optional<Eigen::Matrix3d> before;
+    try {
+      before = f.reference_frame == calib::ReferenceFrame::kObservedEnu
+                   ? r.frames[k].base_from_reference
+                   : calib::solve_frame_attitude(f, initial);
+    } catch (const InputError&) {
+      before.reset();
+    }
+    for (const auto& s : f.stars) {
+      if (d.sigma_px == 0.0) d.sigma_px = s.sigma_px;
+      const auto after = r.model.base_direction_to_pixel(
+          calib::base_direction_of(f, s, r.frames[k].base_from_reference));
+      if (!after) continue;
+      StarResidual e{k, s.x_px, s.y_px};
+      e.dx_after_px = s.x_px - after->x_px;
+      e.dy_after_px = s.y_px - after->y_px;
+      if (before) {
+        const auto p = initial.base_direction_to_pixel(calib::base_direction_of(f, s, *before));
+        if (p) {
+          e.has_before = true;
+          e.dx_before_px = s.x_px - p->x_px;
+          e.dy_before_px = s.y_px - p->y_px;
+        }
+      }
+      d.stars.push_back(e);
+    }
   }
-  o << "<text x='20' y='650' font-size='14'>residuals (measured - model) x " << exaggeration
-    << ", pixel frame (x right, y down)</text>\n</svg>\n";
-  if (!o) throw InputError("cannot write " + path.string());
+  if (d.sigma_px == 0.0) d.sigma_px = 0.1;
+  return d;
 }
 
-// Histograms of the x and y residuals (px) with the Gaussian of the stated sigma.
-void write_histogram_svg(const std::filesystem::path& path,
-                         const std::vector<std::array<double, 4>>& arrows, double sigma_px) {
-  const int bins = 41;
-  const double half = 5.0 * sigma_px, width = 2.0 * half / bins;
-  std::ofstream o(path);
-  o << "<svg xmlns='http://www.w3.org/2000/svg' width='900' height='340'>\n";
-  for (int axis = 0; axis < 2; ++axis) {
-    std::vector<int> count(bins, 0);
-    for (const auto& a : arrows) {
-      const int b =
-          static_cast<int>(std::floor((a[static_cast<std::size_t>(2 + axis)] + half) / width));
-      if (b >= 0 && b < bins) ++count[static_cast<std::size_t>(b)];
-    }
-    const double x0 = 30 + 440 * axis, peak = static_cast<double>(arrows.size()) * width /
-                                              (std::sqrt(2 * kPi) * sigma_px);
-    const double scale = 260.0 / std::max(1.0, peak * 1.2);
-    for (int b = 0; b < bins; ++b) {
-      const double h = count[static_cast<std::size_t>(b)] * scale;
-      o << "<rect x='" << x0 + b * 10 << "' y='" << 290 - h << "' width='9' height='" << h
-        << "' fill='steelblue'/>\n";
-    }
-    o << "<polyline fill='none' stroke='red' points='";
-    for (int b = 0; b <= 4 * bins; ++b) {
-      const double r = -half + b * width / 4.0;
-      o << x0 + b * 2.5 << ','
-        << 290 - scale * peak * std::exp(-0.5 * r * r / (sigma_px * sigma_px)) << ' ';
-    }
-    o << "'/>\n<text x='" << x0 << "' y='320' font-size='13'>" << (axis ? "y" : "x")
-      << " residual, +-" << half << " px (red: Gaussian of sigma " << sigma_px << " px)</text>\n";
+// RMS per axis of the residuals, px (the fit's rms_px convention).
+double rms_per_axis_px(const std::vector<StarResidual>& stars, bool before,
+                       std::optional<std::size_t> frame = std::nullopt) {
+  double sum2 = 0.0;
+  int n = 0;
+  for (const StarResidual& e : stars) {
+    if ((before && !e.has_before) || (frame && e.frame != *frame)) continue;
+    const double dx = before ? e.dx_before_px : e.dx_after_px;
+    const double dy = before ? e.dy_before_px : e.dy_after_px;
+    sum2 += dx * dx + dy * dy;
+    n += 2;
   }
-  o << "</svg>\n";
-  if (!o) throw InputError("cannot write " + path.string());
+  return n > 0 ? std::sqrt(sum2 / n) : 0.0;
+}
+
+// 1, 2 or 5 x 10^n nearest below `v` (a scale-arrow length).
+double nice_below(double v) {
+  if (!(v > 0.0)) return 1.0;
+  const double mag = std::pow(10.0, std::floor(std::log10(v)));
+  for (double m : {5.0, 2.0, 1.0}) {
+    if (m * mag <= v) return m * mag;
+  }
+  return mag;
+}
+
+std::string fixed(double v, int decimals) {
+  char s[48];
+  std::snprintf(s, sizeof s, "%.*f", decimals, v);
+  return s;
+}
+
+const char* stage_name(bool before) {
+  return before ? "before: starting model" : "after: calibrated model";
+}
+
+// Residual vector field over the detector (axes in px, rows down), before and after, each
+// exaggerated so that its RMS residual is drawn as 4 % of the detector, with a scale arrow.
+std::string residual_field_svg(const ReportData& d) {
+  const calib::NominalGeometry& g = d.geometry;
+  std::vector<adapters::svg::Plot> panels;
+  for (const bool before : {true, false}) {
+    adapters::svg::Plot p(stage_name(before), {"detector x (px)", -0.5, g.width_px - 0.5},
+                          {"detector y (px), rows down", -0.5, g.height_px - 0.5, true}, true);
+    const double rms = rms_per_axis_px(d.stars, before);
+    const double exaggeration = rms > 0.0 ? 0.04 * std::max(g.width_px, g.height_px) / rms : 1.0;
+    for (const StarResidual& e : d.stars) {
+      if (before && !e.has_before) continue;
+      const double dx = before ? e.dx_before_px : e.dx_after_px;
+      const double dy = before ? e.dy_before_px : e.dy_after_px;
+      p.point(e.x_px, e.y_px, "black", 1.2);
+      p.arrow(e.x_px, e.y_px, e.x_px + exaggeration * dx, e.y_px + exaggeration * dy, "red");
+    }
+    const double length_px = nice_below(2.0 * rms);
+    p.scale_arrow(length_px * exaggeration,
+                  "residual " + fixed(length_px, 4) +
+                      " px = " + fixed(length_px * d.arcsec_per_px, 3) + " arcsec",
+                  "red");
+    p.note("arrows: measured - model pixel, x " + fixed(exaggeration, 0) + "; rms per axis " +
+           fixed(rms, 4) + " px = " + fixed(rms * d.arcsec_per_px, 3) + " arcsec");
+    panels.push_back(std::move(p));
+  }
+  return adapters::svg::document(
+      "Calibration residuals over the detector (" + std::to_string(d.stars.size()) + " stars)",
+      panels);
+}
+
+// |residual| (arcsec) against the distance from the detector centre (px), with the RMS in
+// radius bins, before and after.
+std::string residual_radius_svg(const ReportData& d) {
+  const double cx = 0.5 * (d.geometry.width_px - 1), cy = 0.5 * (d.geometry.height_px - 1);
+  const double r_max = std::hypot(cx + 0.5, cy + 0.5);
+  constexpr int kBins = 8;
+  std::vector<adapters::svg::Plot> panels;
+  for (const bool before : {true, false}) {
+    double top = 0.0;
+    std::vector<std::pair<double, double>> points;
+    std::vector<double> sum2(kBins, 0.0);
+    std::vector<int> count(kBins, 0);
+    for (const StarResidual& e : d.stars) {
+      if (before && !e.has_before) continue;
+      const double r = std::hypot(e.x_px - cx, e.y_px - cy);
+      const double a = d.arcsec_per_px * (before ? std::hypot(e.dx_before_px, e.dy_before_px)
+                                                 : std::hypot(e.dx_after_px, e.dy_after_px));
+      points.emplace_back(r, a);
+      top = std::max(top, a);
+      const int b = std::min(kBins - 1, static_cast<int>(r / r_max * kBins));
+      sum2[static_cast<std::size_t>(b)] += a * a;
+      ++count[static_cast<std::size_t>(b)];
+    }
+    adapters::svg::Plot p(stage_name(before),
+                          {"distance from the detector centre (px)", 0.0, r_max},
+                          {"|residual| (arcsec)", 0.0, top > 0.0 ? 1.05 * top : 1.0});
+    for (const auto& [r, a] : points) p.point(r, a, "steelblue", 1.5);
+    std::vector<std::pair<double, double>> line;
+    for (int b = 0; b < kBins; ++b) {
+      if (count[static_cast<std::size_t>(b)] == 0) continue;
+      line.emplace_back((b + 0.5) * r_max / kBins, std::sqrt(sum2[static_cast<std::size_t>(b)] /
+                                                             count[static_cast<std::size_t>(b)]));
+    }
+    p.polyline(line, "red");
+    p.legend("stars", "steelblue");
+    p.legend("RMS |residual| per radius bin", "red");
+    panels.push_back(std::move(p));
+  }
+  return adapters::svg::document("Residual against radius", panels);
+}
+
+// RMS per axis of each fitted frame (arcsec), before and after.
+std::string frame_rms_svg(const ReportData& d) {
+  const std::size_t n = d.frame_names.size();
+  std::vector<adapters::svg::Plot> panels;
+  for (const bool before : {true, false}) {
+    std::vector<double> rms(n, 0.0);
+    double top = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      rms[k] = d.arcsec_per_px * rms_per_axis_px(d.stars, before, k);
+      top = std::max(top, rms[k]);
+    }
+    adapters::svg::Plot p(stage_name(before),
+                          {"fitted frame (index)", -0.5, static_cast<double>(n) - 0.5},
+                          {"rms residual per axis (arcsec)", 0.0, top > 0.0 ? 1.1 * top : 1.0});
+    for (std::size_t k = 0; k < n; ++k) {
+      const double x = static_cast<double>(k);
+      p.bar(x - 0.35, x + 0.35, 0.0, rms[k], before ? "darkorange" : "steelblue");
+    }
+    p.note("overall " + fixed(d.arcsec_per_px * rms_per_axis_px(d.stars, before), 3) +
+           " arcsec per axis; frames in the order of the report's provenance");
+    panels.push_back(std::move(p));
+  }
+  return adapters::svg::document("Residual RMS per frame", panels);
+}
+
+// Histograms of the x and y residuals after the fit (px) with the Gaussian of the stated sigma.
+std::string histogram_svg(const ReportData& d) {
+  constexpr int kBins = 41;
+  const double sigma = d.sigma_px, half = 5.0 * sigma, width = 2.0 * half / kBins;
+  const double peak = static_cast<double>(d.stars.size()) * width / (std::sqrt(2.0 * kPi) * sigma);
+  std::vector<adapters::svg::Plot> panels;
+  for (int axis = 0; axis < 2; ++axis) {
+    std::vector<int> count(kBins, 0);
+    int top = 0;
+    for (const StarResidual& e : d.stars) {
+      const double v = axis == 0 ? e.dx_after_px : e.dy_after_px;
+      const int b = static_cast<int>(std::floor((v + half) / width));
+      if (b >= 0 && b < kBins) top = std::max(top, ++count[static_cast<std::size_t>(b)]);
+    }
+    adapters::svg::Plot p(std::string(axis == 0 ? "x" : "y") + " residual after the fit",
+                          {std::string(axis == 0 ? "x" : "y") + " residual (px)", -half, half},
+                          {"stars per bin", 0.0, 1.15 * std::max(peak, static_cast<double>(top))});
+    for (int b = 0; b < kBins; ++b) {
+      const double lo = -half + b * width;
+      p.bar(lo, lo + 0.9 * width, 0.0, count[static_cast<std::size_t>(b)], "steelblue");
+    }
+    std::vector<std::pair<double, double>> gauss;
+    for (int i = 0; i <= 4 * kBins; ++i) {
+      const double v = -half + i * width / 4.0;
+      gauss.emplace_back(v, peak * std::exp(-0.5 * v * v / (sigma * sigma)));
+    }
+    p.polyline(gauss, "red");
+    p.legend("stars", "steelblue");
+    p.legend("Gaussian, stated sigma " + fixed(sigma, 4) +
+                 " px = " + fixed(sigma * d.arcsec_per_px, 3) + " arcsec",
+             "red");
+    panels.push_back(std::move(p));
+  }
+  return adapters::svg::document("Residual histograms (calibrated model)", panels);
+}
+
+void write_report(const std::filesystem::path& dir, const calib::CalibrationRecord& rec,
+                  const ReportData& d) {
+  std::filesystem::create_directories(dir);
+  adapters::svg::write_file(dir / "report.json", calib::to_json(rec).dump(2) + "\n");
+  adapters::svg::write_file(dir / "residuals.svg", residual_field_svg(d));
+  adapters::svg::write_file(dir / "radius.svg", residual_radius_svg(d));
+  adapters::svg::write_file(dir / "frames.svg", frame_rms_svg(d));
+  adapters::svg::write_file(dir / "histograms.svg", histogram_svg(d));
 }
 
 void run(const CalibrateArgs& a) {
@@ -371,17 +563,7 @@ void run(const CalibrateArgs& a) {
   const calib::CalibrationRun run = calib::run_calibration(frames, o);
   const calib::MultiFrameResult& r = run.fit;
 
-  // The report's residual field: every star of the fitted frames (outliers too).
-  std::vector<std::array<double, 4>> arrows;
-  for (std::size_t k = 0; k < run.fitted.size(); ++k) {
-    if (!r.frames[k].used) continue;
-    const calib::CalibrationFrame& f = frames[run.fitted[k]];
-    for (const auto& s : f.stars) {
-      const Eigen::Vector3d ref = calib::base_direction_of(f, s, r.frames[k].base_from_reference);
-      const auto p = r.model.base_direction_to_pixel(ref);
-      if (p) arrows.push_back({s.x_px, s.y_px, s.x_px - p->x_px, s.y_px - p->y_px});
-    }
-  }
+  const ReportData report = report_data(frames, run, o.fit.initial, *geometry);
 
   calib::CalibrationRecord rec =
       calib::calibration_record(run, mode, std::chrono::system_clock::now(), STARTRACK_VERSION);
@@ -406,16 +588,7 @@ void run(const CalibrateArgs& a) {
     }
   }
   calib::write_calibration_file(rec, out);
-  if (!a.report_dir.empty()) {
-    std::filesystem::create_directories(a.report_dir);
-    std::ofstream(std::filesystem::path(a.report_dir) / "report.json")
-        << calib::to_json(rec).dump(2) << "\n";
-    write_residual_svg(std::filesystem::path(a.report_dir) / "residuals.svg", *geometry, arrows,
-                       200.0);
-    const double sigma_px =
-        frames.front().stars.empty() ? 0.1 : frames.front().stars.front().sigma_px;
-    write_histogram_svg(std::filesystem::path(a.report_dir) / "histograms.svg", arrows, sigma_px);
-  }
+  if (!a.report_dir.empty()) write_report(a.report_dir, rec, report);
   if (a.json) {
     nlohmann::json j = calib::to_json(rec);
     j["file"] = out.string();
@@ -425,10 +598,15 @@ void run(const CalibrateArgs& a) {
   std::printf("calibration %s (%s, %s) written to %s\n", rec.id.c_str(), a.mode.c_str(),
               r.model.name(), out.c_str());
   std::printf(
-      "  %zu frames fitted, %zu held out; %d stars used, %d outliers rejected; rms %.4f px; "
-      "chi2/dof %.3f\n",
+      "  %zu frames fitted, %zu held out; %d stars used, %d outliers rejected; rms %.4f px "
+      "(%.3f\") per axis; chi2/dof %.3f\n",
       run.fitted.size(), run.held_out.size(), r.stars_used, r.outliers_rejected, r.rms_px,
-      r.chi_square / std::max(1, r.degrees_of_freedom));
+      r.rms_px * report.arcsec_per_px, r.chi_square / std::max(1, r.degrees_of_freedom));
+  std::printf(
+      "  residual rms per axis, all stars of the fitted frames: before %.3f\" (starting "
+      "model), after %.3f\"\n",
+      report.arcsec_per_px * rms_per_axis_px(report.stars, true),
+      report.arcsec_per_px * rms_per_axis_px(report.stars, false));
   if (in.images > 0) {
     std::printf("  %d images: %d solved, %zu skipped\n", in.images,
                 in.images - static_cast<int>(in.skipped.size()), in.skipped.size());
@@ -446,15 +624,36 @@ void run(const CalibrateArgs& a) {
   for (std::size_t k = 0; k < names.size(); ++k) {
     const double sd = std::sqrt(
         std::max(0.0, r.covariance(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k))));
+    // Angles (the names ending in _rad) in arcsec: text output never prints raw radians.
+    std::string name = names[k];
+    double value = r.model.params()[k], sigma = sd;
+    const char* unit = "";
+    if (name.size() > 4 && name.compare(name.size() - 4, 4, "_rad") == 0) {
+      name = name.substr(0, name.size() - 4) + "_arcsec";
+      value = rad_to_arcsec(value);
+      sigma = rad_to_arcsec(sigma);
+      unit = "\"";
+    }
     if (r.param_free[k]) {
-      std::printf("  %-8s %.9g +- %.3g\n", names[k].c_str(), r.model.params()[k], sd);
+      std::printf("  %-10s %.9g%s +- %.3g%s\n", name.c_str(), value, unit, sigma, unit);
     } else {
-      std::printf("  %-8s %.9g  (held)\n", names[k].c_str(), r.model.params()[k]);
+      std::printf("  %-10s %.9g%s  (held)\n", name.c_str(), value, unit);
     }
   }
-  if (rec.statistics.contains("installation_vs_nominal_arcsec")) {
-    std::printf("  installation vs nominal: %s\n",
-                rec.statistics["installation_vs_nominal_arcsec"].dump().c_str());
+  if (run.installation_vs_nominal) {
+    const calib::InstallationComparison& c = *run.installation_vs_nominal;
+    std::printf(
+        "  installation vs nominal: tilt_x %.3f\" +- %.3f\", tilt_y %.3f\" +- %.3f\", "
+        "roll %.3f\" +- %.3f\"\n",
+        rad_to_arcsec(c.angles.tilt_x_rad), rad_to_arcsec(c.sigma_rad(0)),
+        rad_to_arcsec(c.angles.tilt_y_rad), rad_to_arcsec(c.sigma_rad(1)),
+        rad_to_arcsec(c.angles.roll_rad), rad_to_arcsec(c.sigma_rad(2)));
+  }
+  if (!a.report_dir.empty()) {
+    std::printf(
+        "  report in %s: report.json, residuals.svg, radius.svg, frames.svg, "
+        "histograms.svg\n",
+        a.report_dir.c_str());
   }
   for (const auto& w : r.warnings) std::printf("  warning: %s\n", w.c_str());
 }
@@ -486,8 +685,10 @@ void add_calibrate_command(CLI::App& app) {
   c->add_option("--out", args->out,
                 "calibration file to write (default: state dir calibration.json; "
                 "the previous one is kept as calibration.<id>.json)");
-  c->add_option("--report", args->report_dir,
-                "write report.json, residuals.svg (vector field) and histograms.svg to DIR");
+  c->add_option(
+      "--report", args->report_dir,
+      "write report.json and the figures residuals.svg (vector field), radius.svg, frames.svg "
+      "(before and after the fit) and histograms.svg to DIR");
   c->add_option("--fix", args->fix,
                 "hold a parameter at its start (repeatable; default: the mode's gauge)");
   c->add_option("--loss", args->loss, "huber | cauchy | none")

@@ -25,6 +25,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -200,6 +201,91 @@ class CalibrateImages : public ::testing::Test {
     return a;
   }
 
+  // The text summary and the report figures of a calibration from the frames the first run
+  // wrote (--write-frames), same options, without --json. `st`: the first run's statistics.
+  // Text: no raw radians (no *_rad name, every angle with its arcsec unit), its figures those
+  // of the report's JSON to the printed digits. Figures: valid XML with a title, panels
+  // titled before/after, ticks on both axes, axis labels with units, and the residual field's
+  // scale arrow labelled in px and arcsec.
+  static void check_text_report_and_figures(const nlohmann::json& st) {
+    const auto report = *dir_ / "report-text";
+    const RunResult cal =
+        run({STARTRACK_BIN, "calibrate", "--mode", "leading", "--model", "physical", "--holdout",
+             std::to_string(kHoldout), "--report", report.string(), "--out",
+             (*dir_ / "cal-text" / "c.json").string(), (*dir_ / "frames.json").string()},
+            *dir_ / "calibrate-text");
+    ASSERT_EQ(cal.code, 0) << cal.err;
+    const std::string& text = cal.out;
+    std::printf("%s", text.c_str());
+    EXPECT_EQ(text.find("_rad"), std::string::npos) << text;
+    EXPECT_FALSE(std::regex_search(text, std::regex(R"(\brad(ians?)?\b)"))) << text;
+    // The physical model's rotation vector, in arcsec.
+    for (const char* name : {"rx_arcsec", "ry_arcsec", "rz_arcsec"}) {
+      const auto at = text.find(name);
+      ASSERT_NE(at, std::string::npos) << name << "\n" << text;
+      const std::string line = text.substr(at, text.find('\n', at) - at);
+      EXPECT_NE(line.find('"'), std::string::npos) << line;
+    }
+    // The same data, the same fit: the printed statistics are the report's JSON.
+    const nlohmann::json rj = nlohmann::json::parse(std::ifstream(report / "report.json"));
+    const nlohmann::json& rs = rj.at("statistics");
+    double ra_rms = NAN, dec_rms = NAN, rms_px = NAN, rms_arcsec = NAN;
+    const auto in = text.find("IN-SAMPLE");
+    ASSERT_NE(in, std::string::npos) << text;
+    ASSERT_EQ(std::sscanf(text.c_str() + text.find("RA rms", in), "RA rms %lf\"", &ra_rms), 1);
+    ASSERT_EQ(std::sscanf(text.c_str() + text.find("Dec rms", in), "Dec rms %lf\"", &dec_rms), 1);
+    ASSERT_EQ(std::sscanf(text.c_str() + text.find("rms ", text.find("outliers rejected")),
+                          "rms %lf px (%lf\")", &rms_px, &rms_arcsec),
+              2)
+        << text;
+    EXPECT_NEAR(ra_rms, rs.at("in_sample").at("ra").at("rms_arcsec").get<double>(), 6e-4);
+    EXPECT_NEAR(dec_rms, rs.at("in_sample").at("dec").at("rms_arcsec").get<double>(), 6e-4);
+    EXPECT_NEAR(rms_px, rs.at("rms_px").get<double>(), 6e-5);
+    // px -> arcsec through the nominal focal length; and the fit is the first run's.
+    const double f = rj.at("model").at("geometry").at("focal_length_px").get<double>();
+    EXPECT_NEAR(rms_arcsec, rms_px * rad_to_arcsec(1.0 / f), 1e-3 + 1e-3 * rms_arcsec);
+    EXPECT_NEAR(rs.at("rms_px").get<double>(), st.at("rms_px").get<double>(),
+                1e-6 + 1e-3 * st.at("rms_px").get<double>());
+
+    const std::vector<std::string> figures{"residuals.svg", "radius.svg", "frames.svg",
+                                           "histograms.svg"};
+    std::vector<std::string> argv{
+        "/usr/bin/python3",
+        std::string(STARTRACK_SOURCE_DIR) + "/tests/integration/calibrate/check_report_svg.py",
+        report.string()};
+    argv.insert(argv.end(), figures.begin(), figures.end());
+    const RunResult py = run(argv, *dir_ / "check-svg", 60s);
+    ASSERT_EQ(py.code, 0) << py.err;
+    const nlohmann::json j = nlohmann::json::parse(py.out);
+    for (const std::string& name : figures) {
+      const nlohmann::json& fig = j.at(name);
+      ASSERT_FALSE(fig.contains("error")) << name << ": " << fig.dump();
+      EXPECT_FALSE(fig.at("title").get<std::string>().empty()) << name;
+      EXPECT_EQ(fig.at("panels").get<int>(), 2) << name;
+      EXPECT_GE(fig.at("x_ticks").get<int>(), 3) << name;
+      EXPECT_GE(fig.at("y_ticks").get<int>(), 3) << name;
+      const auto labels = fig.at("axis_labels").get<std::vector<std::string>>();
+      EXPECT_EQ(labels.size(), 4u) << name;
+      for (const std::string& l : labels) {
+        EXPECT_TRUE(l.find("(px") != std::string::npos || l.find("(arcsec)") != std::string::npos ||
+                    l.find("(index)") != std::string::npos || l == "stars per bin")
+            << name << ": axis label without a unit: " << l;
+      }
+      if (name != "histograms.svg") {
+        const auto titles = fig.at("panel_titles").get<std::vector<std::string>>();
+        ASSERT_EQ(titles.size(), 2u) << name;
+        EXPECT_EQ(titles[0].rfind("before", 0), 0u) << name;
+        EXPECT_EQ(titles[1].rfind("after", 0), 0u) << name;
+      }
+    }
+    const auto arrows = j.at("residuals.svg").at("scale_arrows").get<std::vector<std::string>>();
+    ASSERT_EQ(arrows.size(), 2u);
+    for (const std::string& a : arrows) {
+      EXPECT_NE(a.find(" px = "), std::string::npos) << a;
+      EXPECT_NE(a.find(" arcsec"), std::string::npos) << a;
+    }
+  }
+
   static std::filesystem::path* dir_;
   static bool simulated_;
 };
@@ -310,6 +396,7 @@ TEST_F(CalibrateImages, LeadingPhysicalFromFitsKeywordsRecoversTheInstallation) 
     EXPECT_GT(std::filesystem::file_size(report / f), 100u) << f;
   }
   EXPECT_TRUE(std::filesystem::exists(*dir_ / "frames.json"));
+  check_text_report_and_figures(st);
 
   // A held-out frame solved through the calibration: the base is leveled and north-aligned.
   const int held = kHoldout - 1;
