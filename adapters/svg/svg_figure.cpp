@@ -13,7 +13,7 @@ namespace startrack::adapters::svg {
 namespace {
 
 // Margins of a panel around its data area, px: room for tick labels, axis labels, title.
-constexpr double kLeft = 72.0, kRight = 16.0, kTop = 34.0, kBottom = 78.0;
+constexpr double kLeft = 72.0, kRight = 16.0, kTop = 34.0, kBottom = 100.0;
 
 std::string num(double v) {
   char s[32];
@@ -65,7 +65,7 @@ std::vector<double> ticks(double lo, double hi, int count) {
   double step = mag;
   for (double m : {1.0, 2.0, 5.0, 10.0}) {
     step = m * mag;
-    if (step >= raw) break;
+    if (step >= 0.7 * raw) break;
   }
   for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step; v += step) {
     t.push_back(v);
@@ -136,7 +136,7 @@ void Plot::polyline(const std::vector<std::pair<double, double>>& xy, const std:
 void Plot::scale_arrow(double length, const std::string& label, const std::string& colour) {
   // Under the data area, right-aligned: drawn in screen px from the data length.
   const double len_px = length / (x_.hi - x_.lo) * plot_w_;
-  const double y = kTop + plot_h_ + 58.0, x1 = kLeft + plot_w_, x0 = x1 - len_px;
+  const double y = kTop + plot_h_ + 54.0, x1 = kLeft + plot_w_, x0 = x1 - len_px;
   body_.push_back("<g class='scale-arrow'><line x1='" + num(x0) + "' y1='" + num(y) + "' x2='" +
                   num(x1) + "' y2='" + num(y) + "' stroke='" + colour +
                   "' stroke-width='2'/><polygon points='" + num(x1) + "," + num(y) + " " +
@@ -192,9 +192,9 @@ std::string Plot::render(double left_px, double top_px) const {
          num(y) + "' font-size='11'>" + escaped(text) + "</text></g>\n";
     y += 15.0;
   }
-  y = kTop + plot_h_ + 58.0;
+  y = kTop + plot_h_ + 74.0;
   for (const std::string& n : notes_) {
-    o += "<text class='note' x='" + num(kLeft) + "' y='" + num(y) + "' font-size='11'>" +
+    o += "<text class='note' x='" + num(kLeft) + "' y='" + num(y) + "' font-size='10'>" +
          escaped(n) + "</text>\n";
     y += 14.0;
   }
@@ -203,7 +203,7 @@ std::string Plot::render(double left_px, double top_px) const {
 
 std::string document(const std::string& title, const std::vector<Plot>& panels) {
   const double width = std::max<double>(1.0, static_cast<double>(panels.size())) * Plot::kWidthPx;
-  const double height = Plot::kHeightPx + 60.0;
+  const double height = Plot::kHeightPx + 40.0;
   std::string o =
       "<?xml version='1.0' encoding='UTF-8'?>\n<svg xmlns='http://www.w3.org/2000/svg' "
       "width='" +

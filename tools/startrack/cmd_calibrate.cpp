@@ -346,6 +346,12 @@ double nice_below(double v) {
   return mag;
 }
 
+std::string sig3(double v) {
+  char s[48];
+  std::snprintf(s, sizeof s, "%.3g", v);
+  return s;
+}
+
 std::string fixed(double v, int decimals) {
   char s[48];
   std::snprintf(s, sizeof s, "%.*f", decimals, v);
@@ -374,12 +380,12 @@ std::string residual_field_svg(const ReportData& d) {
       p.arrow(e.x_px, e.y_px, e.x_px + exaggeration * dx, e.y_px + exaggeration * dy, "red");
     }
     const double length_px = nice_below(2.0 * rms);
-    p.scale_arrow(length_px * exaggeration,
-                  "residual " + fixed(length_px, 4) +
-                      " px = " + fixed(length_px * d.arcsec_per_px, 3) + " arcsec",
-                  "red");
-    p.note("arrows: measured - model pixel, x " + fixed(exaggeration, 0) + "; rms per axis " +
-           fixed(rms, 4) + " px = " + fixed(rms * d.arcsec_per_px, 3) + " arcsec");
+    p.scale_arrow(
+        length_px * exaggeration,
+        "residual " + sig3(length_px) + " px = " + sig3(length_px * d.arcsec_per_px) + " arcsec",
+        "red");
+    p.note("arrows: measured - model pixel, x " + fixed(exaggeration, 0));
+    p.note("rms per axis " + sig3(rms) + " px = " + sig3(rms * d.arcsec_per_px) + " arcsec");
     panels.push_back(std::move(p));
   }
   return adapters::svg::document(
@@ -446,8 +452,9 @@ std::string frame_rms_svg(const ReportData& d) {
       const double x = static_cast<double>(k);
       p.bar(x - 0.35, x + 0.35, 0.0, rms[k], before ? "darkorange" : "steelblue");
     }
-    p.note("overall " + fixed(d.arcsec_per_px * rms_per_axis_px(d.stars, before), 3) +
-           " arcsec per axis; frames in the order of the report's provenance");
+    p.note("all frames: " + sig3(d.arcsec_per_px * rms_per_axis_px(d.stars, before)) +
+           " arcsec per axis");
+    p.note("frame k: the k-th fitted frame of the provenance");
     panels.push_back(std::move(p));
   }
   return adapters::svg::document("Residual RMS per frame", panels);
