@@ -61,7 +61,7 @@ def main():
         by_file.update(zip(these, lines))
     results = [by_file.get(f, {"solved": False, "reason": "no output"}) for f in files]
     print(f"{'file':58s} {'stars':>5s} {'TAN_rms':>8s} {'order':>5s} {'SIP_rms':>8s} "
-          f"{'held_out':>8s}  held-out RMS per order 2..5 (\")")
+          f"{'held_out':>8s}  held-out RMS per form (\"; 3r = radial only)")
     rows = []
     for f, j in zip(files, results):
         if not j.get("solved"):
@@ -76,9 +76,11 @@ def main():
         if ctype is not None and ctype != expect:
             print(f"{f}: astropy reads CTYPE1 {ctype}, expected {expect}", file=sys.stderr)
             return 1
-        per_order = " ".join(f"{o['order']}:{o['held_out_rms_arcsec']:.2f}" for o in s["orders"])
+        per_order = " ".join(f"{o['order']}{'r' if o.get('terms') == 'radial' else ''}:"
+                             f"{o['held_out_rms_arcsec']:.2f}" for o in s["orders"])
         held = f"{s['held_out_rms_arcsec']:8.2f}" if s["order"] != "tan" else "       -"
-        print(f"{f:58s} {s['stars']:5d} {s['tan_rms_arcsec']:8.2f} {str(s['order']):>5s} "
+        order = str(s["order"]) + ("r" if s.get("terms") == "radial" else "")
+        print(f"{f:58s} {s['stars']:5d} {s['tan_rms_arcsec']:8.2f} {order:>5s} "
               f"{s['rms_arcsec']:8.2f} {held}  {per_order}")
         rows.append((f, s))
     shutil.rmtree(workdir, ignore_errors=True)

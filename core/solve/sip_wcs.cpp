@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -347,6 +348,10 @@ double angle_arcsec(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b)) * kDegPerRad * 3600.0;
 }
 
+// Per axis, the coefficients of the radial-only form: the CRVAL term, CD's row, and k (shared
+// by the axes; counted in full for each).
+constexpr int kRadialCoefficients = 4;
+
 // Per axis, the coefficients of a star fit of `order`: the CRVAL term, CD's row and the SIP
 // terms 2..order.
 int coefficients_per_axis(int order) {
@@ -355,8 +360,12 @@ int coefficients_per_axis(int order) {
 
 // The forward TAN-SIP of `order` fitted to the stars `use` (CRPIX and size from `tan`, CRVAL
 // moved to the fitted sky of CRPIX); nullopt when the stars do not determine it (rank).
+// radial_k: the radial-only form instead (order must be 1): pixels distorted by
+// (1 + k r^2) before the linear fit, written as SIP order 3 with A_3_0 = A_1_2 = B_2_1 =
+// B_0_3 = k.
 std::optional<TanSipWcs> fit_forward_to_stars(const TanSipWcs& tan, std::span<const SkyStar> stars,
-                                              const std::vector<std::size_t>& use, int order) {
+                                              const std::vector<std::size_t>& use, int order,
+                                              std::optional<double> radial_k = std::nullopt) {
   TanSipWcs w;
   w.width_px = tan.width_px;
   w.height_px = tan.height_px;
@@ -375,7 +384,9 @@ std::optional<TanSipWcs> fit_forward_to_stars(const TanSipWcs& tan, std::span<co
     for (std::size_t i : use) {
       const auto p = standard_deg(f, stars[i].icrs_unit.normalized());
       if (!p) continue;
-      uv.emplace_back(stars[i].x_px + 1.0 - w.crpix1, stars[i].y_px + 1.0 - w.crpix2);
+      const double u = stars[i].x_px + 1.0 - w.crpix1, v = stars[i].y_px + 1.0 - w.crpix2;
+      const double stretch = radial_k ? 1.0 + *radial_k * (u * u + v * v) : 1.0;
+      uv.emplace_back(u * stretch, v * stretch);
       xi_eta.push_back(*p);
     }
     const std::vector<Term> t = terms(with_constant ? 0 : 1, order);
@@ -402,21 +413,72 @@ std::optional<TanSipWcs> fit_forward_to_stars(const TanSipWcs& tan, std::span<co
       w.a(t[k].p, t[k].q) = ab.x();
       w.b(t[k].p, t[k].q) = ab.y();
     }
+    if (radial_k) {
+      w.sip_order = 3;
+      w.a = Eigen::MatrixXd::Zero(4, 4);
+      w.b = Eigen::MatrixXd::Zero(4, 4);
+      w.a(3, 0) = w.a(1, 2) = w.b(2, 1) = w.b(0, 3) = *radial_k;
+    }
   }
   return w;
+}
+
+// The radial-only SIP (one k shared by both axes, CD and CRVAL free): k by golden-section
+// search of the stars' RMS over |k| r_max^2 <= 0.1 (10 % at the corners), each k's CD and
+// CRVAL the linear fit above.
+std::optional<TanSipWcs> fit_radial_to_stars(const TanSipWcs& tan, std::span<const SkyStar> stars,
+                                             const std::vector<std::size_t>& use) {
+  const double r2_max = 0.25 * (static_cast<double>(tan.width_px) * tan.width_px +
+                                static_cast<double>(tan.height_px) * tan.height_px);
+  std::vector<SkyStar> subset;
+  for (std::size_t i : use) subset.push_back(stars[i]);
+  std::vector<std::size_t> all(subset.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  const auto rms = [&](double k) {
+    const auto w = fit_forward_to_stars(tan, subset, all, 1, k);
+    return w ? wcs_rms_arcsec(*w, subset) : std::numeric_limits<double>::infinity();
+  };
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double lo = -0.1 / r2_max, hi = 0.1 / r2_max;
+  double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+  double f1 = rms(x1), f2 = rms(x2);
+  for (int it = 0; it < 60; ++it) {
+    if (f1 < f2) {
+      hi = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = hi - g * (hi - lo);
+      f1 = rms(x1);
+    } else {
+      lo = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = lo + g * (hi - lo);
+      f2 = rms(x2);
+    }
+  }
+  return fit_forward_to_stars(tan, subset, all, 1, 0.5 * (lo + hi));
+}
+
+// One candidate form: SIP of `order` with all terms, or the radial-only form (order 3).
+std::optional<TanSipWcs> fit_candidate(const TanSipWcs& tan, std::span<const SkyStar> stars,
+                                       const std::vector<std::size_t>& use, int order,
+                                       bool radial) {
+  return radial ? fit_radial_to_stars(tan, stars, use)
+                : fit_forward_to_stars(tan, stars, use, order);
 }
 
 // K-fold held-out RMS of `order` (star i in fold i mod K); nullopt when a fold's training
 // stars do not determine the fit.
 std::optional<double> held_out_rms_arcsec(const TanSipWcs& tan, std::span<const SkyStar> stars,
-                                          int order, int folds) {
+                                          int order, bool radial, int folds) {
   double sum2 = 0.0;
   for (int fold = 0; fold < folds; ++fold) {
     std::vector<std::size_t> train;
     for (std::size_t i = 0; i < stars.size(); ++i) {
       if (static_cast<int>(i % static_cast<std::size_t>(folds)) != fold) train.push_back(i);
     }
-    const auto w = fit_forward_to_stars(tan, stars, train, order);
+    const auto w = fit_candidate(tan, stars, train, order, radial);
     if (!w) return std::nullopt;
     for (std::size_t i = static_cast<std::size_t>(fold); i < stars.size();
          i += static_cast<std::size_t>(folds)) {
@@ -455,20 +517,32 @@ StarSipFit fit_sip_to_stars(const TanSipWcs& tan, std::span<const SkyStar> stars
   out.tan_rms_arcsec = wcs_rms_arcsec(tan, stars);
   out.rms_arcsec = out.tan_rms_arcsec;
   const int k = options.stars_per_coefficient;
-  if (out.stars < k * coefficients_per_axis(options.min_order)) {
-    out.reason = "tan: " + std::to_string(out.stars) + " matched stars; SIP order " +
-                 std::to_string(options.min_order) + " needs at least " +
-                 std::to_string(k * coefficients_per_axis(options.min_order)) + " (" +
-                 std::to_string(k) + " per coefficient, " +
-                 std::to_string(coefficients_per_axis(options.min_order)) + " per axis)";
+  // The fewest coefficients per axis of any candidate: the radial-only form's 4.
+  const int fewest =
+      options.radial ? kRadialCoefficients : coefficients_per_axis(options.min_order);
+  if (out.stars < k * fewest) {
+    out.reason = "tan: " + std::to_string(out.stars) + " matched stars; SIP " +
+                 (options.radial ? std::string("(radial only)")
+                                 : "order " + std::to_string(options.min_order)) +
+                 " needs at least " + std::to_string(k * fewest) + " (" + std::to_string(k) +
+                 " per coefficient, " + std::to_string(fewest) + " per axis)";
     return out;
   }
   std::vector<std::size_t> all(stars.size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
   const SipOrderScore* best = nullptr;
+  // The radial-only form first (4 coefficients per axis counting the shared k), then every
+  // order with all its terms.
+  if (options.radial && out.stars >= k * kRadialCoefficients) {
+    const auto cv = held_out_rms_arcsec(tan, stars, 3, true, options.folds);
+    const auto w = fit_radial_to_stars(tan, stars, all);
+    if (cv && w) {
+      out.orders.push_back({3, kRadialCoefficients, wcs_rms_arcsec(*w, stars), *cv, true});
+    }
+  }
   for (int order = options.min_order; order <= options.max_order; ++order) {
     if (out.stars < k * coefficients_per_axis(order)) break;
-    const auto cv = held_out_rms_arcsec(tan, stars, order, options.folds);
+    const auto cv = held_out_rms_arcsec(tan, stars, order, false, options.folds);
     const auto w = fit_forward_to_stars(tan, stars, all, order);
     if (!cv || !w) continue;  // degenerate star layout at this order
     out.orders.push_back({order, coefficients_per_axis(order), wcs_rms_arcsec(*w, stars), *cv});
@@ -483,14 +557,14 @@ StarSipFit fit_sip_to_stars(const TanSipWcs& tan, std::span<const SkyStar> stars
   if (!(best->held_out_rms_arcsec < options.min_improvement * out.tan_rms_arcsec)) {
     char text[240];
     std::snprintf(text, sizeof text,
-                  "tan: SIP does not help: the best order (%d) has a held-out RMS of %.2f\" "
-                  "against %.2f\" for TAN (needs < %.2f x)",
-                  best->order, best->held_out_rms_arcsec, out.tan_rms_arcsec,
-                  options.min_improvement);
+                  "tan: SIP does not help: the best form (order %d%s) has a held-out RMS of "
+                  "%.2f\" against %.2f\" for TAN (needs < %.2f x)",
+                  best->order, best->radial ? ", radial only" : "", best->held_out_rms_arcsec,
+                  out.tan_rms_arcsec, options.min_improvement);
     out.reason = text;
     return out;
   }
-  TanSipWcs w = *fit_forward_to_stars(tan, stars, all, best->order);
+  TanSipWcs w = *fit_candidate(tan, stars, all, best->order, best->radial);
   {
     // AP/BP of the fitted forward polynomial over the whole detector.
     const TangentFrame f = tangent_frame(w.crval1_deg, w.crval2_deg);
@@ -518,13 +592,15 @@ StarSipFit fit_sip_to_stars(const TanSipWcs& tan, std::span<const SkyStar> stars
   out.wcs = w;
   out.sip = true;
   out.order = best->order;
+  out.radial = best->radial;
   out.rms_arcsec = best->in_sample_rms_arcsec;
   out.held_out_rms_arcsec = best->held_out_rms_arcsec;
   char text[240];
   std::snprintf(text, sizeof text,
-                "sip order %d: the lowest held-out RMS of the orders tried, %.2f\" (%d-fold), "
+                "sip order %d%s: the lowest held-out RMS of the forms tried, %.2f\" (%d-fold), "
                 "against %.2f\" for TAN",
-                best->order, best->held_out_rms_arcsec, options.folds, out.tan_rms_arcsec);
+                best->order, best->radial ? " (radial only)" : "", best->held_out_rms_arcsec,
+                options.folds, out.tan_rms_arcsec);
   out.reason = text;
   return out;
 }

@@ -99,8 +99,11 @@ TanSipWcs fit_tan_sip(const ident::PinholeCamera& camera, const Eigen::Matrix3d&
 // CRPIX (two passes with a constant term, then the final fit without), AP/BP fitted to the
 // forward polynomial over the detector grid as for a model.
 //
-// The order is chosen by the data: K-fold cross-validation (star i in fold i mod K) gives
-// each order's held-out RMS (the angle between a held-out star's catalog direction and the
+// Candidates: the radial-only form (SIP order 3 with A_3_0 = A_1_2 = B_2_1 = B_0_3 = k, one
+// k for both axes: the barrel or pincushion of a real lens, 4 coefficients per axis counting
+// k, k found by a 1-D search with the linear fit inside), and SIP orders 2..5 with all terms.
+// The form is chosen by the data: K-fold cross-validation (star i in fold i mod K) gives
+// each candidate's held-out RMS (the angle between a held-out star's catalog direction and the
 // WCS direction of its pixel, fitted without it); an order is a candidate only with at least
 // stars_per_coefficient stars per coefficient and axis ((n + 1)(n + 2) / 2 with the CRVAL
 // term). The lowest held-out RMS wins, and SIP is refused ("tan") unless that held-out RMS is
@@ -119,6 +122,7 @@ struct StarSipOptions {
   int stars_per_coefficient = 3;  // per coefficient and axis (k)
   int folds = 10;                 // K of the K-fold cross-validation
   double min_improvement = 0.95;  // held-out SIP RMS must be below this x the TAN RMS
+  bool radial = true;             // also score the radial-only form (below)
   SipFitOptions inverse;          // AP/BP over the detector (target_error_px, refuse_error_px)
 };
 
@@ -127,13 +131,15 @@ struct SipOrderScore {
   int coefficients = 0;  // per axis, the CRVAL term included
   double in_sample_rms_arcsec = 0.0;
   double held_out_rms_arcsec = 0.0;
+  bool radial = false;  // the radial-only form (order 3, one k)
 };
 
 struct StarSipFit {
-  TanSipWcs wcs;       // the chosen WCS: TAN-SIP, or the TAN given when refused
-  bool sip = false;    // false: "tan" (refused or not enough stars)
-  int order = 0;       // the chosen SIP order (0 for "tan")
-  std::string reason;  // why this order (or why TAN), with the figures
+  TanSipWcs wcs;        // the chosen WCS: TAN-SIP, or the TAN given when refused
+  bool sip = false;     // false: "tan" (refused or not enough stars)
+  int order = 0;        // the chosen SIP order (0 for "tan")
+  bool radial = false;  // the chosen form is the radial-only one
+  std::string reason;   // why this order (or why TAN), with the figures
   int stars = 0;
   double tan_rms_arcsec = 0.0;        // the TAN WCS on all the stars (before)
   double rms_arcsec = 0.0;            // the chosen WCS on all the stars (after; = tan when refused)

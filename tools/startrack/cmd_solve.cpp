@@ -14,7 +14,7 @@
 //   time_source, site_source, weather_source say where each came from (option or FITS
 //   keyword, adapters/fits/observation_keywords.hpp); with --wcs-dir: wcs,
 //   wcs_type, wcs_max_error_px (or wcs_error when no SIP polynomial reaches the model);
-//   uncalibrated, wcs_sip {order (or "tan"), reason, stars, tan_rms_arcsec, rms_arcsec,
+//   uncalibrated, wcs_sip {order (or "tan"), terms, reason, stars, tan_rms_arcsec, rms_arcsec,
 //   held_out_rms_arcsec, orders [...]}: SIP fitted to the matched stars, or refused.
 // Conventions (docs/attitude.md): boresight = direction of the principal point (the image
 // centre for the nominal pinhole); roll = position angle on the sky of the detector's +y axis
@@ -113,11 +113,13 @@ solve::TanSipWcs star_fitted_wcs(nlohmann::json& out, const solve::FrameSolution
   nlohmann::json orders = nlohmann::json::array();
   for (const solve::SipOrderScore& o : fit.orders) {
     orders.push_back({{"order", o.order},
+                      {"terms", o.radial ? "radial" : "all"},
                       {"coefficients_per_axis", o.coefficients},
                       {"rms_arcsec", round_to(o.in_sample_rms_arcsec, 1e3)},
                       {"held_out_rms_arcsec", round_to(o.held_out_rms_arcsec, 1e3)}});
   }
   out["wcs_sip"] = {{"order", fit.sip ? nlohmann::json(fit.order) : nlohmann::json("tan")},
+                    {"terms", fit.sip ? (fit.radial ? "radial" : "all") : "none"},
                     {"reason", fit.reason},
                     {"stars", fit.stars},
                     {"tan_rms_arcsec", round_to(fit.tan_rms_arcsec, 1e3)},

@@ -247,10 +247,13 @@ TEST(StarSip, DistortedLensChoosesSipDownToTheCentroidNoise) {
   EXPECT_GT(fit.held_out_rms_arcsec, 0.8 * floor_arcsec) << fit.reason;
   EXPECT_LE(fit.rms_arcsec, fit.held_out_rms_arcsec);  // in-sample is the optimistic one
   EXPECT_DOUBLE_EQ(fit.rms_arcsec, wcs_rms_arcsec(fit.wcs, stars));
-  // Every order 2..5 was scored (250 stars allow 3 x 21 = 63 for order 5).
-  ASSERT_EQ(fit.orders.size(), 4u);
-  EXPECT_EQ(fit.orders.front().order, 2);
+  // The radial-only form and every order 2..5 were scored (250 stars allow 3 x 21 = 63 for
+  // order 5); k1 alone does not describe this lens (k2, decentring, fx != fy): not radial.
+  ASSERT_EQ(fit.orders.size(), 5u);
+  EXPECT_TRUE(fit.orders.front().radial);
+  EXPECT_EQ(fit.orders[1].order, 2);
   EXPECT_EQ(fit.orders.back().coefficients, 21);
+  EXPECT_FALSE(fit.radial);
   EXPECT_NE(fit.reason.find("sip order " + std::to_string(fit.order)), std::string::npos)
       << fit.reason;
   // The noise-free sky of any pixel within a few tenths of the noise floor (the fit's own
@@ -309,14 +312,20 @@ TEST(StarSip, TheStarCountLimitsTheOrder) {
   // 40 stars: 3 per coefficient allows order 3 (10 per axis: 30), not 4 (15: 45).
   const StarSipFit forty =
       fit_sip_to_stars(pinhole_tan(r), noisy_stars(sky, 2048, 1536, 40, 0.1, 3));
-  ASSERT_EQ(forty.orders.size(), 2u);
+  ASSERT_EQ(forty.orders.size(), 3u);  // radial, 2, 3
   EXPECT_EQ(forty.orders.back().order, 3);
   EXPECT_TRUE(forty.sip) << forty.reason;
-  // 17 stars: not even order 2 (18).
-  const StarSipFit few = fit_sip_to_stars(pinhole_tan(r), noisy_stars(sky, 2048, 1536, 17, 0.1, 3));
+  // 17 stars: not order 2 (18), only the radial-only form (12).
+  const StarSipFit some =
+      fit_sip_to_stars(pinhole_tan(r), noisy_stars(sky, 2048, 1536, 17, 0.1, 3));
+  ASSERT_EQ(some.orders.size(), 1u);
+  EXPECT_TRUE(some.orders.front().radial);
+  // 11 stars: nothing.
+  const StarSipFit few = fit_sip_to_stars(pinhole_tan(r), noisy_stars(sky, 2048, 1536, 11, 0.1, 3));
   EXPECT_FALSE(few.sip);
   EXPECT_TRUE(few.orders.empty());
-  EXPECT_NE(few.reason.find("17 matched stars; SIP order 2 needs at least 18"), std::string::npos)
+  EXPECT_NE(few.reason.find("11 matched stars; SIP (radial only) needs at least 12"),
+            std::string::npos)
       << few.reason;
 }
 
@@ -326,11 +335,41 @@ TEST(StarSip, StarsOnALineAreDegenerate) {
   std::vector<SkyStar> line;
   for (int i = 0; i < 60; ++i) {
     const double x = 20.0 + 30.0 * i;
-    line.push_back({x, 700.0, tan.pixel_to_direction(x + 0.3, 700.0)});
+    // Along the centre row (v = 0): the radial stretch keeps them on it.
+    line.push_back({x, 767.5, tan.pixel_to_direction(x + 0.3, 767.5)});
   }
   const StarSipFit fit = fit_sip_to_stars(tan, line);
   EXPECT_FALSE(fit.sip);
   EXPECT_NE(fit.reason.find("degenerate"), std::string::npos) << fit.reason;
+}
+
+TEST(StarSip, ABarrelLensWithFewStarsChoosesTheRadialForm) {
+  // A centred barrel lens (k1 only) and 25 stars: order 2 (18 stars) cannot follow a cubic and
+  // order 3 needs 30, so only the radial-only form describes it; it comes down to the noise.
+  const calib::NominalGeometry g = wide_geometry();
+  const calib::SensorModel barrel(calib::SensorModelType::kPhysical, g,
+                                  {g.focal_length_px, g.focal_length_px, 1023.5, 767.5, -0.15, 0.0,
+                                   0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+                                  "barrel");
+  const Eigen::Matrix3d r = base_from_icrs_at(300.0, 45.0, 10.0);
+  const PixelToSky sky = [&](double x, double y) -> std::optional<Eigen::Vector3d> {
+    return Eigen::Vector3d(r.transpose() * *barrel.pixel_to_base_direction({x, y}));
+  };
+  const auto stars = noisy_stars(sky, g.width_px, g.height_px, 25, 0.1, 17);
+  const StarSipFit fit = fit_sip_to_stars(pinhole_tan(r), stars);
+  ASSERT_TRUE(fit.sip) << fit.reason;
+  EXPECT_TRUE(fit.radial) << fit.reason;
+  EXPECT_EQ(fit.order, 3);
+  EXPECT_NE(fit.reason.find("radial only"), std::string::npos) << fit.reason;
+  EXPECT_DOUBLE_EQ(fit.wcs.a(3, 0), fit.wcs.a(1, 2));
+  EXPECT_DOUBLE_EQ(fit.wcs.a(3, 0), fit.wcs.b(2, 1));
+  EXPECT_DOUBLE_EQ(fit.wcs.a(3, 0), fit.wcs.b(0, 3));
+  EXPECT_EQ(fit.wcs.a(2, 0), 0.0);
+  // 25 stars, 8 fitted numbers: held-out within 40 % of the noise floor, TAN far above it.
+  EXPECT_GT(fit.tan_rms_arcsec, 5.0 * noise_rms_arcsec(0.1));
+  EXPECT_LT(fit.held_out_rms_arcsec, 1.4 * noise_rms_arcsec(0.1)) << fit.reason;
+  std::printf("barrel, 25 stars: %s; TAN %.2f\", radial SIP %.2f\" (noise floor %.2f\")\n",
+              fit.reason.c_str(), fit.tan_rms_arcsec, fit.rms_arcsec, noise_rms_arcsec(0.1));
 }
 
 }  // namespace
