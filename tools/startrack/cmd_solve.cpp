@@ -21,6 +21,8 @@
 // --scale-low/--scale-high/--scale-units restrict the identification's field of view,
 // --centroids solves star lists (extract's JSON lines or a FITS table like .xyls) instead of
 // images, --corr-dir and --new-fits-dir write the matched stars and the image with its WCS.
+//   uncalibrated, wcs_sip {order (or "tan"), terms, reason, stars, tan_rms_arcsec, rms_arcsec,
+//   held_out_rms_arcsec, orders [...]}: SIP fitted to the matched stars, or refused.
 // Conventions (docs/attitude.md): boresight = direction of the principal point (the image
 // centre for the nominal pinhole); roll = position angle on the sky of the detector's +y axis
 // (towards increasing row index), from north through east.
@@ -197,13 +199,39 @@ void add_wcs(nlohmann::json& out, const SolveArgs& a, const std::string& file,
     out["wcs"] = path.string();
   }
   out["wcs_type"] = wcs.is_sip() ? "TAN-SIP" : "TAN";
-  out["wcs_max_error_px"] = wcs.max_error_px;
+  if (wcs.stars_fitted == 0) out["wcs_max_error_px"] = wcs.max_error_px;  // vs the model
   if (new_fits) {
     const auto path = output_path(a.new_fits_dir, file, ".new.fits");
     adapters::write_fits(path, image::view_of(*pixels), {},
                          adapters::wcs_header_text(wcs, provenance));
     out["new_fits"] = path.string();
   }
+}
+
+// Uncalibrated: TAN-SIP fitted to the matched stars when the data support it, else the
+// pinhole's TAN (core/solve/sip_wcs.hpp fit_sip_to_stars); the choice into out["wcs_sip"].
+solve::TanSipWcs star_fitted_wcs(nlohmann::json& out, const solve::FrameSolution& s,
+                                 const solve::TanSipWcs& tan) {
+  std::vector<solve::SkyStar> stars;
+  for (const solve::SolvedStar& m : s.matched) stars.push_back({m.x_px, m.y_px, m.catalog_unit});
+  const solve::StarSipFit fit = solve::fit_sip_to_stars(tan, stars);
+  nlohmann::json orders = nlohmann::json::array();
+  for (const solve::SipOrderScore& o : fit.orders) {
+    orders.push_back({{"order", o.order},
+                      {"terms", o.radial ? "radial" : "all"},
+                      {"coefficients_per_axis", o.coefficients},
+                      {"rms_arcsec", round_to(o.in_sample_rms_arcsec, 1e3)},
+                      {"held_out_rms_arcsec", round_to(o.held_out_rms_arcsec, 1e3)}});
+  }
+  out["wcs_sip"] = {{"order", fit.sip ? nlohmann::json(fit.order) : nlohmann::json("tan")},
+                    {"terms", fit.sip ? (fit.radial ? "radial" : "all") : "none"},
+                    {"reason", fit.reason},
+                    {"stars", fit.stars},
+                    {"tan_rms_arcsec", round_to(fit.tan_rms_arcsec, 1e3)},
+                    {"rms_arcsec", round_to(fit.rms_arcsec, 1e3)},
+                    {"held_out_rms_arcsec", round_to(fit.held_out_rms_arcsec, 1e3)},
+                    {"orders", orders}};
+  return fit.wcs;
 }
 
 // --corr-dir: the matched stars as a FITS binary table DIR/<stem>.corr (solve-field's .corr
@@ -567,7 +595,10 @@ nlohmann::json solve_one(Context& ctx, const Job& job) {
         frames::nominal_base_from_detector().transpose() * solve::catalog_base_from_icrs(s);
     add_wcs(
         out, a, frame.file,
-        [&] { return solve::fit_tan_sip(s.identification.camera, sensor_from_icrs); },
+        [&] {
+          return star_fitted_wcs(out, s,
+                                 solve::fit_tan_sip(s.identification.camera, sensor_from_icrs));
+        },
         "pinhole (the identification's fitted focal length)", pixels);
   }
   add_corr(out, a, frame.file, s);
@@ -782,7 +813,9 @@ void add_solve_command(CLI::App& app) {
                     "status (valid/degraded), sensor_model and calibration_id");
   solve->add_option("--wcs-dir", a->wcs_dir,
                     "write per solved image DIR/<stem>.wcs: a FITS WCS header (TAN, or TAN-SIP "
-                    "with the distortion of the --calibration model, within 0.01 px) mapping "
+                    "with the distortion of the --calibration model, within 0.01 px; "
+                    "uncalibrated: TAN-SIP fitted to the matched stars when it lowers their "
+                    "cross-validated RMS, the order chosen in the JSON's wcs_sip) mapping "
                     "pixels to ICRS catalog places (J2000 astrometric, as plate solvers fit)");
   // solve-field's habits (docs/attitude.md "solve-field users").
   solve->add_option("--ra", a->hint_ra_deg,
