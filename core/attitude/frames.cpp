@@ -3,7 +3,9 @@
 #include <erfa.h>
 
 #include <cmath>
+#include <string>
 
+#include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 
 namespace startrack::frames {
@@ -105,6 +107,51 @@ Eigen::Quaterniond attitude_quaternion(const Eigen::Matrix3d& base_from_icrs) {
 
 std::array<double, 4> scalar_first(const Eigen::Quaterniond& q) {
   return {q.w(), q.x(), q.y(), q.z()};
+}
+
+Eigen::Matrix3d covariance_in_frame(const Eigen::Matrix3d& b_from_a,
+                                    const Eigen::Matrix3d& covariance_a_rad2) {
+  const Eigen::Matrix3d c = b_from_a * covariance_a_rad2 * b_from_a.transpose();
+  return 0.5 * (c + c.transpose());  // exactly symmetric, as the input should be
+}
+
+Eigen::Matrix3d enu_from_ned_matrix() {
+  Eigen::Matrix3d r;
+  r << 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0;
+  return r;
+}
+
+Eigen::Matrix3d base_from_flu() {
+  return Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+}
+
+OrientationWithCovariance native_base_from_ned(const LocalLevelAttitude& level) {
+  return {attitude_quaternion(level.base_from_ned),
+          covariance_in_frame(Eigen::Matrix3d::Identity(), level.covariance_rad2)};
+}
+
+OrientationWithCovariance ros_enu_from_flu(const LocalLevelAttitude& level) {
+  const Eigen::Matrix3d flu_from_base = base_from_flu().transpose();
+  const Eigen::Matrix3d enu_from_flu =
+      enu_from_ned_matrix() * level.base_from_ned.transpose() * base_from_flu();
+  // attitude_quaternion only normalises and picks w >= 0: any rotation matrix will do.
+  return {attitude_quaternion(enu_from_flu),
+          covariance_in_frame(flu_from_base, level.covariance_rad2)};
+}
+
+AngularVelocity mean_angular_velocity(const Eigen::Matrix3d& base_from_icrs_0,
+                                      const Eigen::Matrix3d& covariance_0_rad2,
+                                      const Eigen::Matrix3d& base_from_icrs_1,
+                                      const Eigen::Matrix3d& covariance_1_rad2, double dt_s) {
+  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) {
+    throw InputError("mean_angular_velocity: time step " + std::to_string(dt_s) +
+                     " s is not positive");
+  }
+  // A base turning at omega (base axes): d(base_from_icrs)/dt = -[omega x] base_from_icrs,
+  // so base_from_icrs_1 = exp(-[phi x]) base_from_icrs_0 with phi = omega dt.
+  const Eigen::AngleAxisd step(base_from_icrs_1 * base_from_icrs_0.transpose());
+  const Eigen::Vector3d phi = -step.angle() * step.axis();
+  return {phi / dt_s, (covariance_0_rad2 + covariance_1_rad2) / (dt_s * dt_s)};
 }
 
 double angle_between_rad(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {

@@ -71,6 +71,58 @@ struct BaseAngles {
 Eigen::Matrix3d ned_from_base_of(const BaseAngles& angles);
 BaseAngles base_angles_of(const Eigen::Matrix3d& ned_from_base);  // yaw in [0, 2pi)
 
+// The covariance of a small rotation error given in frame a, expressed in frame b: the
+// error vector turns as any vector, dtheta_b = b_from_a dtheta_a, so
+// C_b = b_from_a C_a b_from_a^T (rad^2). The one place a covariance changes frame (the
+// native Attitude and the ROS 2 Imu both go through it).
+Eigen::Matrix3d covariance_in_frame(const Eigen::Matrix3d& b_from_a,
+                                    const Eigen::Matrix3d& covariance_a_rad2);
+
+// ENU from NED as a matrix: [[0, 1, 0], [1, 0, 0], [0, 0, -1]] (a reflection of axes that is
+// a proper rotation: 180 deg about the north-east bisector).
+Eigen::Matrix3d enu_from_ned_matrix();
+
+// REP-103's body frame FLU (x forward, y left, z up) from the base's forward-starboard-down:
+// 180 deg about x, base_from_flu = flu_from_base = diag(1, -1, -1).
+Eigen::Matrix3d base_from_flu();
+
+// A local-level attitude with its covariance, as one value: the rotation base_from_ned and the
+// covariance of dtheta in the base frame (the convention of core/attitude/wahba.hpp:
+// base_from_ned_estimated = exp(-[dtheta x]) base_from_ned_true).
+struct LocalLevelAttitude {
+  Eigen::Matrix3d base_from_ned = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d covariance_rad2 = Eigen::Matrix3d::Zero();
+};
+
+// The same attitude in the other frames the outputs use, each with its covariance:
+//   native  q_base_from_ned (w >= 0), covariance of dtheta in the base frame (identity turn);
+//   ROS     REP-103/REP-145: orientation of the FLU body in ENU, q_enu_from_flu (w >= 0;
+//           v_enu = q v_flu q^-1), enu_from_flu = enu_from_ned ned_from_base base_from_flu;
+//           the covariance of the small rotation about the body's own x, y, z (FLU) axes,
+//           enu_from_flu_estimated = enu_from_flu_true exp([delta x]), delta = flu_from_base
+//           dtheta (a leveled base heading east reads the identity, heading north yaw +90 deg).
+struct OrientationWithCovariance {
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  Eigen::Matrix3d covariance_rad2 = Eigen::Matrix3d::Zero();
+};
+OrientationWithCovariance native_base_from_ned(const LocalLevelAttitude& level);
+OrientationWithCovariance ros_enu_from_flu(const LocalLevelAttitude& level);
+
+// The mean angular velocity of the base (inertial: relative to ICRS, what a gyro measures)
+// between two attitudes base_from_icrs_0 at t0 and base_from_icrs_1 at t1 = t0 + dt_s, in the
+// base frame, rad/s, with its covariance from the two attitude covariances (dtheta, base
+// frame, errors taken as independent: conservative when they are correlated, as two frames
+// of the same stars are). First order in the rotation between the frames (a ship turning
+// 10 deg/s at 10 Hz moves 1 deg per frame: 1e-4 relative). Throws InputError for dt_s <= 0.
+struct AngularVelocity {
+  Eigen::Vector3d base_rad_s = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d covariance_rad2_s2 = Eigen::Matrix3d::Zero();
+};
+AngularVelocity mean_angular_velocity(const Eigen::Matrix3d& base_from_icrs_0,
+                                      const Eigen::Matrix3d& covariance_0_rad2,
+                                      const Eigen::Matrix3d& base_from_icrs_1,
+                                      const Eigen::Matrix3d& covariance_1_rad2, double dt_s);
+
 // The attitude quaternion of base_from_icrs (w >= 0), and scalar-first components.
 Eigen::Quaterniond attitude_quaternion(const Eigen::Matrix3d& base_from_icrs);
 std::array<double, 4> scalar_first(const Eigen::Quaterniond& q);

@@ -406,9 +406,11 @@ void FrameSolver::local_level_of(const std::vector<attitude::VectorObservation>&
   const attitude::AttitudeSolution level = attitude::solve_wahba(local);
   const double level_dof = 2.0 * static_cast<double>(local.size()) - 3.0;
   const double level_factor = level_dof > 0 ? level.chi_square / level_dof : 1.0;
+  out.local_level.base_from_ned = level.sensor_from_reference;
+  out.local_level.covariance_rad2 = level.covariance_rad2 * std::max(1.0, level_factor);
   out.base_angles = frames::base_angles_of(level.sensor_from_reference.transpose());
-  out.base_angles_sigma_rad = base_angles_sigma(
-      level.sensor_from_reference, level.covariance_rad2 * std::max(1.0, level_factor));
+  out.base_angles_sigma_rad =
+      base_angles_sigma(out.local_level.base_from_ned, out.local_level.covariance_rad2);
   out.refraction_applied = weather.pressure_hpa > 0.0;
 }
 

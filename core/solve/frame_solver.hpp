@@ -120,7 +120,10 @@ struct FrameSolution {
   std::optional<frames::BaseAngles> base_angles;
   bool refraction_applied = false;
   Eigen::Vector3d base_angles_sigma_rad = Eigen::Vector3d::Zero();  // yaw, pitch, roll
-  int width_px = 0, height_px = 0;                                  // of the frame
+  // The same local-level solution as a rotation with its full covariance (dtheta, base
+  // frame, scaled up by the residuals as the sigmas above); set with base_angles.
+  frames::LocalLevelAttitude local_level;
+  int width_px = 0, height_px = 0;  // of the frame
   // Point sources the identification used (after the compact retry when it was made), and
   // the detections dropped as wider than the point-source cut.
   int stars_extracted = 0;
