@@ -65,6 +65,10 @@ nlohmann::json attitude_to_json(const Attitude& a) {
     j["sigma_yaw_arcsec"] = arcsec(a.sigma_yaw_rad);
     j["sigma_pitch_arcsec"] = arcsec(a.sigma_pitch_rad);
     j["sigma_roll_level_arcsec"] = arcsec(a.sigma_roll_level_rad);
+    j["q_base_from_ned"] = {a.q_base_from_ned[0], a.q_base_from_ned[1], a.q_base_from_ned[2],
+                            a.q_base_from_ned[3]};
+    j["level_covariance_rad2"] = nlohmann::json::array();
+    for (double c : a.level_covariance_rad2) j["level_covariance_rad2"].push_back(number(c));
   }
   return j;
 }

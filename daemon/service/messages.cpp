@@ -89,6 +89,7 @@ dds::Attitude attitude_message(const ProcessedFrame& frame, const std::string& s
   a.time_sigma_s = frame.info.time_sigma_s;
   a.status = status_of(s.status);
   a.mode = mode_of(s.mode);
+  a.q_base_from_ned[0] = 1.0;  // identity until a local level is known
   const bool solved = solve::has_attitude(s);
   const Eigen::Matrix3d base_from_icrs =
       solved ? s.base_from_icrs : Eigen::Matrix3d::Identity().eval();
@@ -112,6 +113,13 @@ dds::Attitude attitude_message(const ProcessedFrame& frame, const std::string& s
       a.sigma_yaw_rad = s.base_angles_sigma_rad.x();
       a.sigma_pitch_rad = s.base_angles_sigma_rad.y();
       a.sigma_roll_level_rad = s.base_angles_sigma_rad.z();
+      const frames::OrientationWithCovariance level = frames::native_base_from_ned(s.local_level);
+      const auto ql = frames::scalar_first(level.q);
+      for (std::size_t i = 0; i < 4; ++i) a.q_base_from_ned[i] = ql[i];
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c)
+          a.level_covariance_rad2[3 * r + c] = level.covariance_rad2(r, c);
+      }
     }
     a.residual_rms_rad = arcsec_to_rad(s.residual_rms_arcsec);
   }
