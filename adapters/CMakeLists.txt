@@ -1,6 +1,8 @@
-# Adapters around libstartrack: configuration (YAML), files (FITS, images), DDS, systemd.
+# Adapters around libstartrack: configuration (YAML), files (FITS, images), DDS (native and
+# ROS 2 types), systemd.
 add_subdirectory(config)
 add_subdirectory(fits)
 add_subdirectory(sim_output)
 add_subdirectory(dds)
+add_subdirectory(ros2)
 add_subdirectory(systemd)
