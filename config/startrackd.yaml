@@ -114,6 +114,11 @@ health:
 systemd:
   watchdog: true           # ping the watchdog when the unit sets WatchdogSec=
 
+ros2:                      # ROS 2 on the wire, no ROS needed here (docs/ros2.md)
+  enabled: false           # sensor_msgs/Imu on rt<namespace>/imu, DiagnosticArray on rt/diagnostics
+  namespace: /startrack    # ROS 2 namespace of the Imu topic
+  frame_id: startrack_base # header.frame_id: the base in FLU
+
 source:
   type: sim                # a plugin of plugins/registry.cpp: sim | replay | aravis;
                            # only the chosen type's section is needed

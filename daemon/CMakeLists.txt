@@ -11,9 +11,10 @@ add_library(startrack_daemon_service STATIC
   service/site_in_use.cpp
   service/path_checks.cpp
   service/instance_lock.cpp
-  service/daemon_service.cpp)
+  service/daemon_service.cpp
+  service/ros2_output.cpp)
 target_link_libraries(startrack_daemon_service
-  PUBLIC startrack_pipeline startrack_dds startrack_calibration_manager startrack_daemon_config
+  PUBLIC startrack_pipeline startrack_dds startrack_ros2 startrack_calibration_manager startrack_daemon_config
          startrack_systemd startrack_plugins spdlog::spdlog
   PRIVATE startrack_warnings)
 

@@ -3,4 +3,4 @@
 add_library(startrack_daemon_config STATIC settings.cpp)
 target_link_libraries(startrack_daemon_config
   PUBLIC startrack_calib startrack_astro startrack_solve yaml-cpp
-  PRIVATE startrack_config startrack_plugins startrack_calib_fit startrack_warnings)
+  PRIVATE startrack_config startrack_ros2_names startrack_plugins startrack_calib_fit startrack_warnings)

@@ -6,6 +6,7 @@
 
 #include "adapters/config/sensor_model_yaml.hpp"
 #include "adapters/config/yaml_reader.hpp"
+#include "adapters/ros2/ros_names.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/calib/calibration_file.hpp"
 #include "core/common/input_error.hpp"
@@ -234,6 +235,31 @@ CalibrationSettings read_calibration(MapReader& r, const std::filesystem::path& 
   return s;
 }
 
+// ros2: the switch, the namespace and the frame id, checked by ROS 2's own name rules.
+Ros2Settings read_ros2(MapReader& r) {
+  r.allow({"enabled", "namespace", "frame_id"});
+  Ros2Settings s;
+  s.enabled = r.boolean("enabled").value_or(s.enabled);
+  if (const auto ns = r.text("namespace")) {
+    if (const std::string problem = ros2::namespace_problem(*ns); !problem.empty()) {
+      r.fail("namespace",
+             "is not a ROS 2 namespace: " + problem + " (e.g. /startrack or /ship/startrack)");
+    }
+    const std::string imu = ros2::qualified_name(*ns, "imu");
+    if (const std::string problem = ros2::topic_name_problem(imu); !problem.empty()) {
+      r.fail("namespace", "gives the topic " + imu + ", not a ROS 2 topic name: " + problem);
+    }
+    s.ns = *ns;
+  }
+  if (const auto id = r.text("frame_id")) {
+    if (const std::string problem = ros2::frame_id_problem(*id); !problem.empty()) {
+      r.fail("frame_id", "is not a tf2 frame id: " + problem + " (e.g. startrack_base)");
+    }
+    s.frame_id = *id;
+  }
+  return s;
+}
+
 // source: the type, one of the plugin registry's names, and its section, handed to the
 // plugin untouched (the sections of the other types are allowed and not read).
 SourceSettings read_source(MapReader& root) {
@@ -278,7 +304,7 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
   MapReader r(root, "", config::Origin{source_name, config_dir});
   r.allow({"sensor_id", "log_level", "state_dir", "catalog", "database", "dds", "sensor_model",
            "site", "position", "time", "weather", "pipeline", "solver", "calibration", "health",
-           "systemd", "source"});
+           "systemd", "ros2", "source"});
   Settings s;
   s.source_name = source_name;
   s.config_dir = config_dir;
@@ -350,6 +376,10 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
     MapReader systemd = r.map("systemd");
     systemd.allow({"watchdog"});
     s.systemd.watchdog = systemd.boolean("watchdog").value_or(s.systemd.watchdog);
+  }
+  {
+    MapReader ros2 = r.map("ros2");
+    s.ros2 = read_ros2(ros2);
   }
   s.source = read_source(r);
   return s;

@@ -113,6 +113,14 @@ struct SystemdSettings {
   bool watchdog = true;
 };
 
+// ROS 2 on the wire (docs/ros2.md): sensor_msgs/Imu and diagnostic_msgs/DiagnosticArray
+// beside the native topics, on the same participant and domain.
+struct Ros2Settings {
+  bool enabled = false;
+  std::string ns = "/startrack";            // ROS namespace of the Imu topic (<ns>/imu)
+  std::string frame_id = "startrack_base";  // header.frame_id: the base (FLU) frame in tf2
+};
+
 struct SourceSettings {
   std::string type;      // a name of the plugin registry (plugins/registry.hpp)
   std::string key_path;  // "source.<type>", for the plugin's messages
@@ -139,6 +147,7 @@ struct Settings {
   CalibrationSettings calibration;
   HealthSettings health;
   SystemdSettings systemd;
+  Ros2Settings ros2;
   SourceSettings source;  // required key
 };
 

@@ -35,6 +35,7 @@
 #include "daemon/service/instance_lock.hpp"
 #include "daemon/service/messages.hpp"
 #include "daemon/service/path_checks.hpp"
+#include "daemon/service/ros2_output.hpp"
 #include "daemon/service/site_in_use.hpp"
 #include "plugins/frame_source.hpp"
 
@@ -201,6 +202,7 @@ struct DdsEndpoints {
         status_writer(participant, status_topic, 64),
         request_reader(participant, request_topic, 1024),
         position_reader(participant, position_topic) {
+    if (settings.ros2.enabled) ros2.emplace(participant, settings.ros2);
     spdlog::info("DDS domain {} up; publishing as sensor '{}'", participant.domain_id(),
                  settings.sensor_id);
   }
@@ -215,6 +217,7 @@ struct DdsEndpoints {
   dds::Writer<dds::CalibrationStatus> status_writer;
   dds::Reader<dds::CalibrationRequest> request_reader;
   dds::Reader<dds::ShipPosition> position_reader;
+  std::optional<Ros2Output> ros2;  // settings.ros2.enabled: rt/ topics beside the native ones
 };
 
 // Stage: CalibrationStatus out (thread-safe: the manager and the wire thread both write).
@@ -305,6 +308,7 @@ void publish_frame(const ProcessedFrame& frame, const Settings& settings, DdsEnd
   } catch (const std::exception& e) {
     if (attitude_write_errors++ % 100 == 0) spdlog::error("Attitude not published: {}", e.what());
   }
+  if (dds.ros2) dds.ros2->publish_frame(frame);
   FrameInfo info;
   info.name = "frame " + std::to_string(frame.sequence);
   // The conditions the worker computed for the solver (nullopt: a frame time outside the
@@ -356,6 +360,7 @@ void supervise(const Settings& settings, systemd::SignalWaiter& signals,
       } catch (const std::exception& e) {
         spdlog::error("SensorHealth not published: {}", e.what());
       }
+      if (dds.ros2) dds.ros2->publish_health(h);
       notifier.status((stall ? "STALLED: " + *stall + "; " : std::string()) +
                       status_line(pc, sh, session.model(), h.solve_rate_hz));
       next_health = now + health_period;

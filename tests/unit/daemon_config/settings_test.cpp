@@ -658,3 +658,38 @@ TEST(Settings, PositionAgeBoundsOfTheShipPositionTimeStamp) {
 
 }  // namespace
 }  // namespace startrack::daemon
+
+namespace startrack::daemon {
+namespace {
+
+// ros2: off by default; namespace and frame id by ROS 2's and tf2's rules, errors naming
+// the key, the value and the rule broken.
+TEST(Settings, Ros2SectionIsOffByDefaultAndChecksRosNames) {
+  const Settings defaults = parse(kMinimal);
+  EXPECT_FALSE(defaults.ros2.enabled);
+  EXPECT_EQ(defaults.ros2.ns, "/startrack");
+  EXPECT_EQ(defaults.ros2.frame_id, "startrack_base");
+  const Settings s = parse(std::string(kMinimal) +
+                           "ros2: {enabled: true, namespace: /ship/st_1, frame_id: mast/st_1}\n");
+  EXPECT_TRUE(s.ros2.enabled);
+  EXPECT_EQ(s.ros2.ns, "/ship/st_1");
+  EXPECT_EQ(s.ros2.frame_id, "mast/st_1");
+  EXPECT_TRUE(parse(std::string(kMinimal) + "ros2: {namespace: /}\n").ros2.ns == "/");
+  expect_error(std::string(kMinimal) + "ros2: {namespace: startrack}\n",
+               {"ros2.namespace", "'startrack'", "start with '/'", "line 4"});
+  expect_error(std::string(kMinimal) + "ros2: {namespace: /star-track}\n",
+               {"ros2.namespace", "'-'", "A-Z"});
+  expect_error(std::string(kMinimal) + "ros2: {namespace: /ship/1st}\n",
+               {"ros2.namespace", "starts with a digit"});
+  expect_error(std::string(kMinimal) + "ros2: {namespace: /ship/}\n",
+               {"ros2.namespace", "ends with '/'"});
+  expect_error(std::string(kMinimal) + "ros2: {namespace: /ship//st}\n",
+               {"ros2.namespace", "repeated '/'"});
+  expect_error(std::string(kMinimal) + "ros2: {frame_id: /base}\n",
+               {"ros2.frame_id", "'/base'", "tf2"});
+  expect_error(std::string(kMinimal) + "ros2: {frame_id: \"\"}\n", {"ros2.frame_id", "empty"});
+  expect_error(std::string(kMinimal) + "ros2: {topic: /x}\n", {"ros2.topic", "not known"});
+}
+
+}  // namespace
+}  // namespace startrack::daemon

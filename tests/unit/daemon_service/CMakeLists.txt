@@ -1,3 +1,6 @@
 # daemon/service: the site in use (ShipPosition aged by its own time stamp)
 startrack_add_test(NAME unit_daemon_site_in_use LABEL unit TIMEOUT 60
   SOURCES site_in_use_test.cpp LIBS startrack_daemon_service)
+# daemon/service: the ROS 2 values of a processed frame and of a health report
+startrack_add_test(NAME unit_daemon_ros2_output LABEL unit TIMEOUT 60
+  SOURCES ros2_output_test.cpp LIBS startrack_daemon_service)
