@@ -12,6 +12,7 @@
 #include "core/common/input_error.hpp"
 #include "diagnostic_msgs/msg/dds_/DiagnosticArray_.h"
 #include "sensor_msgs/msg/dds_/Imu_.h"
+#include "tests/unit/dds/test_domain.hpp"
 
 namespace startrack::ros2 {
 namespace {
@@ -60,7 +61,7 @@ class OneSampleReader {
 };
 
 TEST(Ros2Writers, ImuArrivesFieldForFieldOnItsRtTopic) {
-  dds::Participant p;
+  dds::Participant p(dds::test::own_domain_id());  // tests/unit/dds's rule: a domain of its own
   ImuWriter writer(p, "/unit_ros2/startrack/imu");
   EXPECT_EQ(writer.dds_topic(), "rt/unit_ros2/startrack/imu");
   OneSampleReader<sensor_msgs_msg_dds__Imu_> reader(p, &sensor_msgs_msg_dds__Imu__desc,
@@ -94,7 +95,7 @@ TEST(Ros2Writers, ImuArrivesFieldForFieldOnItsRtTopic) {
 }
 
 TEST(Ros2Writers, DiagnosticArrayKeepsItsStatusesAndValues) {
-  dds::Participant p;
+  dds::Participant p(dds::test::own_domain_id());  // tests/unit/dds's rule: a domain of its own
   DiagnosticsWriter writer(p, "/unit_ros2/diagnostics");
   OneSampleReader<diagnostic_msgs_msg_dds__DiagnosticArray_> reader(
       p, &diagnostic_msgs_msg_dds__DiagnosticArray__desc, writer.dds_topic(), default_qos());
