@@ -237,7 +237,7 @@ TEST(DaemonRos2, FastDdsReadsImuConsistentWithNativeAttitude) {
   std::string line;
   int compared = 0, with_rate = 0;
   double worst_orientation_rad = 0.0, worst_quaternion = 0.0, worst_covariance_rel = 0.0;
-  double worst_rate_sigmas = 0.0, max_offdiagonal_correlation = 0.0;
+  double worst_rate_sigmas = 0.0, max_offdiagonal_correlation = 0.0, worst_euler_rad = 0.0;
   std::vector<double> transport_s;
   while (std::getline(lines, line)) {
     if (line.empty()) continue;
@@ -256,6 +256,20 @@ TEST(DaemonRos2, FastDdsReadsImuConsistentWithNativeAttitude) {
                                       a.q_base_from_ned[2], a.q_base_from_ned[3]);
     const Eigen::Matrix3d expected =
         enu_from_ned() * q_native.toRotationMatrix().transpose() * base_from_flu();
+    // The native quaternion is the Euler angles' rotation: ned_from_base = Rz Ry Rx.
+    const Eigen::Matrix3d from_euler = (Eigen::AngleAxisd(a.yaw_rad, Eigen::Vector3d::UnitZ()) *
+                                        Eigen::AngleAxisd(a.pitch_rad, Eigen::Vector3d::UnitY()) *
+                                        Eigen::AngleAxisd(a.roll_rad, Eigen::Vector3d::UnitX()))
+                                           .toRotationMatrix();
+    worst_euler_rad =
+        std::max(worst_euler_rad,
+                 Eigen::AngleAxisd(from_euler.transpose() * q_native.toRotationMatrix().transpose())
+                     .angle());
+    // sigma_pitch is the level covariance's projection: with the error about the body axes,
+    // d(pitch) = cos(roll) dtheta_y - sin(roll) dtheta_z (z-y-x kinematics).
+    const Eigen::Vector3d pitch_row(0.0, std::cos(a.roll_rad), -std::sin(a.roll_rad));
+    const double sigma_pitch = std::sqrt(pitch_row.dot(level_covariance_of(a) * pitch_row));
+    EXPECT_NEAR(a.sigma_pitch_rad, sigma_pitch, 1e-4 * sigma_pitch);
     const auto& o = f.at("orientation");
     const Eigen::Quaterniond q_ros(o.at("w").get<double>(), o.at("x").get<double>(),
                                    o.at("y").get<double>(), o.at("z").get<double>());
@@ -323,6 +337,7 @@ TEST(DaemonRos2, FastDdsReadsImuConsistentWithNativeAttitude) {
   EXPECT_EQ(compared, kSamples);
   EXPECT_LE(worst_orientation_rad, 1e-9);
   EXPECT_LE(worst_quaternion, 1e-9);
+  EXPECT_LE(worst_euler_rad, 1e-9);
   EXPECT_LE(worst_covariance_rel, 1e-12);
   // The daemon's level covariance is not diagonal, so a wrong sign or order would show.
   EXPECT_GT(max_offdiagonal_correlation, 1e-3);
@@ -333,12 +348,13 @@ TEST(DaemonRos2, FastDdsReadsImuConsistentWithNativeAttitude) {
   ASSERT_FALSE(transport_s.empty());
   std::printf(
       "ROS 2 Imu via Fast DDS: %d samples (%d with angular velocity); orientation vs native max "
-      "%.3g rad (quaternion components %.3g); covariance max relative difference %.3g; max "
+      "%.3g rad (quaternion components %.3g; native quaternion vs its Euler angles %.3g rad); "
+      "covariance max relative difference %.3g; max "
       "off-diagonal correlation %.3f; rate vs truth max %.2f sigma; Fast DDS Imu arrival after "
       "the Cyclone Attitude of the same frame: p50 %.2f ms, max %.2f ms\n",
-      compared, with_rate, worst_orientation_rad, worst_quaternion, worst_covariance_rel,
-      max_offdiagonal_correlation, worst_rate_sigmas, 1e3 * percentile(transport_s, 0.5),
-      1e3 * percentile(transport_s, 1.0));
+      compared, with_rate, worst_orientation_rad, worst_quaternion, worst_euler_rad,
+      worst_covariance_rel, max_offdiagonal_correlation, worst_rate_sigmas,
+      1e3 * percentile(transport_s, 0.5), 1e3 * percentile(transport_s, 1.0));
   // A loose bound: loopback delivery on a loaded CI machine.
   EXPECT_LT(std::abs(percentile(transport_s, 0.5)), 0.5);
 }
