@@ -36,6 +36,7 @@
 #include "daemon/service/instance_lock.hpp"
 #include "daemon/service/messages.hpp"
 #include "daemon/service/path_checks.hpp"
+#include "daemon/service/ros2_output.hpp"
 #include "daemon/service/site_in_use.hpp"
 #include "plugins/frame_source.hpp"
 
@@ -215,6 +216,7 @@ struct DdsEndpoints {
         status_writer(participant, status_topic, 64),
         request_reader(participant, request_topic, 1024),
         position_reader(participant, position_topic) {
+    if (settings.ros2.enabled) ros2.emplace(participant, settings.ros2);
     spdlog::info("DDS domain {} up; publishing as sensor '{}'", participant.domain_id(),
                  settings.sensor_id);
     if (settings.dds.security) {
@@ -234,6 +236,7 @@ struct DdsEndpoints {
   dds::Writer<dds::CalibrationStatus> status_writer;
   dds::Reader<dds::CalibrationRequest> request_reader;
   dds::Reader<dds::ShipPosition> position_reader;
+  std::optional<Ros2Output> ros2;  // settings.ros2.enabled: rt/ topics beside the native ones
 };
 
 // Stage: CalibrationStatus out (thread-safe: the manager and the wire thread both write).
@@ -324,6 +327,7 @@ void publish_frame(const ProcessedFrame& frame, const Settings& settings, DdsEnd
   } catch (const std::exception& e) {
     if (attitude_write_errors++ % 100 == 0) spdlog::error("Attitude not published: {}", e.what());
   }
+  if (dds.ros2) dds.ros2->publish_frame(frame);
   FrameInfo info;
   info.name = "frame " + std::to_string(frame.sequence);
   // The conditions the worker computed for the solver (nullopt: a frame time outside the
@@ -375,6 +379,7 @@ void supervise(const Settings& settings, systemd::SignalWaiter& signals,
       } catch (const std::exception& e) {
         spdlog::error("SensorHealth not published: {}", e.what());
       }
+      if (dds.ros2) dds.ros2->publish_health(h);
       // Unsecured: said in every STATUS= line too (`systemctl status`), not only at start.
       notifier.status((stall ? "STALLED: " + *stall + "; " : std::string()) +
                       status_line(pc, sh, session.model(), h.solve_rate_hz) +

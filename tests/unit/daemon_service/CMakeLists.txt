@@ -4,3 +4,7 @@ startrack_add_test(NAME unit_daemon_site_in_use LABEL unit TIMEOUT 60
 # daemon/service: `startrackd --prepare` (first start's catalog and pattern database)
 startrack_add_test(NAME unit_daemon_first_start LABEL unit TIMEOUT 60
   SOURCES first_start_test.cpp LIBS startrack_daemon_service)
+
+# daemon/service: the ROS 2 values of a processed frame and of a health report
+startrack_add_test(NAME unit_daemon_ros2_output LABEL unit TIMEOUT 60
+  SOURCES ros2_output_test.cpp LIBS startrack_daemon_service)
