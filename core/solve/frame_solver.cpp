@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 
 #include "core/astro/places.hpp"
@@ -178,22 +179,67 @@ FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
 FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
                                  const calib::SensorModel* model, const FrameConditions& conditions,
                                  const TrackingPrior* prior) const {
-  check_frame(pixels, model);
-  FrameSolution out;
-  out.calibrated = model != nullptr;
-  out.width_px = pixels.width_px;
-  out.height_px = pixels.height_px;
+  check_frame(pixels.width_px, pixels.height_px, model);
   const auto t0 = Clock::now();
   image::ExtractOptions extract_options = options_.extract;
   extract_options.bit_depth = bit_depth;
   extract_options.max_stars = std::max(4 * options_.points.max_stars, 300);
   const image::ExtractionResult extracted = image::extract_stars(pixels, extract_options);
-  const auto t1 = Clock::now();
-  out.t_extract_ms = ms_between(t0, t1);
+  const double t_extract_ms = ms_between(t0, Clock::now());
+  FrameSolution out = solve_extracted(extracted, model, conditions, prior);
+  out.t_extract_ms = t_extract_ms;
+  return out;
+}
 
+FrameSolution FrameSolver::solve_centroids(const std::vector<Centroid>& centroids, int width_px,
+                                           int height_px, const calib::SensorModel* model,
+                                           const FrameConditions& conditions,
+                                           const TrackingPrior* prior) const {
+  check_frame(width_px, height_px, model);
+  image::ExtractionResult extracted;
+  extracted.width_px = width_px;
+  extracted.height_px = height_px;
+  extracted.stars.reserve(centroids.size());
+  bool all_have_flux = !centroids.empty();
+  for (std::size_t i = 0; i < centroids.size(); ++i) {
+    const Centroid& c = centroids[i];
+    if (!std::isfinite(c.x_px) || !std::isfinite(c.y_px) || !std::isfinite(c.flux) ||
+        !std::isfinite(c.snr) || !std::isfinite(c.fwhm_px) || !std::isfinite(c.sigma_px)) {
+      throw InputError("centroid " + std::to_string(i) + ": a value is not finite");
+    }
+    all_have_flux = all_have_flux && c.flux > 0.0;
+    image::Star s;
+    s.x_px = c.x_px;
+    s.y_px = c.y_px;
+    s.flux_adu = c.flux;
+    // Unknown SNR passes the point-source cut; unknown width passes the width cut (0 = kept).
+    s.snr = c.snr > 0.0 ? c.snr : std::numeric_limits<double>::max();
+    s.fwhm_px = std::max(c.fwhm_px, 0.0);
+    s.x_err_px = s.y_err_px = std::max(c.sigma_px, 0.0);
+    extracted.stars.push_back(s);
+  }
+  if (all_have_flux) {
+    std::stable_sort(
+        extracted.stars.begin(), extracted.stars.end(),
+        [](const image::Star& a, const image::Star& b) { return a.flux_adu > b.flux_adu; });
+  }
+  if (extracted.stars.empty()) extracted.reason = "no centroids given";
+  return solve_extracted(extracted, model, conditions, prior);
+}
+
+FrameSolution FrameSolver::solve_extracted(const image::ExtractionResult& extracted,
+                                           const calib::SensorModel* model,
+                                           const FrameConditions& conditions,
+                                           const TrackingPrior* prior) const {
+  FrameSolution out;
+  out.calibrated = model != nullptr;
+  out.width_px = extracted.width_px;
+  out.height_px = extracted.height_px;
+  const auto t1 = Clock::now();
   const IdealDetections ideal = ideal_detections(extracted, model);
   ident::PointSources points;
-  ident::Identification id = identify(ideal.detections, pixels, model, prior, points, out);
+  ident::Identification id = identify(ideal.detections, extracted.width_px, extracted.height_px,
+                                      model, prior, points, out);
   const auto t2 = Clock::now();
   out.t_identify_ms = ms_between(t1, t2);
   out.mode = id.mode;
@@ -224,25 +270,27 @@ FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
   return out;
 }
 
-void FrameSolver::check_frame(const image::ImageView& pixels,
-                              const calib::SensorModel* model) const {
-  if (pixels.width_px <= 0 || pixels.height_px <= 0) throw InputError("frame: empty image");
+void FrameSolver::check_frame(int width_px, int height_px, const calib::SensorModel* model) const {
+  if (width_px <= 0 || height_px <= 0) {
+    throw InputError("frame: size " + std::to_string(width_px) + " x " + std::to_string(height_px) +
+                     " px (empty image)");
+  }
   if (model == nullptr) return;
   const calib::NominalGeometry& geometry = model->geometry();
-  if (pixels.width_px != geometry.width_px || pixels.height_px != geometry.height_px) {
-    throw InputError("frame: image is " + std::to_string(pixels.width_px) + " x " +
-                     std::to_string(pixels.height_px) + " px but the sensor model (" +
-                     model->name() + ") is for " + std::to_string(geometry.width_px) + " x " +
+  if (width_px != geometry.width_px || height_px != geometry.height_px) {
+    throw InputError("frame: image is " + std::to_string(width_px) + " x " +
+                     std::to_string(height_px) + " px but the sensor model (" + model->name() +
+                     ") is for " + std::to_string(geometry.width_px) + " x " +
                      std::to_string(geometry.height_px) + " px");
   }
 }
 
 ident::Identification FrameSolver::identify(const std::vector<ident::Detection>& detections,
-                                            const image::ImageView& pixels,
+                                            int width_px, int height_px,
                                             const calib::SensorModel* model,
                                             const TrackingPrior* prior, ident::PointSources& points,
                                             FrameSolution& out) const {
-  const int width = pixels.width_px, height = pixels.height_px;
+  const int width = width_px, height = height_px;
   points = ident::select_point_sources(detections, options_.points);
   ident::Identification id;
   if (options_.tracking && prior != nullptr && points.stars.size() >= 4 &&

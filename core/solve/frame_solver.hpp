@@ -153,6 +153,22 @@ bool has_attitude(const FrameSolution& solution);
 // aberration removed). Throws InputError for a solution with fewer than 2 matched stars.
 Eigen::Matrix3d catalog_base_from_icrs(const FrameSolution& solution);
 
+// One measured star position for FrameSolver::solve_centroids: what a plate solver's
+// star list (solve-field's .xyls, tetra3's centroids, `startrack extract`'s JSON lines)
+// carries. Pixel convention of core/calib/sensor_models.hpp (docs/conventions.md): x =
+// column, y = row, (0, 0) the CENTRE of the first stored pixel; a FITS table's 1-based
+// positions are converted at the file edge (x = X_fits - 1).
+struct Centroid {
+  double x_px = 0.0;
+  double y_px = 0.0;
+  double flux = 0.0;      // any linear unit; <= 0 on every centroid = unknown: input order
+                          // is then taken as brightest first
+  double snr = 0.0;       // <= 0 = unknown: passes the point-source SNR cut
+  double fwhm_px = 0.0;   // <= 0 = unknown: passes the width cut
+  double sigma_px = 0.0;  // 1-sigma centroid noise per axis; <= 0 = unknown (the solver's
+                          // centroid_sigma_px, else 0.3 px)
+};
+
 class FrameSolver {
  public:
   // Keeps a reference to `db`, which must outlive the solver.
@@ -170,13 +186,27 @@ class FrameSolver {
                       const calib::SensorModel& model, const FrameConditions& conditions,
                       const FrameSolution* previous = nullptr) const;
 
+  // The same identification and attitude stages on a list of star positions instead of an
+  // image (solve() is extraction followed by this path). `width_px` x `height_px` is the
+  // frame the centroids were measured on (the model's size when `model` is given);
+  // `centroids` in any order when they carry flux, else brightest first. stars_extracted
+  // counts the centroids kept as point sources; t_extract_ms is 0. Never throws for too few
+  // or garbage centroids (status says why). Throws InputError for a non-positive frame size,
+  // a model of another size, or a centroid that is not finite.
+  FrameSolution solve_centroids(const std::vector<Centroid>& centroids, int width_px, int height_px,
+                                const calib::SensorModel* model, const FrameConditions& conditions,
+                                const TrackingPrior* prior = nullptr) const;
+
   const SolverOptions& options() const { return options_; }
 
  private:
-  // The stages of solve().
-  void check_frame(const image::ImageView& pixels, const calib::SensorModel* model) const;
-  ident::Identification identify(const std::vector<ident::Detection>& detections,
-                                 const image::ImageView& pixels, const calib::SensorModel* model,
+  // The stages of solve() and solve_centroids().
+  void check_frame(int width_px, int height_px, const calib::SensorModel* model) const;
+  FrameSolution solve_extracted(const image::ExtractionResult& extracted,
+                                const calib::SensorModel* model, const FrameConditions& conditions,
+                                const TrackingPrior* prior) const;
+  ident::Identification identify(const std::vector<ident::Detection>& detections, int width_px,
+                                 int height_px, const calib::SensorModel* model,
                                  const TrackingPrior* prior, ident::PointSources& points,
                                  FrameSolution& out) const;
   ident::Identification confirmed_through_model(const ident::PointSources& points,

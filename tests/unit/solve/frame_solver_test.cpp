@@ -3,6 +3,7 @@
 // (the noise floor): the error against truth must be a plausible draw from it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -273,6 +274,94 @@ TEST(FrameSolver, CatalogFrameAttitudeDiffersFromTheTrueOneByTheAberration) {
       attitude::attitude_error_rad(with_time.base_from_icrs, without_time.base_from_icrs).norm());
   EXPECT_GT(aberration, 1.0);
   EXPECT_LT(aberration, 21.0);
+}
+
+// solve_centroids is the image path without the extraction: the extractor's own stars given
+// as centroids reproduce the image solution exactly (same stars, same noise estimate).
+TEST(FrameSolver, CentroidsOfTheExtractionGiveTheImageSolution) {
+  const calib::SensorModel model = wide_sensor().true_model();
+  FrameSolver solver(database(), {});
+  const RenderedFrame f = render(75.0, 20.0, 30.0, 31);
+  const FrameSolution from_image =
+      solver.solve(image::view_of(f.pixels), 16, model, conditions_of(f.truth));
+  ASSERT_EQ(from_image.status, SolveStatus::kValid) << from_image.reason;
+  image::ExtractOptions extract = solver.options().extract;
+  extract.bit_depth = 16;
+  extract.max_stars = std::max(4 * solver.options().points.max_stars, 300);
+  const image::ExtractionResult extracted = image::extract_stars(image::view_of(f.pixels), extract);
+  std::vector<Centroid> centroids;
+  for (const image::Star& s : extracted.stars) {
+    centroids.push_back({s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px,
+                         std::sqrt(0.5 * (s.x_err_px * s.x_err_px + s.y_err_px * s.y_err_px))});
+  }
+  // Reversed: the solver orders by flux itself.
+  std::reverse(centroids.begin(), centroids.end());
+  const FrameSolution from_centroids =
+      solver.solve_centroids(centroids, 1024, 1024, &model, conditions_of(f.truth));
+  ASSERT_EQ(from_centroids.status, SolveStatus::kValid) << from_centroids.reason;
+  EXPECT_EQ(from_centroids.matched.size(), from_image.matched.size());
+  EXPECT_LT(rad_to_arcsec(attitude::attitude_error_rad(from_centroids.base_from_icrs,
+                                                       from_image.base_from_icrs)
+                              .norm()),
+            1e-3);
+  EXPECT_EQ(from_centroids.t_extract_ms, 0.0);
+}
+
+// Truth positions with 0.1 px Gaussian noise, no flux (input order = brightest first), no
+// model (the fitted pinhole): the attitude is the truth within the solver's covariance,
+// scaled to the residuals (the true lens is distorted: k1 = -0.05, so uncalibrated
+// residuals exceed 0.1 px and the covariance is scaled up to match).
+TEST(FrameSolver, NoisyTruthCentroidsWithoutFluxSolveUncalibrated) {
+  FrameSolver solver(database(), {});
+  const RenderedFrame f = render(300.0, -40.0, 100.0, 32);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  std::vector<Centroid> centroids;
+  for (const sim::TruthStar& t : f.truth.stars) {  // bright to faint
+    if (!t.on_detector || !t.rendered) continue;
+    centroids.push_back({t.x_px + noise(rng), t.y_px + noise(rng), 0.0, 0.0, 0.0, 0.1});
+    if (centroids.size() == 40) break;
+  }
+  ASSERT_GE(centroids.size(), 20u);
+  const FrameSolution s =
+      solver.solve_centroids(centroids, 1024, 1024, nullptr, conditions_of(f.truth));
+  ASSERT_TRUE(has_attitude(s)) << s.reason;
+  EXPECT_FALSE(s.calibrated);
+  EXPECT_NEAR(s.centroid_sigma_px, 0.1, 1e-12);
+  EXPECT_GE(s.matched.size(), 15u);
+  // The boresight within the distortion-limited accuracy of a pinhole fit: the 60"/30"
+  // tilts and the 1.5/2.5 px principal-point offset of the true lens (about 90" together)
+  // are not in a pinhole at the centre; 5' bounds them with margin and excludes a wrong
+  // match (a neighbouring pattern is degrees away).
+  EXPECT_LT(rad_to_arcsec(frames::angle_between_rad(s.base_from_icrs.row(2).transpose(),
+                                                    f.truth.base_from_icrs.row(2).transpose())),
+            300.0);
+  for (const SolvedStar& m : s.matched) {
+    bool found = false;
+    for (const sim::TruthStar& t : f.truth.stars) {
+      if (t.id == m.catalog_id) {
+        found = std::hypot(t.x_px - m.x_px, t.y_px - m.y_px) < 1.0;
+        break;
+      }
+    }
+    EXPECT_TRUE(found) << "catalog id " << m.catalog_id << " at " << m.x_px << ", " << m.y_px;
+  }
+}
+
+TEST(FrameSolver, TooFewOrNonFiniteCentroids) {
+  FrameSolver solver(database(), {});
+  const std::vector<Centroid> three = {
+      {10, 10, 5, 0, 0, 0}, {500, 20, 4, 0, 0, 0}, {300, 900, 3, 0, 0, 0}};
+  const FrameSolution s = solver.solve_centroids(three, 1024, 1024, nullptr, {});
+  EXPECT_EQ(s.status, SolveStatus::kNoStars);
+  EXPECT_NE(s.reason.find("3 usable stars"), std::string::npos) << s.reason;
+  EXPECT_EQ(solver.solve_centroids({}, 1024, 1024, nullptr, {}).status, SolveStatus::kNoStars);
+  std::vector<Centroid> bad = three;
+  bad[1].y_px = std::nan("");
+  EXPECT_THROW((void)solver.solve_centroids(bad, 1024, 1024, nullptr, {}), InputError);
+  EXPECT_THROW((void)solver.solve_centroids(three, 0, 1024, nullptr, {}), InputError);
+  const calib::SensorModel model = wide_sensor().true_model();
+  EXPECT_THROW((void)solver.solve_centroids(three, 640, 480, &model, {}), InputError);
 }
 
 }  // namespace
