@@ -13,6 +13,7 @@ endif()
 option(STARTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(STARTRACK_BUILD_BENCH "Build the benchmarks under bench/" ON)
 option(STARTRACK_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(STARTRACK_BUILD_PYTHON "Build the Python module (python/; when pybind11-dev is found)" ON)
 
 # A shared library is recorded as needed only when an executable uses one of its symbols: a
 # static library's PUBLIC dependency (Ceres through the header-only sensor models, say) then
@@ -41,6 +42,9 @@ add_subdirectory(adapters)
 add_subdirectory(plugins)
 add_subdirectory(daemon)
 add_subdirectory(tools)
+if(STARTRACK_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 add_subdirectory(tests)
 if(STARTRACK_BUILD_BENCH)
   add_subdirectory(bench)

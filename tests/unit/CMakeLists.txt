@@ -16,3 +16,7 @@ add_subdirectory(daemon_calibration)
 add_subdirectory(solve)
 add_subdirectory(daemon_pipeline)
 add_subdirectory(daemon_service)
+# The Python module (python/), when it is built.
+if(TARGET startrack_python)
+  add_subdirectory(python)
+endif()
