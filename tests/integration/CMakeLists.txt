@@ -5,3 +5,7 @@ add_subdirectory(daemon)
 add_subdirectory(calibrate)
 add_subdirectory(solve)
 add_subdirectory(cli)
+# The Python module (python/) against the CLI and startrackd, when it is built.
+if(TARGET startrack_python)
+  add_subdirectory(python)
+endif()
