@@ -9,6 +9,7 @@
 // CLI's). Every InputError becomes startrack.InputError (a ValueError) with its message; DDS
 // failures startrack.DdsError (a RuntimeError). The GIL is released while C++ works.
 // docs/python.md is the user's page.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -83,6 +84,8 @@ const char* table_key_of(const std::string& name) {
 // What both solve functions take besides their input.
 struct SolveArguments {
   solve::SolverSettings settings;
+  // tetra3's fov_estimate: across the image WIDTH, deg (fov_deg is across the larger side).
+  std::optional<double> width_fov_deg;
   adapters::ObservationOverrides overrides;
   std::optional<calib::CalibrationRecord> calibration;
   bool return_matches = false;
@@ -91,11 +94,24 @@ struct SolveArguments {
     if (!calibration) return {};
     return {std::make_shared<const calib::SensorModel>(calibration->model), calibration->id};
   }
+
+  // The settings for a frame of this size: tetra3's width FOV as the solver's FOV across
+  // the larger side (the same pinhole: tan(fov/2) scales with the side).
+  solve::SolverSettings settings_for(int width_px, int height_px) const {
+    solve::SolverSettings s = settings;
+    if (!width_fov_deg || *width_fov_deg <= 0.0) return s;
+    const double larger = static_cast<double>(std::max(width_px, height_px)) / width_px;
+    s.fov_deg = rad_to_deg(2.0 * std::atan(larger * std::tan(0.5 * deg_to_rad(*width_fov_deg))));
+    solve::check(*solve::find_solver_setting("fov_deg"), s.fov_deg,
+                 "fov_estimate= across the width, " + std::to_string(*width_fov_deg) +
+                     " deg, over the image's larger side");
+    return s;
+  }
 };
 
 // The solver settings: each keyword is a key of core/solve/solver_settings' table (or one of
 // tetra3's names above), checked against its range; fov_estimate / fov_max_error (deg) are
-// tetra3's, turned into fov_deg and the relative fov_tolerance.
+// tetra3's: the relative fov_tolerance here, the FOV itself per frame (settings_for).
 solve::SolverSettings settings_of(const py::kwargs& kwargs, std::optional<double> fov_estimate,
                                   std::optional<double> fov_max_error) {
   solve::SolverSettings s;
@@ -122,7 +138,6 @@ solve::SolverSettings settings_of(const py::kwargs& kwargs, std::optional<double
   }
   if (fov_estimate) {
     solve::check(*solve::find_solver_setting("fov_deg"), *fov_estimate, "fov_estimate=");
-    s.fov_deg = *fov_estimate;
   }
   if (fov_max_error) {
     if (!fov_estimate || *fov_estimate <= 0.0) {
@@ -147,6 +162,7 @@ SolveArguments solve_arguments(std::optional<double> fov_estimate,
                                const py::kwargs& kwargs) {
   SolveArguments a;
   a.settings = settings_of(kwargs, fov_estimate, fov_max_error);
+  a.width_fov_deg = fov_estimate;
   if (time) a.overrides.utc_mid = astro::parse_utc_iso8601(*time, "time=");
   a.overrides.dut1_s = dut1_s;
   if (lon_deg.has_value() != lat_deg.has_value()) {
@@ -247,10 +263,12 @@ py::dict solve_from_image(const py::object& image, const py::object& database,
       conditions_of(f.loaded ? adapters::read_observation_keywords(*f.loaded, f.source)
                              : adapters::ObservationKeywords{},
                     a, f.source, sources);
+  const solve::SolverOptions options =
+      solve::to_options(a.settings_for(f.view.width_px, f.view.height_px), false);
   solve::SessionResult result;
   {
     py::gil_scoped_release release;
-    solve::SolveSession session(*db, solve::to_options(a.settings, false), a.model());
+    solve::SolveSession session(*db, options, a.model());
     result = session.solve(f.view, f.bit_depth, 0, std::nullopt, conditions);
   }
   py::dict d = merged(solution_dict(result.solution, a.return_matches, true), sources);
@@ -277,6 +295,8 @@ py::dict solve_from_centroids(
   const std::vector<solve::Centroid> centroids =
       centroids_of(star_centroids, convention_of(centroid_convention, "centroid_convention="), flux,
                    snr, fwhm_px, sigma_px);
+  const solve::SolverOptions options =
+      solve::to_options(a.settings_for(static_cast<int>(width), static_cast<int>(height)), false);
   const auto db = database_of(database);
   py::dict sources;
   const solve::FrameConditions conditions =
@@ -285,7 +305,7 @@ py::dict solve_from_centroids(
   {
     py::gil_scoped_release release;
     const solve::ModelInUse model = a.model();
-    const solve::FrameSolver solver(*db, solve::to_options(a.settings, false));
+    const solve::FrameSolver solver(*db, options);
     solution = solver.solve_centroids(centroids, static_cast<int>(width), static_cast<int>(height),
                                       model.model.get(), conditions);
   }

@@ -11,6 +11,8 @@ wide_database: the catalog and the 8-12 deg pattern database of tests/integratio
 """
 import math
 import os
+import subprocess
+import sys
 import tempfile
 import time
 import unittest
@@ -73,6 +75,19 @@ class RenderedFramesAsTheCli(unittest.TestCase):
             self.assertAlmostEqual(py["Dec"], cli.get("dec_catalog_deg", cli["dec_deg"]), delta=1e-7)
             self.assertEqual(py["matched_centroids"].shape, (cli["matched"], 2))
             self.assertEqual(py["matched_stars"].shape, (cli["matched"], 3))
+
+    def test_the_docs_example_runs(self):
+        # docs/examples/solve_and_monitor.py (docs/python.md) on a rendered frame.
+        path, _ = self.frames[0]
+        run = subprocess.run(
+            [sys.executable, os.path.join(SOURCE_DIR, "docs/examples/solve_and_monitor.py"), path,
+             "--db", WIDE_DATABASE, "--monitor-s", "0"],
+            capture_output=True, text=True, timeout=120)
+        self.assertEqual(run.returncode, 0, run.stderr)
+        lines = run.stdout.splitlines()
+        self.assertTrue(lines[0].startswith("RA "), run.stdout)
+        self.assertTrue(any(line.startswith("from ") and ": valid" in line for line in lines),
+                        run.stdout)
 
     def test_timing(self):
         # Figures for the report: one solve from Python vs the CLI's own timers.

@@ -174,6 +174,12 @@ class Errors(unittest.TestCase):
                                 startrack.solve_from_centroids, c, (0, 100), "/nonexistent")
         self.assert_input_error("flux: shape (4,), expected (5,)", startrack.solve_from_centroids,
                                 c, (100, 100), "/nonexistent", flux=np.ones(4))
+        # tetra3's fov_estimate is across the width: 100 deg wide is 148 deg along a side 3x
+        # longer, beyond the solver's 120 deg (a square frame takes it as it is).
+        self.assert_input_error("field of view 148.", startrack.solve_from_centroids, c,
+                                (300, 100), "/nonexistent", fov_estimate=100)
+        self.assert_input_error("/nonexistent", startrack.solve_from_centroids, c, (100, 100),
+                                "/nonexistent", fov_estimate=100)
 
 
 class MonitorWithoutDaemon(unittest.TestCase):
