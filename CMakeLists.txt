@@ -23,6 +23,7 @@ list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(Warnings)
 include(Dependencies)
 include(Testing)
+include(Version)
 
 # Every header is included by its path from the repository root: "core/astro/time_scales.hpp".
 include_directories(${PROJECT_SOURCE_DIR})

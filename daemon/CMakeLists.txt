@@ -15,10 +15,10 @@ add_library(startrack_daemon_service STATIC
 target_link_libraries(startrack_daemon_service
   PUBLIC startrack_pipeline startrack_dds startrack_calibration_manager startrack_daemon_config
          startrack_systemd startrack_plugins spdlog::spdlog
-  PRIVATE startrack_warnings)
+  PRIVATE startrack_warnings startrack_version)
 
 # startrackd: the attitude service executable (options, logging, exit codes), run by
 # deploy/startrackd.service.
 add_executable(startrackd startrackd.cpp)
 target_link_libraries(startrackd PRIVATE startrack_daemon_service CLI11::CLI11 startrack_warnings)
-target_compile_definitions(startrackd PRIVATE STARTRACK_VERSION="${PROJECT_VERSION}")
+target_link_libraries(startrackd PRIVATE startrack_version)

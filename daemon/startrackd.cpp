@@ -9,12 +9,15 @@
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 
+#include "adapters/systemd/journal_sink.hpp"
 #include "adapters/systemd/service_notifier.hpp"
 #include "adapters/systemd/signal_waiter.hpp"
 #include "core/common/input_error.hpp"
+#include "core/common/version.hpp"
 #include "daemon/config/settings.hpp"
 #include "daemon/service/daemon_service.hpp"
 
@@ -37,13 +40,55 @@ spdlog::level::level_enum spdlog_level(startrack::daemon::LogLevel level) {
   return spdlog::level::info;
 }
 
-void set_up_logging() {
-  auto logger = spdlog::stderr_color_mt("startrackd");
-  // The journal stamps each line itself; a terminal gets the time.
-  logger->set_pattern(startrack::systemd::stderr_is_journal() ? "[%l] %v"
+// journald's socket, or $STARTRACK_JOURNAL_SOCKET (tests: a stand-in of the journal).
+std::filesystem::path journal_socket_path() {
+  const char* path = std::getenv("STARTRACK_JOURNAL_SOCKET");
+  return path != nullptr && *path != '\0'
+             ? std::filesystem::path(path)
+             : std::filesystem::path(startrack::systemd::kJournalSocketPath);
+}
+
+// Started by systemd: stderr is the journal stream, or the service manager gave the unit's
+// invocation id (StandardError= elsewhere; the journal socket still takes the messages).
+bool started_by_systemd() {
+  return startrack::systemd::stderr_is_journal() || std::getenv("INVOCATION_ID") != nullptr;
+}
+
+// The one logger, every message once: to the journal's native protocol (PRIORITY, SENSOR_ID,
+// CODE_* fields) or to stderr. Called with kAuto before the configuration is read, and again
+// when it names another log_target. Returns the journal sink (null for stderr).
+std::shared_ptr<startrack::systemd::JournalSink> set_up_logging(startrack::daemon::LogTarget target,
+                                                                const std::string& sensor_id) {
+  using startrack::daemon::LogTarget;
+  std::shared_ptr<startrack::systemd::JournalSink> journal;
+  std::string unreachable;
+  if (target == LogTarget::kJournal || (target == LogTarget::kAuto && started_by_systemd())) {
+    journal =
+        std::make_shared<startrack::systemd::JournalSink>("startrackd", journal_socket_path());
+    if (!journal->reachable()) {
+      unreachable = journal_socket_path().string();
+      journal.reset();
+    }
+  }
+  std::shared_ptr<spdlog::logger> logger;
+  if (journal) {
+    journal->set_sensor_id(sensor_id);
+    logger = std::make_shared<spdlog::logger>("startrackd", journal);
+  } else {
+    auto sink = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
+    // The journal stamps each line itself; a terminal gets the time.
+    sink->set_pattern(startrack::systemd::stderr_is_journal() ? "[%l] %v"
                                                               : "%Y-%m-%dT%H:%M:%S.%e [%l] %v");
+    logger = std::make_shared<spdlog::logger>("startrackd", sink);
+  }
+  logger->set_level(spdlog::default_logger() ? spdlog::default_logger()->level()
+                                             : spdlog::level::info);
   spdlog::set_default_logger(logger);
   spdlog::flush_on(spdlog::level::info);
+  if (!unreachable.empty() && target == LogTarget::kJournal) {
+    spdlog::warn("log_target journal: no journal socket at {}; logging to stderr", unreachable);
+  }
+  return journal;
 }
 
 }  // namespace
@@ -75,13 +120,13 @@ int main(int argc, char** argv) {
   app.add_flag("--check-config", check_only,
                "validate the configuration (and the files it names) and exit");
   app.add_option("--log-level", log_level, "override log_level: trace|debug|info|warn|error");
-  app.set_version_flag("--version", std::string("startrackd ") + STARTRACK_VERSION);
+  app.set_version_flag("--version", std::string("startrackd ") + startrack::software_version());
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  set_up_logging();
+  set_up_logging(startrack::daemon::LogTarget::kAuto, "");
   try {
     startrack::daemon::Settings settings = startrack::daemon::load_settings(
         config_file,
@@ -101,6 +146,7 @@ int main(int argc, char** argv) {
                                     "' is not one of trace, debug, info, warn, error");
       }
     }
+    set_up_logging(settings.log_target, settings.sensor_id);
     spdlog::set_level(spdlog_level(settings.log_level));
     if (check_only) {
       std::printf("%s\n", startrack::daemon::check_service_config(settings).c_str());
@@ -112,12 +158,11 @@ int main(int argc, char** argv) {
     // `signals`, which would unblock them; static objects are still destroyed, stdio flushed.
     std::exit(startrack::daemon::run_service(settings, signals));
   } catch (const startrack::InputError& e) {
+    // Once: the logger is the one output (stderr or the journal).
     spdlog::error("{}", e.what());
-    std::fprintf(stderr, "startrackd: error: %s\n", e.what());
     return startrack::daemon::kExitConfig;
   } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    std::fprintf(stderr, "startrackd: failed: %s\n", e.what());
+    spdlog::error("failed: {}", e.what());
     return startrack::daemon::kExitRuntime;
   }
 }

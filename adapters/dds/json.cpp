@@ -95,7 +95,8 @@ nlohmann::json health_to_json(const SensorHealth& h) {
           {"sensor_temperature_c", number(h.sensor_temperature_c)},
           {"workers", h.workers},
           {"queue_depth", h.queue_depth},
-          {"queue_capacity", h.queue_capacity}};
+          {"queue_capacity", h.queue_capacity},
+          {"software_version", to_string(h.software_version)}};
 }
 
 nlohmann::json status_to_json(const CalibrationStatus& s) {
@@ -131,7 +132,8 @@ nlohmann::json request_to_json(const CalibrationRequest& r) {
                    {"weather_override", r.weather_override},
                    {"dut1_s", number(r.dut1_s)},
                    {"dry_run", r.dry_run},
-                   {"cancel", r.cancel}};
+                   {"cancel", r.cancel},
+                   {"rollback_id", to_string(r.rollback_id)}};
   if (r.site_override) {
     j["site_lon_deg"] = deg(r.site_lon_rad);
     j["site_lat_deg"] = deg(r.site_lat_rad);

@@ -10,5 +10,4 @@ target_link_libraries(startrack_calibration_manager
   PUBLIC startrack_calibration_frames startrack_calib_fit startrack_attitude startrack_astro
          startrack_ident startrack_image Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE startrack_warnings)
-target_compile_definitions(startrack_calibration_manager PRIVATE
-  STARTRACK_VERSION="${PROJECT_VERSION}")
+target_link_libraries(startrack_calibration_manager PRIVATE startrack_version)

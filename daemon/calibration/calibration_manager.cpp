@@ -13,10 +13,7 @@
 #include "core/calib/validation.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
-
-#ifndef STARTRACK_VERSION
-#define STARTRACK_VERSION "unknown"
-#endif
+#include "core/common/version.hpp"
 
 namespace startrack::daemon {
 
@@ -74,6 +71,21 @@ nlohmann::json overrides_json(const CalibrationRequestSpec& spec) {
   }
   if (spec.dut1_s) out["dut1_s"] = *spec.dut1_s;
   if (out.empty()) return "none";
+  return out;
+}
+
+// The request's overrides applied to each collected frame (in place), and the calibration
+// frames of the request's mode made from them.
+std::vector<calib::CalibrationFrame> calibration_frames_of(std::vector<solve::MatchedFrame>& frames,
+                                                           const CalibrationRequestSpec& spec) {
+  std::vector<calib::CalibrationFrame> out;
+  out.reserve(frames.size());
+  for (solve::MatchedFrame& f : frames) {
+    f = with_overrides(std::move(f), spec);
+    out.push_back(spec.mode == calib::CalibrationMode::kLeading
+                      ? solve::leading_calibration_frame(f)
+                      : solve::optical_calibration_frame(f));
+  }
   return out;
 }
 
@@ -244,9 +256,16 @@ bool CalibrationManager::submit(const CalibrationRequestSpec& spec) {
                   active_->spec.requester + "' (" + to_string(active_->state) +
                   "): rejected, not queued");
   }
+  std::shared_ptr<const calib::SensorModel> rollback_model;
+  if (!spec.rollback_id.empty()) {
+    if (const std::string rollback = rollback_problem_locked(spec, rollback_model);
+        !rollback.empty())
+      return reject(rollback);
+  }
   accepted_times_.push_back(now);
   Active a;
   a.spec = spec;
+  a.rollback_model = std::move(rollback_model);
   a.started = now;
   a.last_progress = now;
   active_ = std::move(a);
@@ -380,8 +399,11 @@ void CalibrationManager::worker_loop() {
     cancel_fit_ = false;  // only a cancel() from now on, or stop(), stops this fit
     const CalibrationRequestSpec spec = a.spec;
     std::vector<solve::MatchedFrame> frames = std::move(a.frames);
+    std::shared_ptr<const calib::SensorModel> rollback_model = a.rollback_model;
     lock.unlock();
-    CalibrationStatusUpdate final_state = process(spec, std::move(frames));
+    CalibrationStatusUpdate final_state =
+        rollback_model ? process_rollback(spec, std::move(frames), std::move(rollback_model))
+                       : process(spec, std::move(frames));
     lock.lock();
     if (stopping_) cancel_fit_ = true;  // stop() during the fit: no later fit may run
     active_.reset();  // before the final state is out: a client may send the next request then
@@ -411,14 +433,8 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
   try {
     const calib::SensorModelType type =
         calib::sensor_model_type_from_string(spec.model, "the request's model");
-    std::vector<calib::CalibrationFrame> calibration_frames;
-    calibration_frames.reserve(frames.size());
-    for (solve::MatchedFrame& f : frames) {
-      f = with_overrides(std::move(f), spec);
-      calibration_frames.push_back(spec.mode == calib::CalibrationMode::kLeading
-                                       ? solve::leading_calibration_frame(f)
-                                       : solve::optical_calibration_frame(f));
-    }
+    const std::vector<calib::CalibrationFrame> calibration_frames =
+        calibration_frames_of(frames, spec);
     calib::CalibrationRunOptions options;
     options.fit.mode = spec.mode;
     options.fit.max_solver_time_s = limits_.max_fit_time_s / (options.fit.max_rejection_rounds + 1);
@@ -468,29 +484,8 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
       problems.push_back(m.str());
       m.str("");
     }
-    if (t_out.count == 0) problems.push_back("no held-out stars to validate on");
-    if (!(t_out.total_true_rms_arcsec <= limits_.accept_max_rms_out_of_sample_arcsec)) {
-      m << "held-out RMS " << t_out.total_true_rms_arcsec << "\" above the bound "
-        << limits_.accept_max_rms_out_of_sample_arcsec << "\"";
-      problems.push_back(m.str());
-      m.str("");
-    }
-    if (!(t_out.total_true_rms_arcsec <
-          limits_.accept_max_rms_ratio * t_before.total_true_rms_arcsec)) {
-      m << "held-out RMS " << t_out.total_true_rms_arcsec << "\" not below "
-        << limits_.accept_max_rms_ratio << " x the model in use (" << t_before.total_true_rms_arcsec
-        << "\")";
-      problems.push_back(m.str());
-      m.str("");
-    }
-    if (!(std::max(tilt_change_arcsec, roll_change_arcsec) <=
-          limits_.accept_max_installation_change_arcsec)) {
-      m << "installation off the commissioned " << commissioned_id_ << " by tilt "
-        << tilt_change_arcsec << "\", roll " << roll_change_arcsec << "\" (above the bound "
-        << limits_.accept_max_installation_change_arcsec << "\")";
-      problems.push_back(m.str());
-      m.str("");
-    }
+    for (std::string& p : acceptance_problems(t_out, t_before, fit.model))
+      problems.push_back(std::move(p));
     if (!fit.covariance_ok) problems.push_back("parameter covariance rank deficient");
     std::vector<std::string> unobservable;
     for (const std::string& w : fit.warnings) {
@@ -503,7 +498,7 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
     }
 
     calib::CalibrationRecord record = calib::calibration_record(
-        run, spec.mode, std::chrono::system_clock::now(), STARTRACK_VERSION);
+        run, spec.mode, std::chrono::system_clock::now(), software_version());
     record.provenance = {
         {"source", "startrackd remote calibration"},
         {"requester", spec.requester},
@@ -549,17 +544,143 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
       u.state = CalibrationState::kDryRunDone;
       return u;
     }
-    make_current(limits_.calibration_dir, path.filename().string());
-    auto model = std::make_shared<const calib::SensorModel>(fit.model);
-    if (on_apply_) on_apply_(model, record.id);
-    std::lock_guard lock(mutex_);
-    model_ = std::move(model);
-    calibration_id_ = record.id;
+    apply(path.filename().string(), std::make_shared<const calib::SensorModel>(fit.model),
+          record.id);
     u.state = CalibrationState::kApplied;
     return u;
   } catch (const std::exception& e) {
     u.state = CalibrationState::kFailed;
     u.reason = cancel_fit_ ? cancelled_reason() + " (" + e.what() + ")" : std::string(e.what());
+    return u;
+  }
+}
+
+std::vector<std::string> CalibrationManager::acceptance_problems(
+    const calib::Table1Statistics& t_out, const calib::Table1Statistics& t_before,
+    const calib::SensorModel& model) const {
+  std::vector<std::string> problems;
+  std::ostringstream m;
+  m.precision(3);
+  const auto add = [&] {
+    problems.push_back(m.str());
+    m.str("");
+  };
+  if (t_out.count == 0) problems.push_back("no held-out stars to validate on");
+  if (!(t_out.total_true_rms_arcsec <= limits_.accept_max_rms_out_of_sample_arcsec)) {
+    m << "held-out RMS " << t_out.total_true_rms_arcsec << "\" above the bound "
+      << limits_.accept_max_rms_out_of_sample_arcsec << "\"";
+    add();
+  }
+  if (!(t_out.total_true_rms_arcsec <
+        limits_.accept_max_rms_ratio * t_before.total_true_rms_arcsec)) {
+    m << "held-out RMS " << t_out.total_true_rms_arcsec << "\" not below "
+      << limits_.accept_max_rms_ratio << " x the model in use (" << t_before.total_true_rms_arcsec
+      << "\")";
+    add();
+  }
+  // The bound is on the total change from the commissioned installation.
+  const calib::InstallationAngles total = calib::installation_difference(model, *commissioned_);
+  const double tilt_arcsec = rad_to_arcsec(std::hypot(total.tilt_x_rad, total.tilt_y_rad));
+  const double roll_arcsec = rad_to_arcsec(std::fabs(total.roll_rad));
+  if (!(std::max(tilt_arcsec, roll_arcsec) <= limits_.accept_max_installation_change_arcsec)) {
+    m << "installation off the commissioned " << commissioned_id_ << " by tilt " << tilt_arcsec
+      << "\", roll " << roll_arcsec << "\" (above the bound "
+      << limits_.accept_max_installation_change_arcsec << "\")";
+    add();
+  }
+  return problems;
+}
+
+void CalibrationManager::apply(const std::string& file_name,
+                               std::shared_ptr<const calib::SensorModel> model,
+                               const std::string& calibration_id) {
+  make_current(limits_.calibration_dir, file_name);
+  if (on_apply_) on_apply_(model, calibration_id);
+  std::lock_guard lock(mutex_);
+  model_ = std::move(model);
+  calibration_id_ = calibration_id;
+}
+
+std::string CalibrationManager::rollback_problem_locked(
+    const CalibrationRequestSpec& spec, std::shared_ptr<const calib::SensorModel>& model) const {
+  const std::string& id = spec.rollback_id;
+  const std::filesystem::path path = limits_.calibration_dir / (id + ".json");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    return "rollback: no calibration '" + id + "' in " + limits_.calibration_dir.string();
+  }
+  if (id == calibration_id_) return "rollback: calibration '" + id + "' is already in use";
+  try {
+    // Verifies the content against its id (a file edited by hand is refused).
+    const calib::CalibrationRecord record = calib::read_calibration_file(path);
+    if (record.id != id) {
+      return "rollback: " + path.string() + " holds calibration '" + record.id + "', not '" + id +
+             "'";
+    }
+    const calib::NominalGeometry& mine = commissioned_->geometry();
+    const calib::NominalGeometry& theirs = record.model.geometry();
+    if (theirs.width_px != mine.width_px || theirs.height_px != mine.height_px) {
+      return "rollback: calibration '" + id + "' is for a " + std::to_string(theirs.width_px) +
+             " x " + std::to_string(theirs.height_px) + " px detector, this one is " +
+             std::to_string(mine.width_px) + " x " + std::to_string(mine.height_px) + " px";
+    }
+    model = std::make_shared<const calib::SensorModel>(record.model);
+  } catch (const InputError& e) {
+    return "rollback: calibration '" + id + "' refused: " + e.what();
+  }
+  return "";
+}
+
+CalibrationStatusUpdate CalibrationManager::process_rollback(
+    const CalibrationRequestSpec& spec, std::vector<solve::MatchedFrame> frames,
+    std::shared_ptr<const calib::SensorModel> target) {
+  std::shared_ptr<const calib::SensorModel> before;
+  CalibrationStatusUpdate u;
+  {
+    std::lock_guard lock(mutex_);
+    before = model_;
+    u = base_status_locked(spec, CalibrationState::kValidating);
+  }
+  u.model = target->name();
+  u.calibration_id_new = spec.rollback_id;
+  u.frames_collected = static_cast<std::uint32_t>(frames.size());
+  u.progress = 1.0;
+  publish(u);
+  try {
+    // Every collected frame is out of sample for a stored model: none was fitted with it.
+    const std::vector<calib::CalibrationFrame> calibration_frames =
+        calibration_frames_of(frames, spec);
+    const calib::Table1Statistics t_out = calib::held_out_statistics(calibration_frames, *target);
+    const calib::Table1Statistics t_before =
+        calib::held_out_statistics(calibration_frames, *before);
+    u.stars_used = static_cast<std::uint32_t>(t_out.count);
+    u.rms_out_of_sample_rad = arcsec_to_rad(t_out.total_true_rms_arcsec);
+    u.rms_before_rad = arcsec_to_rad(t_before.total_true_rms_arcsec);
+    const std::vector<std::string> problems = acceptance_problems(t_out, t_before, *target);
+    if (!problems.empty()) {
+      u.state = CalibrationState::kRejected;
+      u.reason = "rollback validation: " + join(problems, "; ");
+      return u;
+    }
+    {
+      std::lock_guard lock(mutex_);
+      if (stopping_ || cancel_fit_) {
+        u.state = CalibrationState::kFailed;
+        u.reason = stopping_ ? std::string("cancelled: the daemon is stopping") : cancel_reason_;
+        return u;
+      }
+    }
+    if (spec.dry_run) {
+      u.state = CalibrationState::kDryRunDone;
+      return u;
+    }
+    apply(spec.rollback_id + ".json", std::move(target), spec.rollback_id);
+    u.reason = "rolled back to " + spec.rollback_id;
+    u.state = CalibrationState::kApplied;
+    return u;
+  } catch (const std::exception& e) {
+    u.state = CalibrationState::kFailed;
+    u.reason = e.what();
     return u;
   }
 }

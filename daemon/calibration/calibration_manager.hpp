@@ -13,6 +13,15 @@
 // callback from the worker (before APPLIED is published). They must not call back into the
 // manager's submit()/stop().
 //
+// A rollback (spec.rollback_id set) is a request like any other, without the fit: submit()
+// refuses it unless <calibration_dir>/<rollback_id>.json exists, reads back with its content
+// id (calib::read_calibration_file), is for the commissioned detector, within the
+// installation bound of the commissioned one and not already in use; it then collects its
+// frames as a refit does and, on all of them (none was fitted with that model), must pass the
+// refit's acceptance: held-out RMS bound, below accept_max_rms_ratio x the model in use,
+// installation bound. It is applied through the same path as a refit (apply(): current.json,
+// the apply callback, the model in use), calibration_id_new = rollback_id.
+//
 // One request at a time: a request while another runs is REJECTED (not queued) with a reason
 // naming the running request; the running one is not disturbed. cancel() ends it.
 //
@@ -38,6 +47,7 @@
 #include <vector>
 
 #include "core/calib/sensor_model.hpp"
+#include "core/calib/validation.hpp"
 #include "core/solve/calibration_frames.hpp"
 #include "core/solve/frame_solver.hpp"
 #include "daemon/calibration/calibration_request.hpp"
@@ -62,7 +72,8 @@ class CalibrationManager {
   CalibrationManager& operator=(const CalibrationManager&) = delete;
 
   // Returns at once. True: accepted (COLLECTING published). False: REJECTED published with
-  // the reason (request_problem, "busy with request ...", "flood: ...", "stopping").
+  // the reason (request_problem, "busy with request ...", "flood: ...", "stopping",
+  // "rollback: ..." naming the id).
   bool submit(const CalibrationRequestSpec& spec);
 
   // Ends the running request `request_id` (collecting: at once; fitting: at the fit's next
@@ -102,6 +113,7 @@ class CalibrationManager {
     std::chrono::steady_clock::time_point started;
     std::chrono::steady_clock::time_point last_progress;
     std::string cancelled_by;  // set by cancel(): the requester who cancelled it
+    std::shared_ptr<const calib::SensorModel> rollback_model;  // a rollback: the stored model
   };
 
   void worker_loop();
@@ -110,6 +122,22 @@ class CalibrationManager {
   // state (the worker publishes it). Runs on the worker, no lock held.
   CalibrationStatusUpdate process(const CalibrationRequestSpec& spec,
                                   std::vector<solve::MatchedFrame> frames);
+  // A rollback's validation and apply, instead of process()'s fit (same worker, no lock).
+  CalibrationStatusUpdate process_rollback(const CalibrationRequestSpec& spec,
+                                           std::vector<solve::MatchedFrame> frames,
+                                           std::shared_ptr<const calib::SensorModel> target);
+  // The stored model of a rollback request, or the reason it is refused ("rollback: ...").
+  std::string rollback_problem_locked(const CalibrationRequestSpec& spec,
+                                      std::shared_ptr<const calib::SensorModel>& model) const;
+  // The acceptance of a model on held-out statistics, shared by a refit and a rollback: the
+  // problems found (empty: accepted).
+  std::vector<std::string> acceptance_problems(const calib::Table1Statistics& out_of_sample,
+                                               const calib::Table1Statistics& before,
+                                               const calib::SensorModel& model) const;
+  // The one apply path: current.json -> <calibration_dir>/<file_name>, the apply callback,
+  // then the model in use. Throws InputError when current.json cannot be replaced.
+  void apply(const std::string& file_name, std::shared_ptr<const calib::SensorModel> model,
+             const std::string& calibration_id);
   CalibrationStatusUpdate base_status_locked(const CalibrationRequestSpec& spec,
                                              CalibrationState state) const;
   // "flood: ..." when `spec` is over its requester's or the accepted-request limit, else "".

@@ -125,10 +125,23 @@ std::string request_problem(const CalibrationRequestSpec& spec, const Calibratio
                             const CalibrationConditions& conditions) {
   std::ostringstream m;
   if (std::string p = identity_problem(spec); !p.empty()) return p;
-  try {
-    (void)calib::sensor_model_type_from_string(spec.model, "the request's model");
-  } catch (const InputError& e) {
-    return std::string("unknown model: ") + e.what();
+  if (!spec.rollback_id.empty()) {
+    // Only a name calib::calibration_content_id makes: never a path.
+    const std::string& id = spec.rollback_id;
+    const bool hex16 = id.size() == 20 && id.rfind("cal-", 0) == 0 &&
+                       std::all_of(id.begin() + 4, id.end(), [](char c) {
+                         return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f');
+                       });
+    if (!hex16) {
+      return "rollback_id \"" + escape_for_log(id, 40) +
+             "\" is not a calibration id (\"cal-\" and 16 hex digits)";
+    }
+  } else {
+    try {
+      (void)calib::sensor_model_type_from_string(spec.model, "the request's model");
+    } catch (const InputError& e) {
+      return std::string("unknown model: ") + e.what();
+    }
   }
   if (!std::isfinite(spec.duration_s) || spec.duration_s < 0.0) {
     m << "duration_s " << spec.duration_s << " is not a finite value >= 0";

@@ -48,6 +48,10 @@ struct CalibrationRequestSpec {
   std::optional<astro::Weather> weather;  // instead of the configured weather
   std::optional<double> dut1_s;           // instead of the configured UT1 - UTC, s
   bool dry_run = false;                   // fit and validate only
+  // Not empty: no fit; make the stored calibration <calibration_dir>/<rollback_id>.json
+  // current again (`model` ignored), once it passes the same validation on the frames this
+  // request collects (see CalibrationManager::submit).
+  std::string rollback_id;
 };
 
 // The overrides a request gives, for the log, the status and the provenance: "site",
@@ -144,7 +148,8 @@ std::string escape_for_log(std::string_view text, std::size_t max_chars = 160);
 
 // Why `spec` cannot be run with `limits` and `conditions` ("" = it can). Checks the content
 // only (not whether another request runs, nor the request rate): identity_problem, unknown
-// model, neither frames nor duration, frames > max_frames ("huge frame count"), frames below
+// model (a rollback: a rollback_id that is not "cal-" and 16 hex digits; its model is not
+// checked), neither frames nor duration, frames > max_frames ("huge frame count"), frames below
 // min_frames, duration negative, non-finite or above max_duration_s, site or weather override
 // non-finite or out of range, |dut1_s| > 0.9 s, leading mode without any site (neither the
 // request's nor conditions.site_available), and last, a leading request with a (valid) site,

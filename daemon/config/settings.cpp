@@ -276,9 +276,9 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
                      "required)");
   }
   MapReader r(root, "", config::Origin{source_name, config_dir});
-  r.allow({"sensor_id", "log_level", "state_dir", "catalog", "database", "dds", "sensor_model",
-           "site", "position", "time", "weather", "pipeline", "solver", "calibration", "health",
-           "systemd", "source"});
+  r.allow({"sensor_id", "log_level", "log_target", "state_dir", "catalog", "database", "dds",
+           "sensor_model", "site", "position", "time", "weather", "pipeline", "solver",
+           "calibration", "health", "systemd", "source"});
   Settings s;
   s.source_name = source_name;
   s.config_dir = config_dir;
@@ -294,6 +294,10 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
                                                       {"warn", LogLevel::kWarn},
                                                       {"error", LogLevel::kError}})
                     .value_or(s.log_level);
+  s.log_target = r.enumeration<LogTarget>("log_target", {{"auto", LogTarget::kAuto},
+                                                         {"journal", LogTarget::kJournal},
+                                                         {"stderr", LogTarget::kStderr}})
+                     .value_or(s.log_target);
   s.state_dir = r.path("state_dir").value_or("/var/lib/startrack");
   if (state_dir_override) {
     if (state_dir_override->empty()) throw InputError("the state directory override is empty");

@@ -27,6 +27,10 @@ namespace startrack::daemon {
 
 enum class LogLevel { kTrace, kDebug, kInfo, kWarn, kError };
 const char* to_string(LogLevel level);  // "trace", "debug", "info", "warn", "error"
+// log_target: where the log goes. kAuto: the journal's native protocol when systemd started
+// the process (JOURNAL_STREAM names stderr, or INVOCATION_ID is set) and the journal socket
+// is there, else stderr (docs/operations.md, "Logs").
+enum class LogTarget { kAuto, kJournal, kStderr };
 
 struct DdsSettings {
   int domain_id = 0;  // DDS domain, 0..230
@@ -125,9 +129,10 @@ struct Settings {
   std::filesystem::path config_dir;     // folder relative paths were resolved against
   std::string sensor_id = "startrack";  // [A-Za-z0-9_-]{1,32}: the DDS key of every topic
   LogLevel log_level = LogLevel::kInfo;
-  std::filesystem::path state_dir;  // default /var/lib/startrack
-  std::filesystem::path catalog;    // star catalog .stcat; default <state_dir>/catalog.stcat
-  std::filesystem::path database;   // pattern database .stpdb; <state_dir>/patterns.stpdb
+  LogTarget log_target = LogTarget::kAuto;  // log_target: auto | journal | stderr
+  std::filesystem::path state_dir;          // default /var/lib/startrack
+  std::filesystem::path catalog;   // star catalog .stcat; default <state_dir>/catalog.stcat
+  std::filesystem::path database;  // pattern database .stpdb; <state_dir>/patterns.stpdb
   DdsSettings dds;
   SensorModelSettings sensor_model;  // required key
   std::optional<astro::Site> site;   // a static site (yaw/pitch/roll to local level)

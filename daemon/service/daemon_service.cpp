@@ -258,6 +258,13 @@ void take_wire_messages(const Settings& settings, DdsEndpoints& dds, SiteInUse& 
     if (w.cancel) {
       spdlog::info("calibration cancel of {} from '{}'", escape_for_log(w.spec.request_id),
                    escape_for_log(w.spec.requester));
+    } else if (!w.spec.rollback_id.empty()) {
+      spdlog::info(
+          "calibration request {} from '{}': rollback to {}, validated on {} frames {} "
+          "duration {} s{}",
+          escape_for_log(w.spec.request_id), escape_for_log(w.spec.requester),
+          escape_for_log(w.spec.rollback_id), calib::to_string(w.spec.mode), w.spec.frames,
+          w.spec.duration_s, w.spec.dry_run ? " (dry run)" : "");
     } else {
       const std::string overrides = overrides_of(w.spec);
       spdlog::info("calibration request {} from '{}': {} {} frames {} duration {} s{}{}{}",
@@ -454,7 +461,6 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   const std::optional<InstanceLock> lock = InstanceLock::acquire(settings.state_dir, refusal);
   if (!lock) {
     spdlog::error("{}: not starting", refusal);
-    std::fprintf(stderr, "startrackd: %s: not starting\n", refusal.c_str());
     return kExitInUse;
   }
   for (const std::string& name : remove_stale_temporaries(settings.calibration.dir))
@@ -468,8 +474,6 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
       std::clamp<std::int64_t>(std::llround(2000.0 * settings.health.period_s), 1500, 5000));
   if (const std::optional<std::string> other = other_publisher_of(settings, dds, window)) {
     spdlog::error("{}: sensor id '{}' is in use; not starting", *other, settings.sensor_id);
-    std::fprintf(stderr, "startrackd: %s: sensor id '%s' is in use; not starting\n", other->c_str(),
-                 settings.sensor_id.c_str());
     return kExitInUse;
   }
 

@@ -6,6 +6,7 @@
 
 #include "adapters/dds/bounded_string.hpp"
 #include "adapters/dds/timestamp.hpp"
+#include "core/common/version.hpp"
 
 namespace startrack::daemon {
 
@@ -104,6 +105,7 @@ dds::SensorHealth HealthReport::report(const std::string& source_name,
   h.workers = static_cast<std::uint32_t>(pipeline.workers);
   h.queue_depth = static_cast<std::uint32_t>(pipeline.queue_depth);
   h.queue_capacity = static_cast<std::uint32_t>(pipeline.queue_capacity);
+  dds::copy_bounded(h.software_version, software_version());
   return h;
 }
 

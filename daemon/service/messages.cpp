@@ -160,7 +160,7 @@ dds::CalibrationStatus status_message(const CalibrationStatusUpdate& u,
 WireRequest request_from_message(const dds::CalibrationRequest& m) {
   WireRequest w;
   if (!terminated(m.sensor_id) || !terminated(m.request_id) || !terminated(m.requester) ||
-      !terminated(m.model)) {
+      !terminated(m.model) || !terminated(m.rollback_id)) {
     w.wire_problem = "a string field is not terminated within its bound";
   }
   w.sensor_id = dds::to_string(m.sensor_id);
@@ -200,6 +200,7 @@ WireRequest request_from_message(const dds::CalibrationRequest& m) {
   }
   if (m.dut1_s != 0.0) s.dut1_s = m.dut1_s;
   s.dry_run = m.dry_run;
+  s.rollback_id = dds::to_string(m.rollback_id);
   w.cancel = m.cancel;
   return w;
 }

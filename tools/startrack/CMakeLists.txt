@@ -3,11 +3,10 @@
 # `startrack-CMD` that `startrack CMD` executes (external_commands.hpp), so Ceres, Cyclone DDS
 # and Aravis are loaded only by the processes that use them (docs/identification.md, start-up).
 set(startrack_cli_definitions
-  STARTRACK_VERSION="${PROJECT_VERSION}"
   STARTRACK_STELLARIUM_STARS_DIR="${STARTRACK_STELLARIUM_STARS_DIR}"
   STARTRACK_STATE_DIR="${STARTRACK_STATE_DIR}")
 add_library(startrack_cli_main STATIC run_cli.cpp state_paths.cpp)
-target_link_libraries(startrack_cli_main PUBLIC CLI11::CLI11 PRIVATE startrack_warnings)
+target_link_libraries(startrack_cli_main PUBLIC CLI11::CLI11 startrack_version PRIVATE startrack_warnings)
 target_compile_definitions(startrack_cli_main PRIVATE ${startrack_cli_definitions})
 
 add_executable(startrack
@@ -30,9 +29,16 @@ target_link_libraries(startrack PRIVATE startrack_solve)
 target_link_libraries(startrack PRIVATE startrack_calib_fit)
 target_link_libraries(startrack PRIVATE startrack_fits_wcs)  # solve --wcs-dir
 
-add_executable(startrack-calibrate calibrate_main.cpp cmd_calibrate.cpp cmd_calibrate_remote.cpp)
+# The client of a CalibrationRequest (remote_request.hpp): calibrate --remote and
+# calibration rollback.
+add_library(startrack_cli_remote STATIC cmd_calibrate_remote.cpp)
+target_link_libraries(startrack_cli_remote PUBLIC startrack_cli_main startrack_dds
+  PRIVATE startrack_warnings startrack_astro)
+
+add_executable(startrack-calibrate calibrate_main.cpp cmd_calibrate.cpp)
 target_compile_definitions(startrack-calibrate PRIVATE ${startrack_cli_definitions})
-target_link_libraries(startrack-calibrate PRIVATE startrack_cli_main startrack_warnings
+target_link_libraries(startrack-calibrate PRIVATE startrack_cli_main startrack_cli_remote
+  startrack_warnings
   nlohmann_json::nlohmann_json startrack_fits startrack_fits_observation startrack_sim_output
   startrack_ident startrack_calib_fit startrack_calibration_frames startrack_solve
   startrack_dds)
@@ -47,5 +53,19 @@ target_compile_definitions(startrack-fakecam PRIVATE ${startrack_cli_definitions
 target_link_libraries(startrack-fakecam PRIVATE startrack_cli_main startrack_warnings
   startrack_fakecam startrack_sim_settings)
 
+# status: the latest SensorHealth and CalibrationStatus of every sensor (one-shot).
+add_executable(startrack-status status_main.cpp cmd_status.cpp)
+target_compile_definitions(startrack-status PRIVATE ${startrack_cli_definitions})
+target_link_libraries(startrack-status PRIVATE startrack_cli_main startrack_warnings
+  nlohmann_json::nlohmann_json startrack_dds startrack_astro)
+
+# calibration list | show | rollback: the calibrations of the state directory; a rollback is a
+# CalibrationRequest (startrack_cli_remote).
+add_executable(startrack-calibration calibration_main.cpp cmd_calibration.cpp)
+target_compile_definitions(startrack-calibration PRIVATE ${startrack_cli_definitions})
+target_link_libraries(startrack-calibration PRIVATE startrack_cli_main startrack_cli_remote
+  startrack_warnings nlohmann_json::nlohmann_json startrack_calib_fit)
+
 # Building (and testing) `startrack` builds the commands it runs.
-add_dependencies(startrack startrack-calibrate startrack-monitor startrack-fakecam)
+add_dependencies(startrack startrack-calibrate startrack-monitor startrack-fakecam
+  startrack-status startrack-calibration)

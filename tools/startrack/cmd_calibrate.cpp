@@ -41,6 +41,7 @@
 #include "core/calib/validation.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
+#include "core/common/version.hpp"
 #include "core/ident/pattern_database.hpp"
 #include "core/image/image_view.hpp"
 #include "core/solve/calibration_frames.hpp"
@@ -384,7 +385,7 @@ void run(const CalibrateArgs& a) {
   }
 
   calib::CalibrationRecord rec =
-      calib::calibration_record(run, mode, std::chrono::system_clock::now(), STARTRACK_VERSION);
+      calib::calibration_record(run, mode, std::chrono::system_clock::now(), software_version());
   nlohmann::json prov_frames = calib::frames_provenance(frames, o.holdout_every);
   for (std::size_t k = 0; k < frames.size(); ++k) prov_frames[k]["source"] = in.frame_sources[k];
   nlohmann::json skipped = nlohmann::json::array();

@@ -35,16 +35,11 @@
 #include "core/common/units.hpp"
 #include "tools/startrack/commands.hpp"
 #include "tools/startrack/progress.hpp"
+#include "tools/startrack/remote_request.hpp"
 
 namespace startrack::cli {
 
 namespace {
-
-constexpr int kExitRejected = 4;
-constexpr int kExitFailed = 5;
-constexpr int kExitTimeout = 6;
-constexpr int kExitDaemonLost = 7;
-constexpr int kExitInterrupted = 130;
 
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void on_interrupt(int) {
@@ -100,6 +95,8 @@ void fill(char (&dst)[N], const std::string& value, const char* option) {
   }
 }
 
+}  // namespace
+
 std::string default_requester() {
   const char* user = std::getenv("USER");
   char host[64] = {};
@@ -119,6 +116,8 @@ std::string fresh_request_id() {
   std::snprintf(hex, sizeof hex, "%08x", static_cast<unsigned>(rd()));
   return "req-" + compact + "-" + hex;
 }
+
+namespace {
 
 void check_range(const std::optional<double>& v, double lo, double hi, const char* what,
                  const char* option, const char* unit) {
@@ -210,12 +209,13 @@ void print_final(const dds::CalibrationStatus& s, bool json) {
   std::fflush(stdout);
 }
 
-int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& model) {
+}  // namespace
+
+int send_and_follow(const dds::CalibrationRequest& request, const FollowOptions& a) {
   if (!(a.timeout_s > 0)) throw_bad_value("timeout", a.timeout_s, "--timeout", "is not > 0 s");
-  const bool cancel = !a.cancel_id.empty();
-  const std::string request_id = cancel ? a.cancel_id : fresh_request_id();
-  const dds::CalibrationRequest request =
-      cancel ? build_cancel(a) : build_request(a, mode, model, request_id);
+  const bool cancel = request.cancel;
+  const std::string request_id = dds::to_string(request.request_id);
+  const std::string sensor_id = dds::to_string(request.sensor_id);
 
   dds::Participant participant(a.domain);
   dds::Topic<dds::CalibrationStatus> status_topic(participant);
@@ -230,7 +230,7 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
                                     std::chrono::duration<double>(a.timeout_s));
   const double match_s = std::min(a.match_timeout_s, a.timeout_s);
   std::fprintf(stderr, "waiting up to %.0f s for startrackd (%s) to subscribe to %s ...\n", match_s,
-               a.sensor_id.c_str(), dds::Topic<dds::CalibrationRequest>::name());
+               sensor_id.c_str(), dds::Topic<dds::CalibrationRequest>::name());
   if (!writer.wait_for_readers(1, std::chrono::milliseconds(std::llround(match_s * 1e3)))) {
     std::fprintf(stderr,
                  "startrack calibrate: no startrackd subscribed to %s within %.0f s: check that "
@@ -242,13 +242,10 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
   status.wait_for_writers(1, std::chrono::milliseconds(std::llround(match_s * 1e3)));
   writer.write(request);
   if (cancel) {
-    std::printf("cancel of request %s sent to %s\n", request_id.c_str(), a.sensor_id.c_str());
+    std::printf("cancel of request %s sent to %s\n", request_id.c_str(), sensor_id.c_str());
   } else {
-    std::printf("request %s sent to %s (%s, %s, %s%s)\n", request_id.c_str(), a.sensor_id.c_str(),
-                mode.c_str(), model.c_str(),
-                a.frames > 0 ? (std::to_string(a.frames) + " frames").c_str()
-                             : (std::to_string(a.duration_s) + " s").c_str(),
-                a.dry_run ? ", dry run" : "");
+    std::printf("request %s sent to %s %s\n", request_id.c_str(), sensor_id.c_str(),
+                a.description.c_str());
   }
   std::fflush(stdout);
 
@@ -264,7 +261,7 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
                    "startrack calibrate: startrackd (%s) is gone: its CalibrationStatus writer "
                    "lost liveliness before request %s ended (last state: %s); the request did "
                    "not complete\n",
-                   a.sensor_id.c_str(), request_id.c_str(),
+                   sensor_id.c_str(), request_id.c_str(),
                    last_state ? dds::to_string(*last_state).c_str() : "none received");
       return kExitDaemonLost;
     }
@@ -273,7 +270,7 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
     const std::vector<dds::CalibrationStatus> samples = status.take(256, &writers);
     for (std::size_t k = 0; k < samples.size(); ++k) {
       const dds::CalibrationStatus& s = samples[k];
-      if (dds::to_string(s.sensor_id) != a.sensor_id) continue;
+      if (dds::to_string(s.sensor_id) != sensor_id) continue;
       daemon_writer = writers[k];
       if (dds::to_string(s.request_id) != request_id) continue;
       if (s.state == startrack_CALIBRATION_COLLECTING) {
@@ -311,7 +308,7 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
     std::fprintf(stderr,
                  "startrack calibrate: interrupted; startrackd goes on with request %s (follow "
                  "it with `startrack monitor --sensor-id %s`)\n",
-                 request_id.c_str(), a.sensor_id.c_str());
+                 request_id.c_str(), sensor_id.c_str());
     return kExitInterrupted;
   }
   std::fprintf(stderr,
@@ -319,6 +316,25 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
                request_id.c_str(), a.timeout_s,
                last_state ? dds::to_string(*last_state).c_str() : "none received");
   return kExitTimeout;
+}
+
+namespace {
+
+int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& model) {
+  const bool cancel = !a.cancel_id.empty();
+  const std::string request_id = cancel ? a.cancel_id : fresh_request_id();
+  const dds::CalibrationRequest request =
+      cancel ? build_cancel(a) : build_request(a, mode, model, request_id);
+  FollowOptions follow;
+  follow.timeout_s = a.timeout_s;
+  follow.match_timeout_s = a.match_timeout_s;
+  follow.domain = a.domain;
+  follow.json = a.json;
+  follow.description =
+      "(" + mode + ", " + model + ", " +
+      (a.frames > 0 ? std::to_string(a.frames) + " frames" : std::to_string(a.duration_s) + " s") +
+      (a.dry_run ? ", dry run" : "") + ")";
+  return send_and_follow(request, follow);
 }
 
 }  // namespace

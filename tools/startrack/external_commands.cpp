@@ -25,6 +25,12 @@ constexpr ExternalCommand kExternalCommands[] = {
      "--remote asks a running startrackd (see startrack calibrate --help)"},
     {"monitor", "Print startrackd's DDS output live (see startrack monitor --help)"},
     {"fakecam", "A GigE Vision camera simulator on 127.0.0.1 (see startrack fakecam --help)"},
+    {"status",
+     "The latest health and calibration state of every startrackd on DDS, one-shot; exit code "
+     "by state (see startrack status --help)"},
+    {"calibration",
+     "List and show the calibrations of the state directory; roll a startrackd back to one "
+     "(see startrack calibration --help)"},
 };
 
 }  // namespace

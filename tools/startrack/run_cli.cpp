@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/common/input_error.hpp"
+#include "core/common/version.hpp"
 
 namespace startrack::cli {
 
@@ -13,7 +14,7 @@ int run_cli(int argc, char** argv, std::initializer_list<Registration> registrat
       "startrack: star-sensor attitude for ships. Catalog, simulation, star extraction,\n"
       "identification, attitude and calibration against the stars.",
       "startrack"};
-  app.set_version_flag("--version", std::string("startrack ") + STARTRACK_VERSION);
+  app.set_version_flag("--version", std::string("startrack ") + startrack::software_version());
   app.require_subcommand(1);
   for (Registration add : registrations) add(app);
   try {

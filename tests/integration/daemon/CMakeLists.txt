@@ -69,5 +69,14 @@ target_compile_definitions(integration_daemon_remote_calibration_conditions PRIV
   STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
 add_dependencies(integration_daemon_remote_calibration_conditions startrackd startrack)
 set_tests_properties(integration_daemon_remote_calibration_conditions PROPERTIES RUN_SERIAL TRUE)
+# Operations: `startrack status`, `startrack calibration list/show/rollback` (a rollback over
+# DDS), journald-native logging to a stand-in socket, --version.
+startrack_add_test(NAME integration_daemon_operations LABEL integration
+  SOURCES operations_test.cpp LIBS startrack_dds startrack_attitude startrack_calib_fit
+          nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 400)
+target_compile_definitions(integration_daemon_operations PRIVATE
+  STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
+add_dependencies(integration_daemon_operations startrackd startrack)
 # The lifecycle test writes calibration files of its own (the corrupt-current fallback).
 target_link_libraries(integration_daemon_lifecycle PRIVATE startrack_calib_fit)

@@ -12,6 +12,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <limits>
 #include <map>
@@ -20,6 +21,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "core/calib/calibration_file.hpp"
 #include "core/calib/validation.hpp"
@@ -992,6 +995,107 @@ TEST(CalibrationManager, EscapeForLogKeepsForeignTextOnOneLine) {
   EXPECT_EQ(escape_for_log(std::string("\x1b[0m\x7f\xff", 6)), "\\x1B[0m\\x7F\\xFF");
   EXPECT_EQ(escape_for_log(std::string("x\0y", 3)), "x\\x00y");
   EXPECT_EQ(escape_for_log("abcdef", 3), "abc...");
+}
+
+}  // namespace
+}  // namespace startrack::daemon
+
+namespace startrack::daemon {
+namespace {
+
+// Rollback (issue 14): a request naming a stored calibration is refused by name unless the
+// file exists, reads back with its content id and is not in use; a stored model that is
+// worse than the one in use on the fresh frames fails the same acceptance as a refit; a good
+// one is applied through the same path (current.json, the apply callback).
+TEST(CalibrationManager, RollbackIsValidatedAndAppliedThroughTheApplyPath) {
+  const fs::path dir = temp_dir("rollback");
+  std::string good_id;
+  {
+    // A refit of the nominal model: the good calibration, stored and current.
+    StatusLog log;
+    CalibrationManager m(
+        test_limits(dir), test_conditions(), nominal_model(), "cal-initial",
+        [&](const CalibrationStatusUpdate& u) { log.add(u); }, nullptr);
+    ASSERT_TRUE(m.submit(leading_request("fit", 12)));
+    for (std::size_t k = 0; k < 12; ++k) m.on_frame(frames()[k].solution, frames()[k].info);
+    const auto final = log.wait_final("fit");
+    ASSERT_TRUE(final.has_value());
+    ASSERT_EQ(final->state, CalibrationState::kApplied) << final->reason;
+    good_id = final->calibration_id_new;
+  }
+  // The nominal model stored too (as a calibration that was once in use).
+  calib::CalibrationRecord nominal;
+  nominal.created_utc = "2026-01-01T00:00:00.000Z";
+  nominal.software_version = "test";
+  nominal.mode = "leading";
+  nominal.model = *nominal_model();
+  const int n = calib::num_params(nominal.model.type());
+  nominal.param_free.assign(static_cast<std::size_t>(n), false);
+  nominal.covariance = Eigen::MatrixXd::Zero(n, n);
+  calib::finalize_record(nominal);
+  store_calibration(nominal, dir);
+
+  // A daemon restarted on the nominal model, with both kept.
+  StatusLog log;
+  std::string applied_id;
+  CalibrationManager m(
+      test_limits(dir), test_conditions(), nominal_model(), nominal.id,
+      [&](const CalibrationStatusUpdate& u) { log.add(u); },
+      [&](std::shared_ptr<const calib::SensorModel>, const std::string& id) { applied_id = id; });
+  const auto rollback = [](const std::string& request_id, const std::string& to) {
+    CalibrationRequestSpec r = leading_request(request_id, 12);
+    r.model = "";  // ignored for a rollback
+    r.rollback_id = to;
+    return r;
+  };
+  const auto refused = [&](const CalibrationRequestSpec& r, const std::string& part) {
+    EXPECT_FALSE(m.submit(r));
+    const auto u = log.wait_final(r.request_id, 2s);
+    ASSERT_TRUE(u.has_value());
+    EXPECT_EQ(u->state, CalibrationState::kRejected);
+    EXPECT_NE(u->reason.find(part), std::string::npos) << u->reason;
+  };
+  refused(rollback("unknown", "cal-0000000000000000"),
+          "rollback: no calibration 'cal-0000000000000000' in " + dir.string());
+  refused(rollback("path", "../../etc/passwd"), "is not a calibration id");
+  refused(rollback("in-use", nominal.id), "already in use");
+  // A copy of the good file edited by hand under another id's name: its content id no
+  // longer matches and it is refused, naming the id.
+  {
+    nlohmann::json doc = nlohmann::json::parse(std::ifstream(dir / (good_id + ".json")));
+    doc["software_version"] = "edited";
+    std::ofstream(dir / "cal-00000000000000ff.json") << doc.dump();
+  }
+  refused(rollback("edited", "cal-00000000000000ff"),
+          "rollback: calibration 'cal-00000000000000ff'");
+
+  ASSERT_TRUE(m.submit(rollback("back", good_id)));
+  for (std::size_t k = 12; k < 24; ++k) m.on_frame(frames()[k].solution, frames()[k].info);
+  const auto final = log.wait_final("back");
+  ASSERT_TRUE(final.has_value());
+  ASSERT_EQ(final->state, CalibrationState::kApplied) << final->reason;
+  EXPECT_EQ(final->calibration_id_new, good_id);
+  EXPECT_EQ(final->calibration_id_in_use, good_id);
+  EXPECT_EQ(applied_id, good_id);
+  EXPECT_EQ(m.calibration_id_in_use(), good_id);
+  EXPECT_LT(final->rms_out_of_sample_rad, final->rms_before_rad);
+  EXPECT_EQ(fs::read_symlink(dir / kCurrentCalibrationName).string(), good_id + ".json");
+  bool fitted = false;
+  for (const auto& u : log.of("back")) fitted = fitted || u.state == CalibrationState::kFitting;
+  EXPECT_FALSE(fitted) << "a rollback does not fit";
+
+  // And back to the nominal one: worse on the fresh frames, refused by the acceptance.
+  ASSERT_TRUE(m.submit(rollback("worse", nominal.id)));
+  for (std::size_t k = 0; k < 12; ++k) m.on_frame(frames()[k].solution, frames()[k].info);
+  const auto worse = log.wait_final("worse");
+  ASSERT_TRUE(worse.has_value());
+  EXPECT_EQ(worse->state, CalibrationState::kRejected);
+  EXPECT_NE(worse->reason.find("rollback validation: held-out RMS"), std::string::npos)
+      << worse->reason;
+  EXPECT_EQ(m.calibration_id_in_use(), good_id);
+  EXPECT_EQ(fs::read_symlink(dir / kCurrentCalibrationName).string(), good_id + ".json");
+  m.stop();
+  fs::remove_all(dir);
 }
 
 }  // namespace
