@@ -9,8 +9,8 @@
 // --wait seconds (discovery on the network, then the transient-local data).
 //
 // A sensor is degraded when its camera is not streaming (connecting, lost, reconnecting;
-// a finished replay is not degraded), its pipeline reports STALLED, frames arrive but none
-// solved in the last health interval, or its health is older than --max-age.
+// a finished replay is not degraded), its pipeline reports STALLED, none of the frames it
+// processed since start solved, or its health is older than --max-age.
 //
 // Exit codes: 0 every sensor seen is healthy, 1 at least one is degraded, 2 bad values
 // (run_cli's code for InputError; CLI11's own for a command line it cannot parse), 3 internal
@@ -68,8 +68,8 @@ std::vector<std::string> problems_of(const SensorState& s, double age_s, double 
     p.push_back("camera " + dds::to_string(h.camera_state));
   const std::string detail = dds::to_string(h.camera_detail);
   if (detail.rfind("STALLED", 0) == 0) p.push_back(detail);
-  if (h.camera_state == startrack_CAMERA_STREAMING && h.frame_rate_hz > 0 && h.solve_rate_hz <= 0)
-    p.push_back("frames arrive but none solved");
+  if (h.frames_processed > 0 && h.frames_valid == 0)
+    p.push_back("none of " + std::to_string(h.frames_processed) + " frames solved since start");
   if (age_s > max_age_s) {
     char text[96];
     std::snprintf(text, sizeof text, "health %.1f s old (--max-age %.1f s)", age_s, max_age_s);
@@ -215,8 +215,8 @@ void add_status_command(CLI::App& app) {
       "startrack/CalibrationStatus (transient-local: each daemon's current sample arrives on\n"
       "discovery). Waits until every sensor seen has both, at most --wait seconds.\n"
       "A sensor is degraded when its camera is not streaming (a finished replay is fine), its\n"
-      "pipeline is STALLED, frames arrive but none solve, or its health is older than\n"
-      "--max-age.\n"
+      "pipeline is STALLED, none of its frames solved since start, or its health is older\n"
+      "than --max-age.\n"
       "Exit code: 0 all healthy, 1 at least one degraded, 2 bad values, 3 internal error,\n"
       "4 no sensor seen within --wait. The network comes from CYCLONEDDS_URI.");
   c->add_option("--sensor-id", args->sensor_id, "only this sensor (default: every sensor)");

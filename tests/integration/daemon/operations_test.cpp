@@ -163,7 +163,12 @@ TEST(Operations, CalibrationListShowAndRollbackOverDds) {
   config.sensor_id = "it-ops-rollback";
   config.profile = "leading";  // leveled, north-aligned: the held-out check sees the mounting
   config.frame_rate_hz = 2.0;
-  config.extra = "log_target: journal\n";
+  // The held-out RMS of a per-star check in leading mode is the centroid noise itself (about
+  // 0.1 px of 35"/px per axis: 4-5" total), so the bound is set above it; the nominal model's
+  // 67" mounting tilt is far beyond.
+  config.extra =
+      "log_target: journal\n"
+      "calibration: {accept_max_rms_out_of_sample_arcsec: 12.0}\n";
   const auto config_file = write_config(dir, config);
   auto env = loopback_env();
   env["STARTRACK_JOURNAL_SOCKET"] = journal.path().string();
@@ -231,7 +236,7 @@ TEST(Operations, CalibrationListShowAndRollbackOverDds) {
   const double rollback_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_EQ(back.code, 0) << back.out << back.err << daemon.stderr_text();
-  const std::string final_line = back.out.substr(back.out.rfind('{'));
+  const std::string final_line = back.out.substr(back.out.rfind("\n{") + 1);
   const nlohmann::json final_status = nlohmann::json::parse(final_line);
   EXPECT_EQ(final_status.at("state"), "applied");
   EXPECT_EQ(final_status.at("calibration_id_in_use"), good);
@@ -240,9 +245,9 @@ TEST(Operations, CalibrationListShowAndRollbackOverDds) {
   const double rms_wrong = final_status.at("rms_before_arcsec").get<double>();
   std::printf("rollback to %s in %.1f s: held-out RMS %.2f\" (the wrong model in use %.2f\")\n",
               good.c_str(), rollback_s, rms_good, rms_wrong);
-  // The true model sits at the centroid noise (~0.1 px of 35"/px); the nominal one carries the
-  // 67" mounting tilt and the k1 distortion.
-  EXPECT_LT(rms_good, 5.0);
+  // The true model sits at the centroid noise (~0.1 px of 35"/px per axis); the nominal one
+  // carries the 67" mounting tilt and the k1 distortion.
+  EXPECT_LT(rms_good, 12.0);
   EXPECT_GT(rms_wrong, 30.0);
   EXPECT_EQ(current_link(calibrations), good + ".json");
   EXPECT_NE(read_text(calibrations / "current.history")
