@@ -56,9 +56,8 @@ bool started_by_systemd() {
 
 // The one logger, every message once: to the journal's native protocol (PRIORITY, SENSOR_ID,
 // CODE_* fields) or to stderr. Called with kAuto before the configuration is read, and again
-// when it names another log_target. Returns the journal sink (null for stderr).
-std::shared_ptr<startrack::systemd::JournalSink> set_up_logging(startrack::daemon::LogTarget target,
-                                                                const std::string& sensor_id) {
+// when it names another log_target (and to set SENSOR_ID).
+void set_up_logging(startrack::daemon::LogTarget target, const std::string& sensor_id) {
   using startrack::daemon::LogTarget;
   std::shared_ptr<startrack::systemd::JournalSink> journal;
   std::string unreachable;
@@ -88,7 +87,6 @@ std::shared_ptr<startrack::systemd::JournalSink> set_up_logging(startrack::daemo
   if (!unreachable.empty() && target == LogTarget::kJournal) {
     spdlog::warn("log_target journal: no journal socket at {}; logging to stderr", unreachable);
   }
-  return journal;
 }
 
 }  // namespace

@@ -220,8 +220,9 @@ int send_and_follow(const dds::CalibrationRequest& request, const FollowOptions&
   dds::Participant participant(a.domain);
   dds::Topic<dds::CalibrationStatus> status_topic(participant);
   dds::Topic<dds::CalibrationRequest> request_topic(participant);
-  dds::Reader<dds::CalibrationStatus> status(participant, status_topic, 64);  // every state change
+  // The writer first: its discovery goes out before the reader's (see below).
   dds::Writer<dds::CalibrationRequest> writer(participant, request_topic);
+  dds::Reader<dds::CalibrationStatus> status(participant, status_topic, 64);  // every state change
 
   const InterruptScope interrupts;
 
@@ -240,6 +241,22 @@ int send_and_follow(const dds::CalibrationRequest& request, const FollowOptions&
   }
   // The status writer too, so the first state is not missed (it is transient-local anyway).
   status.wait_for_writers(1, std::chrono::milliseconds(std::llround(match_s * 1e3)));
+  // Our writer matching the daemon's reader does not mean the daemon's reader has matched
+  // our writer yet: a request sent in between is dropped by it (seen under load). The
+  // daemon's current CalibrationStatus (transient-local) arrives once the daemon has
+  // discovered our endpoints, so the request waits for it (within --match-timeout).
+  std::optional<dds_instance_handle_t> daemon_writer;
+  const auto match_deadline =
+      start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                  std::chrono::duration<double>(match_s));
+  while (!daemon_writer && std::chrono::steady_clock::now() < match_deadline) {
+    if (!status.wait(std::chrono::milliseconds(50))) continue;
+    std::vector<dds_instance_handle_t> writers;
+    const std::vector<dds::CalibrationStatus> earlier = status.take(256, &writers);
+    for (std::size_t k = 0; k < earlier.size(); ++k) {
+      if (dds::to_string(earlier[k].sensor_id) == sensor_id) daemon_writer = writers[k];
+    }
+  }
   writer.write(request);
   if (cancel) {
     std::printf("cancel of request %s sent to %s\n", request_id.c_str(), sensor_id.c_str());
@@ -253,7 +270,6 @@ int send_and_follow(const dds::CalibrationRequest& request, const FollowOptions&
   std::optional<startrack_CalibrationState> last_state;
   // The daemon's CalibrationStatus writer, known from its first sample for this sensor (the
   // transient-local current state arrives on matching); watched until the final state.
-  std::optional<dds_instance_handle_t> daemon_writer;
   while (g_interrupted == 0 && std::chrono::steady_clock::now() < deadline) {
     if (daemon_writer && !status.writer_alive(*daemon_writer)) {
       if (bar) bar->finish();

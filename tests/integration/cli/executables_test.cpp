@@ -31,8 +31,8 @@ ProcessRun run(const std::string& command) {
 TEST(CliExecutables, HelpListsEverySubcommand) {
   const ProcessRun help = run(std::string(STARTRACK_BIN) + " --help");
   ASSERT_EQ(help.status, 0) << help.output;
-  for (const char* command :
-       {"catalog", "simulate", "extract", "db", "solve", "calibrate", "monitor", "fakecam"}) {
+  for (const char* command : {"catalog", "simulate", "extract", "db", "solve", "calibrate",
+                              "monitor", "fakecam", "status", "calibration"}) {
     EXPECT_NE(help.output.find(std::string("  ") + command + " "), std::string::npos)
         << command << " missing from:\n"
         << help.output;
@@ -41,8 +41,11 @@ TEST(CliExecutables, HelpListsEverySubcommand) {
 
 TEST(CliExecutables, HelperCommandsRunThroughStartrack) {
   // Each helper's own --help, reached through `startrack CMD` (its options, not the summary).
-  const std::pair<const char*, const char*> expected[] = {
-      {"calibrate", "--remote"}, {"monitor", "--count"}, {"fakecam", "--frames-from"}};
+  const std::pair<const char*, const char*> expected[] = {{"calibrate", "--remote"},
+                                                          {"monitor", "--count"},
+                                                          {"fakecam", "--frames-from"},
+                                                          {"status", "--max-age"},
+                                                          {"calibration", "rollback"}};
   for (const auto& [command, option] : expected) {
     const ProcessRun r = run(std::string(STARTRACK_BIN) + " " + command + " --help");
     EXPECT_EQ(r.status, 0) << command << ":\n" << r.output;
