@@ -11,7 +11,8 @@
 # changelog; conffiles are listed here. lintian checks the result (tests/package).
 #
 # Layout (the paths compiled in: cmake/InstallPaths.cmake):
-#   /usr/bin        startrack, startrack-calibrate, startrack-monitor, startrack-fakecam
+#   /usr/bin        startrack, startrack-calibrate, startrack-monitor, startrack-fakecam,
+#                   startrack-status, startrack-calibration
 #                   (`startrack CMD` runs startrack-CMD from its own folder:
 #                   tools/startrack/external_commands.cpp)
 #   /usr/sbin       startrackd
@@ -29,6 +30,7 @@ get_filename_component(startrack_config_dir "${STARTRACK_DEFAULT_CONFIG_FILE}" D
 
 # ---------------------------------------------------------------- programs
 install(TARGETS startrack startrack-calibrate startrack-monitor startrack-fakecam
+                startrack-status startrack-calibration
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS startrackd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
 # The DDS Security CAs, identities and signed documents (openssl only; docs/operations.md).
@@ -112,6 +114,10 @@ if(STARTRACK_HELP2MAN)
     "print startrackd's DDS output live (startrack monitor)" monitor)
   startrack_man_page(startrack-fakecam 1 startrack-fakecam
     "GigE Vision camera simulator on 127.0.0.1 (startrack fakecam)" fakecam)
+  startrack_man_page(startrack-status 1 startrack-status
+    "one-shot health and calibration state of every sensor on DDS (startrack status)" status)
+  startrack_man_page(startrack-calibration 1 startrack-calibration
+    "list, show and roll back startrackd's calibrations (startrack calibration)" calibration)
   startrack_man_page(startrackd 8 startrackd "star-sensor attitude service on DDS")
 else()
   message(STATUS "help2man not found (Debian package help2man): no man pages, no package")

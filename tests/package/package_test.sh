@@ -81,7 +81,8 @@ echo "package: $deb, $(stat -c %s "$deb") bytes, built in $(elapsed "$t0") s"
 dpkg-deb --info "$deb" | sed -n '/Package:/,$p'
 contents="$(dpkg-deb --contents "$deb")"
 for path in ./usr/bin/startrack ./usr/bin/startrack-calibrate ./usr/bin/startrack-monitor \
-  ./usr/bin/startrack-fakecam ./usr/sbin/startrackd ./lib/systemd/system/startrackd.service \
+  ./usr/bin/startrack-fakecam ./usr/bin/startrack-status ./usr/bin/startrack-calibration \
+  ./usr/sbin/startrackd ./lib/systemd/system/startrackd.service \
   ./lib/systemd/system/startrackd@.service ./usr/lib/sysusers.d/startrack.conf \
   ./usr/lib/tmpfiles.d/startrack.conf ./etc/startrack/startrackd.yaml \
   ./etc/startrack/cyclonedds.xml ./usr/share/doc/startrack/operations.md \
@@ -146,6 +147,8 @@ step "4. the installed programs with their installed defaults"
     fail "startrack solve --help does not name /var/lib/startrack/patterns.stpdb"
   startrack monitor --help | grep -q -- '--sensor-id' ||
     fail "startrack monitor does not run /usr/bin/startrack-monitor"
+  startrack status --help | grep -q -- '--wait' ||
+    fail "startrack status does not run /usr/bin/startrack-status"
   check="$(runuser -u startrack -- startrackd --check-config 2>&1)" ||
     fail "startrackd --check-config with the installed defaults: $check"
   echo "$check"

@@ -7,7 +7,7 @@ set(startrack_cli_definitions
   # The installed paths (state directory, stellarium-data): generated/install_paths.hpp.
 )
 add_library(startrack_cli_main STATIC run_cli.cpp state_paths.cpp)
-target_link_libraries(startrack_cli_main PUBLIC CLI11::CLI11 startrack_install_paths
+target_link_libraries(startrack_cli_main PUBLIC CLI11::CLI11 startrack_install_paths startrack_version
   PRIVATE startrack_warnings)
 target_compile_definitions(startrack_cli_main PRIVATE ${startrack_cli_definitions})
 
@@ -36,9 +36,17 @@ add_library(startrack_cli_dds_security STATIC dds_security_options.cpp)
 target_link_libraries(startrack_cli_dds_security PUBLIC CLI11::CLI11
   PRIVATE startrack_config startrack_warnings)
 
-add_executable(startrack-calibrate calibrate_main.cpp cmd_calibrate.cpp cmd_calibrate_remote.cpp)
+
+# The client of a CalibrationRequest (remote_request.hpp): calibrate --remote and
+# calibration rollback.
+add_library(startrack_cli_remote STATIC cmd_calibrate_remote.cpp)
+target_link_libraries(startrack_cli_remote PUBLIC startrack_cli_main startrack_dds
+  PUBLIC startrack_cli_dds_security PRIVATE startrack_config startrack_warnings startrack_astro)
+
+add_executable(startrack-calibrate calibrate_main.cpp cmd_calibrate.cpp)
 target_compile_definitions(startrack-calibrate PRIVATE ${startrack_cli_definitions})
-target_link_libraries(startrack-calibrate PRIVATE startrack_cli_main startrack_warnings
+target_link_libraries(startrack-calibrate PRIVATE startrack_cli_main startrack_cli_remote
+  startrack_warnings
   nlohmann_json::nlohmann_json startrack_fits startrack_fits_observation startrack_sim_output
   startrack_ident startrack_calib_fit startrack_calibration_frames startrack_solve
   startrack_dds startrack_cli_dds_security startrack_svg)  # startrack_svg: --report figures
@@ -53,5 +61,19 @@ target_compile_definitions(startrack-fakecam PRIVATE ${startrack_cli_definitions
 target_link_libraries(startrack-fakecam PRIVATE startrack_cli_main startrack_warnings
   startrack_fakecam startrack_sim_settings)
 
+# status: the latest SensorHealth and CalibrationStatus of every sensor (one-shot).
+add_executable(startrack-status status_main.cpp cmd_status.cpp)
+target_compile_definitions(startrack-status PRIVATE ${startrack_cli_definitions})
+target_link_libraries(startrack-status PRIVATE startrack_cli_main startrack_warnings
+  nlohmann_json::nlohmann_json startrack_dds startrack_astro startrack_cli_dds_security)
+
+# calibration list | show | rollback: the calibrations of the state directory; a rollback is a
+# CalibrationRequest (startrack_cli_remote).
+add_executable(startrack-calibration calibration_main.cpp cmd_calibration.cpp)
+target_compile_definitions(startrack-calibration PRIVATE ${startrack_cli_definitions})
+target_link_libraries(startrack-calibration PRIVATE startrack_cli_main startrack_cli_remote
+  startrack_warnings nlohmann_json::nlohmann_json startrack_calib_fit startrack_cli_dds_security)
+
 # Building (and testing) `startrack` builds the commands it runs.
-add_dependencies(startrack startrack-calibrate startrack-monitor startrack-fakecam)
+add_dependencies(startrack startrack-calibrate startrack-monitor startrack-fakecam
+  startrack-status startrack-calibration)

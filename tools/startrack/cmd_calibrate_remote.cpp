@@ -37,16 +37,11 @@
 #include "tools/startrack/commands.hpp"
 #include "tools/startrack/dds_security_options.hpp"
 #include "tools/startrack/progress.hpp"
+#include "tools/startrack/remote_request.hpp"
 
 namespace startrack::cli {
 
 namespace {
-
-constexpr int kExitRejected = 4;
-constexpr int kExitFailed = 5;
-constexpr int kExitTimeout = 6;
-constexpr int kExitDaemonLost = 7;
-constexpr int kExitInterrupted = 130;
 
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void on_interrupt(int) {
@@ -103,6 +98,8 @@ void fill(char (&dst)[N], const std::string& value, const char* option) {
   }
 }
 
+}  // namespace
+
 std::string default_requester() {
   const char* user = std::getenv("USER");
   char host[64] = {};
@@ -122,6 +119,8 @@ std::string fresh_request_id() {
   std::snprintf(hex, sizeof hex, "%08x", static_cast<unsigned>(rd()));
   return "req-" + compact + "-" + hex;
 }
+
+namespace {
 
 void check_range(const std::optional<double>& v, double lo, double hi, const char* what,
                  const char* option, const char* unit) {
@@ -213,18 +212,20 @@ void print_final(const dds::CalibrationStatus& s, bool json) {
   std::fflush(stdout);
 }
 
-int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& model) {
-  if (!(a.timeout_s > 0)) throw_bad_value("timeout", a.timeout_s, "--timeout", "is not > 0 s");
-  const bool cancel = !a.cancel_id.empty();
-  const std::string request_id = cancel ? a.cancel_id : fresh_request_id();
-  const dds::CalibrationRequest request =
-      cancel ? build_cancel(a) : build_request(a, mode, model, request_id);
+}  // namespace
 
-  dds::Participant participant(a.domain, security_from(a.security));
+int send_and_follow(const dds::CalibrationRequest& request, const FollowOptions& a) {
+  if (!(a.timeout_s > 0)) throw_bad_value("timeout", a.timeout_s, "--timeout", "is not > 0 s");
+  const bool cancel = request.cancel;
+  const std::string request_id = dds::to_string(request.request_id);
+  const std::string sensor_id = dds::to_string(request.sensor_id);
+
+  dds::Participant participant(a.domain, a.security);
   dds::Topic<dds::CalibrationStatus> status_topic(participant);
   dds::Topic<dds::CalibrationRequest> request_topic(participant);
-  dds::Reader<dds::CalibrationStatus> status(participant, status_topic, 64);  // every state change
+  // The writer first: its discovery goes out before the reader's (see below).
   dds::Writer<dds::CalibrationRequest> writer(participant, request_topic);
+  dds::Reader<dds::CalibrationStatus> status(participant, status_topic, 64);  // every state change
 
   const InterruptScope interrupts;
 
@@ -233,7 +234,7 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
                                     std::chrono::duration<double>(a.timeout_s));
   const double match_s = std::min(a.match_timeout_s, a.timeout_s);
   std::fprintf(stderr, "waiting up to %.0f s for startrackd (%s) to subscribe to %s ...\n", match_s,
-               a.sensor_id.c_str(), dds::Topic<dds::CalibrationRequest>::name());
+               sensor_id.c_str(), dds::Topic<dds::CalibrationRequest>::name());
   if (!writer.wait_for_readers(1, std::chrono::milliseconds(std::llround(match_s * 1e3)))) {
     std::fprintf(stderr,
                  "startrack calibrate: no startrackd subscribed to %s within %.0f s: check that "
@@ -243,15 +244,28 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
   }
   // The status writer too, so the first state is not missed (it is transient-local anyway).
   status.wait_for_writers(1, std::chrono::milliseconds(std::llround(match_s * 1e3)));
+  // Our writer matching the daemon's reader does not mean the daemon's reader has matched
+  // our writer yet: a request sent in between is dropped by it (seen under load). The
+  // daemon's current CalibrationStatus (transient-local) arrives once the daemon has
+  // discovered our endpoints, so the request waits for it (within --match-timeout).
+  std::optional<dds_instance_handle_t> daemon_writer;
+  const auto match_deadline =
+      start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                  std::chrono::duration<double>(match_s));
+  while (!daemon_writer && std::chrono::steady_clock::now() < match_deadline) {
+    if (!status.wait(std::chrono::milliseconds(50))) continue;
+    std::vector<dds_instance_handle_t> writers;
+    const std::vector<dds::CalibrationStatus> earlier = status.take(256, &writers);
+    for (std::size_t k = 0; k < earlier.size(); ++k) {
+      if (dds::to_string(earlier[k].sensor_id) == sensor_id) daemon_writer = writers[k];
+    }
+  }
   writer.write(request);
   if (cancel) {
-    std::printf("cancel of request %s sent to %s\n", request_id.c_str(), a.sensor_id.c_str());
+    std::printf("cancel of request %s sent to %s\n", request_id.c_str(), sensor_id.c_str());
   } else {
-    std::printf("request %s sent to %s (%s, %s, %s%s)\n", request_id.c_str(), a.sensor_id.c_str(),
-                mode.c_str(), model.c_str(),
-                a.frames > 0 ? (std::to_string(a.frames) + " frames").c_str()
-                             : (std::to_string(a.duration_s) + " s").c_str(),
-                a.dry_run ? ", dry run" : "");
+    std::printf("request %s sent to %s %s\n", request_id.c_str(), sensor_id.c_str(),
+                a.description.c_str());
   }
   std::fflush(stdout);
 
@@ -259,7 +273,6 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
   std::optional<startrack_CalibrationState> last_state;
   // The daemon's CalibrationStatus writer, known from its first sample for this sensor (the
   // transient-local current state arrives on matching); watched until the final state.
-  std::optional<dds_instance_handle_t> daemon_writer;
   while (g_interrupted == 0 && std::chrono::steady_clock::now() < deadline) {
     if (daemon_writer && !status.writer_alive(*daemon_writer)) {
       if (bar) bar->finish();
@@ -267,7 +280,7 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
                    "startrack calibrate: startrackd (%s) is gone: its CalibrationStatus writer "
                    "lost liveliness before request %s ended (last state: %s); the request did "
                    "not complete\n",
-                   a.sensor_id.c_str(), request_id.c_str(),
+                   sensor_id.c_str(), request_id.c_str(),
                    last_state ? dds::to_string(*last_state).c_str() : "none received");
       return kExitDaemonLost;
     }
@@ -276,7 +289,7 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
     const std::vector<dds::CalibrationStatus> samples = status.take(256, &writers);
     for (std::size_t k = 0; k < samples.size(); ++k) {
       const dds::CalibrationStatus& s = samples[k];
-      if (dds::to_string(s.sensor_id) != a.sensor_id) continue;
+      if (dds::to_string(s.sensor_id) != sensor_id) continue;
       daemon_writer = writers[k];
       if (dds::to_string(s.request_id) != request_id) continue;
       if (s.state == startrack_CALIBRATION_COLLECTING) {
@@ -314,7 +327,7 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
     std::fprintf(stderr,
                  "startrack calibrate: interrupted; startrackd goes on with request %s (follow "
                  "it with `startrack monitor --sensor-id %s`)\n",
-                 request_id.c_str(), a.sensor_id.c_str());
+                 request_id.c_str(), sensor_id.c_str());
     return kExitInterrupted;
   }
   std::fprintf(stderr,
@@ -322,6 +335,26 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
                request_id.c_str(), a.timeout_s,
                last_state ? dds::to_string(*last_state).c_str() : "none received");
   return kExitTimeout;
+}
+
+namespace {
+
+int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& model) {
+  const bool cancel = !a.cancel_id.empty();
+  const std::string request_id = cancel ? a.cancel_id : fresh_request_id();
+  const dds::CalibrationRequest request =
+      cancel ? build_cancel(a) : build_request(a, mode, model, request_id);
+  FollowOptions follow;
+  follow.timeout_s = a.timeout_s;
+  follow.match_timeout_s = a.match_timeout_s;
+  follow.domain = a.domain;
+  follow.security = security_from(a.security);
+  follow.json = a.json;
+  follow.description =
+      "(" + mode + ", " + model + ", " +
+      (a.frames > 0 ? std::to_string(a.frames) + " frames" : std::to_string(a.duration_s) + " s") +
+      (a.dry_run ? ", dry run" : "") + ")";
+  return send_and_follow(request, follow);
 }
 
 }  // namespace
