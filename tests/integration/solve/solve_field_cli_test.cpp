@@ -370,17 +370,36 @@ TEST_F(SolveFieldCli, NewFitsIsTheImageWithItsWcs) {
   EXPECT_EQ(
       std::memcmp(written.pixels.data(), original.pixels.data(), original.pixels.pixel_count() * 2),
       0);
-  EXPECT_EQ(written.card("CTYPE1"), "RA---TAN");
-  EXPECT_EQ(written.card("CTYPE2"), "DEC--TAN");
-  // CRVAL is the detector centre, the boresight of the uncalibrated solution (within 0.1").
-  EXPECT_NEAR(std::stod(written.card("CRVAL1")), j["ra_deg"].get<double>(), 0.1 / 3600.0);
-  EXPECT_NEAR(std::stod(written.card("CRVAL2")), j["dec_deg"].get<double>(), 0.1 / 3600.0);
+  // The projection the solve reports (uncalibrated: TAN, or TAN-SIP fitted to the matched
+  // stars when that predicts held-out stars better, core/solve/sip_wcs.hpp).
+  const std::string wcs_type = j["wcs_type"].get<std::string>();
+  EXPECT_EQ(written.card("CTYPE1"), "RA---" + wcs_type);
+  EXPECT_EQ(written.card("CTYPE2"), "DEC--" + wcs_type);
+  // CRVAL is the sky at the detector centre: the boresight of the uncalibrated solution, to
+  // within the WCS fit's own uncertainty there (a star-fitted WCS re-centres CRVAL on its fit:
+  // 3 sigma of the mean of N stars of the fit's RMS, plus 0.1").
+  const nlohmann::json& sip = j["wcs_sip"];
+  const double crval_tol_deg =
+      (3.0 * sip["rms_arcsec"].get<double>() / std::sqrt(sip["stars"].get<double>()) + 0.1) /
+      3600.0;
+  const double dec_deg = j["dec_deg"].get<double>();
+  EXPECT_NEAR((std::stod(written.card("CRVAL1")) - j["ra_deg"].get<double>()) *
+                  std::cos(dec_deg * M_PI / 180.0),
+              0.0, crval_tol_deg);
+  EXPECT_NEAR(std::stod(written.card("CRVAL2")), dec_deg, crval_tol_deg);
   EXPECT_EQ(std::stod(written.card("CRPIX1")), 512.5);  // 1-based centre of 1024 px
-  // Every WCS card of the .wcs file is in the new file's header.
+  // Every WCS card of the .wcs file is in the new file's header, with the same value.
   std::ifstream wcs_file(j["wcs"].get<std::string>());
   const std::string wcs((std::istreambuf_iterator<char>(wcs_file)), {});
-  for (const char* key : {"CD1_1", "CD1_2", "CD2_1", "CD2_2", "CRPIX2", "RADESYS"}) {
-    EXPECT_FALSE(written.card(key).empty()) << key;
+  for (const char* key :
+       {"CTYPE1", "CRVAL1", "CRVAL2", "CD1_1", "CD1_2", "CD2_1", "CD2_2", "CRPIX2", "RADESYS"}) {
+    const std::string value = written.card(key);
+    EXPECT_FALSE(value.empty()) << key;
+    const std::string card = (std::string(key) + "        ").substr(0, 8) + "= ";
+    const std::size_t at = wcs.find(card);
+    ASSERT_NE(at, std::string::npos) << key << " not in the .wcs file";
+    EXPECT_NE(wcs.substr(at + 10, 70).find(value), std::string::npos)
+        << key << " = " << value << " differs from the .wcs file's card " << wcs.substr(at, 80);
   }
   const CliRun again =
       run({"solve", j["new_fits"].get<std::string>(), "--db", kDb, "--json"}, dir_ / "new-again");
