@@ -89,15 +89,6 @@ struct RemoteArgs {
   SecurityArgs security;
 };
 
-// Fills a bounded string, refusing (rather than cutting) a value that does not fit.
-template <std::size_t N>
-void fill(char (&dst)[N], const std::string& value, const char* option) {
-  if (dds::copy_bounded(dst, value)) {
-    throw_bad_value("value", "\"" + value + "\"", option,
-                    "is longer than " + std::to_string(N - 1) + " bytes (the IDL bound)");
-  }
-}
-
 }  // namespace
 
 std::string default_requester() {
@@ -134,9 +125,9 @@ void check_range(const std::optional<double>& v, double lo, double hi, const cha
 dds::CalibrationRequest build_cancel(const RemoteArgs& a) {
   if (a.sensor_id.empty()) throw InputError("calibrate --remote: --sensor-id is required");
   dds::CalibrationRequest r{};
-  fill(r.sensor_id, a.sensor_id, "--sensor-id");
-  fill(r.request_id, a.cancel_id, "--cancel");
-  fill(r.requester, a.requester.empty() ? default_requester() : a.requester, "--requester");
+  fill_bounded(r.sensor_id, a.sensor_id, "--sensor-id");
+  fill_bounded(r.request_id, a.cancel_id, "--cancel");
+  fill_bounded(r.requester, a.requester.empty() ? default_requester() : a.requester, "--requester");
   r.cancel = true;
   return r;
 }
@@ -170,11 +161,11 @@ dds::CalibrationRequest build_request(const RemoteArgs& a, const std::string& mo
         "--temperature and --humidity");
   }
   dds::CalibrationRequest r{};
-  fill(r.sensor_id, a.sensor_id, "--sensor-id");
-  fill(r.request_id, request_id, "the request id");
-  fill(r.requester, a.requester.empty() ? default_requester() : a.requester, "--requester");
+  fill_bounded(r.sensor_id, a.sensor_id, "--sensor-id");
+  fill_bounded(r.request_id, request_id, "the request id");
+  fill_bounded(r.requester, a.requester.empty() ? default_requester() : a.requester, "--requester");
   r.mode = dds::calibration_mode_from_string(mode, "--mode");
-  fill(r.model, model, "--model");
+  fill_bounded(r.model, model, "--model");
   r.frames = a.frames;
   r.duration_s = a.duration_s;
   r.site_override = site;

@@ -241,29 +241,21 @@ struct RollbackArgs {
   SecurityArgs security;
 };
 
-template <std::size_t N>
-void fill(char (&dst)[N], const std::string& value, const char* option) {
-  if (dds::copy_bounded(dst, value)) {
-    throw_bad_value("value", "\"" + value + "\"", option,
-                    "is longer than " + std::to_string(N - 1) + " bytes (the IDL bound)");
-  }
-}
-
 int run_rollback(const RollbackArgs& a, const std::string& id) {
   if (a.sensor_id.empty()) throw InputError("calibration rollback: --sensor-id is required");
   // --duration replaces the default frame count.
   if (a.frames == 0 && !(a.duration_s > 0))
     throw InputError("calibration rollback: give --frames N (> 0) or --duration S (> 0)");
   dds::CalibrationRequest r{};
-  fill(r.sensor_id, a.sensor_id, "--sensor-id");
+  fill_bounded(r.sensor_id, a.sensor_id, "--sensor-id");
   const std::string request_id = fresh_request_id();
-  fill(r.request_id, request_id, "the request id");
-  fill(r.requester, a.requester.empty() ? default_requester() : a.requester, "--requester");
+  fill_bounded(r.request_id, request_id, "the request id");
+  fill_bounded(r.requester, a.requester.empty() ? default_requester() : a.requester, "--requester");
   r.mode = dds::calibration_mode_from_string(a.mode, "--mode");
   r.frames = a.duration_s > 0 ? 0 : a.frames;
   r.duration_s = a.duration_s;
   r.dry_run = a.dry_run;
-  fill(r.rollback_id, id, "ID");
+  fill_bounded(r.rollback_id, id, "ID");
   FollowOptions follow;
   follow.timeout_s = a.timeout_s;
   follow.match_timeout_s = a.match_timeout_s;

@@ -10,11 +10,14 @@
 
 #include <dds/dds.h>
 
+#include <cstddef>
 #include <optional>
 #include <string>
 
+#include "adapters/dds/bounded_string.hpp"
 #include "adapters/dds/security_files.hpp"
 #include "adapters/dds/topic_traits.hpp"
+#include "core/common/input_error.hpp"
 
 namespace startrack::cli {
 
@@ -32,6 +35,16 @@ struct FollowOptions {
   bool json = false;                           // the final status as one JSON line
   std::string description;  // after "request ID sent to SENSOR", e.g. "(rollback to cal-...)"
 };
+
+// Fills a bounded string of the request, refusing (rather than cutting) a value that does not
+// fit; `option` names where the value came from.
+template <std::size_t N>
+void fill_bounded(char (&dst)[N], const std::string& value, const char* option) {
+  if (dds::copy_bounded(dst, value)) {
+    throw_bad_value("value", "\"" + value + "\"", option,
+                    "is longer than " + std::to_string(N - 1) + " bytes (the IDL bound)");
+  }
+}
 
 // "USER@host".
 std::string default_requester();
