@@ -179,7 +179,12 @@ TEST_F(SolveBadInput, GoodFrameSolvesCorrectlyAndWritesAWcs) {
             60.0)
       << j.dump();
   ASSERT_TRUE(j.contains("wcs")) << j.dump();
-  EXPECT_EQ(j.value("wcs_type", ""), "TAN");
+  // Uncalibrated, the WCS is fitted to the matched stars: the k1 = -0.05 lens is a distortion
+  // a TAN cannot follow, so the solve chooses TAN-SIP, whose RMS is below the TAN's.
+  EXPECT_EQ(j.value("wcs_type", ""), "TAN-SIP") << j.dump();
+  ASSERT_TRUE(j.contains("wcs_sip")) << j.dump();
+  EXPECT_LT(j["wcs_sip"]["rms_arcsec"].get<double>(), j["wcs_sip"]["tan_rms_arcsec"].get<double>())
+      << j["wcs_sip"].dump();
   ChildProcess info({"/usr/bin/wcsinfo", j["wcs"].get<std::string>()}, {}, dir_ / "wcsinfo");
   ASSERT_EQ(info.wait(30s).value_or(-1), 0) << info.stderr_text();
   double ra = NAN, dec = NAN;
