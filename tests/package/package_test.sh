@@ -143,11 +143,16 @@ step "4. the installed programs with their installed defaults"
 (
   unset STARTRACK_STATE_DIR
   cd /
-  startrack solve --help | grep -q '/var/lib/startrack/patterns.stpdb' ||
+  # The help texts are captured first: `grep -q` leaves at the first match, and a help longer
+  # than one stdio buffer then dies of SIGPIPE, which pipefail would count as a failure.
+  help="$(startrack solve --help)"
+  grep -q '/var/lib/startrack/patterns.stpdb' <<<"$help" ||
     fail "startrack solve --help does not name /var/lib/startrack/patterns.stpdb"
-  startrack monitor --help | grep -q -- '--sensor-id' ||
+  help="$(startrack monitor --help)"
+  grep -q -- '--sensor-id' <<<"$help" ||
     fail "startrack monitor does not run /usr/bin/startrack-monitor"
-  startrack status --help | grep -q -- '--wait' ||
+  help="$(startrack status --help)"
+  grep -q -- '--wait' <<<"$help" ||
     fail "startrack status does not run /usr/bin/startrack-status"
   check="$(runuser -u startrack -- startrackd --check-config 2>&1)" ||
     fail "startrackd --check-config with the installed defaults: $check"
