@@ -34,10 +34,9 @@ pybind11_add_module(startrack_python MODULE
 set_target_properties(startrack_python PROPERTIES
   OUTPUT_NAME startrack
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-target_compile_definitions(startrack_python PRIVATE STARTRACK_VERSION="${PROJECT_VERSION}")
 target_link_libraries(startrack_python PRIVATE
   startrack_solve startrack_ident startrack_image startrack_attitude startrack_astro
-  startrack_fits startrack_fits_observation startrack_calib_fit startrack_dds
+  startrack_fits startrack_fits_observation startrack_calib_fit startrack_dds startrack_version
   nlohmann_json::nlohmann_json startrack_warnings)
 
 # A shared object can only take position-independent code: every static library of

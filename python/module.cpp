@@ -29,6 +29,7 @@
 #include "core/calib/calibration_file.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
+#include "core/common/version.hpp"
 #include "core/ident/pattern_database.hpp"
 #include "core/image/extract.hpp"
 #include "core/solve/solve_session.hpp"
@@ -424,7 +425,9 @@ PYBIND11_MODULE(startrack, m) {
   m.doc() =
       "startrack: star extraction, lost-in-space identification and attitude (the code of the\n"
       "`startrack` CLI and startrackd), and a live subscriber to startrackd. docs/python.md.";
-  m.attr("__version__") = STARTRACK_VERSION;
+  // The one version of every program (core/common/version.hpp): "0.1.0", and the git revision.
+  m.attr("__version__") = startrack::project_version();
+  m.attr("__git_revision__") = startrack::git_revision();
   py::register_exception<startrack::InputError>(m, "InputError", PyExc_ValueError);
   py::register_exception<startrack::dds::DdsError>(m, "DdsError", PyExc_RuntimeError);
 
