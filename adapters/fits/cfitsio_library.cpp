@@ -2,6 +2,7 @@
 #include "adapters/fits/cfitsio_library.hpp"
 
 #include <string>
+#include <system_error>
 
 #include "adapters/fits/dynamic_library.hpp"
 #include "core/common/input_error.hpp"
@@ -63,6 +64,30 @@ void write_keywords(FitsHandle& fits, std::string_view name,
     }
     if (status != 0) throw_fits(name, "cannot write keyword " + k.name, status);
   }
+}
+
+void write_fits_file(const std::filesystem::path& path,
+                     const std::function<void(FitsHandle& fits, const std::string& name)>& write) {
+  const std::string name = path.string();
+  const std::filesystem::path temporary = name + ".tmp";
+  {
+    FitsHandle fits(name);
+    int status = 0;
+    const std::string clobber = "!" + temporary.string();
+    if (fits.api->create_file(&fits.file, clobber.c_str(), &status) != 0) {
+      fits.file = nullptr;
+      throw_fits(name, "cannot create", status);
+    }
+    write(fits, name);
+    if (fits.api->close_file(fits.file, &status) != 0) {
+      fits.file = nullptr;
+      throw_fits(name, "cannot close", status);
+    }
+    fits.file = nullptr;
+  }
+  std::error_code error;
+  std::filesystem::rename(temporary, path, error);
+  if (error) throw InputError(name + ": cannot rename the temporary file: " + error.message());
 }
 
 }  // namespace startrack::adapters::detail

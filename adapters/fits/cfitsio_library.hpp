@@ -8,6 +8,8 @@
 
 #include <fitsio.h>
 
+#include <filesystem>
+#include <functional>
 #include <span>
 #include <string_view>
 
@@ -61,5 +63,11 @@ struct FitsHandle {
 
 // Writes `keywords` into the current HDU of `fits` (throws naming `name` and the keyword).
 void write_keywords(FitsHandle& fits, std::string_view name, std::span<const FitsKeyword> keywords);
+
+// Writes a new FITS file at `path` so that a reader never sees it half written: cfitsio
+// creates `path`.tmp, `write` fills it (its HDUs, keywords, data; throwing with throw_fits
+// on failure), then it is closed and renamed over `path`. Errors name `path`.
+void write_fits_file(const std::filesystem::path& path,
+                     const std::function<void(FitsHandle& fits, const std::string& name)>& write);
 
 }  // namespace startrack::adapters::detail

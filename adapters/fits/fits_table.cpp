@@ -90,15 +90,8 @@ void write_fits_table(const std::filesystem::path& path, std::span<const FitsTab
                        " rows, the first one " + std::to_string(rows));
     }
   }
-  const std::filesystem::path temporary = path.string() + ".tmp";
-  {
-    FitsHandle fits(name);
+  detail::write_fits_file(path, [&](FitsHandle& fits, const std::string& file) {
     int status = 0;
-    const std::string clobber = "!" + temporary.string();
-    if (fits.api->create_file(&fits.file, clobber.c_str(), &status) != 0) {
-      fits.file = nullptr;
-      throw_fits(name, "cannot create", status);
-    }
     std::vector<std::string> types, forms, units;
     for (const FitsTableColumn& c : columns) {
       types.push_back(c.name);
@@ -115,25 +108,17 @@ void write_fits_table(const std::filesystem::path& path, std::span<const FitsTab
     if (fits.api->create_tbl(fits.file, BINARY_TBL, static_cast<LONGLONG>(rows),
                              static_cast<int>(columns.size()), type_p.data(), form_p.data(),
                              unit_p.data(), nullptr, &status) != 0) {
-      throw_fits(name, "cannot create the binary table", status);
+      throw_fits(file, "cannot create the binary table", status);
     }
-    detail::write_keywords(fits, name, keywords);
+    detail::write_keywords(fits, file, keywords);
     for (std::size_t i = 0; i < columns.size() && rows > 0; ++i) {
       std::vector<double> values = columns[i].values;
       if (fits.api->write_col(fits.file, TDOUBLE, static_cast<int>(i + 1), 1, 1,
                               static_cast<LONGLONG>(rows), values.data(), &status) != 0) {
-        throw_fits(name, "cannot write column " + columns[i].name, status);
+        throw_fits(file, "cannot write column " + columns[i].name, status);
       }
     }
-    if (fits.api->close_file(fits.file, &status) != 0) {
-      fits.file = nullptr;
-      throw_fits(name, "cannot close", status);
-    }
-    fits.file = nullptr;
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, path, error);
-  if (error) throw InputError(name + ": cannot rename the temporary file: " + error.message());
+  });
 }
 
 }  // namespace startrack::adapters

@@ -114,20 +114,13 @@ void write_fits(const std::filesystem::path& path, const image::ImageView& image
   }
   check_dimensions(name, image.width_px, image.height_px);
   const image::Image packed = image::copy_of(image);
-  const std::filesystem::path temporary = path.string() + ".tmp";
-  {
-    FitsHandle fits(name);
+  detail::write_fits_file(path, [&](FitsHandle& fits, const std::string& file) {
     int status = 0;
-    const std::string clobber = "!" + temporary.string();
-    if (fits.api->create_file(&fits.file, clobber.c_str(), &status) != 0) {
-      fits.file = nullptr;
-      throw_fits(name, "cannot create", status);
-    }
     long naxes[2] = {image.width_px, image.height_px};
     if (fits.api->create_img(fits.file, bitpix, 2, naxes, &status) != 0) {
-      throw_fits(name, "cannot create the image HDU", status);
+      throw_fits(file, "cannot create the image HDU", status);
     }
-    detail::write_keywords(fits, name, keywords);
+    detail::write_keywords(fits, file, keywords);
     for (std::size_t at = 0; at + 80 <= header_cards.size(); at += 80) {
       const std::string card(header_cards.substr(at, 80));
       std::string keyword = card.substr(0, 8);
@@ -138,23 +131,15 @@ void write_fits(const std::filesystem::path& path, const image::ImageView& image
         continue;  // the image's own structure
       }
       if (fits.api->write_record(fits.file, card.c_str(), &status) != 0) {
-        throw_fits(name, "cannot write header card " + keyword, status);
+        throw_fits(file, "cannot write header card " + keyword, status);
       }
     }
     long first[2] = {1, 1};
     if (fits.api->write_pix(fits.file, datatype, first, static_cast<LONGLONG>(packed.pixel_count()),
                             const_cast<std::byte*>(packed.data()), &status) != 0) {
-      throw_fits(name, "cannot write the pixels", status);
+      throw_fits(file, "cannot write the pixels", status);
     }
-    if (fits.api->close_file(fits.file, &status) != 0) {
-      fits.file = nullptr;
-      throw_fits(name, "cannot close", status);
-    }
-    fits.file = nullptr;
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, path, error);
-  if (error) throw InputError(name + ": cannot rename the temporary file: " + error.message());
+  });
 }
 
 void write_png(const std::filesystem::path& path, const image::ImageView& image) {
