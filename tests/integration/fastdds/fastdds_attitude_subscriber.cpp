@@ -10,8 +10,6 @@
 // on stderr and ignored. Exit code 0 when N samples arrived, 1 on timeout, 2 on bad options.
 // Network: 127.0.0.1 only (no builtin transports, UDPv4 whitelisted to 127.0.0.1, initial
 // peer 127.0.0.1), so it meets Cyclone DDS configured to loopback.
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -30,6 +28,7 @@
 
 #include "startrack.h"
 #include "startrackPubSubTypes.h"
+#include "tests/integration/fastdds/fastdds_loopback.hpp"
 
 namespace fdds = eprosima::fastdds::dds;
 
@@ -117,21 +116,8 @@ nlohmann::json raw_json(const startrack::Attitude& a) {
 int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
 
-  fdds::DomainParticipantQos pqos;
-  pqos.name("fastdds_attitude_subscriber");
-  pqos.transport().use_builtin_transports = false;
-  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
-  udp->interfaceWhiteList.push_back("127.0.0.1");
-  pqos.transport().user_transports.push_back(udp);
-  eprosima::fastrtps::rtps::Locator_t peer;
-  eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, "127.0.0.1");
-  pqos.wire_protocol().builtin.initialPeersList.push_back(peer);
-  // Unicast discovery on 127.0.0.1 only: with its own unicast locators (port 0: the
-  // well-known ports) Fast DDS adds no multicast locator and joins no group.
-  eprosima::fastrtps::rtps::Locator_t local;
-  eprosima::fastrtps::rtps::IPLocator::setIPv4(local, "127.0.0.1");
-  pqos.wire_protocol().builtin.metatrafficUnicastLocatorList.push_back(local);
-  pqos.wire_protocol().default_unicast_locator_list.push_back(local);
+  const fdds::DomainParticipantQos pqos =
+      startrack::test::fastdds_loopback_qos("fastdds_attitude_subscriber");
 
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipant* participant =

@@ -13,8 +13,6 @@
 // Network: 127.0.0.1 only (no builtin transports, so no shared memory; UDPv4 whitelisted to
 // 127.0.0.1, initial peer 127.0.0.1), so it meets Cyclone DDS configured by
 // config/cyclonedds-loopback.xml.
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -33,6 +31,7 @@
 
 #include "Imu_.h"
 #include "Imu_PubSubTypes.h"
+#include "tests/integration/fastdds/fastdds_loopback.hpp"
 
 namespace fdds = eprosima::fastdds::dds;
 using Imu = sensor_msgs::msg::dds_::Imu_;
@@ -109,20 +108,8 @@ nlohmann::json raw_json(const Imu& m, std::int64_t receive_ns) {
 int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
 
-  fdds::DomainParticipantQos pqos;
-  pqos.name("fastdds_imu_subscriber");
-  pqos.transport().use_builtin_transports = false;  // no shared memory, no default UDP
-  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
-  udp->interfaceWhiteList.push_back("127.0.0.1");
-  pqos.transport().user_transports.push_back(udp);
-  eprosima::fastrtps::rtps::Locator_t peer;
-  eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, "127.0.0.1");
-  pqos.wire_protocol().builtin.initialPeersList.push_back(peer);
-  // Unicast discovery on 127.0.0.1 only (port 0: the well-known ports of the domain).
-  eprosima::fastrtps::rtps::Locator_t local;
-  eprosima::fastrtps::rtps::IPLocator::setIPv4(local, "127.0.0.1");
-  pqos.wire_protocol().builtin.metatrafficUnicastLocatorList.push_back(local);
-  pqos.wire_protocol().default_unicast_locator_list.push_back(local);
+  const fdds::DomainParticipantQos pqos =
+      startrack::test::fastdds_loopback_qos("fastdds_imu_subscriber");
 
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipant* participant =
