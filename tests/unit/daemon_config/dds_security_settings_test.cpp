@@ -18,6 +18,7 @@
 #include "adapters/dds/security.hpp"
 #include "core/common/input_error.hpp"
 #include "daemon/config/settings.hpp"
+#include "tests/unit/daemon_config/temp_dir.hpp"
 #include "tools/startrack/dds_security_options.hpp"
 
 namespace startrack {
@@ -25,29 +26,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
- public:
-  TempDir() {
-    path_ = fs::temp_directory_path() /
-            ("startrack-ddssec-test-" + std::to_string(getpid()) + "-" + std::to_string(n_++));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  const fs::path& path() const { return path_; }
-  fs::path write(const std::string& name, const std::string& text) const {
-    const fs::path file = path_ / name;
-    fs::create_directories(file.parent_path());
-    std::ofstream(file) << text;
-    return file;
-  }
-
- private:
-  static inline int n_ = 0;
-  fs::path path_;
-};
+using test::TempDir;
 
 const char* kModelAndSource = R"(
 sensor_model: {type: physical, width_px: 1024, height_px: 768, focal_px: 5000}

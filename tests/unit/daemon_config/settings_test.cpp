@@ -15,6 +15,7 @@
 #include "core/common/units.hpp"
 #include "daemon/config/settings.hpp"
 #include "plugins/registry.hpp"
+#include "tests/unit/daemon_config/temp_dir.hpp"
 
 namespace startrack::daemon {
 namespace {
@@ -45,29 +46,7 @@ void expect_error(const std::string& text, const std::vector<std::string>& parts
   }
 }
 
-class TempDir {
- public:
-  TempDir() {
-    path_ = fs::temp_directory_path() / ("startrack-settings-test-" + std::to_string(getpid()) +
-                                         "-" + std::to_string(counter_++));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  const fs::path& path() const { return path_; }
-  fs::path write(const std::string& name, const std::string& text) const {
-    const fs::path file = path_ / name;
-    fs::create_directories(file.parent_path());
-    std::ofstream(file) << text;
-    return file;
-  }
-
- private:
-  static inline int counter_ = 0;
-  fs::path path_;
-};
+using test::TempDir;
 
 TEST(Settings, MinimalDocumentGivesTheDefaults) {
   const Settings s = parse(kMinimal);
