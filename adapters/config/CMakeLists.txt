@@ -4,7 +4,8 @@
 add_library(startrack_config STATIC
   yaml_reader.cpp
   sensor_model_yaml.cpp
-  dds_security_yaml.cpp)
+  dds_security_yaml.cpp
+  mounting_yaml.cpp)
 target_link_libraries(startrack_config
-  PUBLIC startrack_calib yaml-cpp
+  PUBLIC startrack_calib startrack_frames yaml-cpp
   PRIVATE PkgConfig::LIBYAML startrack_warnings)

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "adapters/config/mounting_yaml.hpp"
 #include "adapters/config/sensor_model_yaml.hpp"
 #include "adapters/config/yaml_reader.hpp"
 #include "core/common/input_error.hpp"
@@ -102,7 +103,7 @@ sim::SensorDescription read_description(const YAML::Node& root, const std::strin
                      "are required)");
   }
   MapReader r(root, "", config::Origin{source, {}});
-  r.allow({"name", "detector", "optics", "sky", "exposure_s", "true_model"});
+  r.allow({"name", "detector", "optics", "sky", "exposure_s", "true_model", "mounting"});
   sim::SensorDescription s;
   s.name = r.text("name").value_or(s.name);
   s.detector = read_detector(r);
@@ -116,6 +117,10 @@ sim::SensorDescription read_description(const YAML::Node& root, const std::strin
   // Validate what the model needs (the focal length) before building its nominal parameters.
   s.detector.validate(source);
   read_true_model(r, s);
+  if (r.has("mounting")) {
+    MapReader mounting = r.map("mounting");
+    s.base_from_head = config::read_mounting(mounting);
+  }
   s.validate(source);
   return s;
 }

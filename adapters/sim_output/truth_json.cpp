@@ -98,6 +98,10 @@ json truth_to_json(const sim::SceneTruth& truth, const sim::SensorDescription& s
   json rows = json::array();
   for (int i = 0; i < 3; ++i) rows.push_back(vector_json(truth.base_from_icrs.row(i).transpose()));
   pointing["base_from_icrs"] = rows;
+  json mounting = json::array();
+  for (int i = 0; i < 3; ++i)
+    mounting.push_back(vector_json(truth.base_from_head.row(i).transpose()));
+  pointing["base_from_head"] = mounting;  // the head's mounting on the base (identity: nominal)
   {
     // The camera frame (detector axes + installation rotation, sky_scene.hpp camera_from_icrs):
     // what a pinhole attitude solver without the true model recovers.
@@ -199,16 +203,20 @@ sim::SceneTruth truth_from_json(const json& doc, const std::string& source) {
   (void)t.model();  // validates the count and values
 
   const json& p = get<json>(doc, "pointing", source);
-  const auto rows = get<std::vector<std::vector<double>>>(p, "base_from_icrs", source);
-  if (rows.size() != 3) throw InputError(source + ": key 'pointing.base_from_icrs' must be 3x3");
-  for (int i = 0; i < 3; ++i) {
-    if (rows[static_cast<std::size_t>(i)].size() != 3) {
-      throw InputError(source + ": key 'pointing.base_from_icrs' must be 3x3");
+  const auto read_matrix = [&](const char* key, Eigen::Matrix3d& m) {
+    const auto rows = get<std::vector<std::vector<double>>>(p, key, source);
+    const auto bad = [&] { throw InputError(source + ": key 'pointing." + key + "' must be 3x3"); };
+    if (rows.size() != 3) bad();
+    for (int i = 0; i < 3; ++i) {
+      if (rows[static_cast<std::size_t>(i)].size() != 3) bad();
+      for (int j = 0; j < 3; ++j) {
+        m(i, j) = rows[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+      }
     }
-    for (int j = 0; j < 3; ++j) {
-      t.base_from_icrs(i, j) = rows[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
-    }
-  }
+  };
+  read_matrix("base_from_icrs", t.base_from_icrs);
+  // Truth written before mountings existed has none: the nominal mounting.
+  if (p.contains("base_from_head")) read_matrix("base_from_head", t.base_from_head);
   t.pointing = frames::sky_pointing_of(t.base_from_icrs);
   if (p.contains("site")) {
     const json& s = p.at("site");

@@ -12,7 +12,8 @@ target_link_libraries(startrack_attitude
 # startrack_frames: rotation and frame conventions (frames.hpp, docs/conventions.md): ICRS <->
 # base from boresight/roll, NED at a site, base yaw/pitch/roll; for attitude and sim.
 add_library(startrack_frames STATIC
-  frames.cpp)
+  frames.cpp
+  mounting.cpp)
 target_link_libraries(startrack_frames
   PUBLIC startrack_astro Eigen3::Eigen
   PRIVATE startrack_warnings)

@@ -10,6 +10,8 @@
 #include <string_view>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "core/calib/sensor_model.hpp"
 #include "core/sim/detector.hpp"
 
@@ -36,6 +38,10 @@ struct SensorDescription {
   // empty parameters = the nominal (perfect) model of that type.
   calib::SensorModelType true_model_type = calib::SensorModelType::kPhysical;
   std::vector<double> true_model_params;
+  // The TRUE mounting of the head on the base (core/attitude/mounting.hpp): the true model
+  // maps pixels to head-frame directions, v_base = base_from_head v_head. Identity = the
+  // nominal mounting (boresight at the base's zenith). A sensor file's `mounting` section.
+  Eigen::Matrix3d base_from_head = Eigen::Matrix3d::Identity();
 
   // Nominal focal length in pixels: focal_length_mm * 1000 / pixel_pitch_um.
   double focal_length_px() const;

@@ -52,13 +52,14 @@ double half_diagonal_rad(const calib::SensorModel& model) {
   return largest;
 }
 
-LinearWcs linear_wcs(const calib::SensorModel& model, const Eigen::Matrix3d& base_from_icrs) {
+// The WCS of the head whose attitude is head_from_icrs (the model maps pixels into the head).
+LinearWcs linear_wcs(const calib::SensorModel& model, const Eigen::Matrix3d& head_from_icrs) {
   const auto& g = model.geometry();
   const double cx = g.centre_x_px(), cy = g.centre_y_px();
   const auto icrs_of = [&](double x, double y) {
     const auto d = model.pixel_to_base_direction({x, y});
     if (!d) throw InputError("the true sensor model does not map the detector centre to the sky");
-    return astro::ra_dec_of(base_from_icrs.transpose() * *d);
+    return astro::ra_dec_of(head_from_icrs.transpose() * *d);
   };
   const astro::RaDec centre = icrs_of(cx, cy);
   const auto standard = [&](double x, double y) {
@@ -103,6 +104,8 @@ SceneTruth compute_scene(const SensorDescription& sensor, const SceneSpec& spec,
   truth.model_type = model.type();
   truth.model_geometry = model.geometry();
   truth.model_params.assign(model.params().begin(), model.params().end());
+  truth.base_from_head = sensor.base_from_head;
+  const Eigen::Matrix3d head_from_base = sensor.base_from_head.transpose();
   truth.exposure_s = spec.exposure_s.value_or(sensor.exposure_s);
   if (!(truth.exposure_s > 0.0) || !std::isfinite(truth.exposure_s)) {
     throw_bad_value("exposure", truth.exposure_s, "", "must be positive (seconds)");
@@ -170,7 +173,8 @@ SceneTruth compute_scene(const SensorDescription& sensor, const SceneSpec& spec,
   const double radius_rad = half_diagonal_rad(model) * 1.02 +
                             arcsec_to_rad(margin_px * sensor.plate_scale_arcsec_per_px()) +
                             deg_to_rad(0.1) + refraction_margin_rad;
-  const Eigen::Vector3d centre_icrs = truth.base_from_icrs.transpose() * Eigen::Vector3d(0, 0, -1);
+  const Eigen::Vector3d centre_icrs =
+      truth.base_from_icrs.transpose() * sensor.base_from_head * Eigen::Vector3d(0, 0, -1);
   const std::vector<SkyStar> candidates =
       stars(centre_icrs, radius_rad, sensor.optics.magnitude_limit);
 
@@ -184,7 +188,7 @@ SceneTruth compute_scene(const SensorDescription& sensor, const SceneSpec& spec,
     t.catalog_ra_rad = s.astrometry.ra_rad;
     t.catalog_dec_rad = s.astrometry.dec_rad;
     t.base_direction = place_in_base(s, t);
-    const auto pixel = model.base_direction_to_pixel(t.base_direction);
+    const auto pixel = model.base_direction_to_pixel(head_from_base * t.base_direction);
     if (!pixel) continue;
     if (pixel->x_px < x_lo || pixel->x_px >= x_hi || pixel->y_px < y_lo || pixel->y_px >= y_hi) {
       continue;
@@ -243,7 +247,7 @@ SceneTruth compute_scene(const SensorDescription& sensor, const SceneSpec& spec,
   const double pixel_arcsec = sensor.plate_scale_arcsec_per_px();
   truth.sky_e_per_px =
       flux_e_of(sensor, sensor.sky_mag_per_arcsec2, truth.exposure_s) * pixel_arcsec * pixel_arcsec;
-  truth.wcs = linear_wcs(model, truth.base_from_icrs);
+  truth.wcs = linear_wcs(model, head_from_base * truth.base_from_icrs);
   return truth;
 }
 
@@ -272,7 +276,9 @@ ExposureSpec exposure_spec(const SceneTruth& truth) {
 }
 
 Eigen::Matrix3d camera_from_icrs(const SceneTruth& truth) {
-  const Eigen::Matrix3d nominal_from_base = frames::nominal_base_from_detector().transpose();
+  // The detector's nominal axes in the head frame, then the head on the base.
+  const Eigen::Matrix3d nominal_from_base =
+      frames::nominal_base_from_detector().transpose() * truth.base_from_head.transpose();
   Eigen::Matrix3d camera_from_nominal = Eigen::Matrix3d::Identity();
   if (truth.model_type == calib::SensorModelType::kPhysical && truth.model_params.size() == 12) {
     const Eigen::Vector3d r(truth.model_params[9], truth.model_params[10], truth.model_params[11]);

@@ -34,7 +34,8 @@ struct TruthStar {
   double vmag = 0.0;            // V magnitude
   double catalog_ra_rad = 0.0;  // ICRS J2000 catalog position, radians
   double catalog_dec_rad = 0.0;
-  // The place used: unit direction in the BASE frame (from which x_px, y_px follow exactly).
+  // The place used: unit direction in the BASE frame (from which x_px, y_px follow exactly,
+  // through the head's mounting and the true model).
   Eigen::Vector3d base_direction = Eigen::Vector3d::Zero();
   // The same place as angles: RA/Dec (ICRS axes; catalog or GCRS apparent) for kCatalog and
   // kApparent; azimuth (N through E) and observed zenith distance for kObserved. Radians.
@@ -66,7 +67,10 @@ struct LinearWcs {
 struct SceneTruth {
   PlaceKind place = PlaceKind::kCatalog;
   Eigen::Matrix3d base_from_icrs = Eigen::Matrix3d::Identity();  // the true attitude
-  frames::SkyPointing pointing;         // boresight and roll of base_from_icrs
+  frames::SkyPointing pointing;  // boresight and roll of base_from_icrs
+  // The head's true mounting (SensorDescription::base_from_head): the model images
+  // head-frame directions base_from_head^T base_direction.
+  Eigen::Matrix3d base_from_head = Eigen::Matrix3d::Identity();
   std::optional<astro::TwoPartJd> utc;  // UTC of the exposure (mid-exposure)
   double dut1_s = 0.0;
   // Site mode only:

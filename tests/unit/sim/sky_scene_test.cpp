@@ -8,6 +8,7 @@
 #include "core/astro/gnomonic.hpp"
 #include "core/astro/places.hpp"
 #include "core/attitude/apparent_directions.hpp"
+#include "core/attitude/mounting.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/image/opencv_interop.hpp"
@@ -177,6 +178,43 @@ TEST(SkyScene, CameraAttitudeIncludesTheInstallationRotation) {
   const auto along_x = to_pixel(Eigen::Vector3d(0.005, 0.0, 1.0).normalized());
   EXPECT_GT(along_x.x_px, axis.x_px + 100.0);
   EXPECT_NEAR(along_x.y_px, axis.y_px, 1e-3);
+}
+
+// A head bolted off the zenith (boresight 45 deg up, towards starboard = east on a leveled,
+// north-aligned base, turned 20 deg about its boresight) sees the sky where its mounting
+// points: every star it images is within the field's half diagonal (1.5 deg for the seed's
+// 2 deg field) of azimuth 90 deg, elevation 45 deg (observed places, refraction included);
+// each star's pixel maps back through the model and the mounting onto its base direction; the
+// optical axis of camera_from_icrs still images at the principal point.
+TEST(SkyScene, AMountedHeadLooksWhereItsMountingPoints) {
+  SensorDescription sensor = seed_like_sensor();
+  sensor.base_from_head =
+      frames::base_from_head_of({deg_to_rad(45.0), deg_to_rad(90.0), deg_to_rad(20.0)}, "test");
+  const SceneTruth truth = compute_scene(sensor, {seed_zenith(), {}, {}, 1}, synthetic_stars());
+  const calib::SensorModel model = truth.model();
+  int on_detector = 0;
+  for (const TruthStar& t : truth.stars) {
+    if (!t.on_detector) continue;
+    ++on_detector;
+    const double elevation_deg = 90.0 - rad_to_deg(t.zenith_distance_rad);
+    const Eigen::Vector3d star = astro::unit_vector({t.azimuth_rad, deg_to_rad(elevation_deg)});
+    const Eigen::Vector3d axis = astro::unit_vector({deg_to_rad(90.0), deg_to_rad(45.0)});
+    EXPECT_LT(rad_to_deg(frames::angle_between_rad(star, axis)), 1.5) << "star " << t.id;
+    const auto head = model.pixel_to_base_direction({t.x_px, t.y_px});
+    ASSERT_TRUE(head);
+    EXPECT_LT(
+        rad_to_arcsec(frames::angle_between_rad(sensor.base_from_head * *head, t.base_direction)),
+        1e-6);
+  }
+  EXPECT_GT(on_detector, 20);
+  const Eigen::Matrix3d c = camera_from_icrs(truth);
+  const auto axis_pixel =
+      model
+          .base_direction_to_pixel(sensor.base_from_head.transpose() * truth.base_from_icrs *
+                                   c.transpose() * Eigen::Vector3d(0.0, 0.0, 1.0))
+          .value();
+  EXPECT_NEAR(axis_pixel.x_px, sensor.true_model_params[2], 1e-9);
+  EXPECT_NEAR(axis_pixel.y_px, sensor.true_model_params[3], 1e-9);
 }
 
 TEST(SkyScene, DeterministicWithASeedAndDifferentWithAnother) {

@@ -86,6 +86,38 @@ TEST(SensorFile, ErrorsNameTheLineAndTheRange) {
   EXPECT_NE(unknown.find("psf_sigma_px"), std::string::npos) << unknown;  // the known keys
 }
 
+// A head's mounting: three angles in degrees (core/attitude/mounting.hpp) or a rotation
+// matrix, never both; a matrix that is not a rotation is refused naming key, file and line.
+TEST(SensorFile, MountingByAnglesOrMatrix) {
+  const sim::SensorDescription nominal = parse_sensor_description(kGood, "good.yaml");
+  EXPECT_EQ(nominal.base_from_head, Eigen::Matrix3d::Identity());
+  const sim::SensorDescription angled = parse_sensor_description(
+      kGood +
+          "mounting:\n  boresight_elevation_deg: 60\n  boresight_azimuth_deg: 135\n"
+          "  rotation_deg: 37\n",
+      "good.yaml");
+  const Eigen::Vector3d b = -angled.base_from_head.col(2);  // the boresight in the base
+  EXPECT_NEAR(b.z(), -std::sin(deg_to_rad(60.0)), 1e-15);
+  EXPECT_NEAR(std::atan2(b.y(), b.x()), deg_to_rad(135.0), 1e-15);
+  const sim::SensorDescription matrix = parse_sensor_description(
+      kGood + "mounting:\n  base_from_head: [[0, -1, 0], [1, 0, 0], [0, 0, 1]]\n", "good.yaml");
+  EXPECT_NEAR(matrix.base_from_head(1, 0), 1.0, 1e-15);
+  const std::string both = error_of(
+      kGood +
+      "mounting:\n  rotation_deg: 3\n  base_from_head: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n");
+  EXPECT_NE(both.find("mounting.base_from_head"), std::string::npos) << both;
+  EXPECT_NE(both.find("either"), std::string::npos) << both;
+  const std::string reflection =
+      error_of(kGood + "mounting:\n  base_from_head: [[1, 0, 0], [0, 1, 0], [0, 0, -1]]\n");
+  EXPECT_NE(reflection.find("mounting.base_from_head"), std::string::npos) << reflection;
+  EXPECT_NE(reflection.find("bad.yaml line 21"), std::string::npos) << reflection;
+  EXPECT_NE(reflection.find("reflection"), std::string::npos) << reflection;
+  const std::string shape = error_of(kGood + "mounting:\n  base_from_head: [[1, 0], [0, 1]]\n");
+  EXPECT_NE(shape.find("3x3"), std::string::npos) << shape;
+  const std::string steep = error_of(kGood + "mounting:\n  boresight_elevation_deg: 95\n");
+  EXPECT_NE(steep.find("mounting.boresight_elevation_deg '95'"), std::string::npos) << steep;
+}
+
 // Every example sensor of config/sensors parses and validates.
 TEST(SensorFile, ExampleSensorsLoad) {
   for (const char* name : {"seed-2deg", "wide-10deg", "wide-20deg"}) {
