@@ -22,7 +22,7 @@ target_link_libraries(startrack_sim
 
 # startrack_sim_sequence: frames along a motion profile (static, leading, ship); for the sim
 # and replay frame sources and the fake camera.
-add_library(startrack_sim_sequence STATIC sky_sequence.cpp)
+add_library(startrack_sim_sequence STATIC sky_sequence.cpp ins_stream.cpp)
 target_link_libraries(startrack_sim_sequence
   PUBLIC startrack_sim startrack_catalog
   PRIVATE startrack_warnings)

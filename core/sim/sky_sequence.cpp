@@ -28,6 +28,18 @@ double oscillation(double amplitude_rad, double period_s, double t_s) {
   return amplitude_rad == 0.0 ? 0.0 : amplitude_rad * std::sin(kTwoPi * t_s / period_s);
 }
 
+// The heading change of the turns at t_s (the header's raised-cosine turn).
+double turns_heading_rad(const std::vector<ShipTurn>& turns, double t_s) {
+  double change = 0.0;
+  for (const ShipTurn& turn : turns) {
+    const double u = (t_s - turn.start_s) / turn.duration_s;
+    if (u <= 0.0) continue;
+    change += u >= 1.0 ? turn.heading_change_rad
+                       : turn.heading_change_rad * (u - std::sin(kTwoPi * u) / kTwoPi);
+  }
+  return change;
+}
+
 }  // namespace
 
 const char* to_string(MotionProfile profile) {
@@ -68,6 +80,13 @@ SkySequence::SkySequence(SensorDescription sensor, StarSource stars, SequenceSpe
   check_oscillation(m.roll_amplitude_rad, m.roll_period_s, "roll oscillation");
   check_oscillation(m.pitch_amplitude_rad, m.pitch_period_s, "pitch oscillation");
   check_oscillation(m.yaw_amplitude_rad, m.yaw_period_s, "yaw oscillation");
+  for (const ShipTurn& turn : m.turns) {
+    check_finite(turn.start_s, "turn start (s)");
+    check_finite(turn.heading_change_rad, "turn heading change (rad)");
+    if (!(turn.duration_s > 0.0 && std::isfinite(turn.duration_s))) {
+      throw_bad_value("turn duration (s)", turn.duration_s, "sky sequence", "must be > 0");
+    }
+  }
   if (m.profile != MotionProfile::kStatic && !spec_.site) {
     throw InputError(std::string("sky sequence: the ") + to_string(m.profile) +
                      " motion profile needs a site");
@@ -93,7 +112,8 @@ std::optional<frames::BaseAngles> SkySequence::base_angles_at(
     case MotionProfile::kShip: {
       const double t_s = static_cast<double>(utc_mid_exposure_ns - spec_.epoch_utc_ns) * 1e-9;
       double yaw = m.heading_rad + m.heading_rate_rad_per_s * t_s +
-                   oscillation(m.yaw_amplitude_rad, m.yaw_period_s, t_s);
+                   oscillation(m.yaw_amplitude_rad, m.yaw_period_s, t_s) +
+                   turns_heading_rad(m.turns, t_s);
       yaw = std::fmod(yaw, kTwoPi);
       if (yaw < 0.0) yaw += kTwoPi;
       return frames::BaseAngles{yaw, oscillation(m.pitch_amplitude_rad, m.pitch_period_s, t_s),

@@ -12,8 +12,12 @@
 //   leading  a leveled, north-aligned base at the site: ned_from_base = identity, boresight
 //            at the zenith (the seed paper's leading-building calibration set-up).
 //   ship     a ship at sea at the (fixed) site: yaw = heading + heading_rate t
-//            + yaw_amplitude sin(2 pi t / yaw_period), pitch = pitch_amplitude
+//            + yaw_amplitude sin(2 pi t / yaw_period) + the turns, pitch = pitch_amplitude
 //            sin(2 pi t / pitch_period), roll = roll_amplitude sin(2 pi t / roll_period).
+//            A turn {start_s, duration_s, heading_change_rad} adds to the heading
+//            change (u - sin(2 pi u) / (2 pi)) with u = (t - start) / duration in [0, 1]: a
+//            smooth turn whose rate rises and falls as 1 - cos(2 pi u) (peak rate 2 change /
+//            duration), 0 before it and the whole change after it.
 // Site profiles image the stars' observed places (diurnal aberration, Earth rotation, polar
 // motion, refraction from the weather when its pressure > 0; default 0 = vacuum).
 //
@@ -34,6 +38,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -53,6 +58,13 @@ class StarCatalog;
 namespace startrack::sim {
 
 enum class MotionProfile { kStatic, kLeading, kShip };
+
+// One turn of the ship profile (above).
+struct ShipTurn {
+  double start_s = 0.0;             // seconds since the sequence epoch
+  double duration_s = 0.0;          // > 0
+  double heading_change_rad = 0.0;  // + = to starboard (heading increases)
+};
 const char* to_string(MotionProfile profile);  // "static", "leading", "ship"
 // Throws InputError naming `text` and `source` when it is none of the names above.
 MotionProfile motion_profile_from_string(std::string_view text, std::string_view source);
@@ -73,6 +85,7 @@ struct MotionSpec {
   double pitch_period_s = 8.0;
   double yaw_amplitude_rad = 0.0;
   double yaw_period_s = 60.0;
+  std::vector<ShipTurn> turns;  // ship: in any order, may overlap (their changes add)
 };
 
 struct SequenceSpec {

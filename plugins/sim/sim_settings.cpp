@@ -44,7 +44,7 @@ void parse_motion(MapReader m, sim::MotionSpec& motion) {
   }
   for (const char* key :
        {"heading_deg", "heading_rate_deg_s", "roll_amplitude_deg", "roll_period_s",
-        "pitch_amplitude_deg", "pitch_period_s", "yaw_amplitude_deg", "yaw_period_s"}) {
+        "pitch_amplitude_deg", "pitch_period_s", "yaw_amplitude_deg", "yaw_period_s", "turns"}) {
     if (!is_ship) refuse_unused(m, key, motion.profile);
   }
   if (is_static) {
@@ -69,6 +69,27 @@ void parse_motion(MapReader m, sim::MotionSpec& motion) {
     oscillation("roll", 90.0, 10.0, motion.roll_amplitude_rad, motion.roll_period_s);
     oscillation("pitch", 90.0, 8.0, motion.pitch_amplitude_rad, motion.pitch_period_s);
     oscillation("yaw", 180.0, 60.0, motion.yaw_amplitude_rad, motion.yaw_period_s);
+    // turns: [{start_s, duration_s, heading_change_deg}, ...] (core/sim/sky_sequence.hpp).
+    if (m.has("turns")) {
+      const YAML::Node turns = m.node("turns");
+      if (!turns.IsSequence())
+        m.fail("turns", "must be a list of {start_s, duration_s, heading_change_deg}");
+      for (std::size_t i = 0; i < turns.size(); ++i) {
+        MapReader t(turns[i], m.path_of("turns") + "[" + std::to_string(i) + "]", m.origin());
+        t.allow({"start_s", "duration_s", "heading_change_deg"});
+        sim::ShipTurn turn;
+        const auto start = t.real("start_s", Bounds::any(), "s");
+        const auto duration = t.real("duration_s", Bounds::positive(), "s");
+        const auto change = t.real("heading_change_deg", Bounds::closed(-3600.0, 3600.0), "deg");
+        if (!start) t.fail_missing("start_s", "when the turn begins, seconds after the start");
+        if (!duration) t.fail_missing("duration_s", "how long the turn takes, seconds");
+        if (!change) t.fail_missing("heading_change_deg", "the turn's change of heading");
+        turn.start_s = *start;
+        turn.duration_s = *duration;
+        turn.heading_change_rad = deg_to_rad(*change);
+        motion.turns.push_back(turn);
+      }
+    }
   }
   m.finish();
 }

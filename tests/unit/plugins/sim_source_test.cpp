@@ -68,7 +68,8 @@ TEST_F(SimSourceTest, ParsesEveryKey) {
                  "smear_steps: 4\n"
                  "motion: {profile: ship, heading_deg: 90, heading_rate_deg_s: 0.1,\n"
                  "         roll_amplitude_deg: 8, roll_period_s: 12, pitch_amplitude_deg: 3,\n"
-                 "         pitch_period_s: 7, yaw_amplitude_deg: 1, yaw_period_s: 40}\n"
+                 "         pitch_period_s: 7, yaw_amplitude_deg: 1, yaw_period_s: 40,\n"
+                 "         turns: [{start_s: 20, duration_s: 30, heading_change_deg: 90}]}\n"
                  "site: {lon_deg: 121.39, lat_deg: 38.52, height_m: 50}\n"
                  "weather: {pressure_hpa: 1010, temperature_c: 5, relative_humidity: 0.6}\n"
                  "truth_file: truth.jsonl\n"),
@@ -87,6 +88,9 @@ TEST_F(SimSourceTest, ParsesEveryKey) {
   EXPECT_EQ(s.sequence.motion.profile, sim::MotionProfile::kShip);
   EXPECT_NEAR(s.sequence.motion.heading_rad, kPi / 2.0, 1e-15);
   EXPECT_EQ(s.sequence.motion.yaw_period_s, 40.0);
+  ASSERT_EQ(s.sequence.motion.turns.size(), 1u);
+  EXPECT_EQ(s.sequence.motion.turns[0].duration_s, 30.0);
+  EXPECT_NEAR(s.sequence.motion.turns[0].heading_change_rad, kPi / 2.0, 1e-15);
   ASSERT_TRUE(s.sequence.site);
   EXPECT_NEAR(rad_to_deg(s.sequence.site->latitude_rad), 38.52, 1e-12);
   EXPECT_EQ(s.sequence.weather.pressure_hpa, 1010.0);
@@ -142,6 +146,15 @@ TEST_F(SimSourceTest, ErrorsNameTheKeyPathAndTheValue) {
   expect_error(section("weather: {pressure_hpa: -5}\n"), {"source.sim.weather.pressure_hpa", "-5"});
   expect_error(section("dut1_s: 2\n"), {"source.sim.dut1_s", "2"});
   expect_error(section("smear_steps: 0\n"), {"source.sim.smear_steps", "0"});
+  expect_error(
+      YAML::Load("sensor_file: sensor.yaml\nsynthetic_sky: true\n"
+                 "site: {lon_deg: 1, lat_deg: 2}\n"
+                 "motion: {profile: ship, turns: [{start_s: 5, heading_change_deg: 90}]}\n"),
+      {"source.sim.motion.turns[0].duration_s", "missing"});
+  expect_error(YAML::Load("sensor_file: sensor.yaml\nsynthetic_sky: true\n"
+                          "site: {lon_deg: 1, lat_deg: 2}\n"
+                          "motion: {profile: ship, turns: 3}\n"),
+               {"source.sim.motion.turns", "a list"});
   expect_error(section("truth_file: no/such/folder/t.jsonl\n"),
                {"source.sim.truth_file", "no/such/folder"});
   expect_error(YAML::Load("synthetic_sky: true\nmotion: {ra_deg: 1, dec_deg: 2}\n"),

@@ -15,6 +15,7 @@
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/image/opencv_interop.hpp"
+#include "core/sim/ins_stream.hpp"
 #include "core/sim/synthetic_sky.hpp"
 #include "tests/unit/plugins/plugin_test_support.hpp"
 
@@ -322,6 +323,92 @@ TEST(SkySequence, RefusesSiteProfilesWithoutSite) {
   const SkySequence ok(small_sensor(), synthetic_sky({}), spec);
   EXPECT_THROW(ok.render(0, seed_utc_ns(), 0.1, 0.0), InputError);
   EXPECT_THROW(ok.render(0, seed_utc_ns(), -1.0), InputError);
+}
+
+// Turns: a 90 deg turn over 30 s adds nothing before it, half its change at its middle
+// (u = 1/2: 1/2 - sin(pi)/(2 pi)), all of it after; its rate peaks at the middle at
+// 2 x 90 / 30 = 6 deg/s (the raised cosine). Two turns add.
+TEST(SkySequence, ShipTurnsAreSmoothAndAdd) {
+  SequenceSpec spec;
+  spec.motion.profile = MotionProfile::kShip;
+  spec.motion.heading_rad = deg_to_rad(10.0);
+  spec.motion.turns = {{20.0, 30.0, deg_to_rad(90.0)}, {100.0, 40.0, deg_to_rad(-90.0)}};
+  spec.site = seed_site();
+  spec.epoch_utc_ns = seed_utc_ns();
+  const SkySequence sequence(small_sensor(), synthetic_sky({60.0, 3.0, 10.5, 1}), spec);
+  const auto yaw_deg = [&](double t_s) {
+    return rad_to_deg(
+        sequence.base_angles_at(seed_utc_ns() + static_cast<std::int64_t>(t_s * 1e9))->yaw_rad);
+  };
+  EXPECT_NEAR(yaw_deg(19.0), 10.0, 1e-12);
+  EXPECT_NEAR(yaw_deg(35.0), 55.0, 1e-9);
+  EXPECT_NEAR(yaw_deg(60.0), 100.0, 1e-9);
+  EXPECT_NEAR(yaw_deg(120.0), 55.0, 1e-9);
+  EXPECT_NEAR(yaw_deg(200.0), 10.0, 1e-9);
+  EXPECT_NEAR((yaw_deg(35.001) - yaw_deg(34.999)) / 0.002, 6.0, 1e-4);  // the peak rate
+  spec.motion.turns = {{0.0, 0.0, 1.0}};
+  EXPECT_THROW(SkySequence(small_sensor(), synthetic_sky({60.0, 3.0, 10.5, 1}), spec), InputError);
+}
+
+// The simulated INS: stamps at its rate; over many samples the measured-minus-true-at-
+// (stamp - latency) errors have the stated bias as their mean and the stated noise as their
+// spread (3-sigma statistical tolerances for 5000 samples: mean +- 3 sigma / sqrt(n), spread
+// within 3 x sigma / sqrt(2n)); the latency shows as the truth at the stamp lagging.
+TEST(InsStream, NoiseBiasAndLatencyAreAsSpecified) {
+  SequenceSpec spec;
+  spec.motion.profile = MotionProfile::kShip;
+  spec.motion.heading_rate_rad_per_s = deg_to_rad(1.0);
+  spec.motion.roll_amplitude_rad = deg_to_rad(10.0);
+  spec.motion.roll_period_s = 9.0;
+  spec.site = seed_site();
+  spec.epoch_utc_ns = seed_utc_ns();
+  const SkySequence sequence(small_sensor(), synthetic_sky({60.0, 3.0, 10.5, 1}), spec);
+  InsSpec ins;
+  ins.rate_hz = 50.0;
+  ins.roll_pitch_noise_rad = deg_to_rad(0.01);
+  ins.heading_noise_rad = deg_to_rad(0.05);
+  ins.bias.yaw_rad = deg_to_rad(0.1);
+  ins.latency_s = 0.020;
+  const std::int64_t t0 = seed_utc_ns();
+  const auto samples = simulate_ins(sequence, ins, t0, t0 + 99'990'000'000);  // 100 s
+  ASSERT_EQ(samples.size(), 5000u);
+  EXPECT_EQ(samples[1].utc_ns - samples[0].utc_ns, 20'000'000);
+  const int n = static_cast<int>(samples.size());
+  double sum_yaw = 0, sum2_yaw = 0, sum_roll = 0, sum2_roll = 0;
+  for (const InsSample& s : samples) {
+    const frames::BaseAngles seen = *sequence.base_angles_at(s.utc_ns - 20'000'000);
+    const double e_yaw = std::remainder(s.measured.yaw_rad - seen.yaw_rad, kTwoPi);
+    const double e_roll = s.measured.roll_rad - seen.roll_rad;
+    sum_yaw += e_yaw;
+    sum2_yaw += e_yaw * e_yaw;
+    sum_roll += e_roll;
+    sum2_roll += e_roll * e_roll;
+    EXPECT_EQ(s.sigma_rad.z(), ins.heading_noise_rad);
+  }
+  const double mean_yaw = sum_yaw / n, mean_roll = sum_roll / n;
+  EXPECT_NEAR(mean_yaw, ins.bias.yaw_rad, 3.0 * ins.heading_noise_rad / std::sqrt(n));
+  EXPECT_NEAR(mean_roll, 0.0, 3.0 * ins.roll_pitch_noise_rad / std::sqrt(n));
+  const double sd_yaw = std::sqrt(sum2_yaw / n - mean_yaw * mean_yaw);
+  const double sd_roll = std::sqrt(sum2_roll / n - mean_roll * mean_roll);
+  EXPECT_NEAR(sd_yaw, ins.heading_noise_rad, 3.0 * ins.heading_noise_rad / std::sqrt(2.0 * n));
+  EXPECT_NEAR(sd_roll, ins.roll_pitch_noise_rad,
+              3.0 * ins.roll_pitch_noise_rad / std::sqrt(2.0 * n));
+  // The heading turns at 1 deg/s: the truth at the stamp leads what was measured by
+  // 1 deg/s x 20 ms = 0.02 deg on average (less the bias).
+  double lead = 0;
+  for (const InsSample& s : samples) {
+    lead +=
+        std::remainder(s.truth_at_stamp.yaw_rad - (s.measured.yaw_rad - ins.bias.yaw_rad), kTwoPi);
+  }
+  EXPECT_NEAR(rad_to_deg(lead / n), 0.02, 3.0 * 0.05 / std::sqrt(n));
+  // Bad specs are named.
+  InsSpec bad = ins;
+  bad.latency_s = 2.0;
+  EXPECT_THROW(simulate_ins(sequence, bad, t0, t0 + 1'000'000'000), InputError);
+  bad = ins;
+  bad.rate_hz = 0.0;
+  EXPECT_THROW(simulate_ins(sequence, bad, t0, t0 + 1'000'000'000), InputError);
+  EXPECT_THROW(simulate_ins(sequence, ins, t0, t0 - 1), InputError);
 }
 
 }  // namespace
