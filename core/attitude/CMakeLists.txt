@@ -1,7 +1,9 @@
 # startrack_attitude: Wahba solution with covariance, boresight/roll, apparent directions
-# (aberration), yaw/pitch/roll to local level; for ident, solve, calib_fit and sim.
+# (aberration), yaw/pitch/roll to local level, the fusion of several heads (fusion.hpp); for
+# ident, solve, calib_fit and sim.
 add_library(startrack_attitude STATIC
   wahba.cpp
+  fusion.cpp
   boresight.cpp
   apparent_directions.cpp
   local_level.cpp)

@@ -3,7 +3,8 @@
 # session (model in use, tracking prior) and the one table of solver settings; shared by
 # `startrack solve`, the daemon and the calibration manager.
 add_library(startrack_solve STATIC
-  frame_solver.cpp frame_conditions.cpp solve_session.cpp solver_settings.cpp)
+  frame_solver.cpp frame_conditions.cpp solve_session.cpp solver_settings.cpp
+  head_observation.cpp)
 target_link_libraries(startrack_solve
   PUBLIC startrack_image startrack_ident startrack_attitude startrack_calib Eigen3::Eigen
   PRIVATE startrack_warnings)

@@ -13,3 +13,7 @@ startrack_add_test(NAME unit_solve_session LABEL unit
 # core/solve/solver_settings: the one table of solver settings (CLI and daemon)
 startrack_add_test(NAME unit_solve_settings LABEL unit
   SOURCES solver_settings_test.cpp LIBS startrack_solve)
+
+# core/solve/head_observation: a head's FrameSolution as the multi-head fusion's input
+startrack_add_test(NAME unit_solve_head_observation LABEL unit
+  SOURCES head_observation_test.cpp LIBS startrack_solve)
