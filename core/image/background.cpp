@@ -235,6 +235,13 @@ BackgroundMap::BackgroundMap(int width_px, int height_px, int cell_px, int cells
     axis_weight(x, cell_px_, cells_x_, width_px_, col_cell_[static_cast<std::size_t>(x)],
                 col_weight_[static_cast<std::size_t>(x)]);
   }
+  for (int x = 0; x < width_px_; ++x) {
+    if (x == 0 ||
+        col_cell_[static_cast<std::size_t>(x)] != col_cell_[static_cast<std::size_t>(x - 1)]) {
+      run_begin_.push_back(x);
+    }
+  }
+  run_begin_.push_back(width_px_);
   median_level_ = median_of(level_);
   median_noise_ = median_of(noise_);
 }
@@ -255,11 +262,18 @@ void BackgroundMap::fill_row(int y, float* level_adu, float* noise_adu) const {
   }
   level_row[static_cast<std::size_t>(cells_x_)] = level_row[static_cast<std::size_t>(cells_x_ - 1)];
   noise_row[static_cast<std::size_t>(cells_x_)] = noise_row[static_cast<std::size_t>(cells_x_ - 1)];
-  for (int x = 0; x < width_px_; ++x) {
-    const auto i = static_cast<std::size_t>(col_cell_[static_cast<std::size_t>(x)]);
-    const float w = col_weight_[static_cast<std::size_t>(x)];
-    level_adu[x] = (1.0f - w) * level_row[i] + w * level_row[i + 1];
-    noise_adu[x] = (1.0f - w) * noise_row[i] + w * noise_row[i + 1];
+  // One interpolation interval at a time: its two mesh values are constants of the loop.
+  for (std::size_t r = 0; r + 1 < run_begin_.size(); ++r) {
+    const int x0 = run_begin_[r], x1 = run_begin_[r + 1];
+    const auto i = static_cast<std::size_t>(col_cell_[static_cast<std::size_t>(x0)]);
+    const float l0 = level_row[i], l1 = level_row[i + 1];
+    const float n0 = noise_row[i], n1 = noise_row[i + 1];
+    const float* weight = col_weight_.data();
+    for (int x = x0; x < x1; ++x) {
+      const float w = weight[x];
+      level_adu[x] = (1.0f - w) * l0 + w * l1;
+      noise_adu[x] = (1.0f - w) * n0 + w * n1;
+    }
   }
 }
 

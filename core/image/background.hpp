@@ -50,6 +50,9 @@ class BackgroundMap {
   std::vector<float> level_, noise_;  // cells_y_ rows of cells_x_ values
   std::vector<int> col_cell_;         // per column: left mesh column of the interpolation
   std::vector<float> col_weight_;     // per column: weight of the right mesh column
+  // Where col_cell_ changes (it never decreases): [run_begin_[r], run_begin_[r + 1]) are the
+  // columns of one interpolation interval, so fill_row's inner loop has no gather.
+  std::vector<int> run_begin_;
   float median_level_ = 0.0f, median_noise_ = 0.0f;
   int empty_cells_ = 0;
 };

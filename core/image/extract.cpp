@@ -2,11 +2,16 @@
 #include "core/image/extract.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <numeric>
 #include <type_traits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "core/image/centroid.hpp"
 #include "core/image/patch.hpp"
@@ -60,15 +65,141 @@ void threshold_row(const BackgroundMap& background, int y, float k, float noise_
   }
 }
 
+// ---- The integer frames' pre-test (speed only: it never decides a detection) ----
+// A 3x3 box sum in saturating 16-bit arithmetic (8 pixels per SSE2 instruction, no
+// conversion to float) against a lower bound of the thresholds of the key block's rows.
+// A pixel it passes is only a candidate: the exact test (the float comparison of the box
+// sum with the row's threshold, as the full pass makes it) decides, so the detections are
+// exactly those of the full pass. A saturated sum (65535) is always a candidate.
+
+// Lower bounds, per column, of the thresholds of the rows from key row `lo` to key row
+// `hi` (each row's threshold is lo plus up to 7 float additions of the slope: within a few
+// ulps of the segment between them; the margin is 40 times that). False when a bound is
+// negative or not finite: the block then takes the full pass.
+bool threshold_bounds(const std::vector<float>& lo, const std::vector<float>& hi,
+                      std::vector<std::uint16_t>& bound) {
+  const std::size_t n = lo.size();
+  int unusable = 0;
+  std::size_t x = 0;
+#if defined(__SSE2__)
+  const __m128 sign = _mm_set1_ps(-0.0f), zero = _mm_setzero_ps();
+  const __m128 relative = _mm_set1_ps(1e-5f), absolute = _mm_set1_ps(1e-3f);
+  const __m128 top = _mm_set1_ps(65534.0f);
+  const __m128i offset = _mm_set1_epi16(static_cast<short>(-32768));
+  const __m128i offset32 = _mm_set1_epi32(32768);
+  const auto bound4 = [&](std::size_t i) {
+    const __m128 a = _mm_loadu_ps(lo.data() + i), b = _mm_loadu_ps(hi.data() + i);
+    const __m128 sum_abs = _mm_add_ps(_mm_andnot_ps(sign, a), _mm_andnot_ps(sign, b));
+    const __m128 margin = _mm_add_ps(_mm_mul_ps(relative, sum_abs), absolute);
+    // min(b, a) is std::min(a, b); a NaN makes the bound NaN, hence unusable.
+    const __m128 low = _mm_sub_ps(_mm_min_ps(b, a), margin);
+    const __m128 v = _mm_min_ps(low, top);
+    unusable |= _mm_movemask_ps(_mm_or_ps(_mm_cmpnge_ps(low, zero), _mm_cmpunord_ps(low, low)));
+    // Truncation is the floor for v >= 0; 0..65534 minus 32768 fits a signed pack.
+    return _mm_sub_epi32(_mm_cvttps_epi32(_mm_max_ps(v, zero)), offset32);
+  };
+  for (; x + 8 <= n; x += 8) {
+    const __m128i packed = _mm_packs_epi32(bound4(x), bound4(x + 4));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(bound.data() + x), _mm_xor_si128(packed, offset));
+  }
+#endif
+  for (; x < n; ++x) {
+    const float margin = 1e-5f * (std::abs(lo[x]) + std::abs(hi[x])) + 1e-3f;
+    const float low = std::min(lo[x], hi[x]) - margin;
+    unusable |= !(low >= 0.0f) ? 1 : 0;
+    // Truncation is the floor for low >= 0; a NaN or negative one (unusable) is clamped.
+    bound[x] =
+        static_cast<std::uint16_t>(static_cast<int>(std::max(0.0f, std::min(low, 65534.0f))));
+  }
+  return unusable == 0;
+}
+
+std::uint16_t saturating_add(std::uint16_t a, std::uint16_t b) {
+  const unsigned s = static_cast<unsigned>(a) + b;
+  return static_cast<std::uint16_t>(s > 65535u ? 65535u : s);
+}
+
+// col[x] = r0[x] + r1[x] + r2[x], saturating at 65535 (integer pixels only: float frames
+// never take the pre-test).
+template <typename T>
+void column_sums_16(const T* r0, const T* r1, const T* r2, std::size_t n, std::uint16_t* col) {
+  if constexpr (!std::is_integral_v<T>) {
+    (void)r0, (void)r1, (void)r2, (void)n, (void)col;
+  } else {
+    std::size_t x = 0;
+#if defined(__SSE2__)
+    for (; x + 8 <= n; x += 8) {
+      __m128i a, b, c;
+      if constexpr (sizeof(T) == 1) {
+        const __m128i zero = _mm_setzero_si128();
+        a = _mm_unpacklo_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(r0 + x)), zero);
+        b = _mm_unpacklo_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(r1 + x)), zero);
+        c = _mm_unpacklo_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(r2 + x)), zero);
+      } else {
+        a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(r0 + x));
+        b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(r1 + x));
+        c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(r2 + x));
+      }
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(col + x),
+                       _mm_adds_epu16(_mm_adds_epu16(a, b), c));
+    }
+#endif
+    for (; x < n; ++x) col[x] = saturating_add(saturating_add(r0[x], r1[x]), r2[x]);
+  }
+}
+
+// Bit i of bits[g] = 1 where pixel 8 g + i is a candidate: the saturating box sum of col
+// exceeds bound. The edge columns repeat the edge pixel, as the full pass does. `bits` holds
+// at least (n + 7) / 8 bytes; bits past n are 0.
+void candidate_bits_16(const std::uint16_t* col, const std::uint16_t* bound, std::size_t n,
+                       std::uint8_t* bits) {
+  const auto box = [&](std::size_t x) {
+    const std::size_t l = x > 0 ? x - 1 : 0, r = x + 1 < n ? x + 1 : n - 1;
+    return saturating_add(saturating_add(col[l], col[x]), col[r]);
+  };
+  const auto scalar_group = [&](std::size_t g) {
+    unsigned mask = 0;
+    for (std::size_t i = 0; i < 8 && 8 * g + i < n; ++i) {
+      mask |= (box(8 * g + i) > bound[8 * g + i] ? 1u : 0u) << i;
+    }
+    bits[g] = static_cast<std::uint8_t>(mask);
+  };
+  const std::size_t groups = (n + 7) / 8;
+  std::size_t g = 0;
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  if (groups > 0) scalar_group(g++);  // x = 0 reads the edge pixel twice
+  for (; 8 * g + 9 <= n; ++g) {
+    const std::size_t x = 8 * g;
+    const __m128i l = _mm_loadu_si128(reinterpret_cast<const __m128i*>(col + x - 1));
+    const __m128i m = _mm_loadu_si128(reinterpret_cast<const __m128i*>(col + x));
+    const __m128i r = _mm_loadu_si128(reinterpret_cast<const __m128i*>(col + x + 1));
+    const __m128i sum = _mm_adds_epu16(_mm_adds_epu16(l, m), r);
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bound + x));
+    // sum > b  <=>  sum - b (saturating) != 0
+    const __m128i below = _mm_cmpeq_epi16(_mm_subs_epu16(sum, b), zero);
+    const int below_bits = _mm_movemask_epi8(_mm_packs_epi16(below, zero)) & 0xFF;
+    bits[g] = static_cast<std::uint8_t>(~below_bits & 0xFF);
+  }
+#endif
+  for (; g < groups; ++g) scalar_group(g);
+}
+
 // The one pass over the frame: 3x3 box sum against the threshold (a 3x3 mean of independent
 // pixels has noise / 3), runs of detected pixels, unions with the previous row's overlapping
-// runs (8-connectivity).
+// runs (8-connectivity). Integer frames take the pre-test above first (same detections).
 template <typename T>
 Detection detect(const ImageView& image, const BackgroundMap& background, double k_sigma) {
   const int w = image.width_px, h = image.height_px;
   const auto uw = static_cast<std::size_t>(w);
   std::vector<float> level(uw), noise(uw), key_hi(uw), threshold(uw), column(uw);
   std::vector<std::uint8_t> on(uw + 8, 0);
+  constexpr bool kInteger = std::is_integral_v<T>;
+  std::vector<std::uint16_t> col16(kInteger ? uw : 0), bound16(kInteger ? uw : 0);
+  // Candidate bits, 8 pixels a byte, padded to whole 64-bit words (the padding stays 0).
+  std::vector<std::uint8_t> bits(kInteger ? ((uw + 7) / 8 + 7) / 8 * 8 : 0, 0);
+  bool pretest = false;  // the current key block takes the pre-test
+  int column_row = -1;   // the row `column` holds the float column sums of
   Detection det;
   const auto max_detected =
       static_cast<std::int64_t>(kMaxDetectedFraction * w * static_cast<double>(h));
@@ -94,52 +225,109 @@ Detection detect(const ImageView& image, const BackgroundMap& background, double
       previous_next = key_next;
       const float inv_span = 1.0f / static_cast<float>(std::max(1, key_next - key_y));
       for (std::size_t x = 0; x < uw; ++x) slope[x] = (key_hi[x] - threshold[x]) * inv_span;
-    } else {
+      // In a pre-tested block `threshold` stays at the key row's values: a candidate's
+      // threshold is rebuilt by the same additions the full pass makes row by row.
+      if constexpr (kInteger) pretest = threshold_bounds(threshold, key_hi, bound16);
+    } else if (!pretest) {
       for (std::size_t x = 0; x < uw; ++x) threshold[x] += slope[x];
     }
+    const T* r0 = image.row<T>(std::max(0, y - 1));
+    const T* r1 = image.row<T>(y);
     const T* r2 = image.row<T>(std::min(h - 1, y + 1));
-    if (std::is_integral_v<T> && y > 0) {
-      // Rolling 3-row column sums (exact in float for integer pixels: 3 x 65535 < 2^24).
-      const T* gone = image.row<T>(std::max(0, y - 2));
-      for (std::size_t x = 0; x < uw; ++x) {
-        column[x] += static_cast<float>(r2[x]) - static_cast<float>(gone[x]);
-      }
-    } else {
-      const T* r0 = image.row<T>(std::max(0, y - 1));
-      const T* r1 = image.row<T>(y);
-      for (std::size_t x = 0; x < uw; ++x) {
-        column[x] =
-            static_cast<float>(r0[x]) + static_cast<float>(r1[x]) + static_cast<float>(r2[x]);
-      }
-    }
-    // Box sums against the threshold into a byte mask (vectorised), then a scan that skips 8
-    // empty pixels at a time (almost every pixel of a star field is below threshold).
-    const float left_edge = column[0] + column[0] + (w > 1 ? column[1] : column[0]);
-    on[0] = left_edge > threshold[0] ? 1 : 0;
-    for (std::size_t x = 1; x + 1 < uw; ++x) {
-      on[x] = column[x - 1] + column[x] + column[x + 1] > threshold[x] ? 1 : 0;
-    }
-    if (w > 1) on[uw - 1] = column[uw - 2] + column[uw - 1] + column[uw - 1] > threshold[uw - 1];
     const std::size_t row_begin = det.runs.size();
-    std::size_t x = 0;
-    while (x < uw) {
-      if (x + 8 <= uw) {
-        std::uint64_t eight = 0;
-        std::memcpy(&eight, on.data() + x, 8);
-        if (eight == 0) {
-          x += 8;
-          continue;
+    const auto add_run = [&](std::size_t first, std::size_t last) {
+      det.runs.push_back({y, static_cast<int>(first), static_cast<int>(last)});
+      det.parent.push_back(static_cast<int>(det.runs.size() - 1));
+      detected += static_cast<std::int64_t>(last - first + 1);
+    };
+    if (kInteger && pretest) {
+      column_sums_16(r0, r1, r2, uw, col16.data());
+      candidate_bits_16(col16.data(), bound16.data(), uw, bits.data());
+      // The exact test of each candidate: the full pass's float box sum (exact: integers
+      // below 2^24) against the full pass's threshold of this row. Runs are the maximal
+      // stretches of consecutive pixels that pass it (a non-candidate never does).
+      const int steps = y - key_y;
+      const auto column_at = [&](std::size_t x) {
+        return static_cast<float>(r0[x]) + static_cast<float>(r1[x]) + static_cast<float>(r2[x]);
+      };
+      const auto exact = [&](std::size_t x) {
+        float t = threshold[x];
+        for (int i = 0; i < steps; ++i) t += slope[x];
+        const float c = column_at(x);
+        const float left = x > 0 ? column_at(x - 1) : c;
+        const float right = x + 1 < uw ? column_at(x + 1) : c;
+        float box = 0.0f;
+        if (w == 1) {
+          box = c + c + c;
+        } else if (x == 0) {
+          box = c + c + right;
+        } else if (x + 1 == uw) {
+          box = left + c + c;
+        } else {
+          box = left + c + right;
+        }
+        return box > t;
+      };
+      bool open = false;
+      std::size_t first = 0, last = 0;
+      for (std::size_t g = 0; g < bits.size(); g += 8) {
+        std::uint64_t word = 0;
+        std::memcpy(&word, bits.data() + g, 8);
+        while (word != 0) {
+          const std::size_t x = 8 * g + static_cast<std::size_t>(std::countr_zero(word));
+          word &= word - 1;
+          if (!exact(x)) continue;
+          if (open && x == last + 1) {
+            last = x;
+            continue;
+          }
+          if (open) add_run(first, last);
+          open = true;
+          first = last = x;
         }
       }
-      if (on[x] == 0) {
-        ++x;
-        continue;
+      if (open) add_run(first, last);
+    } else {
+      if (std::is_integral_v<T> && y > 0 && column_row == y - 1) {
+        // Rolling 3-row column sums (exact in float for integer pixels: 3 x 65535 < 2^24).
+        const T* gone = image.row<T>(std::max(0, y - 2));
+        for (std::size_t x = 0; x < uw; ++x) {
+          column[x] += static_cast<float>(r2[x]) - static_cast<float>(gone[x]);
+        }
+      } else {
+        for (std::size_t x = 0; x < uw; ++x) {
+          column[x] =
+              static_cast<float>(r0[x]) + static_cast<float>(r1[x]) + static_cast<float>(r2[x]);
+        }
       }
-      const std::size_t start = x;
-      while (x < uw && on[x] != 0) ++x;
-      det.runs.push_back({y, static_cast<int>(start), static_cast<int>(x - 1)});
-      det.parent.push_back(static_cast<int>(det.runs.size() - 1));
-      detected += static_cast<std::int64_t>(x - start);
+      column_row = y;
+      // Box sums against the threshold into a byte mask (vectorised).
+      const float left_edge = column[0] + column[0] + (w > 1 ? column[1] : column[0]);
+      on[0] = left_edge > threshold[0] ? 1 : 0;
+      for (std::size_t x = 1; x + 1 < uw; ++x) {
+        on[x] = column[x - 1] + column[x] + column[x + 1] > threshold[x] ? 1 : 0;
+      }
+      if (w > 1) on[uw - 1] = column[uw - 2] + column[uw - 1] + column[uw - 1] > threshold[uw - 1];
+      // Runs of the mask: a scan that skips 8 empty pixels at a time (almost every pixel of
+      // a star field is below threshold).
+      std::size_t x = 0;
+      while (x < uw) {
+        if (x + 8 <= uw) {
+          std::uint64_t eight = 0;
+          std::memcpy(&eight, on.data() + x, 8);
+          if (eight == 0) {
+            x += 8;
+            continue;
+          }
+        }
+        if (on[x] == 0) {
+          ++x;
+          continue;
+        }
+        const std::size_t start = x;
+        while (x < uw && on[x] != 0) ++x;
+        add_run(start, x - 1);
+      }
     }
     if (detected > max_detected) {
       det.overflow = true;
