@@ -40,6 +40,9 @@ struct FrameInfo {
   double exposure_s = 0.0;  // NaN when unknown
   double gain = 0.0;        // NaN when unknown
   std::string origin;       // file name, camera id or "sim": for messages
+  // Seconds spent copying the pixels out of the camera buffer after `received` (0 when the
+  // source has nothing to copy on the frame's path, e.g. replay reads its file beforehand).
+  double copy_s = 0.0;
 };
 
 // The metadata (FrameInfo, as a base so sources fill its fields directly) and the pixels.

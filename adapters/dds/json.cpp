@@ -100,7 +100,24 @@ nlohmann::json health_to_json(const SensorHealth& h) {
           {"workers", h.workers},
           {"queue_depth", h.queue_depth},
           {"queue_capacity", h.queue_capacity},
-          {"software_version", to_string(h.software_version)}};
+          {"software_version", to_string(h.software_version)},
+          {"stage_window_frames", h.stage_window_frames},
+          {"stage_copy_p50_s", number(h.stage_copy_p50_s)},
+          {"stage_copy_p99_s", number(h.stage_copy_p99_s)},
+          {"stage_receive_p50_s", number(h.stage_receive_p50_s)},
+          {"stage_receive_p99_s", number(h.stage_receive_p99_s)},
+          {"stage_conditions_p50_s", number(h.stage_conditions_p50_s)},
+          {"stage_conditions_p99_s", number(h.stage_conditions_p99_s)},
+          {"stage_extraction_p50_s", number(h.stage_extraction_p50_s)},
+          {"stage_extraction_p99_s", number(h.stage_extraction_p99_s)},
+          {"stage_identification_p50_s", number(h.stage_identification_p50_s)},
+          {"stage_identification_p99_s", number(h.stage_identification_p99_s)},
+          {"stage_solve_p50_s", number(h.stage_solve_p50_s)},
+          {"stage_solve_p99_s", number(h.stage_solve_p99_s)},
+          {"stage_handoff_p50_s", number(h.stage_handoff_p50_s)},
+          {"stage_handoff_p99_s", number(h.stage_handoff_p99_s)},
+          {"stage_publish_p50_s", number(h.stage_publish_p50_s)},
+          {"stage_publish_p99_s", number(h.stage_publish_p99_s)}};
 }
 
 nlohmann::json status_to_json(const CalibrationStatus& s) {

@@ -1,7 +1,9 @@
 // Load benchmark of startrackd: the real daemon (sim source) driven at increasing frame
 // rates and frame sizes, observed over loopback DDS. Prints, per run: frames per second
 // processed, drops (queue full, stale), daemon CPU use, and latency percentiles (frame
-// mid-exposure to publication, as the daemon stamps it, and to arrival at this subscriber).
+// mid-exposure to publication, as the daemon stamps it, and to arrival at this subscriber;
+// "beyond" = the latency minus half the exposure: the host's own share), then the per-stage
+// table of the last SensorHealth (p50 and p99 of each stage over its last 10 s).
 //
 //   build/bench/daemon/bench_daemon_load [--source sim|replay] [--seconds 12]
 //       [--sizes 1024,2048] [--rates 2,4,8,16] [--workers 0]
@@ -82,6 +84,32 @@ std::string sensor_file(const std::string& dir, int size_px) {
   return path;
 }
 
+// The per-stage table of one SensorHealth (its window: the last 10 s of frames).
+void print_stages(const startrack::dds::SensorHealth& h) {
+  struct Row {
+    const char* name;
+    double p50_s, p99_s;
+  };
+  const Row rows[] = {
+      {"copy", h.stage_copy_p50_s, h.stage_copy_p99_s},
+      {"receive", h.stage_receive_p50_s, h.stage_receive_p99_s},
+      {"conditions", h.stage_conditions_p50_s, h.stage_conditions_p99_s},
+      {"extraction", h.stage_extraction_p50_s, h.stage_extraction_p99_s},
+      {"identification", h.stage_identification_p50_s, h.stage_identification_p99_s},
+      {"solve", h.stage_solve_p50_s, h.stage_solve_p99_s},
+      {"handoff", h.stage_handoff_p50_s, h.stage_handoff_p99_s},
+      {"publish", h.stage_publish_p50_s, h.stage_publish_p99_s},
+  };
+  std::printf("    stages over the daemon's last %u frames:  %-15s %9s %9s\n",
+              h.stage_window_frames, "stage", "p50", "p99");
+  double sum50 = 0.0;
+  for (const Row& r : rows) {
+    std::printf("    %42s  %-15s %7.3fms %7.3fms\n", "", r.name, 1e3 * r.p50_s, 1e3 * r.p99_s);
+    sum50 += r.p50_s;
+  }
+  std::printf("    %42s  %-15s %7.3fms\n", "", "sum of p50", 1e3 * sum50);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -119,9 +147,12 @@ int main(int argc, char** argv) {
   std::printf("startrackd load, %s source (%.0f s per point, workers %s, %u cores)\n",
               source.c_str(), seconds, workers == 0 ? "= cores" : std::to_string(workers).c_str(),
               std::thread::hardware_concurrency());
-  std::printf("%6s %6s | %8s %8s %6s %6s | %6s | %9s %9s %9s | %9s %9s\n", "size", "rate", "recv/s",
-              "publ/s", "dropQ", "dropS", "CPU%", "lat p50", "lat p95", "lat p99", "e2e p50",
-              "e2e p99");
+  const auto header = [] {
+    std::printf("%6s %6s | %8s %8s %6s %6s | %6s | %9s %9s %9s | %9s %9s | %9s %9s\n", "size",
+                "rate", "recv/s", "publ/s", "dropQ", "dropS", "CPU%", "lat p50", "lat p95",
+                "lat p99", "beyond50", "beyond99", "e2e p50", "e2e p99");
+  };
+  header();
   for (const int size : parse_list(sizes_text)) {
     const std::string sensor = sensor_file(dir, size);
     const std::string frames_dir = dir + "/frames-" + std::to_string(size);
@@ -203,16 +234,23 @@ int main(int argc, char** argv) {
       daemon.wait(10s);
       if (startrack::dds::to_string(h0.sensor_id) != sensor_id) h0 = {};
       const double dt = elapsed_s;
+      // The host's share: latency minus half the exposure the daemon reports (0.1 s here).
+      const double half_exposure_s = 0.5 * (h1.exposure_s > 0.0 ? h1.exposure_s : 0.1);
+      std::vector<double> beyond_s = latency_s;
+      for (double& b : beyond_s) b -= half_exposure_s;
       std::printf(
-          "%6d %6d | %8.2f %8.2f %8.2f %6llu %6llu | %6.0f | %7.1fms %7.1fms %7.1fms | %7.1fms "
-          "%7.1fms\n",
+          "%6d %6d | %8.2f %8.2f %8.2f %6llu %6llu | %6.0f | %7.1fms %7.1fms %7.1fms | %7.2fms "
+          "%7.2fms | %7.1fms %7.1fms\n",
           size, rate, static_cast<double>(h1.frames_received - h0.frames_received) / dt,
           static_cast<double>(latency_s.size()) / dt, static_cast<double>(valid) / dt,
           static_cast<unsigned long long>(h1.dropped_queue_full - h0.dropped_queue_full),
           static_cast<unsigned long long>(h1.dropped_other - h0.dropped_other),
           100.0 * (cpu1 - cpu0) / dt, 1e3 * percentile(latency_s, 0.5),
           1e3 * percentile(latency_s, 0.95), 1e3 * percentile(latency_s, 0.99),
+          1e3 * percentile(beyond_s, 0.5), 1e3 * percentile(beyond_s, 0.99),
           1e3 * percentile(e2e_s, 0.5), 1e3 * percentile(e2e_s, 0.99));
+      print_stages(h1);
+      header();
       std::fflush(stdout);
     }
   }

@@ -152,7 +152,8 @@ void Pipeline::acquisition_loop() {
     QueuedFrame queued{sequence++, std::move(*frame)};
     if (std::optional<QueuedFrame> dropped = queue_.push(std::move(queued))) {
       ++dropped_queue_full_;
-      post_outcome({dropped->sequence, std::nullopt, "queue_full"});
+      post_outcome(
+          {dropped->sequence, std::chrono::steady_clock::now(), std::nullopt, "queue_full"});
     }
   }
 }
@@ -167,13 +168,14 @@ void Pipeline::worker_loop(int index) {
     } idle{busy_since};
     if (seconds_since(item->frame.received) > options_.max_frame_age_s) {
       ++dropped_stale_;
-      post_outcome({item->sequence, std::nullopt, "stale"});
+      post_outcome({item->sequence, std::chrono::steady_clock::now(), std::nullopt, "stale"});
       continue;
     }
     ProcessedFrame out;
+    out.stages.receive_s = seconds_since(item->frame.received);
     solve_frame(*item, out);
     item->frame.pixels.release();
-    post_outcome({item->sequence, std::move(out), {}});
+    post_outcome({item->sequence, std::chrono::steady_clock::now(), std::move(out), {}});
   }
 }
 
@@ -181,13 +183,19 @@ void Pipeline::solve_frame(const QueuedFrame& item, ProcessedFrame& out) {
   const plugins::Frame& frame = item.frame;
   out.sequence = item.sequence;
   out.info = frame.info();
+  out.stages.copy_s = frame.copy_s;
   try {
+    const auto t0 = std::chrono::steady_clock::now();
     out.conditions =
         conditions_ ? conditions_(frame.utc_mid_exposure_ns) : solve::FrameConditions{};
+    out.stages.conditions_s = seconds_since(t0);
     solve::SessionResult result =
         session_.solve(image::view_of(frame.pixels), frame.bit_depth, item.sequence,
                        frame.utc_mid_exposure_ns, *out.conditions);
     out.solution = std::move(result.solution);
+    out.stages.extraction_s = 1e-3 * out.solution.t_extract_ms;
+    out.stages.identification_s = 1e-3 * out.solution.t_identify_ms;
+    out.stages.solve_s = 1e-3 * out.solution.t_attitude_ms;
     out.calibration_id = std::move(result.model.calibration_id);
     out.model_name = result.model.model ? result.model.model->name() : "uncalibrated";
   } catch (const std::exception& e) {
@@ -214,6 +222,7 @@ void Pipeline::publisher_loop() {
       return;
     }
     ProcessedFrame& p = *outcome->processed;
+    p.stages.handoff_s = seconds_since(outcome->done);
     p.latency_s = seconds_since(p.info.received) + 0.5 * std::max(0.0, p.info.exposure_s);
     ++processed_;
     if (p.solution.status == solve::SolveStatus::kValid) ++valid_;

@@ -42,6 +42,21 @@ struct PipelineOptions {
   std::chrono::milliseconds acquisition_poll{200};
 };
 
+// Where one frame's time went, stage by stage, seconds of the steady clock, each measured
+// where it happens: receive and handoff by the pipeline, copy by the source (FrameInfo),
+// conditions here, extraction, identification and solve by solve::FrameSolver (durations
+// it returns), publish by the sink (the daemon's DDS writes; 0 until the sink reports it).
+struct StageTimes {
+  double copy_s = 0.0;            // pixels out of the camera buffer (the source's; 0: no copy)
+  double receive_s = 0.0;         // host receive -> a worker takes the frame (hand-off, queue)
+  double conditions_s = 0.0;      // the frame's time scales and site (solve::frame_conditions)
+  double extraction_s = 0.0;      // image::extract_stars
+  double identification_s = 0.0;  // tracking / lost-in-space
+  double solve_s = 0.0;           // the attitude (Wahba, local level)
+  double handoff_s = 0.0;         // the worker's end -> the publisher takes it (reorder, queue)
+  double publish_s = 0.0;         // the sink: Attitude written (filled by the daemon's sink)
+};
+
 // A frame as the publisher sees it (pixels released).
 struct ProcessedFrame {
   std::uint64_t sequence = 0;  // daemon's: +1 per frame received from the source
@@ -55,6 +70,7 @@ struct ProcessedFrame {
   // Latency from mid-exposure to the moment the publisher hands the frame to the sink: the
   // host receive time minus half the exposure, to now (steady clock), seconds.
   double latency_s = 0.0;
+  StageTimes stages;  // publish_s is 0 here: the sink measures its own
 };
 
 // Monotonic counters since start, and the current queue state.
@@ -111,7 +127,8 @@ class Pipeline {
   };
   struct Outcome {
     std::uint64_t sequence = 0;
-    std::optional<ProcessedFrame> processed;  // nullopt = dropped
+    std::chrono::steady_clock::time_point done;  // when the worker posted it
+    std::optional<ProcessedFrame> processed;     // nullopt = dropped
     std::string drop_cause;
   };
 

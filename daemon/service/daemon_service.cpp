@@ -328,12 +328,15 @@ void take_wire_messages(const Settings& settings, DdsEndpoints& dds, SiteInUse& 
 void publish_frame(const ProcessedFrame& frame, const Settings& settings, DdsEndpoints& dds,
                    HealthReport& health, CalibrationManager& calibration,
                    std::atomic<std::uint64_t>& attitude_write_errors) {
-  health.record(frame);
+  const auto t_publish = std::chrono::steady_clock::now();
   try {
     dds.attitude_writer.write(attitude_message(frame, settings.sensor_id));
   } catch (const std::exception& e) {
     if (attitude_write_errors++ % 100 == 0) spdlog::error("Attitude not published: {}", e.what());
   }
+  // The publish stage: the Attitude on the wire (after the latency stamp it carries).
+  health.record(
+      frame, std::chrono::duration<double>(std::chrono::steady_clock::now() - t_publish).count());
   if (dds.ros2) dds.ros2->publish_frame(frame);
   FrameInfo info;
   info.name = "frame " + std::to_string(frame.sequence);

@@ -48,10 +48,48 @@ LatencyPercentiles latency_percentiles(std::vector<double>& samples_s) {
   return p;
 }
 
+StageWindow::StageWindow(std::chrono::steady_clock::duration window, std::size_t max_frames)
+    : window_(window), max_frames_(std::max<std::size_t>(1, max_frames)) {}
+
+void StageWindow::prune(std::chrono::steady_clock::time_point now) {
+  while (!frames_.empty() &&
+         (frames_.size() > max_frames_ || now - frames_.front().first > window_)) {
+    frames_.pop_front();
+  }
+}
+
+void StageWindow::add(std::chrono::steady_clock::time_point when, const StageTimes& stages) {
+  frames_.emplace_back(when, stages);
+  prune(when);
+}
+
+StagePercentiles StageWindow::percentiles(std::chrono::steady_clock::time_point now) {
+  prune(now);
+  StagePercentiles p;
+  p.frames = frames_.size();
+  std::vector<double> v(frames_.size());
+  const auto of = [&](double StageTimes::*field) {
+    for (std::size_t i = 0; i < frames_.size(); ++i) v[i] = frames_[i].second.*field;
+    return latency_percentiles(v);
+  };
+  p.copy = of(&StageTimes::copy_s);
+  p.receive = of(&StageTimes::receive_s);
+  p.conditions = of(&StageTimes::conditions_s);
+  p.extraction = of(&StageTimes::extraction_s);
+  p.identification = of(&StageTimes::identification_s);
+  p.solve = of(&StageTimes::solve_s);
+  p.handoff = of(&StageTimes::handoff_s);
+  p.publish = of(&StageTimes::publish_s);
+  return p;
+}
+
 HealthReport::HealthReport(std::string sensor_id) : sensor_id_(std::move(sensor_id)) {}
 
-void HealthReport::record(const ProcessedFrame& frame) {
+void HealthReport::record(const ProcessedFrame& frame, double publish_s) {
   std::lock_guard lock(mutex_);
+  StageTimes stages = frame.stages;
+  stages.publish_s = publish_s;
+  stages_.add(std::chrono::steady_clock::now(), stages);
   interval_latency_s_.push_back(frame.latency_s);
   if (run_latency_s_.size() < 1'000'000) run_latency_s_.push_back(frame.latency_s);
   if (frame.solution.status == solve::SolveStatus::kValid) ++interval_valid_;
@@ -64,8 +102,10 @@ dds::SensorHealth HealthReport::report(const std::string& source_name,
   std::uint64_t valid = 0;
   const auto now = std::chrono::steady_clock::now();
   double interval_s = 0.0;
+  StagePercentiles stages;
   {
     std::lock_guard lock(mutex_);
+    stages = stages_.percentiles(now);
     latency.swap(interval_latency_s_);
     valid = interval_valid_;
     interval_valid_ = 0;
@@ -106,6 +146,23 @@ dds::SensorHealth HealthReport::report(const std::string& source_name,
   h.queue_depth = static_cast<std::uint32_t>(pipeline.queue_depth);
   h.queue_capacity = static_cast<std::uint32_t>(pipeline.queue_capacity);
   dds::copy_bounded(h.software_version, software_version());
+  h.stage_window_frames = static_cast<std::uint32_t>(stages.frames);
+  h.stage_copy_p50_s = stages.copy.p50_s;
+  h.stage_copy_p99_s = stages.copy.p99_s;
+  h.stage_receive_p50_s = stages.receive.p50_s;
+  h.stage_receive_p99_s = stages.receive.p99_s;
+  h.stage_conditions_p50_s = stages.conditions.p50_s;
+  h.stage_conditions_p99_s = stages.conditions.p99_s;
+  h.stage_extraction_p50_s = stages.extraction.p50_s;
+  h.stage_extraction_p99_s = stages.extraction.p99_s;
+  h.stage_identification_p50_s = stages.identification.p50_s;
+  h.stage_identification_p99_s = stages.identification.p99_s;
+  h.stage_solve_p50_s = stages.solve.p50_s;
+  h.stage_solve_p99_s = stages.solve.p99_s;
+  h.stage_handoff_p50_s = stages.handoff.p50_s;
+  h.stage_handoff_p99_s = stages.handoff.p99_s;
+  h.stage_publish_p50_s = stages.publish.p50_s;
+  h.stage_publish_p99_s = stages.publish.p99_s;
   return h;
 }
 

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -23,12 +24,34 @@ struct LatencyPercentiles {
 // Percentiles by the nearest-rank method of `samples_s` (sorted in place). Zeros when empty.
 LatencyPercentiles latency_percentiles(std::vector<double>& samples_s);
 
+// p50 and p99 of each stage (daemon/pipeline StageTimes) over a window of frames.
+struct StagePercentiles {
+  std::size_t frames = 0;
+  LatencyPercentiles copy, receive, conditions, extraction, identification, solve, handoff, publish;
+};
+
+// The stage times of the frames published in the last `window` (at most `max_frames` of
+// them): the bounded window SensorHealth's stage_* fields report.
+class StageWindow {
+ public:
+  explicit StageWindow(std::chrono::steady_clock::duration window = std::chrono::seconds(10),
+                       std::size_t max_frames = 1024);
+  void add(std::chrono::steady_clock::time_point when, const StageTimes& stages);
+  StagePercentiles percentiles(std::chrono::steady_clock::time_point now);
+
+ private:
+  void prune(std::chrono::steady_clock::time_point now);
+  std::chrono::steady_clock::duration window_;
+  std::size_t max_frames_;
+  std::deque<std::pair<std::chrono::steady_clock::time_point, StageTimes>> frames_;
+};
+
 class HealthReport {
  public:
   explicit HealthReport(std::string sensor_id);
 
-  // One published frame (publisher thread).
-  void record(const ProcessedFrame& frame);
+  // One published frame (publisher thread), after the sink's writes took `publish_s`.
+  void record(const ProcessedFrame& frame, double publish_s);
 
   // The SensorHealth of the interval since the previous report (main thread).
   dds::SensorHealth report(const std::string& source_name, const plugins::SourceHealth& source,
@@ -42,6 +65,7 @@ class HealthReport {
   std::mutex mutex_;
   std::vector<double> interval_latency_s_;
   std::vector<double> run_latency_s_;
+  StageWindow stages_;
   std::uint64_t interval_valid_ = 0;
   std::uint64_t last_received_ = 0;
   std::chrono::steady_clock::time_point last_report_ = std::chrono::steady_clock::now();

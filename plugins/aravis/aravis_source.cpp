@@ -185,7 +185,10 @@ class AravisSource final : public FrameSource {
     size_t size = 0;
     const void* data = arv_buffer_get_image_data(buffer, &size);
     Frame frame;
+    // The frame is on the host from here: the copy below is part of its latency.
+    frame.received = Clock::now();
     frame.pixels = aravis::copy_pixels(data, size, width, height, format);
+    frame.copy_s = std::chrono::duration<double>(Clock::now() - frame.received).count();
     if (frame.pixels.empty()) {
       std::lock_guard lock(mutex_);
       ++health_.dropped_other;
@@ -193,7 +196,6 @@ class AravisSource final : public FrameSource {
                                                                : "short_payload"];
       return std::nullopt;
     }
-    frame.received = Clock::now();
     frame.source_sequence = sequence;
     frame.bit_depth = aravis::significant_bits_of(format);
     frame.exposure_s = applied.exposure_s;

@@ -151,6 +151,22 @@ TEST(Pipeline, EveryFrameInOrderAndOnTruth) {
     EXPECT_LT(e.dot(p.solution.covariance_rad2.inverse() * e), 16.3) << "frame " << i;
     EXPECT_EQ(p.calibration_id, "truth");
     EXPECT_GT(p.latency_s, 0.0);
+    // Stage times: each measured where it happens, disjoint intervals of the frame's path,
+    // so each is >= 0, those of a solved frame's work are > 0, and together they stay within
+    // the latency beyond the half exposure (1 us for the clock reads' rounding).
+    const StageTimes& t = p.stages;
+    EXPECT_EQ(t.copy_s, 0.0);     // this source copies nothing after `received`
+    EXPECT_EQ(t.publish_s, 0.0);  // the sink measures its own
+    EXPECT_GE(t.receive_s, 0.0);
+    EXPECT_GE(t.conditions_s, 0.0);
+    EXPECT_GT(t.extraction_s, 0.0);
+    EXPECT_GT(t.identification_s, 0.0);
+    EXPECT_GT(t.solve_s, 0.0);
+    EXPECT_GE(t.handoff_s, 0.0);
+    EXPECT_DOUBLE_EQ(t.extraction_s, 1e-3 * p.solution.t_extract_ms);
+    const double sum = t.copy_s + t.receive_s + t.conditions_s + t.extraction_s +
+                       t.identification_s + t.solve_s + t.handoff_s;
+    EXPECT_LE(sum, p.latency_s - 0.5 * p.info.exposure_s + 1e-6) << "frame " << i;
   }
   const PipelineCounters c = pipeline.counters();
   EXPECT_EQ(c.received, 12u);

@@ -8,3 +8,7 @@ startrack_add_test(NAME unit_daemon_first_start LABEL unit TIMEOUT 60
 # daemon/service: the ROS 2 values of a processed frame and of a health report
 startrack_add_test(NAME unit_daemon_ros2_output LABEL unit TIMEOUT 60
   SOURCES ros2_output_test.cpp LIBS startrack_daemon_service)
+
+# daemon/service: SensorHealth's per-stage latency percentiles (bounded window)
+startrack_add_test(NAME unit_daemon_health_report LABEL unit TIMEOUT 60
+  SOURCES health_report_test.cpp LIBS startrack_daemon_service)

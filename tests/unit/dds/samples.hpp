@@ -119,6 +119,23 @@ inline SensorHealth make_health(const std::string& sensor_id) {
   h.workers = 2;
   h.queue_depth = 3;
   h.queue_capacity = 8;
+  h.stage_window_frames = 97;
+  h.stage_copy_p50_s = 0.0001;
+  h.stage_copy_p99_s = 0.0002;
+  h.stage_receive_p50_s = 0.0003;
+  h.stage_receive_p99_s = 0.0004;
+  h.stage_conditions_p50_s = 0.0005;
+  h.stage_conditions_p99_s = 0.0006;
+  h.stage_extraction_p50_s = 0.0007;
+  h.stage_extraction_p99_s = 0.0008;
+  h.stage_identification_p50_s = 0.0009;
+  h.stage_identification_p99_s = 0.0010;
+  h.stage_solve_p50_s = 0.0011;
+  h.stage_solve_p99_s = 0.0012;
+  h.stage_handoff_p50_s = 0.0013;
+  h.stage_handoff_p99_s = 0.0014;
+  h.stage_publish_p50_s = 0.0015;
+  h.stage_publish_p99_s = 0.0016;
   return h;
 }
 
