@@ -48,7 +48,6 @@ Pipeline::Pipeline(plugins::FrameSource& source, solve::SolveSession& session,
       sink_(std::move(sink)),
       drops_(std::move(drops)),
       queue_(options.queue_capacity),
-      outcomes_(std::numeric_limits<std::size_t>::max() / 2),
       worker_count_(worker_count_of(options.workers)),
       worker_busy_since_ns_(
           std::make_unique<std::atomic<std::int64_t>[]>(static_cast<std::size_t>(worker_count_))) {
@@ -63,14 +62,12 @@ Pipeline::~Pipeline() {
   // ends the process instead of getting here).
   acquisition_.wait_forever();
   for (auto& w : workers_) w.wait_forever();
-  publisher_.wait_forever();
 }
 
 void Pipeline::start() {
   if (started_) return;
   started_ = true;
   acquisition_beat_ns_ = steady_now_ns();
-  publisher_ = BoundedThread("publisher", [this] { publisher_loop(); });
   for (int i = 0; i < worker_count_; ++i) {
     workers_.emplace_back("worker " + std::to_string(i + 1), [this, i] { worker_loop(i); });
   }
@@ -94,8 +91,6 @@ std::vector<std::string> Pipeline::stop(std::chrono::steady_clock::time_point de
   for (auto& w : workers_) {
     if (!w.join_until(workers_deadline)) abandoned.push_back(w.name());
   }
-  outcomes_.close();
-  if (!publisher_.join_until(signalled())) abandoned.push_back(publisher_.name());
   return abandoned;
 }
 
@@ -120,7 +115,7 @@ std::optional<std::string> Pipeline::stalled(double bound_s) const {
   }
   const std::int64_t publishing = publisher_busy_since_ns_;
   if (publishing != 0 && seconds_since_ns(publishing) > bound_s) {
-    std::snprintf(text, sizeof text, "publisher: one frame's sink for %.1f s (bound %.1f s)",
+    std::snprintf(text, sizeof text, "publication: one frame's sink for %.1f s (bound %.1f s)",
                   seconds_since_ns(publishing), bound_s);
     return std::string(text);
   }
@@ -174,8 +169,9 @@ void Pipeline::worker_loop(int index) {
     ProcessedFrame out;
     out.stages.receive_s = seconds_since(item->frame.received);
     solve_frame(*item, out);
-    item->frame.pixels.release();
     post_outcome({item->sequence, std::chrono::steady_clock::now(), std::move(out), {}});
+    // After the hand-off: freeing a large frame (munmap) is not on its latency path.
+    item->frame.pixels.release();
   }
 }
 
@@ -210,31 +206,27 @@ void Pipeline::solve_frame(const QueuedFrame& item, ProcessedFrame& out) {
 }
 
 void Pipeline::post_outcome(Outcome outcome) {
-  // The outcome queue is effectively unbounded: push() only returns an item after close().
-  (void)outcomes_.push(std::move(outcome));
+  std::lock_guard lock(order_mutex_);
+  const std::uint64_t sequence = outcome.sequence;
+  reorder_.offer(sequence, std::move(outcome),
+                 [this](std::uint64_t s, std::optional<Outcome>& o) { emit(s, o); });
 }
 
-void Pipeline::publisher_loop() {
-  ReorderBuffer<Outcome> reorder;
-  const auto emit = [this](std::uint64_t sequence, std::optional<Outcome>& outcome) {
-    if (!outcome || !outcome->processed) {
-      if (drops_) drops_(sequence, outcome ? outcome->drop_cause : std::string("unknown"));
-      return;
-    }
-    ProcessedFrame& p = *outcome->processed;
-    p.stages.handoff_s = seconds_since(outcome->done);
-    p.latency_s = seconds_since(p.info.received) + 0.5 * std::max(0.0, p.info.exposure_s);
-    ++processed_;
-    if (p.solution.status == solve::SolveStatus::kValid) ++valid_;
-    if (p.solution.status == solve::SolveStatus::kDegraded) ++degraded_;
-    publisher_busy_since_ns_ = steady_now_ns();
-    if (sink_) sink_(p);
-    publisher_busy_since_ns_ = 0;
-  };
-  while (std::optional<Outcome> outcome = outcomes_.pop()) {
-    const std::uint64_t sequence = outcome->sequence;
-    reorder.offer(sequence, std::move(outcome), emit);
+// Under order_mutex_, in sequence order.
+void Pipeline::emit(std::uint64_t sequence, std::optional<Outcome>& outcome) {
+  if (!outcome || !outcome->processed) {
+    if (drops_) drops_(sequence, outcome ? outcome->drop_cause : std::string("unknown"));
+    return;
   }
+  ProcessedFrame& p = *outcome->processed;
+  p.stages.handoff_s = seconds_since(outcome->done);
+  p.latency_s = seconds_since(p.info.received) + 0.5 * std::max(0.0, p.info.exposure_s);
+  ++processed_;
+  if (p.solution.status == solve::SolveStatus::kValid) ++valid_;
+  if (p.solution.status == solve::SolveStatus::kDegraded) ++degraded_;
+  publisher_busy_since_ns_ = steady_now_ns();
+  if (sink_) sink_(p);
+  publisher_busy_since_ns_ = 0;
 }
 
 }  // namespace startrack::daemon

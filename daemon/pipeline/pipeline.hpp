@@ -4,16 +4,20 @@
 //                       (drop oldest when full, counted)
 //   worker pool:        stale check -> the frame's conditions (once) -> solve::SolveSession
 //                       (the model in use, the tracking prior, every attempt) -> result
-//   publisher thread:   reorder by sequence -> sink (DDS Attitude, calibration manager)
+//   publication:        reorder by sequence -> sink (DDS Attitude, calibration manager), run
+//                       by the thread whose outcome completes the order (no thread hop:
+//                       on a loaded machine each wake-up of another thread costs a
+//                       scheduler slice, bench_daemon_load's handoff stage)
 // Nothing here knows DDS or systemd: the daemon wires the sink and reads counters(). The
 // model in use and the prior live in the session (core/solve/solve_session.hpp), not here.
 //
 // Threading: start() once, stop() once (from any thread); counters() and stalled() from any
-// thread at any time. The sink runs on the publisher thread only, in sequence order.
+// thread at any time. The sink runs on one thread at a time (serialised by a mutex: a worker,
+// or the acquisition thread when its drop completes the order), in sequence order.
 //
 // Progress: each thread stamps a heartbeat (the acquisition thread at every return of
 // source.next_frame(), frame or timeout, so a camera that is lost or reconnecting still
-// beats; a worker and the publisher while they hold one frame). stalled() names a thread
+// beats; a worker while it holds one frame, the sink while it runs). stalled() names a thread
 // that has not moved for longer than a bound: the daemon then stops pinging the watchdog.
 
 #include <atomic>
@@ -31,6 +35,7 @@
 #include "core/solve/solve_session.hpp"
 #include "daemon/pipeline/bounded_thread.hpp"
 #include "daemon/pipeline/frame_queue.hpp"
+#include "daemon/pipeline/reorder_buffer.hpp"
 #include "plugins/frame_source.hpp"
 
 namespace startrack::daemon {
@@ -53,8 +58,8 @@ struct StageTimes {
   double extraction_s = 0.0;      // image::extract_stars
   double identification_s = 0.0;  // tracking / lost-in-space
   double solve_s = 0.0;           // the attitude (Wahba, local level)
-  double handoff_s = 0.0;         // the worker's end -> the publisher takes it (reorder, queue)
-  double publish_s = 0.0;         // the sink: Attitude written (filled by the daemon's sink)
+  double handoff_s = 0.0;  // the worker's end -> the sink gets it (earlier frames, the mutex)
+  double publish_s = 0.0;  // the sink: Attitude written (filled by the daemon's sink)
 };
 
 // A frame as the publisher sees it (pixels released).
@@ -90,7 +95,8 @@ struct PipelineCounters {
 // Maps a frame's UTC (POSIX ns) to what the solver needs (time scales with DUT1, the site).
 using ConditionsProvider = std::function<solve::FrameConditions(std::int64_t utc_posix_ns)>;
 using FrameSink = std::function<void(const ProcessedFrame&)>;
-// Called (publisher thread, in order) for each dropped sequence number with its cause.
+// Called (like the sink: one thread at a time, in order) for each dropped sequence number
+// with its cause.
 using DropSink = std::function<void(std::uint64_t sequence, const std::string& cause)>;
 
 class Pipeline {
@@ -104,10 +110,10 @@ class Pipeline {
 
   void start();
   // Stops acquisition, lets the workers finish the frames already queued (the queue is
-  // drained, not discarded), flushes the publisher, joins every thread that ends by
-  // `deadline` (the workers and the publisher, told to end only once the thread before
-  // them ended, get at least 0.2 s each after that: at most deadline + 0.4 s in all). Returns the
-  // names of the threads that did not ("acquisition", "worker 2", "publisher"): they are detached,
+  // drained, not discarded, each frame published), joins every thread that ends by
+  // `deadline` (the workers, told to end only once the thread before
+  // them ended, get at least 0.2 s after that: at most deadline + 0.2 s in all). Returns the
+  // names of the threads that did not ("acquisition", "worker 2"): they are detached,
   // still running, and the caller must end the process without destroying the pipeline (the
   // destructor would wait for them).
   std::vector<std::string> stop(std::chrono::steady_clock::time_point deadline =
@@ -134,8 +140,8 @@ class Pipeline {
 
   void acquisition_loop();
   void worker_loop(int index);
-  void publisher_loop();
   void post_outcome(Outcome outcome);
+  void emit(std::uint64_t sequence, std::optional<Outcome>& outcome);
 
   void solve_frame(const QueuedFrame& item, ProcessedFrame& out);
 
@@ -147,7 +153,8 @@ class Pipeline {
   DropSink drops_;
 
   DropOldestQueue<QueuedFrame> queue_;
-  DropOldestQueue<Outcome> outcomes_;  // unbounded in practice: capacity set very large
+  std::mutex order_mutex_;  // the reorder buffer and every sink call
+  ReorderBuffer<Outcome> reorder_;
 
   std::atomic<bool> stopping_{false};
   std::atomic<std::uint64_t> received_{0}, processed_{0}, valid_{0}, degraded_{0},
@@ -155,14 +162,13 @@ class Pipeline {
   int worker_count_ = 0;
 
   // Heartbeats, steady-clock nanoseconds: the acquisition thread's last return from the
-  // source; the time each worker (and the publisher) took its current frame, 0 when idle.
+  // source; the time each worker took its current frame (and the sink its call), 0 when idle.
   std::atomic<std::int64_t> acquisition_beat_ns_{0};
   std::unique_ptr<std::atomic<std::int64_t>[]> worker_busy_since_ns_;
   std::atomic<std::int64_t> publisher_busy_since_ns_{0};
 
   BoundedThread acquisition_;
   std::vector<BoundedThread> workers_;
-  BoundedThread publisher_;
   bool started_ = false;
   bool stopped_ = false;
 };

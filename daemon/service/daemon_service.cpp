@@ -324,7 +324,8 @@ void take_wire_messages(const Settings& settings, DdsEndpoints& dds, SiteInUse& 
   }
 }
 
-// Stage (publisher thread, in sequence order): one processed frame to its consumers.
+// Stage (the pipeline's sink: one call at a time, in sequence order): one processed frame
+// to its consumers.
 void publish_frame(const ProcessedFrame& frame, const Settings& settings, DdsEndpoints& dds,
                    HealthReport& health, CalibrationManager& calibration,
                    std::atomic<std::uint64_t>& attitude_write_errors) {

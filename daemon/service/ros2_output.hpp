@@ -8,8 +8,9 @@
 // previous frame when tracking (mean over the interval), else "not provided" (-1); no linear
 // acceleration (-1). The stamp is the frame's mid-exposure time (UTC, as ROS time).
 //
-// Threads: publish_frame() from the publisher thread only (it keeps the previous frame for
-// the angular velocity), publish_health() from the supervisor; the writers are thread-safe.
+// Threads: publish_frame() from the pipeline's sink only, one call at a time (it keeps the
+// previous frame for the angular velocity), publish_health() from the supervisor; the writers are
+// thread-safe.
 
 #include <cstdint>
 #include <optional>

@@ -299,7 +299,7 @@ TEST(Pipeline, AStuckSourceIsNamedAndStopIsBounded) {
   const double stop_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_stop).count();
   EXPECT_EQ(abandoned, std::vector<std::string>{"acquisition"});
-  EXPECT_LT(stop_s, 1.0);  // 0.3 s bound; the workers and publisher end at once
+  EXPECT_LT(stop_s, 1.0);  // 0.3 s bound; the workers end at once
   source.release();        // the destructor then waits for the abandoned thread's end
 }
 
