@@ -3,6 +3,7 @@
 add_subdirectory(config)
 add_subdirectory(fits)
 add_subdirectory(sim_output)
+add_subdirectory(ins_file)
 add_subdirectory(dds)
 add_subdirectory(ros2)
 add_subdirectory(systemd)

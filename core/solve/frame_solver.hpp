@@ -34,6 +34,7 @@
 #include "core/astro/earth_orientation.hpp"
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
+#include "core/attitude/base_attitude_series.hpp"
 #include "core/attitude/frames.hpp"
 #include "core/attitude/wahba.hpp"
 #include "core/calib/sensor_model.hpp"
@@ -75,6 +76,13 @@ struct FrameConditions {
   // Why `site` is missing when one was expected (e.g. a stale ship's position), for the
   // attitude's reason; empty otherwise. The solver does not read it.
   std::string site_missing_reason;
+  // The base's attitude relative to NED at mid-exposure from an external source (an INS),
+  // interpolated by attitude::BaseAttitudeSeries (ned_from_base, covariance of dtheta in the
+  // base frame, rate, source); nullopt when none is configured or the samples could not give
+  // one, then `base_reference_missing_reason` says why (empty when no source is configured).
+  // Filled by the daemon; the solver does not read it yet.
+  std::optional<attitude::BaseReference> base_reference;
+  std::string base_reference_missing_reason;
 };
 
 // What tracking needs of an earlier frame: the camera and the catalog-frame attitude its

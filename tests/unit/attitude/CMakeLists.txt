@@ -3,3 +3,5 @@ startrack_add_test(NAME unit_attitude LABEL unit
   SOURCES wahba_test.cpp boresight_test.cpp LIBS startrack_attitude)
 startrack_add_test(NAME unit_attitude_frames LABEL unit
   SOURCES frames_test.cpp ros_frames_test.cpp mounting_test.cpp LIBS startrack_frames startrack_attitude)
+startrack_add_test(NAME unit_base_attitude_series LABEL unit
+  SOURCES base_attitude_series_test.cpp LIBS startrack_attitude)
