@@ -9,6 +9,7 @@ add_library(startrack_daemon_service STATIC
   service/messages.cpp
   service/health_report.cpp
   service/site_in_use.cpp
+  service/base_attitude_in_use.cpp
   service/path_checks.cpp
   service/instance_lock.cpp
   service/daemon_service.cpp

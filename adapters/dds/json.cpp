@@ -70,10 +70,30 @@ nlohmann::json attitude_to_json(const Attitude& a) {
     j["level_covariance_rad2"] = nlohmann::json::array();
     for (double c : a.level_covariance_rad2) j["level_covariance_rad2"].push_back(number(c));
   }
+  // The base reference (INS) and star minus INS.
+  j["base_reference_valid"] = a.base_reference_valid;
+  if (a.base_reference_valid) {
+    j["base_reference_source"] = to_string(a.base_reference_source);
+    j["q_ned_from_base_reference"] = {
+        a.q_ned_from_base_reference[0], a.q_ned_from_base_reference[1],
+        a.q_ned_from_base_reference[2], a.q_ned_from_base_reference[3]};
+  } else {
+    j["base_reference_reason"] = to_string(a.base_reference_reason);
+  }
+  j["star_minus_base_valid"] = a.star_minus_base_valid;
+  if (a.star_minus_base_valid) {
+    j["star_minus_base_yaw_deg"] = deg(a.star_minus_base_rad[0]);
+    j["star_minus_base_pitch_deg"] = deg(a.star_minus_base_rad[1]);
+    j["star_minus_base_roll_deg"] = deg(a.star_minus_base_rad[2]);
+    j["star_minus_base_sigma_yaw_arcsec"] = arcsec(a.star_minus_base_sigma_rad[0]);
+    j["star_minus_base_sigma_pitch_arcsec"] = arcsec(a.star_minus_base_sigma_rad[1]);
+    j["star_minus_base_sigma_roll_arcsec"] = arcsec(a.star_minus_base_sigma_rad[2]);
+  }
   return j;
 }
 
-nlohmann::json health_to_json(const SensorHealth& h) {
+// The fields every SensorHealth had before the base reference.
+static nlohmann::json health_fields_to_json(const SensorHealth& h) {
   return {{"sensor_id", to_string(h.sensor_id)},
           {"time", timestamp_to_json(h.time)},
           {"source", to_string(h.source)},
@@ -101,6 +121,31 @@ nlohmann::json health_to_json(const SensorHealth& h) {
           {"queue_depth", h.queue_depth},
           {"queue_capacity", h.queue_capacity},
           {"software_version", to_string(h.software_version)}};
+}
+
+nlohmann::json health_to_json(const SensorHealth& h) {
+  nlohmann::json j = health_fields_to_json(h);
+  j["base_samples_accepted"] = h.base_samples_accepted;
+  j["base_refused"] = {{"non_finite", h.base_refused_non_finite},
+                       {"not_rotation", h.base_refused_not_rotation},
+                       {"bad_sigma", h.base_refused_bad_sigma},
+                       {"out_of_order", h.base_refused_out_of_order},
+                       {"future", h.base_refused_future}};
+  j["base_missing"] = {{"no_samples", h.base_missing_no_samples},
+                       {"stale", h.base_missing_stale},
+                       {"gap", h.base_missing_gap},
+                       {"beyond_newest", h.base_missing_beyond},
+                       {"before_oldest", h.base_missing_before}};
+  j["star_minus_base_count"] = h.star_minus_base_count;
+  if (h.star_minus_base_count > 0) {
+    j["star_minus_base_mean_deg"] = {deg(h.star_minus_base_mean_rad[0]),
+                                     deg(h.star_minus_base_mean_rad[1]),
+                                     deg(h.star_minus_base_mean_rad[2])};
+    j["star_minus_base_spread_deg"] = {deg(h.star_minus_base_spread_rad[0]),
+                                       deg(h.star_minus_base_spread_rad[1]),
+                                       deg(h.star_minus_base_spread_rad[2])};
+  }
+  return j;
 }
 
 nlohmann::json status_to_json(const CalibrationStatus& s) {

@@ -35,6 +35,14 @@ Qos topic_qos(TopicId topic) {
       dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
       dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
       break;
+    case TopicId::kBaseAttitude:
+      // A stream interpolated sample to sample: a lost sample is a gap (the frames about it
+      // lose their reference), so reliable; volatile: a daemon starting later has no use for
+      // old samples (they would be stale); kBaseAttitudeDepth covers a reader's poll period.
+      dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, kReliableMaxBlocking);
+      dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
+      dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kBaseAttitudeDepth);
+      break;
   }
   return q;
 }

@@ -8,6 +8,8 @@
 //                                 liveliness automatic, lease kStatusLivelinessLease
 //   startrack/SensorHealth        reliable     transient-local  keep last 1 (per sensor)
 //   startrack/ShipPosition        reliable     transient-local  keep last 1 (per sensor)
+//   startrack/BaseAttitude        reliable     volatile         keep last kBaseAttitudeDepth
+//                                                               (per base)
 //
 // The same QoS is set on the topic, on every writer and on every reader, so any startrack
 // writer matches any startrack reader; a subscriber built on another DDS implementation
@@ -24,11 +26,15 @@ enum class TopicId {
   kCalibrationRequest,
   kCalibrationStatus,
   kSensorHealth,
-  kShipPosition
+  kShipPosition,
+  kBaseAttitude
 };
 
 inline constexpr std::int32_t kAttitudeDepth = 8;  // samples kept per sensor for a slow reader
 inline constexpr std::int32_t kRequestDepth = 16;  // requests kept per sensor (a burst)
+// BaseAttitude samples kept per base: 0.3 s of a 200 Hz INS, 1.3 s at 50 Hz, for a reader
+// that takes them every few tens of ms.
+inline constexpr std::int32_t kBaseAttitudeDepth = 64;
 inline constexpr dds_duration_t kReliableMaxBlocking = DDS_MSECS(100);  // write() may block
 // CalibrationStatus writers: automatic liveliness with this lease (asserted by Cyclone for
 // the participant); a reader sees the writer lost within about this time after its process

@@ -15,6 +15,7 @@ using CalibrationStatus = startrack_CalibrationStatus;
 using SensorHealth = startrack_SensorHealth;
 using Timestamp = startrack_Timestamp;
 using ShipPosition = startrack_ShipPosition;
+using BaseAttitude = startrack_BaseAttitude;
 
 template <typename T>
 struct TopicTraits;  // only the types below have topics
@@ -52,6 +53,13 @@ struct TopicTraits<ShipPosition> {
   static constexpr const char* kName = "startrack/ShipPosition";
   static constexpr TopicId kId = TopicId::kShipPosition;
   static const dds_topic_descriptor_t* descriptor() { return &startrack_ShipPosition_desc; }
+};
+
+template <>
+struct TopicTraits<BaseAttitude> {
+  static constexpr const char* kName = "startrack/BaseAttitude";
+  static constexpr TopicId kId = TopicId::kBaseAttitude;
+  static const dds_topic_descriptor_t* descriptor() { return &startrack_BaseAttitude_desc; }
 };
 
 // The generated structs hold bounded strings inline and no sequences: a sample is plain data,

@@ -1,8 +1,10 @@
 # startrack_attitude: Wahba solution with covariance, boresight/roll, apparent directions
 # (aberration), yaw/pitch/roll to local level, the base attitude series of an INS
-# (base_attitude_series: bounded, slerp to a frame's time); for ident, solve, calib_fit and sim.
+# (base_attitude_series: bounded, slerp to a frame's time) and star minus INS
+# (base_comparison); for ident, solve, calib_fit and sim.
 add_library(startrack_attitude STATIC
   base_attitude_series.cpp
+  base_comparison.cpp
   wahba.cpp
   boresight.cpp
   apparent_directions.cpp

@@ -9,6 +9,7 @@
 
 #include "core/astro/places.hpp"
 #include "core/attitude/apparent_directions.hpp"
+#include "core/attitude/base_comparison.hpp"
 #include "core/attitude/local_level.hpp"
 #include "core/attitude/wahba.hpp"
 #include "core/common/input_error.hpp"
@@ -38,33 +39,11 @@ double ms_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-// Rotation exp(-[v x]) (the attitude-error convention of core/attitude/wahba.hpp).
-Eigen::Matrix3d error_rotation(const Eigen::Vector3d& v) {
-  const double angle = v.norm();
-  if (angle == 0.0) return Eigen::Matrix3d::Identity();
-  return Eigen::AngleAxisd(-angle, v / angle).toRotationMatrix();
-}
-
-double wrap_pi(double angle_rad) {
-  return std::remainder(angle_rad, 2.0 * kPi);
-}
-
-// 1-sigma of yaw, pitch, roll from the attitude covariance (base frame), by a numerical
-// Jacobian of the Euler angles with respect to the attitude error.
+// 1-sigma of yaw, pitch, roll from the attitude covariance (base frame): the Euler-angle
+// projection of core/attitude/base_comparison.hpp (the one Jacobian of the angles).
 Eigen::Vector3d base_angles_sigma(const Eigen::Matrix3d& base_from_ned,
                                   const Eigen::Matrix3d& covariance_rad2) {
-  const frames::BaseAngles a0 = frames::base_angles_of(base_from_ned.transpose());
-  constexpr double kStep = 1e-6;
-  Eigen::Matrix3d jacobian;
-  for (int k = 0; k < 3; ++k) {
-    const Eigen::Matrix3d perturbed =
-        error_rotation(kStep * Eigen::Vector3d::Unit(k)) * base_from_ned;
-    const frames::BaseAngles a = frames::base_angles_of(perturbed.transpose());
-    jacobian(0, k) = wrap_pi(a.yaw_rad - a0.yaw_rad) / kStep;
-    jacobian(1, k) = wrap_pi(a.pitch_rad - a0.pitch_rad) / kStep;
-    jacobian(2, k) = wrap_pi(a.roll_rad - a0.roll_rad) / kStep;
-  }
-  const Eigen::Matrix3d c = jacobian * covariance_rad2 * jacobian.transpose();
+  const Eigen::Matrix3d c = attitude::base_angles_covariance_rad2(base_from_ned, covariance_rad2);
   return Eigen::Vector3d(std::sqrt(std::max(0.0, c(0, 0))), std::sqrt(std::max(0.0, c(1, 1))),
                          std::sqrt(std::max(0.0, c(2, 2))));
 }

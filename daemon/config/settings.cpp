@@ -326,9 +326,10 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
                      "required)");
   }
   MapReader r(root, "", config::Origin{source_name, config_dir});
-  r.allow({"sensor_id", "log_level", "log_target", "state_dir", "catalog", "database", "dds",
-           "sensor_model", "site", "position", "time", "weather", "pipeline", "solver",
-           "calibration", "health", "systemd", "ros2", "source"});
+  r.allow({"sensor_id", "log_level", "log_target",   "state_dir", "catalog",
+           "database",  "dds",       "sensor_model", "site",      "position",
+           "time",      "weather",   "pipeline",     "solver",    "calibration",
+           "health",    "systemd",   "ros2",         "source",    "base_attitude"});
   Settings s;
   s.source_name = source_name;
   s.config_dir = config_dir;
@@ -374,6 +375,31 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
                                .value_or(s.position.max_age_s);
     s.position.max_future_s = position.real("max_future_s", Bounds::closed(0.0, 3600.0), "s")
                                   .value_or(s.position.max_future_s);
+  }
+  {
+    MapReader base = r.map("base_attitude");
+    base.allow({"from_dds", "base_id", "source", "max_age_s", "max_gap_s", "max_hold_s",
+                "max_future_s", "max_span_s", "max_samples", "wait_s"});
+    BaseAttitudeSettings& b = s.base_attitude;
+    b.from_dds = base.boolean("from_dds").value_or(b.from_dds);
+    if (const auto id = base.text("base_id")) {
+      if (!valid_sensor_id(*id))
+        base.fail("base_id", "must be 1 to 32 characters of A-Z, a-z, 0-9, '_' and '-'");
+      b.base_id = *id;
+    }
+    if (const auto source = base.text("source")) {
+      if (source->size() > 31) base.fail("source", "must be at most 31 characters");
+      b.source = *source;
+    }
+    b.max_age_s = base.real("max_age_s", Bounds::closed(0.001, 3600.0), "s").value_or(b.max_age_s);
+    b.max_gap_s = base.real("max_gap_s", Bounds::closed(0.001, 60.0), "s").value_or(b.max_gap_s);
+    b.max_hold_s = base.real("max_hold_s", Bounds::closed(0.001, 60.0), "s").value_or(b.max_hold_s);
+    b.max_future_s =
+        base.real("max_future_s", Bounds::closed(0.001, 3600.0), "s").value_or(b.max_future_s);
+    b.max_span_s = base.real("max_span_s", Bounds::closed(1.0, 3600.0), "s").value_or(b.max_span_s);
+    b.max_samples =
+        static_cast<int>(base.integer("max_samples", 16, 1'000'000).value_or(b.max_samples));
+    b.wait_s = base.real("wait_s", Bounds::closed(0.0, 2.0), "s").value_or(b.wait_s);
   }
   if (r.has("time")) {
     MapReader time = r.map("time");

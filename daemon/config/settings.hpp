@@ -70,6 +70,23 @@ struct PositionSettings {
   double max_future_s = 1.0;  // a time stamp later than the clock by more than this: refused
 };
 
+// The base's attitude from the navigation system (topic startrack/BaseAttitude), interpolated
+// to each frame's mid-exposure (core/attitude/base_attitude_series.hpp,
+// daemon/service/base_attitude_in_use.hpp): the attitude's base reference and the live
+// star-minus-INS comparison (docs/attitude.md).
+struct BaseAttitudeSettings {
+  bool from_dds = false;      // subscribe to startrack/BaseAttitude
+  std::string base_id;        // the BaseAttitude key taken; "" = sensor_id
+  std::string source;         // only samples of this source (BaseAttitude.source); "" = any
+  double max_age_s = 1.0;     // the newest sample further before a frame: stale
+  double max_gap_s = 0.25;    // bracketing samples further apart: no reference
+  double max_hold_s = 0.05;   // a frame this far after the newest sample is held, no further
+  double max_future_s = 1.0;  // a sample stamped further ahead of the clock: refused
+  double max_span_s = 10.0;   // samples kept: this long before the newest ...
+  int max_samples = 4096;     // ... and at most this many
+  double wait_s = 0.1;        // a worker waits this long for a sample after the frame
+};
+
 struct PipelineSettings {
   int workers = 0;  // worker threads as configured, 0..64; 0 = one per core
   // The worker count to start: `workers`, or std::thread::hardware_concurrency() (at least 1)
@@ -150,6 +167,8 @@ struct Settings {
   SensorModelSettings sensor_model;  // required key
   std::optional<astro::Site> site;   // a static site (yaw/pitch/roll to local level)
   PositionSettings position;         // or a moving ship's position from DDS
+  // The ship's attitude from DDS (an INS), if any.
+  BaseAttitudeSettings base_attitude;
   TimeSettings time;
   astro::Weather weather;  // defaults of core/astro/site.hpp (pressure 0 = no refraction)
   PipelineSettings pipeline;

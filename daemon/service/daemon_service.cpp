@@ -32,6 +32,7 @@
 #include "daemon/calibration/calibration_manager.hpp"
 #include "daemon/pipeline/bounded_thread.hpp"
 #include "daemon/pipeline/pipeline.hpp"
+#include "daemon/service/base_attitude_in_use.hpp"
 #include "daemon/service/health_report.hpp"
 #include "daemon/service/instance_lock.hpp"
 #include "daemon/service/messages.hpp"
@@ -217,6 +218,11 @@ struct DdsEndpoints {
         request_reader(participant, request_topic, 1024),
         position_reader(participant, position_topic) {
     if (settings.ros2.enabled) ros2.emplace(participant, settings.ros2);
+    if (settings.base_attitude.from_dds) {
+      // A deep cache: a burst is taken in batches, the oldest beyond it dropped by DDS.
+      base_topic.emplace(participant);
+      base_reader.emplace(participant, *base_topic, 1024);
+    }
     spdlog::info("DDS domain {} up; publishing as sensor '{}'", participant.domain_id(),
                  settings.sensor_id);
     if (settings.dds.security) {
@@ -236,6 +242,8 @@ struct DdsEndpoints {
   dds::Writer<dds::CalibrationStatus> status_writer;
   dds::Reader<dds::CalibrationRequest> request_reader;
   dds::Reader<dds::ShipPosition> position_reader;
+  std::optional<dds::Topic<dds::BaseAttitude>> base_topic;  // base_attitude.from_dds
+  std::optional<dds::Reader<dds::BaseAttitude>> base_reader;
   std::optional<Ros2Output> ros2;  // settings.ros2.enabled: rt/ topics beside the native ones
 };
 
@@ -352,7 +360,7 @@ void publish_frame(const ProcessedFrame& frame, const Settings& settings, DdsEnd
 void supervise(const Settings& settings, systemd::SignalWaiter& signals,
                systemd::ServiceNotifier& notifier, plugins::FrameSource& source,
                const Pipeline& pipeline, const solve::SolveSession& session, HealthReport& health,
-               DdsEndpoints& dds) {
+               DdsEndpoints& dds, const BaseAttitudeInUse& base) {
   const auto health_period = std::chrono::milliseconds(
       static_cast<std::int64_t>(std::llround(settings.health.period_s * 1000.0)));
   std::optional<std::chrono::microseconds> watchdog =
@@ -380,7 +388,8 @@ void supervise(const Settings& settings, systemd::SignalWaiter& signals,
       plugins::SourceHealth sh = source.health();
       if (stall) sh.detail = "STALLED: " + *stall;
       const PipelineCounters pc = pipeline.counters();
-      const dds::SensorHealth h = health.report(source.name(), sh, pc);
+      dds::SensorHealth h = health.report(source.name(), sh, pc);
+      set_base_attitude_counts(h, base.counters());
       try {
         dds.health_writer.write(h);
       } catch (const std::exception& e) {
@@ -460,11 +469,14 @@ std::string joined(const std::vector<std::string>& names) {
 
 // Stage: the last SensorHealth and the run's summary (after every thread has stopped).
 void report_stopped(const Pipeline& pipeline, plugins::FrameSource& source, HealthReport& health,
-                    DdsEndpoints& dds, std::chrono::steady_clock::time_point t_stop) {
+                    DdsEndpoints& dds, const BaseAttitudeInUse& base,
+                    std::chrono::steady_clock::time_point t_stop) {
   const PipelineCounters pc = pipeline.counters();
   const plugins::SourceHealth sh = source.health();
   try {
-    dds.health_writer.write(health.report(source.name(), sh, pc));
+    dds::SensorHealth h = health.report(source.name(), sh, pc);
+    set_base_attitude_counts(h, base.counters());
+    dds.health_writer.write(h);
   } catch (const std::exception& e) {
     spdlog::error("final SensorHealth not published: {}", e.what());
   }
@@ -507,6 +519,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   solve::SolveSession session(in.db, solve::to_options(settings.solver, settings.pipeline.tracking),
                               in.initial);
   SiteInUse site(settings);
+  BaseAttitudeInUse base(settings);
   const solve::TimeReference time_reference{in.iers ? &*in.iers : nullptr, settings.time.dut1_s,
                                             "time.dut1_s"};
   // Once per frame, on the worker; carried with the frame to the sink.
@@ -516,6 +529,10 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
     solve::FrameConditions c =
         solve::frame_conditions(utc_posix_ns, time_reference, choice.site, settings.weather);
     c.site_missing_reason = std::move(choice.why_none);
+    // The INS's attitude at mid-exposure, or why there is none (base_attitude.from_dds).
+    BaseChoice base_choice = base.at(utc_posix_ns);
+    c.base_reference = std::move(base_choice.reference);
+    c.base_reference_missing_reason = std::move(base_choice.why_none);
     return c;
   };
 
@@ -560,13 +577,29 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
     }
   });
 
+  // BaseAttitude samples, on their own thread: a worker may wait for the one after its frame.
+  std::optional<BoundedThread> base_wire;
+  if (dds.base_reader) {
+    base_wire.emplace("base attitude", [&] {
+      while (!stopping) {
+        try {
+          if (!dds.base_reader->wait(50ms)) continue;
+          for (const dds::BaseAttitude& m : dds.base_reader->take(1024)) base.offer(m);
+        } catch (const std::exception& e) {
+          spdlog::error("base attitude: {}", escape_for_log(e.what(), 400));
+          std::this_thread::sleep_for(200ms);
+        }
+      }
+    });
+  }
+
   pipeline.start();
   notifier.ready("started: source " + in.source->name() + ", model " + in.initial.calibration_id);
   spdlog::info("startrackd ready: {} worker(s), queue {}, sensor model {} ({})",
                pipeline_options.workers, pipeline_options.queue_capacity, in.initial.model->name(),
                in.initial.calibration_id);
 
-  supervise(settings, signals, notifier, *in.source, pipeline, session, health, dds);
+  supervise(settings, signals, notifier, *in.source, pipeline, session, health, dds, base);
 
   notifier.stopping();
   const auto t_stop = std::chrono::steady_clock::now();
@@ -584,6 +617,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
     const auto late = std::max(deadline, std::chrono::steady_clock::now() + 200ms);
     if (!calibration_stop.join_until(late)) abandoned.push_back(calibration_stop.name());
     if (!wire.join_until(late)) abandoned.push_back(wire.name());
+    if (base_wire && !base_wire->join_until(late)) abandoned.push_back(base_wire->name());
     if (!abandoned.empty()) {
       // The abandoned threads still use the pipeline, the source and DDS: no destructor may
       // run. The log says which, then the process ends here.
@@ -596,7 +630,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
       std::_Exit(kExitStopTimeout);
     }
   }
-  report_stopped(pipeline, *in.source, health, dds, t_stop);
+  report_stopped(pipeline, *in.source, health, dds, base, t_stop);
   return kExitOk;
 }
 

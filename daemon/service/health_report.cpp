@@ -7,6 +7,7 @@
 #include "adapters/dds/bounded_string.hpp"
 #include "adapters/dds/timestamp.hpp"
 #include "core/common/version.hpp"
+#include "daemon/service/messages.hpp"
 
 namespace startrack::daemon {
 
@@ -55,6 +56,11 @@ void HealthReport::record(const ProcessedFrame& frame) {
   interval_latency_s_.push_back(frame.latency_s);
   if (run_latency_s_.size() < 1'000'000) run_latency_s_.push_back(frame.latency_s);
   if (frame.solution.status == solve::SolveStatus::kValid) ++interval_valid_;
+  if (const auto d = star_minus_base_of(frame)) {
+    star_minus_base_.push_back(
+        {d->yaw_pitch_roll_rad.x(), d->yaw_pitch_roll_rad.y(), d->yaw_pitch_roll_rad.z()});
+    if (star_minus_base_.size() > kStarMinusBaseWindow) star_minus_base_.pop_front();
+  }
 }
 
 dds::SensorHealth HealthReport::report(const std::string& source_name,
@@ -64,8 +70,22 @@ dds::SensorHealth HealthReport::report(const std::string& source_name,
   std::uint64_t valid = 0;
   const auto now = std::chrono::steady_clock::now();
   double interval_s = 0.0;
+  std::array<double, 3> mean{}, spread{};
+  std::size_t compared = 0;
   {
     std::lock_guard lock(mutex_);
+    // Mean and sample standard deviation of star minus INS over the window.
+    compared = star_minus_base_.size();
+    for (const auto& d : star_minus_base_) {
+      for (std::size_t i = 0; i < 3; ++i) mean[i] += d[i] / static_cast<double>(compared);
+    }
+    if (compared > 1) {
+      for (const auto& d : star_minus_base_) {
+        for (std::size_t i = 0; i < 3; ++i)
+          spread[i] += (d[i] - mean[i]) * (d[i] - mean[i]) / static_cast<double>(compared - 1);
+      }
+      for (double& v : spread) v = std::sqrt(v);
+    }
     latency.swap(interval_latency_s_);
     valid = interval_valid_;
     interval_valid_ = 0;
@@ -106,6 +126,11 @@ dds::SensorHealth HealthReport::report(const std::string& source_name,
   h.queue_depth = static_cast<std::uint32_t>(pipeline.queue_depth);
   h.queue_capacity = static_cast<std::uint32_t>(pipeline.queue_capacity);
   dds::copy_bounded(h.software_version, software_version());
+  h.star_minus_base_count = static_cast<std::uint32_t>(compared);
+  for (std::size_t i = 0; i < 3; ++i) {
+    h.star_minus_base_mean_rad[i] = mean[i];
+    h.star_minus_base_spread_rad[i] = spread[i];
+  }
   return h;
 }
 

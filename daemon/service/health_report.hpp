@@ -3,8 +3,10 @@
 // the last reporting interval. record() runs on the publisher thread, report() on the main
 // thread; a mutex keeps them apart.
 
+#include <array>
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -27,7 +29,7 @@ class HealthReport {
  public:
   explicit HealthReport(std::string sensor_id);
 
-  // One published frame (publisher thread).
+  // One published frame (publisher thread): latency, validity and star minus INS.
   void record(const ProcessedFrame& frame);
 
   // The SensorHealth of the interval since the previous report (main thread).
@@ -44,6 +46,9 @@ class HealthReport {
   std::vector<double> run_latency_s_;
   std::uint64_t interval_valid_ = 0;
   std::uint64_t last_received_ = 0;
+  // Star minus INS (yaw, pitch, roll) of the last kStarMinusBaseWindow frames that had both.
+  static constexpr std::size_t kStarMinusBaseWindow = 300;
+  std::deque<std::array<double, 3>> star_minus_base_;
   std::chrono::steady_clock::time_point last_report_ = std::chrono::steady_clock::now();
 };
 

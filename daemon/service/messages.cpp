@@ -5,6 +5,7 @@
 
 #include "adapters/dds/bounded_string.hpp"
 #include "adapters/dds/timestamp.hpp"
+#include "core/attitude/base_comparison.hpp"
 #include "core/attitude/frames.hpp"
 #include "core/common/units.hpp"
 
@@ -77,6 +78,29 @@ bool terminated(const char (&text)[N]) {
   return std::memchr(text, '\0', N) != nullptr;
 }
 
+// The base reference of the frame's conditions and the star-minus-INS difference.
+void set_base_reference(dds::Attitude& a, const ProcessedFrame& frame) {
+  a.q_ned_from_base_reference[0] = 1.0;
+  if (!frame.conditions) return;
+  const solve::FrameConditions& c = *frame.conditions;
+  if (!c.base_reference) {
+    dds::copy_bounded(a.base_reference_reason, c.base_reference_missing_reason);
+    return;
+  }
+  a.base_reference_valid = true;
+  dds::copy_bounded(a.base_reference_source, c.base_reference->source);
+  const Eigen::Quaterniond q(c.base_reference->ned_from_base);
+  const auto qs = frames::scalar_first(q.w() < 0.0 ? Eigen::Quaterniond(-q.coeffs()) : q);
+  for (std::size_t i = 0; i < 4; ++i) a.q_ned_from_base_reference[i] = qs[i];
+  if (const std::optional<attitude::StarMinusBase> d = star_minus_base_of(frame)) {
+    a.star_minus_base_valid = true;
+    for (int i = 0; i < 3; ++i) {
+      a.star_minus_base_rad[i] = d->yaw_pitch_roll_rad[i];
+      a.star_minus_base_sigma_rad[i] = d->sigma_rad[i];
+    }
+  }
+}
+
 }  // namespace
 
 dds::Attitude attitude_message(const ProcessedFrame& frame, const std::string& sensor_id) {
@@ -137,7 +161,26 @@ dds::Attitude attitude_message(const ProcessedFrame& frame, const std::string& s
               frame.conditions->site_missing_reason;
   }
   dds::copy_bounded(a.reason, reason);
+  set_base_reference(a, frame);
   return a;
+}
+
+std::optional<attitude::StarMinusBase> star_minus_base_of(const ProcessedFrame& frame) {
+  if (!solve::has_attitude(frame.solution) || !frame.solution.base_angles || !frame.conditions ||
+      !frame.conditions->base_reference)
+    return std::nullopt;
+  return attitude::star_minus_base(frame.solution.local_level, *frame.conditions->base_reference);
+}
+
+attitude::BaseAttitudeSample base_sample_from_message(const dds::BaseAttitude& m) {
+  attitude::BaseAttitudeSample s;
+  s.utc_ns = m.time.utc_posix_ns;
+  s.q_ned_from_base =
+      Eigen::Quaterniond(m.q_ned_from_base[0], m.q_ned_from_base[1], m.q_ned_from_base[2],
+                         m.q_ned_from_base[3]);  // not normalised: the series judges the norm
+  s.sigma_rad = Eigen::Vector3d(m.sigma_rad[0], m.sigma_rad[1], m.sigma_rad[2]);
+  s.source = dds::to_string(m.source);
+  return s;
 }
 
 dds::CalibrationStatus status_message(const CalibrationStatusUpdate& u,

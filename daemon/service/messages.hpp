@@ -3,9 +3,12 @@
 // The DDS side of every value (units, frames, sign conventions) is defined in the IDL; this
 // is the one place that maps to it.
 
+#include <optional>
 #include <string>
 
 #include "adapters/dds/topic_traits.hpp"
+#include "core/attitude/base_attitude_series.hpp"
+#include "core/attitude/base_comparison.hpp"
 #include "daemon/calibration/calibration_request.hpp"
 #include "daemon/pipeline/pipeline.hpp"
 
@@ -13,6 +16,14 @@ namespace startrack::daemon {
 
 // The Attitude sample of a processed frame.
 dds::Attitude attitude_message(const ProcessedFrame& frame, const std::string& sensor_id);
+
+// Star minus INS of a processed frame (core/attitude/base_comparison.hpp): with an attitude, a
+// local level and a base reference; nullopt otherwise. The Attitude and SensorHealth both take
+// it from here.
+std::optional<attitude::StarMinusBase> star_minus_base_of(const ProcessedFrame& frame);
+
+// A BaseAttitude from the wire as the series takes it (judged there, not here).
+attitude::BaseAttitudeSample base_sample_from_message(const dds::BaseAttitude& message);
 
 // The CalibrationStatus sample of a manager update.
 dds::CalibrationStatus status_message(const CalibrationStatusUpdate& update,

@@ -102,8 +102,8 @@ else
 fi
 command -v openssl >/dev/null || die "openssl is not installed"
 
-# The topics (idl/startrack.idl, adapters/dds/topic_traits.hpp) and startrack/BaseAttitude,
-# the base attitude from the navigation system (a future topic: its rule is in place).
+# The topics (idl/startrack.idl, adapters/dds/topic_traits.hpp); startrack/BaseAttitude is
+# the base attitude from the navigation system's INS (base_attitude.from_dds).
 T_ATT=startrack/Attitude
 T_HEALTH=startrack/SensorHealth
 T_REQ=startrack/CalibrationRequest

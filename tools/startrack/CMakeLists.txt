@@ -25,6 +25,8 @@ target_link_libraries(startrack PRIVATE startrack_cli_main startrack_warnings
 target_link_libraries(startrack PRIVATE startrack_catalog)
 target_link_libraries(startrack PRIVATE startrack_image startrack_fits startrack_fits_observation)
 target_link_libraries(startrack PRIVATE startrack_sim_output startrack_sim)
+# simulate --motion ship: the ship profile and its INS file.
+target_link_libraries(startrack PRIVATE startrack_sim_sequence startrack_ins_file)
 target_link_libraries(startrack PRIVATE startrack_ident startrack_attitude)
 target_link_libraries(startrack PRIVATE startrack_solve)
 # solve --calibration reads calibration files (calibration_file.cpp); no Ceres code is pulled in.
@@ -61,6 +63,14 @@ target_compile_definitions(startrack-fakecam PRIVATE ${startrack_cli_definitions
 target_link_libraries(startrack-fakecam PRIVATE startrack_cli_main startrack_warnings
   startrack_fakecam startrack_sim_settings)
 
+# navsim: a simulated INS publishing startrack/BaseAttitude beside a startrackd on its sim
+# source (the same motion and epoch; core/sim/ins_stream).
+add_executable(startrack-navsim navsim_main.cpp cmd_navsim.cpp)
+target_compile_definitions(startrack-navsim PRIVATE ${startrack_cli_definitions})
+target_link_libraries(startrack-navsim PRIVATE startrack_cli_main startrack_warnings
+  startrack_dds startrack_cli_dds_security startrack_sim_settings startrack_sim_sequence
+  startrack_config startrack_ins_file)
+
 # status: the latest SensorHealth and CalibrationStatus of every sensor (one-shot).
 add_executable(startrack-status status_main.cpp cmd_status.cpp)
 target_compile_definitions(startrack-status PRIVATE ${startrack_cli_definitions})
@@ -76,4 +86,4 @@ target_link_libraries(startrack-calibration PRIVATE startrack_cli_main startrack
 
 # Building (and testing) `startrack` builds the commands it runs.
 add_dependencies(startrack startrack-calibrate startrack-monitor startrack-fakecam
-  startrack-status startrack-calibration)
+  startrack-status startrack-calibration startrack-navsim)

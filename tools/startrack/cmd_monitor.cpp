@@ -88,6 +88,17 @@ void print_attitude(const dds::Attitude& a) {
               static_cast<double>(a.latency_ns) * 1e-6, dds::to_string(a.calibration_id).c_str());
   const std::string reason = dds::to_string(a.reason);
   if (!reason.empty()) std::printf("  (%s)", reason.c_str());
+  // Star minus INS, or why the INS reference is missing.
+  if (a.star_minus_base_valid) {
+    std::printf("  star-INS yaw %+.4f pitch %+.4f roll %+.4f deg (sigma %.0f/%.0f/%.0f\")",
+                rad_to_deg(a.star_minus_base_rad[0]), rad_to_deg(a.star_minus_base_rad[1]),
+                rad_to_deg(a.star_minus_base_rad[2]), rad_to_arcsec(a.star_minus_base_sigma_rad[0]),
+                rad_to_arcsec(a.star_minus_base_sigma_rad[1]),
+                rad_to_arcsec(a.star_minus_base_sigma_rad[2]));
+  }
+  const std::string base_reason = dds::to_string(a.base_reference_reason);
+  if (!a.base_reference_valid && !base_reason.empty())
+    std::printf("  (no INS reference: %s)", base_reason.c_str());
   std::printf("\n");
   std::fflush(stdout);
 }
@@ -109,6 +120,27 @@ void print_health(const dds::SensorHealth& h) {
       h.queue_capacity);
   const std::string detail = dds::to_string(h.camera_detail);
   if (!detail.empty()) std::printf("  (%s)", detail.c_str());
+  if (h.star_minus_base_count > 0) {
+    std::printf(
+        "  star-INS over %u: mean yaw/pitch/roll %+.4f/%+.4f/%+.4f deg spread %.4f/%.4f/%.4f",
+        h.star_minus_base_count, rad_to_deg(h.star_minus_base_mean_rad[0]),
+        rad_to_deg(h.star_minus_base_mean_rad[1]), rad_to_deg(h.star_minus_base_mean_rad[2]),
+        rad_to_deg(h.star_minus_base_spread_rad[0]), rad_to_deg(h.star_minus_base_spread_rad[1]),
+        rad_to_deg(h.star_minus_base_spread_rad[2]));
+  }
+  const unsigned long long refused = h.base_refused_non_finite + h.base_refused_not_rotation +
+                                     h.base_refused_bad_sigma + h.base_refused_out_of_order +
+                                     h.base_refused_future;
+  if (h.base_samples_accepted > 0 || refused > 0) {
+    std::printf(
+        "  INS samples %llu refused %llu (nan/rot/sigma/order/future %llu/%llu/%llu/%llu/%llu)",
+        static_cast<unsigned long long>(h.base_samples_accepted), refused,
+        static_cast<unsigned long long>(h.base_refused_non_finite),
+        static_cast<unsigned long long>(h.base_refused_not_rotation),
+        static_cast<unsigned long long>(h.base_refused_bad_sigma),
+        static_cast<unsigned long long>(h.base_refused_out_of_order),
+        static_cast<unsigned long long>(h.base_refused_future));
+  }
   std::printf("\n");
   std::fflush(stdout);
 }

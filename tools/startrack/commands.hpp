@@ -17,5 +17,6 @@ void add_monitor_command(CLI::App& app);      // monitor
 void add_fakecam_command(CLI::App& app);      // fakecam
 void add_status_command(CLI::App& app);       // status
 void add_calibration_command(CLI::App& app);  // calibration list | show | rollback
+void add_navsim_command(CLI::App& app);       // navsim
 
 }  // namespace startrack::cli

@@ -31,6 +31,9 @@ constexpr ExternalCommand kExternalCommands[] = {
     {"calibration",
      "List and show the calibrations of the state directory; roll a startrackd back to one "
      "(see startrack calibration --help)"},
+    {"navsim",
+     "A simulated INS publishing startrack/BaseAttitude beside a startrackd on its sim source "
+     "(see startrack navsim --help)"},
 };
 
 }  // namespace

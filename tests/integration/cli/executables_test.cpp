@@ -32,7 +32,7 @@ TEST(CliExecutables, HelpListsEverySubcommand) {
   const ProcessRun help = run(std::string(STARTRACK_BIN) + " --help");
   ASSERT_EQ(help.status, 0) << help.output;
   for (const char* command : {"catalog", "simulate", "extract", "db", "solve", "calibrate",
-                              "monitor", "fakecam", "status", "calibration"}) {
+                              "monitor", "fakecam", "status", "calibration", "navsim"}) {
     EXPECT_NE(help.output.find(std::string("  ") + command + " "), std::string::npos)
         << command << " missing from:\n"
         << help.output;

@@ -101,3 +101,12 @@ target_compile_definitions(integration_daemon_operations PRIVATE
 add_dependencies(integration_daemon_operations startrackd startrack)
 # The lifecycle test writes calibration files of its own (the corrupt-current fallback).
 target_link_libraries(integration_daemon_lifecycle PRIVATE startrack_calib_fit)
+# The INS as the base reference (issue 15): startrack navsim's BaseAttitude stream beside the
+# sim source (live star-minus-INS comparison with a heading bias), and bad INS input over DDS.
+startrack_add_test(NAME integration_daemon_base_attitude LABEL integration
+  SOURCES base_attitude_test.cpp LIBS startrack_dds startrack_attitude nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 300)
+target_compile_definitions(integration_daemon_base_attitude PRIVATE
+  STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>"
+  NAVSIM_BIN="$<TARGET_FILE:startrack-navsim>")
+add_dependencies(integration_daemon_base_attitude startrackd startrack-navsim)

@@ -1,6 +1,6 @@
-// Tests of core/attitude/base_attitude_series: every refusal of a sample and of a lookup names
-// its reason, the interpolation is on the rotation group (slerp) with the rate and the
-// covariance it promises, and a burst of samples stays bounded.
+// Tests of core/attitude/base_attitude_series (and base_comparison, at the end): every refusal of a
+// sample and of a lookup names its reason, the interpolation is on the rotation group (slerp) with
+// the rate and the covariance it promises, and a burst of samples stays bounded.
 #include "core/attitude/base_attitude_series.hpp"
 
 #include <gtest/gtest.h>
@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/attitude/base_comparison.hpp"
 #include "core/attitude/frames.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
@@ -190,6 +191,43 @@ TEST(BaseAttitudeSeries, RefusesBadLimits) {
   limits = {};
   limits.max_samples = 1;
   EXPECT_THROW(BaseAttitudeSeries{limits}, InputError);
+}
+
+}  // namespace
+}  // namespace startrack::attitude
+
+// Tests of core/attitude/base_comparison: star minus INS per Euler angle.
+
+namespace startrack::attitude {
+namespace {
+
+// An INS whose heading reads 0.1 deg too much, on a ship rolled 10 deg and pitched 3 deg:
+// star minus INS is exactly -0.1 deg of yaw and nothing else (a rotation vector in the base
+// frame would have shared it between z and y); its sigma is the two sigmas in quadrature.
+TEST(StarMinusBase, AHeadingBiasIsAYawDifferenceAtAnyRoll) {
+  const frames::BaseAngles truth{deg_to_rad(123.0), deg_to_rad(3.0), deg_to_rad(10.0)};
+  frames::LocalLevelAttitude star;
+  star.base_from_ned = frames::ned_from_base_of(truth).transpose();
+  star.covariance_rad2 = Eigen::Vector3d::Constant(std::pow(arcsec_to_rad(10.0), 2)).asDiagonal();
+  BaseReference ins;
+  ins.ned_from_base =
+      frames::ned_from_base_of({truth.yaw_rad + deg_to_rad(0.1), truth.pitch_rad, truth.roll_rad});
+  ins.covariance_rad2 =
+      Eigen::Vector3d(std::pow(deg_to_rad(0.01), 2), std::pow(deg_to_rad(0.01), 2),
+                      std::pow(deg_to_rad(0.05), 2))
+          .asDiagonal();
+  const StarMinusBase d = star_minus_base(star, ins);
+  EXPECT_NEAR(d.yaw_pitch_roll_rad.x(), -deg_to_rad(0.1), 1e-12);
+  EXPECT_NEAR(d.yaw_pitch_roll_rad.y(), 0.0, 1e-12);
+  EXPECT_NEAR(d.yaw_pitch_roll_rad.z(), 0.0, 1e-12);
+  // Yaw's sigma: the INS heading sigma (about base z, ~ NED down at 10 deg roll: cos 10 deg
+  // mixes in at most 2% of the others) with the stars' 10": 0.0504 deg, to 3%.
+  EXPECT_NEAR(d.sigma_rad.x(), std::hypot(deg_to_rad(0.05), arcsec_to_rad(10.0)),
+              0.03 * deg_to_rad(0.05));
+  // Across north: 359.95 vs 0.05 deg is -0.1 deg, not 359.9.
+  star.base_from_ned = frames::ned_from_base_of({deg_to_rad(359.95), 0.0, 0.0}).transpose();
+  ins.ned_from_base = frames::ned_from_base_of({deg_to_rad(0.05), 0.0, 0.0});
+  EXPECT_NEAR(star_minus_base(star, ins).yaw_pitch_roll_rad.x(), -deg_to_rad(0.1), 1e-12);
 }
 
 }  // namespace
