@@ -1,5 +1,7 @@
 // startrack simulate: simulated star-sensor frames with exact ground truth (FITS + JSON truth
-// sidecar + quick-look PNG), one frame or a sequence (random pointings or a ship's motion).
+// sidecar + quick-look PNG), one frame or a sequence (random pointings or a ship's motion:
+// core/sim/sky_sequence's ship profile, with its INS stream written beside the frames as an
+// INS file, core/sim/ins_stream and adapters/ins_file).
 
 #include <nlohmann/json.hpp>
 
@@ -13,15 +15,19 @@
 #include <string>
 #include <vector>
 
+#include "adapters/ins_file/ins_file.hpp"
 #include "adapters/sim_output/sensor_file.hpp"
 #include "adapters/sim_output/sim_fits.hpp"
 #include "adapters/sim_output/truth_json.hpp"
+#include "core/astro/posix_time.hpp"
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/catalog/star_catalog.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
+#include "core/sim/ins_stream.hpp"
 #include "core/sim/sky_scene.hpp"
+#include "core/sim/sky_sequence.hpp"
 #include "core/sim/synthetic_sky.hpp"
 #include "tools/startrack/commands.hpp"
 #include "tools/startrack/progress.hpp"
@@ -52,6 +58,13 @@ struct SimulateOptions {
   double yaw_amplitude_deg = 2.0, yaw_period_s = 60.0;
   double pitch_amplitude_deg = 3.0, pitch_period_s = 8.0;
   double roll_amplitude_deg = 8.0, roll_period_s = 12.0;
+  std::vector<std::string> turns;  // ship: "START_S,DURATION_S,CHANGE_DEG" each
+  // ship: the INS file beside the frames (ins.jsonl), its rate, noise, bias and latency.
+  bool ins = true;
+  double ins_rate_hz = 50.0;
+  double ins_roll_pitch_noise_deg = 0.01, ins_heading_noise_deg = 0.05;
+  double ins_heading_bias_deg = 0.0, ins_pitch_bias_deg = 0.0, ins_roll_bias_deg = 0.0;
+  double ins_latency_ms = 0.0;
   int false_stars = 0;
   bool planet = false;
   int streaks = 0;
@@ -137,11 +150,82 @@ void check_options(const SimulateOptions& o) {
   }
   if (!(o.interval_s > 0.0))
     throw_bad_value("frame interval", o.interval_s, "--interval", "must be > 0 s");
+  if (o.motion == "ship" && (o.pitch_deg != 0.0 || o.roll_base_deg != 0.0)) {
+    throw InputError(
+        "--motion ship oscillates about a level base (core/sim/sky_sequence's ship profile): "
+        "--pitch and --roll-base must be 0 with it");
+  }
+  if (!o.turns.empty() && o.motion != "ship") throw InputError("--turn needs --motion ship");
+}
+
+// A --turn "START_S,DURATION_S,CHANGE_DEG".
+sim::ShipTurn turn_of(const std::string& text) {
+  sim::ShipTurn t;
+  double change_deg = 0.0;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%lf,%lf,%lf%c", &t.start_s, &t.duration_s, &change_deg, &tail) !=
+      3)
+    throw_bad_value("turn", "'" + text + "'", "--turn", "is not START_S,DURATION_S,CHANGE_DEG");
+  t.heading_change_rad = deg_to_rad(change_deg);
+  return t;
+}
+
+// The ship's motion as core/sim/sky_sequence's ship profile (the daemon's sim source and
+// `startrack navsim` move the same way): heading --yaw at --time, the oscillations, the turns.
+sim::SequenceSpec ship_sequence_spec(const SimulateOptions& o) {
+  sim::SequenceSpec spec;
+  spec.motion.profile = sim::MotionProfile::kShip;
+  spec.motion.heading_rad = deg_to_rad(o.yaw_deg);
+  spec.motion.yaw_amplitude_rad = deg_to_rad(o.yaw_amplitude_deg);
+  spec.motion.yaw_period_s = o.yaw_period_s;
+  spec.motion.pitch_amplitude_rad = deg_to_rad(o.pitch_amplitude_deg);
+  spec.motion.pitch_period_s = o.pitch_period_s;
+  spec.motion.roll_amplitude_rad = deg_to_rad(o.roll_amplitude_deg);
+  spec.motion.roll_period_s = o.roll_period_s;
+  for (const std::string& t : o.turns) spec.motion.turns.push_back(turn_of(t));
+  spec.site = astro::make_site_deg(*o.lon_deg, *o.lat_deg, o.height_m, "--lon/--lat/--height");
+  spec.earth_orientation.dut1_s = o.dut1_s;
+  spec.epoch_utc_ns = astro::posix_ns_from_iso8601(o.time, "--time");
+  spec.seed = o.seed;
+  return spec;
+}
+
+// The INS stream of the ship's motion from 1 s before the first frame to 1 s after the last,
+// written to <out>/ins.jsonl with its truth.
+void write_ins_file(const SimulateOptions& o, const sim::SkySequence& ship) {
+  sim::InsSpec spec;
+  spec.rate_hz = o.ins_rate_hz;
+  spec.roll_pitch_noise_rad = deg_to_rad(o.ins_roll_pitch_noise_deg);
+  spec.heading_noise_rad = deg_to_rad(o.ins_heading_noise_deg);
+  spec.bias = {deg_to_rad(o.ins_heading_bias_deg), deg_to_rad(o.ins_pitch_bias_deg),
+               deg_to_rad(o.ins_roll_bias_deg)};
+  spec.latency_s = 1e-3 * o.ins_latency_ms;
+  spec.seed = o.seed;
+  const std::int64_t t0 = ship.spec().epoch_utc_ns - astro::kNsPerSecond;
+  const std::int64_t t1 =
+      ship.spec().epoch_utc_ns +
+      static_cast<std::int64_t>(std::llround((o.count - 1) * o.interval_s * 1e9)) +
+      astro::kNsPerSecond;
+  std::vector<ins_file::InsRecord> records;
+  for (const sim::InsSample& s : sim::simulate_ins(ship, spec, t0, t1)) {
+    ins_file::InsRecord r;
+    r.sample.utc_ns = s.utc_ns;
+    r.sample.q_ned_from_base = Eigen::Quaterniond(frames::ned_from_base_of(s.measured));
+    r.sample.sigma_rad = s.sigma_rad;  // roll, pitch, yaw = about base x, y, z
+    r.sample.source = "simulate";
+    r.truth = s.truth_at_stamp;
+    records.push_back(r);
+  }
+  const std::filesystem::path path = std::filesystem::path(o.out_dir) / "ins.jsonl";
+  ins_file::write_ins_file(path, records);
+  std::printf("%s: %zu INS samples at %.1f Hz\n", path.string().c_str(), records.size(),
+              o.ins_rate_hz);
 }
 
 // The pointing of frame i.
 std::variant<sim::IcrsPointing, sim::SitePointing> pointing_of_frame(const SimulateOptions& o,
-                                                                     int i, std::mt19937_64& rng) {
+                                                                     int i, std::mt19937_64& rng,
+                                                                     const sim::SkySequence* ship) {
   std::optional<astro::TwoPartJd> utc;
   if (!o.time.empty()) {
     utc = astro::parse_utc_iso8601(o.time, "--time");
@@ -173,10 +257,10 @@ std::variant<sim::IcrsPointing, sim::SitePointing> pointing_of_frame(const Simul
     pitch += o.pitch_amplitude_deg * (2.0 * u(rng) - 1.0);
     roll += o.roll_amplitude_deg * (2.0 * u(rng) - 1.0);
   } else if (o.motion == "ship") {
-    const double t = i * o.interval_s;
-    yaw += o.yaw_amplitude_deg * std::sin(kTwoPi * t / o.yaw_period_s);
-    pitch += o.pitch_amplitude_deg * std::sin(kTwoPi * t / o.pitch_period_s);
-    roll += o.roll_amplitude_deg * std::sin(kTwoPi * t / o.roll_period_s + 1.0);
+    const std::int64_t t_ns =
+        ship->spec().epoch_utc_ns + static_cast<std::int64_t>(std::llround(i * o.interval_s * 1e9));
+    p.base = *ship->base_angles_at(t_ns);
+    return p;
   }
   p.base = {deg_to_rad(yaw), deg_to_rad(pitch), deg_to_rad(roll)};
   return p;
@@ -192,12 +276,18 @@ void run_simulate(const SimulateOptions& o) {
   std::filesystem::create_directories(o.out_dir, error);
   if (error) throw InputError("output folder " + o.out_dir + " (--out): " + error.message());
 
+  // The ship's motion (and its INS) from the one motion model, core/sim/sky_sequence.
+  std::optional<sim::SkySequence> ship;
+  if (o.motion == "ship") {
+    ship.emplace(sensor, stars, ship_sequence_spec(o));
+    if (o.ins) write_ins_file(o, *ship);
+  }
   std::mt19937_64 pointing_rng(o.seed);
   std::optional<ProgressBar> bar;
   if (o.count > 1) bar.emplace("simulate", static_cast<std::size_t>(o.count));
   for (int i = 0; i < o.count; ++i) {
     sim::SceneSpec spec;
-    spec.pointing = pointing_of_frame(o, i, pointing_rng);
+    spec.pointing = pointing_of_frame(o, i, pointing_rng, ship ? &*ship : nullptr);
     spec.exposure_s = o.exposure_s;
     spec.extras = {o.false_stars, o.planet, o.streaks, o.cosmic_rays, o.missing_fraction};
     spec.seed = o.seed + static_cast<std::uint64_t>(i);
@@ -264,7 +354,9 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--count", o->count, "number of frames");
   cmd->add_option("--motion", o->motion,
                   "random (random pointings; in site mode random yaw, pitch/roll within the "
-                  "amplitudes) or ship (heading, pitch and roll oscillations)");
+                  "amplitudes) or ship (heading --yaw with its oscillation and turns, pitch and "
+                  "roll oscillations about level; writes the INS file ins.jsonl beside the "
+                  "frames)");
   cmd->add_option("--interval", o->interval_s, "time between frames, s");
   cmd->add_option("--yaw-amplitude", o->yaw_amplitude_deg, "ship yaw amplitude, deg");
   cmd->add_option("--yaw-period", o->yaw_period_s, "ship yaw period, s");
@@ -272,6 +364,22 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--pitch-period", o->pitch_period_s, "ship pitch period, s");
   cmd->add_option("--roll-amplitude", o->roll_amplitude_deg, "ship roll amplitude, deg");
   cmd->add_option("--roll-period", o->roll_period_s, "ship roll period, s");
+  cmd->add_option("--turn", o->turns,
+                  "ship: a smooth turn START_S,DURATION_S,CHANGE_DEG (repeatable; + = to "
+                  "starboard)");
+  cmd->add_flag("!--no-ins", o->ins, "ship: do not write the INS file ins.jsonl");
+  cmd->add_option("--ins-rate", o->ins_rate_hz, "ship: INS rate, Hz")->capture_default_str();
+  cmd->add_option("--ins-roll-pitch-noise", o->ins_roll_pitch_noise_deg,
+                  "ship: INS 1-sigma roll and pitch noise, deg")
+      ->capture_default_str();
+  cmd->add_option("--ins-heading-noise", o->ins_heading_noise_deg,
+                  "ship: INS 1-sigma heading noise, deg")
+      ->capture_default_str();
+  cmd->add_option("--ins-heading-bias", o->ins_heading_bias_deg, "ship: INS heading bias, deg");
+  cmd->add_option("--ins-pitch-bias", o->ins_pitch_bias_deg, "ship: INS pitch bias, deg");
+  cmd->add_option("--ins-roll-bias", o->ins_roll_bias_deg, "ship: INS roll bias, deg");
+  cmd->add_option("--ins-latency", o->ins_latency_ms,
+                  "ship: INS latency, ms (a sample stamped t describes t - latency)");
   cmd->add_option("--false-stars", o->false_stars, "star-like false objects per frame");
   cmd->add_flag("--planet", o->planet, "add a planet-bright (V = -2) spot");
   cmd->add_option("--streaks", o->streaks, "satellite streaks per frame");

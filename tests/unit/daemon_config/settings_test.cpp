@@ -635,6 +635,28 @@ TEST(Settings, PositionAgeBoundsOfTheShipPositionTimeStamp) {
                {"position.max_future_s", "'-1'", "line 4", "[0, 3600]"});
 }
 
+TEST(Settings, BaseAttitudeFromTheIns) {
+  const Settings d = parse(kMinimal);
+  EXPECT_FALSE(d.base_attitude.from_dds);
+  EXPECT_EQ(d.base_attitude.base_id, "");  // = sensor_id
+  EXPECT_EQ(d.base_attitude.max_gap_s, 0.25);
+  const Settings s = parse(std::string(kMinimal) +
+                           "base_attitude: {from_dds: true, base_id: ship-1, source: ins1, "
+                           "max_age_s: 2, max_gap_s: 0.1, max_hold_s: 0.02, max_samples: 100}\n");
+  EXPECT_TRUE(s.base_attitude.from_dds);
+  EXPECT_EQ(s.base_attitude.base_id, "ship-1");
+  EXPECT_EQ(s.base_attitude.source, "ins1");
+  EXPECT_EQ(s.base_attitude.max_age_s, 2.0);
+  EXPECT_EQ(s.base_attitude.max_gap_s, 0.1);
+  EXPECT_EQ(s.base_attitude.max_hold_s, 0.02);
+  EXPECT_EQ(s.base_attitude.max_samples, 100);
+  expect_error(std::string(kMinimal) + "base_attitude: {max_gap_s: 0}\n",
+               {"base_attitude.max_gap_s", "'0'", "line 4"});
+  expect_error(std::string(kMinimal) + "base_attitude: {base_id: 'no spaces'}\n",
+               {"base_attitude.base_id", "line 4"});
+  expect_error(std::string(kMinimal) + "base_attitude: {gap_s: 1}\n", {"base_attitude.gap_s"});
+}
+
 }  // namespace
 }  // namespace startrack::daemon
 
