@@ -7,6 +7,7 @@
 #include "adapters/dds/bounded_string.hpp"
 #include "adapters/dds/timestamp.hpp"
 #include "core/common/version.hpp"
+#include "daemon/service/messages.hpp"
 
 namespace startrack::daemon {
 
@@ -93,6 +94,11 @@ void HealthReport::record(const ProcessedFrame& frame, double publish_s) {
   interval_latency_s_.push_back(frame.latency_s);
   if (run_latency_s_.size() < 1'000'000) run_latency_s_.push_back(frame.latency_s);
   if (frame.solution.status == solve::SolveStatus::kValid) ++interval_valid_;
+  if (const auto d = star_minus_base_of(frame)) {
+    star_minus_base_.push_back(
+        {d->yaw_pitch_roll_rad.x(), d->yaw_pitch_roll_rad.y(), d->yaw_pitch_roll_rad.z()});
+    if (star_minus_base_.size() > kStarMinusBaseWindow) star_minus_base_.pop_front();
+  }
 }
 
 dds::SensorHealth HealthReport::report(const std::string& source_name,
@@ -103,9 +109,23 @@ dds::SensorHealth HealthReport::report(const std::string& source_name,
   const auto now = std::chrono::steady_clock::now();
   double interval_s = 0.0;
   StagePercentiles stages;
+  std::array<double, 3> mean{}, spread{};
+  std::size_t compared = 0;
   {
     std::lock_guard lock(mutex_);
     stages = stages_.percentiles(now);
+    // Mean and sample standard deviation of star minus INS over the window.
+    compared = star_minus_base_.size();
+    for (const auto& d : star_minus_base_) {
+      for (std::size_t i = 0; i < 3; ++i) mean[i] += d[i] / static_cast<double>(compared);
+    }
+    if (compared > 1) {
+      for (const auto& d : star_minus_base_) {
+        for (std::size_t i = 0; i < 3; ++i)
+          spread[i] += (d[i] - mean[i]) * (d[i] - mean[i]) / static_cast<double>(compared - 1);
+      }
+      for (double& v : spread) v = std::sqrt(v);
+    }
     latency.swap(interval_latency_s_);
     valid = interval_valid_;
     interval_valid_ = 0;
@@ -163,6 +183,11 @@ dds::SensorHealth HealthReport::report(const std::string& source_name,
   h.stage_handoff_p99_s = stages.handoff.p99_s;
   h.stage_publish_p50_s = stages.publish.p50_s;
   h.stage_publish_p99_s = stages.publish.p99_s;
+  h.star_minus_base_count = static_cast<std::uint32_t>(compared);
+  for (std::size_t i = 0; i < 3; ++i) {
+    h.star_minus_base_mean_rad[i] = mean[i];
+    h.star_minus_base_spread_rad[i] = spread[i];
+  }
   return h;
 }
 

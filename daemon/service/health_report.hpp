@@ -3,6 +3,7 @@
 // the last reporting interval. record() runs on the publisher thread, report() on the main
 // thread; a mutex keeps them apart.
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <deque>
@@ -50,7 +51,8 @@ class HealthReport {
  public:
   explicit HealthReport(std::string sensor_id);
 
-  // One published frame (publisher thread), after the sink's writes took `publish_s`.
+  // One published frame (the pipeline's sink), after the sink's writes took `publish_s`:
+  // latency, validity, stage times and star minus INS.
   void record(const ProcessedFrame& frame, double publish_s);
 
   // The SensorHealth of the interval since the previous report (main thread).
@@ -68,6 +70,9 @@ class HealthReport {
   StageWindow stages_;
   std::uint64_t interval_valid_ = 0;
   std::uint64_t last_received_ = 0;
+  // Star minus INS (yaw, pitch, roll) of the last kStarMinusBaseWindow frames that had both.
+  static constexpr std::size_t kStarMinusBaseWindow = 300;
+  std::deque<std::array<double, 3>> star_minus_base_;
   std::chrono::steady_clock::time_point last_report_ = std::chrono::steady_clock::now();
 };
 

@@ -6,3 +6,5 @@ startrack_add_test(NAME unit_attitude_frames LABEL unit
 # core/attitude/fusion: several heads, one attitude (synthetic stars, no pixels)
 startrack_add_test(NAME unit_attitude_fusion LABEL unit
   SOURCES fusion_test.cpp LIBS startrack_attitude)
+startrack_add_test(NAME unit_base_attitude_series LABEL unit
+  SOURCES base_attitude_series_test.cpp LIBS startrack_attitude)
