@@ -4,7 +4,9 @@ add_library(startrack_image STATIC
   background.cpp
   patch.cpp
   centroid.cpp
-  extract.cpp)
+  extract.cpp
+  pixel_correction.cpp
+  fixed_pattern.cpp)
 target_link_libraries(startrack_image
   PUBLIC Eigen3::Eigen
   PRIVATE startrack_warnings)

@@ -1,3 +1,7 @@
 # unit tests of core/image (extraction on frames rendered by core/sim/detector)
 startrack_add_test(NAME unit_image_extract LABEL unit
   SOURCES extract_test.cpp LIBS startrack_image startrack_sim_detector)
+# dark, flat and mask (core/image/pixel_correction) and the learned fixed-pattern map
+# (core/image/fixed_pattern), on frames with core/sim/detector's hot pixels
+startrack_add_test(NAME unit_image_pixel_correction LABEL unit
+  SOURCES pixel_correction_test.cpp LIBS startrack_image startrack_sim_detector)
