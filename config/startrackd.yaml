@@ -117,6 +117,20 @@ health:
 systemd:
   watchdog: true           # ping the watchdog when the unit sets WatchdogSec=
 
+pixel_correction:          # before extraction (docs/operations.md, "pixel_correction")
+  # dark_frame: dark.fits   # subtracted from every frame (FITS, PNG, TIFF or PGM; the frames'
+                            # size, and their bit depth unless float)
+  # flat_frame: flat.fits   # every frame divided by it, normalised to its median (all > 0)
+  fixed_pattern:           # hot pixels learned from the frames themselves
+    learn: false           # learn and apply the map (SensorHealth.fixed_pattern_pixels)
+    # file: defaults to <state_dir>/fixed_pattern.stfpm
+    learn_every_frames: 10 # feed one frame in this many ...
+    min_motion_px: 3.0     # ... once the sky moved this far since the last one fed
+    time_constant_frames: 16  # a hot pixel is flagged after ~11 fed frames
+    threshold_sigma: 4.0   # bright: above the 4-neighbour mean by this many sigma ...
+    min_excess_adu: 2.0    # ... and by at least this
+    save_period_s: 60.0    # written to the state directory this often, and at stop
+
 ros2:                      # ROS 2 on the wire, no ROS needed here (docs/ros2.md)
   enabled: false           # sensor_msgs/Imu on rt<namespace>/imu, DiagnosticArray on rt/diagnostics
   namespace: /startrack    # ROS 2 namespace of the Imu topic

@@ -13,12 +13,14 @@ add_library(startrack_daemon_service STATIC
   service/instance_lock.cpp
   service/daemon_service.cpp
   service/first_start.cpp
-  service/ros2_output.cpp)
+  service/ros2_output.cpp
+  service/fixed_pattern_file.cpp
+  service/pixel_correction_keeper.cpp)
 target_link_libraries(startrack_daemon_service
   PUBLIC startrack_pipeline startrack_dds startrack_ros2 startrack_calibration_manager startrack_daemon_config
          startrack_systemd startrack_plugins spdlog::spdlog
   PRIVATE startrack_catalog startrack_ident startrack_install_paths startrack_warnings
-          startrack_version)
+          startrack_version startrack_fits)
 
 # startrackd: the attitude service executable (options, logging, exit codes), run by
 # deploy/startrackd.service.

@@ -100,7 +100,8 @@ nlohmann::json health_to_json(const SensorHealth& h) {
           {"workers", h.workers},
           {"queue_depth", h.queue_depth},
           {"queue_capacity", h.queue_capacity},
-          {"software_version", to_string(h.software_version)}};
+          {"software_version", to_string(h.software_version)},
+          {"fixed_pattern_pixels", h.fixed_pattern_pixels}};
 }
 
 nlohmann::json status_to_json(const CalibrationStatus& s) {

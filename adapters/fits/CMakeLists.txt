@@ -18,6 +18,7 @@ startrack_soname_of(STARTRACK_LIBTIFF_SONAME ${STARTRACK_TIFF_LIBRARY})
 # the replay source, sim_output and the fake camera (the fuzzer compiles the sources itself).
 add_library(startrack_fits STATIC
   image_io.cpp
+  calibration_frame_io.cpp
   fits_reader.cpp
   fits_table.cpp
   cfitsio_library.cpp

@@ -1,9 +1,12 @@
 #include "core/solve/solve_session.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <utility>
 
 #include <Eigen/Geometry>
 
+#include "core/common/input_error.hpp"
 #include "core/ident/identifier.hpp"
 
 namespace startrack::solve {
@@ -65,8 +68,10 @@ SessionResult SolveSession::solve(const image::ImageView& pixels, int bit_depth,
   SessionResult out;
   out.model = model();
   const std::optional<TrackingPrior> prior = prior_for(utc_posix_ns, &out.propagated);
-  out.solution = solver_.solve(pixels, bit_depth, out.model.model.get(), conditions,
-                               prior ? &*prior : nullptr);
+  image::Image corrected;
+  const image::ImageView view = corrected_view(pixels, bit_depth, corrected);
+  out.solution =
+      solver_.solve(view, bit_depth, out.model.model.get(), conditions, prior ? &*prior : nullptr);
   record(sequence, utc_posix_ns, out.solution);
   return out;
 }
@@ -82,6 +87,115 @@ SessionResult SolveSession::solve_centroids(const std::vector<Centroid>& centroi
                                          conditions, prior ? &*prior : nullptr);
   record(sequence, utc_posix_ns, out.solution);
   return out;
+}
+
+void SolveSession::set_dark_flat(std::shared_ptr<const image::DarkFlat> dark_flat) {
+  std::lock_guard lock(correction_mutex_);
+  dark_flat_ = std::move(dark_flat);
+}
+
+void SolveSession::enable_fixed_pattern(FixedPatternLearning learning,
+                                        std::optional<image::FixedPatternMap> initial) {
+  image::validate(learning.map);
+  if (learning.learn_every_frames < 1) {
+    throw_bad_value("fixed-pattern learn_every_frames", learning.learn_every_frames, "options",
+                    "must be >= 1");
+  }
+  if (!(learning.min_motion_px >= 0.0)) {
+    throw_bad_value("fixed-pattern min_motion_px", learning.min_motion_px, "options",
+                    "must be >= 0");
+  }
+  Pattern p;
+  p.since_fed = learning.learn_every_frames;  // the first frame is fed
+  p.learning = learning;
+  if (initial) {
+    p.map =
+        image::FixedPatternMap::from_scores(initial->width_px(), initial->height_px(),
+                                            initial->frames_fed(), initial->scores(), learning.map);
+    p.mask = std::make_shared<const image::PixelMask>(p.map->mask());
+  }
+  std::lock_guard lock(pattern_mutex_);
+  pattern_ = std::move(p);
+}
+
+std::optional<image::FixedPatternMap> SolveSession::fixed_pattern_map() const {
+  std::lock_guard lock(pattern_mutex_);
+  if (!pattern_) return std::nullopt;
+  return pattern_->map;
+}
+
+int SolveSession::fixed_pattern_flagged() const {
+  std::lock_guard lock(pattern_mutex_);
+  return pattern_ && pattern_->mask ? static_cast<int>(pattern_->mask->pixels.size()) : 0;
+}
+
+void SolveSession::learn_fixed_pattern(const image::ImageView& pixels, int bit_depth) {
+  std::shared_ptr<const image::DarkFlat> dark_flat;
+  {
+    std::lock_guard lock(correction_mutex_);
+    dark_flat = dark_flat_;
+  }
+  image::Image corrected;
+  if (dark_flat && !dark_flat->empty()) {
+    corrected = image::apply_dark_flat(pixels, bit_depth, *dark_flat);
+  }
+  (void)learn_and_mask(corrected.empty() ? pixels : image::view_of(corrected), true);
+}
+
+std::shared_ptr<const image::PixelMask> SolveSession::learn_and_mask(const image::ImageView& base,
+                                                                     bool force) {
+  std::lock_guard lock(pattern_mutex_);
+  if (!pattern_) return nullptr;
+  Pattern& p = *pattern_;
+  if (!p.map || p.map->width_px() != base.width_px || p.map->height_px() != base.height_px) {
+    p.map = image::FixedPatternMap(base.width_px, base.height_px, p.learning.map);
+    p.mask = nullptr;
+    p.fed_prior_sequence.reset();
+  }
+  const bool due = force || (p.learning.learn && ++p.since_fed >= p.learning.learn_every_frames);
+  if (!due) return p.mask;
+  // The motion since the map was last fed, from the latest solution (unknown = feed).
+  bool moved = true;
+  std::optional<std::uint64_t> latest_sequence;
+  Eigen::Vector3d boresight = Eigen::Vector3d::UnitZ();
+  {
+    std::lock_guard prior_lock(prior_mutex_);
+    if (latest_) {
+      latest_sequence = latest_->sequence;
+      boresight = latest_->prior.sensor_from_icrs.row(2).transpose();
+      if (p.fed_prior_sequence && *p.fed_prior_sequence != latest_->sequence) {
+        const double angle_rad = std::acos(std::clamp(boresight.dot(p.fed_boresight), -1.0, 1.0));
+        moved = angle_rad * latest_->prior.camera.focal_px >= p.learning.min_motion_px;
+      }
+    }
+  }
+  if (!force && !moved) return p.mask;
+  p.map->update(base);
+  p.since_fed = 0;
+  p.fed_prior_sequence = latest_sequence;
+  p.fed_boresight = boresight;
+  p.mask = std::make_shared<const image::PixelMask>(p.map->mask());
+  return p.mask;
+}
+
+image::ImageView SolveSession::corrected_view(const image::ImageView& pixels, int bit_depth,
+                                              image::Image& corrected) {
+  std::shared_ptr<const image::DarkFlat> dark_flat;
+  {
+    std::lock_guard lock(correction_mutex_);
+    dark_flat = dark_flat_;
+  }
+  if (dark_flat && !dark_flat->empty()) {
+    corrected = image::apply_dark_flat(pixels, bit_depth, *dark_flat);
+  }
+  const image::ImageView base = corrected.empty() ? pixels : image::view_of(corrected);
+  const std::shared_ptr<const image::PixelMask> mask = learn_and_mask(base, false);
+  if (mask && !mask->empty() && mask->width_px == pixels.width_px &&
+      mask->height_px == pixels.height_px) {
+    if (corrected.empty()) corrected = image::copy_of(pixels);
+    image::apply_mask(corrected, *mask);
+  }
+  return corrected.empty() ? pixels : image::view_of(corrected);
 }
 
 }  // namespace startrack::solve

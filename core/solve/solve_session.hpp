@@ -21,8 +21,12 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "core/calib/sensor_model.hpp"
 #include "core/ident/pattern_database.hpp"
+#include "core/image/fixed_pattern.hpp"
+#include "core/image/pixel_correction.hpp"
 #include "core/solve/frame_solver.hpp"
 
 namespace startrack::solve {
@@ -39,6 +43,21 @@ struct SessionResult {
   FrameSolution solution;
   ModelInUse model;         // the model the frame was solved through
   bool propagated = false;  // the prior was propagated at the body rate to this frame's time
+};
+
+// The fixed-pattern map's learning in a session (core/image/fixed_pattern.hpp): which frames
+// feed it. A frame is fed when at least learn_every_frames frames arrived since the last fed
+// one and the sky moved: the boresight of the latest solution is at least min_motion_px
+// (through its focal length) from the one when the map was last fed. With no new solution
+// since then the motion is unknown and the frame is fed (a sensor that does not solve yet is
+// usually one the hot pixels defeat). A star that stays on its pixels (a staring sensor
+// whose frames never solve) could therefore be learned over many frames; a solved,
+// stationary sensor never feeds the map.
+struct FixedPatternLearning {
+  image::FixedPatternOptions map;
+  bool learn = true;           // false: apply the map only (e.g. `startrack solve`'s 2nd pass)
+  int learn_every_frames = 1;  // >= 1
+  double min_motion_px = 3.0;  // >= 0
 };
 
 class SolveSession {
@@ -62,6 +81,24 @@ class SolveSession {
   ModelInUse model() const;
   const FrameSolver& solver() const { return solver_; }
 
+  // Pixel correction before extraction (core/image/pixel_correction.hpp), in this order:
+  // the dark and flat (nullptr = none), then the learned fixed-pattern map's flagged pixels
+  // replaced (apply_mask). The map learns from the frame after the dark and flat and before
+  // the mask. A frame of another size than the dark/flat throws (check_frame_matches); a
+  // map of another size than the frame is replaced by an empty one of the frame's size.
+  void set_dark_flat(std::shared_ptr<const image::DarkFlat> dark_flat);
+  // Starts using (and, with learning.learn, learning) a fixed-pattern map; `initial`
+  // (e.g. read from the daemon's state directory) continues from its scores.
+  void enable_fixed_pattern(FixedPatternLearning learning,
+                            std::optional<image::FixedPatternMap> initial = std::nullopt);
+  // Feeds one frame to the map now (dark and flat applied first), whatever the motion rule:
+  // `startrack solve`'s first pass over a batch. No-op without enable_fixed_pattern().
+  void learn_fixed_pattern(const image::ImageView& pixels, int bit_depth);
+  // A copy of the map (for the state directory); nullopt before the first frame or when
+  // not enabled.
+  std::optional<image::FixedPatternMap> fixed_pattern_map() const;
+  int fixed_pattern_flagged() const;  // pixels flagged now (0 when not enabled)
+
   // The prior the next frame at `utc_posix_ns` would track from (nullopt: none yet).
   std::optional<TrackingPrior> prior_for(std::optional<std::int64_t> utc_posix_ns,
                                          bool* propagated = nullptr) const;
@@ -72,6 +109,11 @@ class SolveSession {
  private:
   void record(std::uint64_t sequence, std::optional<std::int64_t> utc_posix_ns,
               const FrameSolution& solution);
+  // The view to extract from: `pixels`, or `corrected` (filled here) after the correction.
+  image::ImageView corrected_view(const image::ImageView& pixels, int bit_depth,
+                                  image::Image& corrected);
+  // Learns from `base` when due (rule above); returns the mask to apply (may be null).
+  std::shared_ptr<const image::PixelMask> learn_and_mask(const image::ImageView& base, bool force);
 
   FrameSolver solver_;
 
@@ -86,6 +128,21 @@ class SolveSession {
   mutable std::mutex prior_mutex_;
   std::optional<Prior> latest_;
   std::optional<Prior> before_;  // the one before latest_, when consecutive (for the rate)
+
+  mutable std::mutex correction_mutex_;
+  std::shared_ptr<const image::DarkFlat> dark_flat_;
+
+  // Locked before prior_mutex_ when both are held.
+  struct Pattern {
+    FixedPatternLearning learning;
+    std::optional<image::FixedPatternMap> map;
+    std::shared_ptr<const image::PixelMask> mask;
+    int since_fed = 0;
+    std::optional<std::uint64_t> fed_prior_sequence;  // the latest solution when last fed
+    Eigen::Vector3d fed_boresight = Eigen::Vector3d::UnitZ();
+  };
+  mutable std::mutex pattern_mutex_;
+  std::optional<Pattern> pattern_;
 };
 
 }  // namespace startrack::solve

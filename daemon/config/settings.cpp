@@ -315,6 +315,35 @@ SourceSettings read_source(MapReader& root) {
   return s;
 }
 
+// pixel_correction: the dark and flat files (existing; their contents are checked when the
+// daemon reads them, adapters/fits/calibration_frame_io.hpp) and the fixed-pattern map.
+PixelCorrectionSettings read_pixel_correction(MapReader& r,
+                                              const std::filesystem::path& state_dir) {
+  r.allow({"dark_frame", "flat_frame", "fixed_pattern"});
+  PixelCorrectionSettings s;
+  s.dark_frame = r.existing_file("dark_frame");
+  s.flat_frame = r.existing_file("flat_frame");
+  MapReader f = r.map("fixed_pattern");
+  f.allow({"learn", "file", "learn_every_frames", "min_motion_px", "time_constant_frames",
+           "threshold_sigma", "min_excess_adu", "save_period_s"});
+  FixedPatternSettings& p = s.fixed_pattern;
+  p.learn = f.boolean("learn").value_or(p.learn);
+  p.file = f.path("file").value_or(state_dir / "fixed_pattern.stfpm");
+  p.learn_every_frames =
+      static_cast<int>(f.integer("learn_every_frames", 1, 100000).value_or(p.learn_every_frames));
+  p.min_motion_px =
+      f.real("min_motion_px", Bounds::closed(0.0, 1000.0), "px").value_or(p.min_motion_px);
+  p.time_constant_frames = static_cast<int>(
+      f.integer("time_constant_frames", 2, 100000, "fed frames").value_or(p.time_constant_frames));
+  p.threshold_sigma =
+      f.real("threshold_sigma", Bounds::above(0.0, 100.0), "sigma").value_or(p.threshold_sigma);
+  p.min_excess_adu =
+      f.real("min_excess_adu", Bounds::closed(0.0, 1e6), "ADU").value_or(p.min_excess_adu);
+  p.save_period_s =
+      f.real("save_period_s", Bounds::closed(1.0, 86400.0), "s").value_or(p.save_period_s);
+  return s;
+}
+
 }  // namespace
 
 Settings parse_settings(const YAML::Node& root, const std::string& source_name,
@@ -326,9 +355,10 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
                      "required)");
   }
   MapReader r(root, "", config::Origin{source_name, config_dir});
-  r.allow({"sensor_id", "log_level", "log_target", "state_dir", "catalog", "database", "dds",
-           "sensor_model", "site", "position", "time", "weather", "pipeline", "solver",
-           "calibration", "health", "systemd", "ros2", "source"});
+  r.allow({"sensor_id", "log_level", "log_target",   "state_dir", "catalog",
+           "database",  "dds",       "sensor_model", "site",      "position",
+           "time",      "weather",   "pipeline",     "solver",    "calibration",
+           "health",    "systemd",   "ros2",         "source",    "pixel_correction"});
   Settings s;
   s.source_name = source_name;
   s.config_dir = config_dir;
@@ -409,6 +439,10 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
   {
     MapReader ros2 = r.map("ros2");
     s.ros2 = read_ros2(ros2);
+  }
+  {
+    MapReader pixel_correction = r.map("pixel_correction");
+    s.pixel_correction = read_pixel_correction(pixel_correction, s.state_dir);
   }
   s.source = read_source(r);
   return s;

@@ -113,6 +113,26 @@ struct CalibrationSettings {
   double max_collection_s = 900.0;  // wall-clock bound of any collection, s
 };
 
+// Pixel correction before extraction (core/image/pixel_correction.hpp, fixed_pattern.hpp;
+// docs/operations.md "pixel_correction"): a dark and a flat when the user has them, and the
+// fixed-pattern map learned from the frames, kept in the state directory.
+struct FixedPatternSettings {
+  bool learn = false;             // learn (and apply) the map
+  std::filesystem::path file;     // default <state_dir>/fixed_pattern.stfpm
+  int learn_every_frames = 10;    // feed one frame in this many, [1, 100000]
+  double min_motion_px = 3.0;     // ... once the sky moved this far since the last fed, [0, 1000]
+  int time_constant_frames = 16;  // fed frames, [2, 100000]
+  double threshold_sigma = 4.0;   // (0, 100]
+  double min_excess_adu = 2.0;    // [0, 1e6]
+  double save_period_s = 60.0;    // written to `file` this often (and at stop), [1, 86400]
+};
+
+struct PixelCorrectionSettings {
+  std::optional<std::filesystem::path> dark_frame;  // existing file
+  std::optional<std::filesystem::path> flat_frame;
+  FixedPatternSettings fixed_pattern;
+};
+
 struct HealthSettings {
   double period_s = 1.0;  // SensorHealth publication period, s, [0.1, 60]
 };
@@ -158,6 +178,7 @@ struct Settings {
   HealthSettings health;
   SystemdSettings systemd;
   Ros2Settings ros2;
+  PixelCorrectionSettings pixel_correction;
   SourceSettings source;  // required key
 };
 

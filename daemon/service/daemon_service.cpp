@@ -36,6 +36,7 @@
 #include "daemon/service/instance_lock.hpp"
 #include "daemon/service/messages.hpp"
 #include "daemon/service/path_checks.hpp"
+#include "daemon/service/pixel_correction_keeper.hpp"
 #include "daemon/service/ros2_output.hpp"
 #include "daemon/service/site_in_use.hpp"
 #include "plugins/frame_source.hpp"
@@ -352,7 +353,7 @@ void publish_frame(const ProcessedFrame& frame, const Settings& settings, DdsEnd
 void supervise(const Settings& settings, systemd::SignalWaiter& signals,
                systemd::ServiceNotifier& notifier, plugins::FrameSource& source,
                const Pipeline& pipeline, const solve::SolveSession& session, HealthReport& health,
-               DdsEndpoints& dds) {
+               DdsEndpoints& dds, PixelCorrectionKeeper& pixel_correction) {
   const auto health_period = std::chrono::milliseconds(
       static_cast<std::int64_t>(std::llround(settings.health.period_s * 1000.0)));
   std::optional<std::chrono::microseconds> watchdog =
@@ -380,7 +381,9 @@ void supervise(const Settings& settings, systemd::SignalWaiter& signals,
       plugins::SourceHealth sh = source.health();
       if (stall) sh.detail = "STALLED: " + *stall;
       const PipelineCounters pc = pipeline.counters();
-      const dds::SensorHealth h = health.report(source.name(), sh, pc);
+      dds::SensorHealth h = health.report(source.name(), sh, pc);
+      h.fixed_pattern_pixels = static_cast<std::uint32_t>(session.fixed_pattern_flagged());
+      pixel_correction.tick(now);
       try {
         dds.health_writer.write(h);
       } catch (const std::exception& e) {
@@ -506,6 +509,8 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   // The one model slot and tracking prior: the session. A refit swaps the model in it.
   solve::SolveSession session(in.db, solve::to_options(settings.solver, settings.pipeline.tracking),
                               in.initial);
+  // Dark, flat and the learned fixed-pattern map (settings pixel_correction).
+  PixelCorrectionKeeper pixel_correction(settings.pixel_correction, session);
   SiteInUse site(settings);
   const solve::TimeReference time_reference{in.iers ? &*in.iers : nullptr, settings.time.dut1_s,
                                             "time.dut1_s"};
@@ -566,7 +571,8 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
                pipeline_options.workers, pipeline_options.queue_capacity, in.initial.model->name(),
                in.initial.calibration_id);
 
-  supervise(settings, signals, notifier, *in.source, pipeline, session, health, dds);
+  supervise(settings, signals, notifier, *in.source, pipeline, session, health, dds,
+            pixel_correction);
 
   notifier.stopping();
   const auto t_stop = std::chrono::steady_clock::now();
@@ -596,6 +602,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
       std::_Exit(kExitStopTimeout);
     }
   }
+  pixel_correction.save();
   report_stopped(pipeline, *in.source, health, dds, t_stop);
   return kExitOk;
 }

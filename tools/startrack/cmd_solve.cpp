@@ -42,6 +42,7 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "adapters/fits/calibration_frame_io.hpp"
 #include "adapters/fits/fits_table.hpp"
 #include "adapters/fits/image_io.hpp"
 #include "adapters/fits/observation_keywords.hpp"
@@ -88,6 +89,10 @@ struct SolveArgs {
   std::optional<int> image_width_px, image_height_px;
   std::string corr_dir;
   std::string new_fits_dir;
+  // Pixel correction (core/image/pixel_correction.hpp, core/image/fixed_pattern.hpp).
+  std::string dark;
+  std::string flat;
+  bool learn_fixed_pattern = false;
 };
 
 // The field-of-view range (across the larger image dimension, rad) a scale hint means for a
@@ -291,6 +296,8 @@ struct Context {
   // is given, else one ({0, 0}).
   std::map<std::pair<int, int>, std::unique_ptr<solve::SolveSession>> sessions;
   std::uint64_t sequence = 0;  // frame index, orders the tracking prior (--track)
+  // --dark/--flat, read and checked once (adapters/fits/calibration_frame_io.hpp).
+  std::shared_ptr<const image::DarkFlat> dark_flat;
 };
 
 solve::SolveSession& session_for(Context& ctx, int width_px, int height_px) {
@@ -305,6 +312,14 @@ solve::SolveSession& session_for(Context& ctx, int width_px, int height_px) {
           (hint->hi_rad - hint->lo_rad) / (hint->hi_rad + hint->lo_rad), kMinScaleTolerance);
     }
     slot = std::make_unique<solve::SolveSession>(*ctx.db, options, ctx.model);
+    if (ctx.dark_flat) slot->set_dark_flat(ctx.dark_flat);
+    // --learn-fixed-pattern: the first pass (learn_fixed_pattern_pass) feeds the map; the
+    // solves only apply it.
+    if (a.learn_fixed_pattern) {
+      solve::FixedPatternLearning apply_only;
+      apply_only.learn = false;
+      slot->enable_fixed_pattern(apply_only);
+    }
   }
   return *slot;
 }
@@ -574,6 +589,9 @@ nlohmann::json solve_one(Context& ctx, const Job& job) {
     const std::string outside = outside_database_reason(fov, *ctx.db, ctx.db_path);
     if (!outside.empty()) out["reason"] = outside + " (solver: " + s.reason + ")";
   }
+  if (a.learn_fixed_pattern && frame.loaded) {
+    out["fixed_pattern_masked"] = session.fixed_pattern_flagged();
+  }
   out["t_load_ms"] = round_to(ms_between(t0, t1), 1e3);
   out["t_extract_ms"] = round_to(s.t_extract_ms, 1e3);
   out["t_solve_ms"] = round_to(s.t_identify_ms + s.t_attitude_ms, 1e3);
@@ -677,6 +695,10 @@ void check_usage(const SolveArgs& a) {
   if (!a.centroids.empty() && !a.images.empty()) {
     throw InputError("--centroids FILE solves star lists: give no image files with it");
   }
+  if (!a.centroids.empty() && (!a.dark.empty() || !a.flat.empty() || a.learn_fixed_pattern)) {
+    throw InputError(
+        "--dark, --flat and --learn-fixed-pattern correct pixels: not with --centroids");
+  }
   if (!a.centroids.empty() && !a.new_fits_dir.empty()) {
     throw InputError("--new-fits-dir writes the input image: not with --centroids (no image)");
   }
@@ -702,6 +724,23 @@ std::vector<std::string> expand_stdin(const std::vector<std::string>& names) {
     }
   }
   return out;
+}
+
+// --learn-fixed-pattern: every image of the batch feeds its size's fixed-pattern map once
+// before any is solved (core/image/fixed_pattern.hpp: a pixel bright at the same place in
+// most images while the stars move is not a star). An image that cannot be read is skipped
+// here; the solving pass reports it.
+void learn_fixed_pattern_pass(Context& ctx, const std::vector<Job>& jobs) {
+  for (const Job& job : jobs) {
+    try {
+      const FrameInput frame = job.load();
+      if (!frame.loaded) continue;
+      session_for(ctx, frame.width_px, frame.height_px)
+          .learn_fixed_pattern(image::view_of(frame.loaded->pixels),
+                               frame.loaded->bit_depth <= 16 ? frame.loaded->bit_depth : 0);
+    } catch (const std::exception&) {
+    }
+  }
 }
 
 void run_solve(SolveArgs& a) {
@@ -730,7 +769,13 @@ void run_solve(SolveArgs& a) {
     ctx.model = {std::make_shared<const calib::SensorModel>(ctx.calibration->model),
                  ctx.calibration->id};
   }
+  if (!a.dark.empty() || !a.flat.empty()) {
+    ctx.dark_flat = std::make_shared<const image::DarkFlat>(adapters::read_dark_flat(
+        a.dark.empty() ? std::nullopt : std::optional<std::filesystem::path>(a.dark),
+        a.flat.empty() ? std::nullopt : std::optional<std::filesystem::path>(a.flat)));
+  }
   const std::vector<Job> jobs = jobs_of(a);
+  if (a.learn_fixed_pattern) learn_fixed_pattern_pass(ctx, jobs);
   int failed = 0;
   for (const Job& job : jobs) {
     nlohmann::json j;
@@ -849,6 +894,18 @@ void add_solve_command(CLI::App& app) {
   solve->add_option("--new-fits-dir", a->new_fits_dir,
                     "write per solved image DIR/<stem>.new.fits: the image as FITS with the WCS "
                     "of --wcs-dir in its header (solve-field's .new)");
+  // Pixel correction before extraction (docs/image-and-extraction.md, "Dark, flat and the
+  // fixed-pattern map").
+  solve->add_option("--dark", a->dark,
+                    "dark frame (FITS, PNG, TIFF or PGM; the images' size, and their bit depth "
+                    "unless float): subtracted from every image before extraction");
+  solve->add_option("--flat", a->flat,
+                    "flat field (the images' size, every pixel finite and > 0): every image is "
+                    "divided by it, normalised to its median, after the dark");
+  solve->add_flag("--learn-fixed-pattern", a->learn_fixed_pattern,
+                  "learn a fixed-pattern map over the batch first (pixels bright at the same "
+                  "place in most images: hot pixels; the images must point at different skies) "
+                  "and replace its pixels by their neighbours' median in every image");
   solve->callback([a] { run_solve(*a); });
 }
 

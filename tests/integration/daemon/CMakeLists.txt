@@ -7,7 +7,8 @@ add_test(NAME integration_daemon_database_build
 set_tests_properties(integration_daemon_database_build PROPERTIES
   FIXTURES_SETUP wide_database FIXTURES_REQUIRED catalog_file LABELS integration TIMEOUT 300)
 
-foreach(name attitude_stream lifecycle remote_calibration check_config remote_calibration_security)
+foreach(name attitude_stream lifecycle remote_calibration check_config remote_calibration_security
+             fixed_pattern)
   startrack_add_test(NAME integration_daemon_${name} LABEL integration
     SOURCES ${name}_test.cpp LIBS startrack_dds startrack_attitude nlohmann_json::nlohmann_json
     FIXTURES "catalog_file;wide_database" TIMEOUT 300)

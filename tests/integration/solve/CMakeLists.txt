@@ -40,3 +40,11 @@ startrack_add_test(NAME integration_solve_field_habits LABEL integration
 target_compile_definitions(integration_solve_field_habits PRIVATE
   STARTRACK_BIN="$<TARGET_FILE:startrack>")
 add_dependencies(integration_solve_field_habits startrack)
+
+# solve --dark/--flat on bad calibration frames: each error names the file and the value.
+startrack_add_test(NAME integration_solve_dark_flat LABEL integration
+  SOURCES dark_flat_cli_test.cpp LIBS nlohmann_json::nlohmann_json PkgConfig::CFITSIO
+  FIXTURES "catalog_file;wide_database" TIMEOUT 120)
+target_compile_definitions(integration_solve_dark_flat PRIVATE
+  STARTRACK_BIN="$<TARGET_FILE:startrack>")
+add_dependencies(integration_solve_dark_flat startrack)
