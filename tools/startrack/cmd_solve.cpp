@@ -26,6 +26,7 @@
 // Conventions (docs/attitude.md): boresight = direction of the principal point (the image
 // centre for the nominal pinhole); roll = position angle on the sky of the detector's +y axis
 // (towards increasing row index), from north through east.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -298,6 +299,7 @@ struct Context {
   std::uint64_t sequence = 0;  // frame index, orders the tracking prior (--track)
   // --dark/--flat, read and checked once (adapters/fits/calibration_frame_io.hpp).
   std::shared_ptr<const image::DarkFlat> dark_flat;
+  int batch_images = 0;  // images of the batch (--learn-fixed-pattern's time constant)
 };
 
 solve::SolveSession& session_for(Context& ctx, int width_px, int height_px) {
@@ -318,6 +320,10 @@ solve::SolveSession& session_for(Context& ctx, int width_px, int height_px) {
     if (a.learn_fixed_pattern) {
       solve::FixedPatternLearning apply_only;
       apply_only.learn = false;
+      // A batch shorter than the time constant still flags a pixel bright in every image
+      // (score 1 - (1 - 1/n)^n >= 0.63 after n images) and never one bright in a single
+      // image of 3 or more (score <= 1/n).
+      apply_only.map.time_constant_frames = std::clamp(ctx.batch_images, 3, 16);
       slot->enable_fixed_pattern(apply_only);
     }
   }
@@ -775,6 +781,7 @@ void run_solve(SolveArgs& a) {
         a.flat.empty() ? std::nullopt : std::optional<std::filesystem::path>(a.flat)));
   }
   const std::vector<Job> jobs = jobs_of(a);
+  ctx.batch_images = static_cast<int>(std::min<std::size_t>(jobs.size(), 1000000));
   if (a.learn_fixed_pattern) learn_fixed_pattern_pass(ctx, jobs);
   int failed = 0;
   for (const Job& job : jobs) {
