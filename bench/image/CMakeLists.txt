@@ -22,7 +22,8 @@ target_link_libraries(compare_sextractor PRIVATE opencv_core)
 # bench_pixel_correction: solved fraction of hard-class 8-bit frames with thousands of hot
 # pixels, without correction, with a dark frame and with the learned fixed-pattern map.
 add_executable(bench_pixel_correction bench_pixel_correction.cpp)
-target_link_libraries(bench_pixel_correction PRIVATE startrack_solve startrack_sim startrack_catalog
+target_link_libraries(bench_pixel_correction PRIVATE startrack_solve startrack_sim startrack_sim_output
+                      startrack_catalog
                       startrack_ident startrack_image startrack_warnings)
 target_compile_definitions(bench_pixel_correction PRIVATE
   STARTRACK_STATE_DIR="${STARTRACK_STATE_DIR}")

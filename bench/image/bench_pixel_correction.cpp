@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "adapters/sim_output/sensor_file.hpp"
 #include "core/attitude/wahba.hpp"
 #include "core/catalog/star_catalog.hpp"
 #include "core/common/input_error.hpp"
@@ -129,10 +130,16 @@ struct Tally {
   int chi_frames = 0;
   std::vector<double> error_arcsec, t_ms;
   int masked = 0;
+  int no_stars = 0, not_identified = 0;
+  std::vector<double> point_sources;  // of the frames not solved
   void add(const solve::FrameSolution& s, const sim::SceneTruth& truth, double t) {
     ++frames;
     t_ms.push_back(t);
-    if (!solve::has_attitude(s)) return;
+    if (!solve::has_attitude(s)) {
+      ++(s.status == solve::SolveStatus::kNoStars ? no_stars : not_identified);
+      point_sources.push_back(s.stars_extracted);
+      return;
+    }
     const Eigen::Vector3d e = attitude::attitude_error_rad(s.base_from_icrs, truth.base_from_icrs);
     if (rad_to_arcsec(e.norm()) > 60.0) {
       ++wrong;
@@ -156,6 +163,8 @@ struct Tally {
         "%5.2f\"  %6.1f ms/frame  masked %d px\n",
         label, solved, frames, 100.0 * solved / std::max(frames, 1), wrong, z, median(error_arcsec),
         median(t_ms), masked);
+    std::printf("  %-44s not solved: %d no_stars, %d not_identified (median %.0f point sources)\n",
+                "", no_stars, not_identified, median(point_sources));
   }
 };
 
@@ -164,6 +173,7 @@ struct Tally {
 int main(int argc, char** argv) {
   std::string catalog_path = std::string(STARTRACK_STATE_DIR) + "/catalog.stcat";
   std::string db_dir = STARTRACK_STATE_DIR;
+  std::string sensor_file;  // "" = the built-in hard sensor with its own hot-pixel pattern
   int frames = 100, hot_count = 3000;
   std::uint64_t seed = 1;
   for (int i = 1; i < argc; ++i) {
@@ -180,17 +190,22 @@ int main(int argc, char** argv) {
       frames = std::stoi(next());
     else if (a == "--hot-pixels")
       hot_count = std::stoi(next());
+    else if (a == "--sensor")
+      sensor_file = next();
     else if (a == "--seed")
       seed = std::stoull(next());
     else {
       std::fprintf(
-          stderr, "usage: %s [--catalog F] [--db-dir D] [--frames N] [--hot-pixels N] [--seed S]\n",
+          stderr,
+          "usage: %s [--catalog F] [--db-dir D] [--frames N] [--hot-pixels N] [--sensor FILE] "
+          "[--seed S]\n",
           argv[0]);
       return 2;
     }
   }
   try {
-    const sim::SensorDescription sensor = hard_sensor();
+    const sim::SensorDescription sensor =
+        sensor_file.empty() ? hard_sensor() : sim_output::load_sensor_description(sensor_file);
     sensor.validate("bench_pixel_correction");
     const catalog::StarCatalog catalog = catalog::StarCatalog::open(catalog_path);
     const ident::PatternDatabase db = database(catalog, db_dir);
@@ -205,15 +220,20 @@ int main(int argc, char** argv) {
       }
       return out;
     };
-    const std::vector<HotPixel> hot = hot_pattern(sensor, hot_count, seed * 7919 + 1);
+    // With --sensor, the sensor file's own hot pixels (core/sim/detector) instead.
+    const std::vector<HotPixel> hot = sensor_file.empty()
+                                          ? hot_pattern(sensor, hot_count, seed * 7919 + 1)
+                                          : std::vector<HotPixel>{};
+    const std::size_t hot_total =
+        sensor_file.empty() ? hot.size() : sim::hot_pixel_positions(sensor.detector).size();
     std::printf(
         "bench_pixel_correction: %s, %d x %d px, 8-bit, %.1f\"/px, %.0f ms, read noise "
-        "%.1f ADU, bias %.0f ADU, %zu hot pixels of 5-40 ADU (log-uniform), %d frames, "
+        "%.1f ADU, bias %.0f ADU, %zu hot pixels, %d frames, "
         "seed %llu\n",
         sensor.name.c_str(), sensor.detector.width_px, sensor.detector.height_px,
         sensor.plate_scale_arcsec_per_px(), 1e3 * sensor.exposure_s,
         sensor.detector.read_noise_e / sensor.detector.gain_e_per_adu, sensor.detector.bias_adu,
-        hot.size(), frames, static_cast<unsigned long long>(seed));
+        hot_total, frames, static_cast<unsigned long long>(seed));
 
     // The frames.
     const auto t_render = std::chrono::steady_clock::now();
@@ -289,7 +309,9 @@ int main(int argc, char** argv) {
                           {"map learned while solving (daemon rule)", false, 2},
                           {"dark frame + map over the batch", true, 1}};
     int interior_hot = 0;
-    for (const HotPixel& h : hot) {
+    std::vector<image::PixelIndex> hot_positions = sim::hot_pixel_positions(sensor.detector);
+    for (const HotPixel& h : hot) hot_positions.push_back({h.x, h.y});
+    for (const image::PixelIndex& h : hot_positions) {
       interior_hot += h.x > 0 && h.y > 0 && h.x < sensor.detector.width_px - 1 &&
                       h.y < sensor.detector.height_px - 1;
     }

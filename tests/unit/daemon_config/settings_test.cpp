@@ -611,6 +611,21 @@ TEST(Settings, ShippedExampleIsValidAndHoldsTheDefaults) {
   EXPECT_EQ(s.database, s.state_dir / "patterns.stpdb");
   EXPECT_EQ(s.health.period_s, d.health.period_s);
   EXPECT_EQ(s.systemd.watchdog, d.systemd.watchdog);
+  EXPECT_FALSE(s.pixel_correction.dark_frame.has_value());
+  EXPECT_EQ(s.pixel_correction.fixed_pattern.learn, d.pixel_correction.fixed_pattern.learn);
+  EXPECT_EQ(s.pixel_correction.fixed_pattern.file, s.state_dir / "fixed_pattern.stfpm");
+  EXPECT_EQ(s.pixel_correction.fixed_pattern.learn_every_frames,
+            d.pixel_correction.fixed_pattern.learn_every_frames);
+  EXPECT_EQ(s.pixel_correction.fixed_pattern.min_motion_px,
+            d.pixel_correction.fixed_pattern.min_motion_px);
+  EXPECT_EQ(s.pixel_correction.fixed_pattern.time_constant_frames,
+            d.pixel_correction.fixed_pattern.time_constant_frames);
+  EXPECT_EQ(s.pixel_correction.fixed_pattern.threshold_sigma,
+            d.pixel_correction.fixed_pattern.threshold_sigma);
+  EXPECT_EQ(s.pixel_correction.fixed_pattern.min_excess_adu,
+            d.pixel_correction.fixed_pattern.min_excess_adu);
+  EXPECT_EQ(s.pixel_correction.fixed_pattern.save_period_s,
+            d.pixel_correction.fixed_pattern.save_period_s);
   EXPECT_EQ(s.source.type, "sim");
   // The example's sensor matches the simulated one (config/sensors/wide-10deg.yaml).
   EXPECT_EQ(s.sensor_model.model.geometry().width_px, 1024);
@@ -643,6 +658,26 @@ namespace {
 
 // ros2: off by default; namespace and frame id by ROS 2's and tf2's rules, errors naming
 // the key, the value and the rule broken.
+TEST(Settings, PixelCorrectionNamesTheKeyAndTheBadValue) {
+  const Settings d = parse(kMinimal);
+  EXPECT_FALSE(d.pixel_correction.fixed_pattern.learn);
+  EXPECT_EQ(d.pixel_correction.fixed_pattern.file, d.state_dir / "fixed_pattern.stfpm");
+  const Settings s = parse(std::string(kMinimal) +
+                           "pixel_correction: {fixed_pattern: {learn: true, file: map.stfpm, "
+                           "learn_every_frames: 5, min_motion_px: 2}}\n");
+  EXPECT_TRUE(s.pixel_correction.fixed_pattern.learn);
+  EXPECT_EQ(s.pixel_correction.fixed_pattern.file, fs::path("/etc/startrack/map.stfpm"));
+  EXPECT_EQ(s.pixel_correction.fixed_pattern.learn_every_frames, 5);
+  EXPECT_EQ(s.pixel_correction.fixed_pattern.min_motion_px, 2.0);
+  expect_error(std::string(kMinimal) + "pixel_correction: {dark_frame: /nonexistent/dark.fits}\n",
+               {"pixel_correction.dark_frame", "/nonexistent/dark.fits"});
+  expect_error(
+      std::string(kMinimal) + "pixel_correction: {fixed_pattern: {time_constant_frames: 1}}\n",
+      {"pixel_correction.fixed_pattern.time_constant_frames", "'1'"});
+  expect_error(std::string(kMinimal) + "pixel_correction: {fixed_pattern: {lern: true}}\n",
+               {"pixel_correction.fixed_pattern.lern", "not known"});
+}
+
 TEST(Settings, Ros2SectionIsOffByDefaultAndChecksRosNames) {
   const Settings defaults = parse(kMinimal);
   EXPECT_FALSE(defaults.ros2.enabled);

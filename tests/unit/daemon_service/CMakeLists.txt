@@ -8,3 +8,7 @@ startrack_add_test(NAME unit_daemon_first_start LABEL unit TIMEOUT 60
 # daemon/service: the ROS 2 values of a processed frame and of a health report
 startrack_add_test(NAME unit_daemon_ros2_output LABEL unit TIMEOUT 60
   SOURCES ros2_output_test.cpp LIBS startrack_daemon_service)
+
+# daemon/service: the learned fixed-pattern map's file (atomic write, checksum, damage named)
+startrack_add_test(NAME unit_daemon_fixed_pattern_file LABEL unit TIMEOUT 60
+  SOURCES fixed_pattern_file_test.cpp LIBS startrack_daemon_service)
