@@ -90,6 +90,7 @@ solver:
   max_stars: 60            # brightest point sources used
   min_snr: 5.0             # detections below this signal-to-noise ratio are dropped
   max_fwhm_ratio: 2.5      # detections wider than this times the median FWHM are dropped
+  min_psf_chi2: 0          # drop detections a single hot pixel fits about as well as the PSF (-1000 = off)
   pattern_stars: 12        # brightest image stars combined into patterns, 4..40
   max_verifications: 300   # bound on verifications per frame (bounds unsolvable frames' time)
   centroid_sigma_px: 0.0   # centroid noise per axis; 0 = the extractor's estimate

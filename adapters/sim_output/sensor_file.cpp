@@ -34,8 +34,8 @@ sim::DetectorSpec read_detector(MapReader& root) {
   MapReader r = root.map("detector");
   r.allow({"width_px", "height_px", "pixel_pitch_um", "bit_depth", "gain_e_per_adu", "read_noise_e",
            "dark_current_e_per_s", "full_well_e", "bias_adu", "psf_sigma_px", "psf_halo_sigma_px",
-           "psf_halo_fraction", "hot_pixel_fraction", "hot_pixel_current_e_per_s",
-           "hot_pixel_seed"});
+           "psf_halo_fraction", "hot_pixel_fraction", "hot_pixel_current_e_per_s", "hot_pixel_seed",
+           "hot_pixel_current_max_e_per_s", "spike_pixel_fraction", "spike_min_e", "spike_max_e"});
   sim::DetectorSpec d;
   d.width_px = required_int(r, "width_px", 1, 100000);
   d.height_px = required_int(r, "height_px", 1, 100000);
@@ -55,6 +55,11 @@ sim::DetectorSpec read_detector(MapReader& root) {
   if (const auto seed = r.integer("hot_pixel_seed", 0, std::numeric_limits<long long>::max())) {
     d.hot_pixel_seed = static_cast<std::uint64_t>(*seed);
   }
+  d.hot_pixel_current_max_e_per_s =
+      r.real("hot_pixel_current_max_e_per_s").value_or(d.hot_pixel_current_max_e_per_s);
+  d.spike_pixel_fraction = r.real("spike_pixel_fraction").value_or(d.spike_pixel_fraction);
+  d.spike_min_e = r.real("spike_min_e").value_or(d.spike_min_e);
+  d.spike_max_e = r.real("spike_max_e").value_or(d.spike_max_e);
   return d;
 }
 

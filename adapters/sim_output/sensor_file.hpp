@@ -7,7 +7,8 @@
 //     width_px, height_px, pixel_pitch_um, bit_depth, gain_e_per_adu, read_noise_e,
 //     full_well_e, psf_sigma_px                                   (required)
 //     dark_current_e_per_s, bias_adu, psf_halo_sigma_px, psf_halo_fraction,
-//     hot_pixel_fraction, hot_pixel_current_e_per_s, hot_pixel_seed (optional)
+//     hot_pixel_fraction, hot_pixel_current_e_per_s, hot_pixel_seed,
+//     hot_pixel_current_max_e_per_s, spike_pixel_fraction, spike_min_e, spike_max_e (optional)
 //   optics:
 //     focal_length_mm  OR  fov_deg (across the detector width)     (one required)
 //     zero_point_e_per_s   electrons/s from a V = 0 star           (required)

@@ -16,7 +16,8 @@
 //     is FrameSolver's: the median extractor centroid error of the matched stars times the
 //     a-posteriori variance factor (>= 1).
 //
-// usage: ident_report --catalog build/state/catalog.stcat [--frames 1000] [--config all|2|10|20]
+// usage: ident_report --catalog build/state/catalog.stcat [--frames 1000] [--config
+// all|2|10|20|hard]
 //                     [--db-dir DIR] [--seed N] [--centroid-sigma-px 0.2]
 //                     [--frames-from stars|render] [--threads T] [--sensor-dir DIR]
 //                     [--gain-known] [--pattern-stars N] [--first-frame F]
@@ -63,6 +64,8 @@ struct Config {
   int width, height;
   double fov_deg, mag_limit, db_fov_min_deg, db_fov_max_deg, ratio_tolerance;
   const char* sensor_file;  // config/sensors/ file of --frames-from render
+  int false_stars;          // false point sources rendered per frame (--frames-from render)
+  double missing_fraction;  // catalog stars left out of the rendering
 };
 
 double percentile(std::vector<double> v, double q) {
@@ -266,7 +269,8 @@ struct RenderedFrame {
 // roll, 2 false stars, 10 % missing stars; its own seed, so frames do not depend on the order
 // (or thread) they are rendered in.
 RenderedFrame render_frame(const sim::SensorDescription& sensor, const sim::StarSource& stars,
-                           std::uint64_t seed, int config_index, int index) {
+                           std::uint64_t seed, int config_index, int index, int false_stars,
+                           double missing_fraction) {
   RenderedFrame out;
   const auto t0 = std::chrono::steady_clock::now();
   try {
@@ -280,8 +284,8 @@ RenderedFrame render_frame(const sim::SensorDescription& sensor, const sim::Star
     pointing.sky.roll_rad = 2.0 * kPi * unit(rng);
     sim::SceneSpec spec;
     spec.pointing = pointing;
-    spec.extras.false_stars = 2;
-    spec.extras.missing_fraction = 0.1;
+    spec.extras.false_stars = false_stars;
+    spec.extras.missing_fraction = missing_fraction;
     spec.seed = rng();
     out.truth = sim::compute_scene(sensor, spec, stars);
     out.pixels = sim::render_scene(sensor, out.truth);
@@ -297,14 +301,17 @@ RenderedFrame render_frame(const sim::SensorDescription& sensor, const sim::Star
 class FramePipeline {
  public:
   FramePipeline(const sim::SensorDescription& sensor, const sim::StarSource& stars,
-                std::uint64_t seed, int config_index, int first, int count, int threads)
+                std::uint64_t seed, int config_index, int first, int count, int threads,
+                int false_stars, double missing_fraction)
       : sensor_(sensor),
         stars_(stars),
         seed_(seed),
         config_index_(config_index),
         first_(first),
         count_(count),
-        ahead_(2 * std::max(1, threads)) {
+        ahead_(2 * std::max(1, threads)),
+        false_stars_(false_stars),
+        missing_fraction_(missing_fraction) {
     for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { work(); });
   }
   ~FramePipeline() {
@@ -320,7 +327,8 @@ class FramePipeline {
 
   RenderedFrame take(int index) {
     if (workers_.empty())
-      return render_frame(sensor_, stars_, seed_, config_index_, first_ + index);
+      return render_frame(sensor_, stars_, seed_, config_index_, first_ + index, false_stars_,
+                          missing_fraction_);
     std::unique_lock<std::mutex> lock(mutex_);
     changed_.wait(lock, [&] { return ready_.count(index) > 0; });
     RenderedFrame f = std::move(ready_[index]);
@@ -340,7 +348,8 @@ class FramePipeline {
         if (stop_ || next_ >= count_) return;
         index = next_++;
       }
-      RenderedFrame f = render_frame(sensor_, stars_, seed_, config_index_, first_ + index);
+      RenderedFrame f = render_frame(sensor_, stars_, seed_, config_index_, first_ + index,
+                                     false_stars_, missing_fraction_);
       {
         std::lock_guard<std::mutex> lock(mutex_);
         ready_[index] = std::move(f);
@@ -353,6 +362,8 @@ class FramePipeline {
   const sim::StarSource& stars_;
   std::uint64_t seed_;
   int config_index_, first_, count_, ahead_;
+  int false_stars_;
+  double missing_fraction_;
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable changed_;
@@ -469,6 +480,7 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   int wrong_stars = 0, false_object_matches = 0, wrong_valid = 0;
   std::vector<double> t_render, t_extract, t_solve, t_track, cross_err, roll_err, cross_sigma,
       roll_sigma, stars_used, stars_rendered, matched_count, variance_factor, centroid_sigma;
+  std::vector<double> stars_above_snr7;
   std::vector<double> cross_err_w, roll_err_w, cross_sigma_w, roll_sigma_w;
   std::vector<double> cross_norm, roll_norm;
   std::vector<double> t_cpu;  // thread CPU time of the whole solve call (extraction included)  //
@@ -480,7 +492,7 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   std::mt19937_64 track_rng(seed + 7u * static_cast<unsigned>(config_index));
   const auto start = std::chrono::steady_clock::now();
   FramePipeline pipeline(sensor, stars, seed, config_index, ro.first_frame, frames,
-                         ro.threads > 1 ? ro.threads : 0);
+                         ro.threads > 1 ? ro.threads : 0, c.false_stars, c.missing_fraction);
   for (int k = 0; k < frames; ++k) {
     const int f = ro.first_frame + k;  // the frame's number (its seed)
     RenderedFrame frame = pipeline.take(k);
@@ -491,6 +503,25 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
     int rendered_on_detector = 0;
     for (const auto& s : truth.stars) rendered_on_detector += s.rendered && s.on_detector;
     stars_rendered.push_back(rendered_on_detector);
+    {
+      // Stars above SNR 7 (the best achievable flux SNR of a Gaussian PSF, background-limited
+      // form of docs/image-and-extraction.md: var = F + 4 pi sigma^2 (b + r^2 + g^2/12), e-).
+      const sim::DetectorSpec& d = sensor.detector;
+      const double scale = sensor.plate_scale_arcsec_per_px();
+      const double sky_e = sensor.optics.zero_point_e_per_s *
+                               std::pow(10.0, -0.4 * sensor.sky_mag_per_arcsec2) * scale * scale *
+                               sensor.exposure_s +
+                           d.dark_current_e_per_s * sensor.exposure_s;
+      const double v_b =
+          sky_e + d.read_noise_e * d.read_noise_e + d.gain_e_per_adu * d.gain_e_per_adu / 12.0;
+      int above = 0;
+      for (const auto& s : truth.stars) {
+        if (!s.rendered || !s.on_detector) continue;
+        const double var = s.flux_e + 4.0 * kPi * d.psf_sigma_px * d.psf_sigma_px * v_b;
+        above += s.flux_e / std::sqrt(var) >= 7.0 ? 1 : 0;
+      }
+      stars_above_snr7.push_back(above);
+    }
     const calib::SensorModel model = truth.model();
     const image::ImageView view = image::view_of(frame.pixels);
 
@@ -747,8 +778,13 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   }
   std::printf(
       "  frames %d rendered by core/sim and solved by core/solve FrameSolver (true sensor "
-      "model); 2 false stars (PSF point sources), 10%% missing, the sensor's hot pixels\n",
-      frames);
+      "model); %d false stars (PSF point sources), %.0f%% missing, the sensor's hot pixels\n",
+      frames, c.false_stars, 100.0 * c.missing_fraction);
+  std::printf(
+      "  stars above SNR 7 per frame (expected, from the truth): median %.0f, 5-95 %% "
+      "%.0f-%.0f, min %.0f\n",
+      percentile(stars_above_snr7, 0.5), percentile(stars_above_snr7, 0.05),
+      percentile(stars_above_snr7, 0.95), percentile(stars_above_snr7, 0.0));
   std::printf(
       "  stars per frame: rendered on the detector median %.0f (min %.0f); point sources used "
       "median %.0f (min %.0f); matched median %.0f (min %.0f)\n",
@@ -863,7 +899,7 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(
           stderr,
-          "usage: ident_report --catalog FILE [--frames N] [--config all|2|10|20] "
+          "usage: ident_report --catalog FILE [--frames N] [--config all|2|10|20|hard] "
           "[--db-dir DIR] [--seed N] [--centroid-sigma-px S] [--frames-from "
           "stars|render] [--threads T] [--sensor-dir DIR] [--gain-known] [--pattern-stars N] "
           "[--first-frame F]\n"
@@ -905,13 +941,16 @@ int main(int argc, char** argv) {
           frames, seed);
     }
     const Config configs[] = {
-        {"2", 1024, 1024, 2.0, 10.5, 1.8, 2.4, 0.005, "seed-2deg.yaml"},
-        {"10", 1024, 1024, 10.0, 7.0, 8.0, 12.0, 0.01, "wide-10deg.yaml"},
-        {"20", 1024, 1024, 20.0, 6.0, 16.0, 24.0, 0.01, "wide-20deg.yaml"},
+        {"2", 1024, 1024, 2.0, 10.5, 1.8, 2.4, 0.005, "seed-2deg.yaml", 2, 0.1},
+        {"10", 1024, 1024, 10.0, 7.0, 8.0, 12.0, 0.01, "wide-10deg.yaml", 2, 0.1},
+        {"20", 1024, 1024, 20.0, 6.0, 16.0, 24.0, 0.01, "wide-20deg.yaml", 2, 0.1},
+        // Issue 18's hard class (not in "all"): 8-bit, ~1 ADU quantised noise, background
+        // near 0, 2895 hot pixels and ~1450 impulse spikes of 5-40 ADU per frame.
+        {"hard", 1392, 1040, 6.07, 7.5, 5.0, 7.5, 0.01, "hard-8bit.yaml", 0, 0.0},
     };
     int index = 0;
     for (const auto& c : configs) {
-      if (config == "all" || config == c.name) {
+      if ((config == "all" && std::string(c.name) != "hard") || config == c.name) {
         if (render) {
           run_rendered(c, index, catalog, db_dir, std::filesystem::path(sensor_dir) / c.sensor_file,
                        frames, seed, ro);

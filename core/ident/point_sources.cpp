@@ -61,6 +61,10 @@ PointSources select_point_sources(const std::vector<Detection>& detections,
       ++out.rejected_faint;
       continue;
     }
+    if (d.psf_over_pixel_chi2 < options.min_psf_chi2) {
+      ++out.rejected_sharp;
+      continue;
+    }
     if (static_cast<int>(out.stars.size()) >= options.max_stars) break;
     out.stars.push_back({d.x_px, d.y_px, d.flux});
     out.detection_index.push_back(static_cast<int>(i));

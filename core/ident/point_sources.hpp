@@ -4,6 +4,7 @@
 // are dropped; the typical width is the median FWHM of all detections (stars are the majority
 // of detections even in cluttered frames). Independent of the extractor's types.
 
+#include <limits>
 #include <vector>
 
 #include "core/ident/identifier.hpp"
@@ -16,12 +17,19 @@ struct Detection {
   double flux = 0.0;
   double snr = 0.0;
   double fwhm_px = 0.0;  // 0 when unknown (kept)
+  // The extractor's shape test (core/image/sharpness.hpp): chi-square advantage of the PSF
+  // over a single bright pixel; +inf when unknown (kept).
+  double psf_over_pixel_chi2 = std::numeric_limits<double>::infinity();
 };
 
 struct PointSourceOptions {
   double max_fwhm_ratio = 2.5;     // drop FWHM > ratio * max(1 px, reference FWHM)
   double reference_fwhm_px = 0.0;  // the stars' width; 0 = the median FWHM of the detections
   double min_snr = 5.0;
+  // Drop detections whose pixels the PSF fits better than a single hot pixel by less than
+  // this chi-square (hot pixels, impulse noise, cosmic-ray hits: < 0; stars ~ SNR^2 / 2).
+  // -infinity = no shape test.
+  double min_psf_chi2 = 0.0;
   int max_stars = 60;  // keep the brightest N (input order = brightest first)
 };
 
@@ -30,6 +38,7 @@ struct PointSources {
   std::vector<int> detection_index;  // index of each kept star in the input
   int rejected_wide = 0;
   int rejected_faint = 0;
+  int rejected_sharp = 0;  // failed the shape test (a single bright pixel)
 };
 
 // The width of the compact population: the SNR-weighted mode of ln FWHM over the detections

@@ -2,6 +2,8 @@
 # solve, the CLI's extract, the calibration manager and the extraction benches.
 add_library(startrack_image STATIC
   background.cpp
+  quantised_noise.cpp
+  sharpness.cpp
   patch.cpp
   centroid.cpp
   extract.cpp)

@@ -9,6 +9,8 @@
 #include <optional>
 #include <string>
 
+#include "core/image/quantised_noise.hpp"
+
 namespace startrack::image {
 namespace {
 
@@ -86,6 +88,9 @@ CellEstimate estimate_cell(std::vector<float>& samples, std::vector<float>& scra
 // statistics, same clipping rule); nullopt when the histogram cannot hold the needed range
 // (then estimate_cell is used).
 constexpr int kHistogramBins = 1024;
+// At or below this first noise guess (median - 15.87 % quantile, whole ADU) integer cells are
+// fitted as a quantised normal.
+constexpr double kQuantisedSigmaMax = 3.0;
 
 std::optional<CellEstimate> estimate_cell_integer(const std::vector<float>& samples,
                                                   std::vector<std::uint32_t>& histogram,
@@ -120,9 +125,21 @@ std::optional<CellEstimate> estimate_cell_integer(const std::vector<float>& samp
   };
   const long median_bin = order_statistic(n / 2);
   const long low_bin = order_statistic(static_cast<std::size_t>(0.15866 * static_cast<double>(n)));
-  if (median_bin < 0 || low_bin < 0 || median_bin == low_bin) return std::nullopt;
+  if (median_bin < 0 || low_bin < 0) return std::nullopt;
   const double median = static_cast<double>(base + median_bin);
   double sigma = static_cast<double>(median_bin - low_bin);
+  if (sigma <= kQuantisedSigmaMax) {
+    // Noise within a few ADU: whole-ADU quantiles and clipping at whole values misread it
+    // (and a floor at 0 clips the lower tail): the quantised-normal fit (quantised_noise.hpp).
+    // The noise is the pixels' scatter, quantisation included.
+    if (const auto q = fit_quantised_normal(histogram, base, 0, median, sigma)) {
+      CellEstimate out;
+      out.level = static_cast<float>(q->level_adu);
+      out.noise = static_cast<float>(q->pixel_noise_adu());
+      return out;
+    }
+  }
+  if (median_bin == low_bin) return std::nullopt;
   double centre = median, mean = median;
   for (int iteration = 0; iteration < 3; ++iteration) {
     const double lo = centre - clip_sigma * sigma, hi = centre + clip_sigma * sigma;

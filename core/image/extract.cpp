@@ -10,6 +10,7 @@
 
 #include "core/image/centroid.hpp"
 #include "core/image/patch.hpp"
+#include "core/image/sharpness.hpp"
 
 namespace startrack::image {
 namespace {
@@ -606,6 +607,14 @@ ComponentOutcome measure_component(const FrameContext& f, Component c) {
   }
   if (star.flux_err_adu <= 0.0) set_aperture_flux(f, cog, patch, noise, star);
   star.snr = star.flux_adu / star.flux_err_adu;
+  if (!w.saturated) {
+    // The template: the given PSF, else the star's own fitted width (clamped there).
+    const double sigma_px = options.psf_sigma_px > 0.0 ? options.psf_sigma_px
+                            : star.fwhm_px > 0.0       ? star.fwhm_px / kFwhmPerSigma
+                                                       : f.sigma_guess_px;
+    star.psf_over_pixel_chi2 =
+        psf_over_pixel_chi2(image, star.x_px, star.y_px, level, noise, sigma_px, f.saturation_adu);
+  }
   return out;
 }
 

@@ -8,6 +8,7 @@
 // read, never copied (only small windows around each star are).
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,10 @@ struct Star {
   double background_adu = 0.0;  // local background under the star
   int area_px = 0;              // pixels of the detection component
   double elongation = 1.0;      // second-moment axis ratio (>= 1)
+  // Shape test (core/image/sharpness.hpp): chi-square advantage of the PSF over a single
+  // bright pixel; > 0 for a star, < 0 for a hot pixel or spike; +inf when not testable
+  // (saturated core). The point-source selection cuts on it (solver min_psf_chi2).
+  double psf_over_pixel_chi2 = std::numeric_limits<double>::infinity();
   std::uint32_t flags = 0;
 };
 

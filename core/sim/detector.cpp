@@ -124,6 +124,19 @@ void DetectorSpec::validate(std::string_view source) const {
                     "must be <= 0.1 (a chip with more hot pixels is broken)");
   }
   require_non_negative("detector hot_pixel_current_e_per_s", hot_pixel_current_e_per_s, source);
+  require_non_negative("detector hot_pixel_current_max_e_per_s", hot_pixel_current_max_e_per_s,
+                       source);
+  require_non_negative("detector spike_pixel_fraction", spike_pixel_fraction, source);
+  if (spike_pixel_fraction > 0.1) {
+    throw_bad_value("detector spike_pixel_fraction", spike_pixel_fraction, source,
+                    "must be <= 0.1");
+  }
+  require_non_negative("detector spike_min_e", spike_min_e, source);
+  require_non_negative("detector spike_max_e", spike_max_e, source);
+  if (spike_pixel_fraction > 0.0 && !(spike_min_e > 0.0 && spike_max_e >= spike_min_e)) {
+    throw_bad_value("detector spike_max_e", spike_max_e, source,
+                    "must be >= spike_min_e > 0 when spike_pixel_fraction > 0");
+  }
 }
 
 double gaussian_pixel_fraction(int i, double c_px, double sigma_px) {
@@ -162,6 +175,20 @@ std::vector<image::PixelIndex> hot_pixel_positions(const DetectorSpec& detector)
   return positions;
 }
 
+std::vector<double> hot_pixel_currents_e_per_s(const DetectorSpec& detector) {
+  const std::size_t count = hot_pixel_positions(detector).size();
+  const double lo = detector.hot_pixel_current_e_per_s;
+  const double hi = detector.hot_pixel_current_max_e_per_s;
+  if (!(hi > lo) || !(lo > 0.0)) return std::vector<double>(count, lo);
+  // Its own stream (seeded from the hot-pixel seed, not the positions' stream), so adding the
+  // spread does not move the hot pixels.
+  std::mt19937_64 rng(detector.hot_pixel_seed ^ 0x9e3779b97f4a7c15ULL);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<double> out(count);
+  for (double& c : out) c = lo * std::exp(unit(rng) * std::log(hi / lo));
+  return out;
+}
+
 image::Raster<double> render_expected_electrons(const DetectorSpec& detector,
                                                 std::span<const PointSource> sources,
                                                 const ExposureSpec& exposure) {
@@ -180,8 +207,11 @@ image::Raster<double> render_expected_electrons(const DetectorSpec& detector,
     add_point_source(detector, s, electrons);
   }
   for (const LineSource& line : exposure.streaks) add_streak(detector, line, electrons);
-  const double hot_e = detector.hot_pixel_current_e_per_s * exposure.exposure_s;
-  for (const image::PixelIndex& p : hot_pixel_positions(detector)) electrons.at(p.y, p.x) += hot_e;
+  const std::vector<image::PixelIndex> hot = hot_pixel_positions(detector);
+  const std::vector<double> current = hot_pixel_currents_e_per_s(detector);
+  for (std::size_t k = 0; k < hot.size(); ++k) {
+    electrons.at(hot[k].y, hot[k].x) += current[k] * exposure.exposure_s;
+  }
   return electrons;
 }
 
@@ -218,6 +248,18 @@ image::Image render_frame_from_expected(const DetectorSpec& detector,
         electrons.at(y, x) += per_pixel;
       }
     }
+  }
+  // Impulse noise: single pixels of log-uniform charge at random places of this frame.
+  const auto pixels = static_cast<double>(electrons.width_px()) * electrons.height_px();
+  const auto spikes = static_cast<long>(std::llround(detector.spike_pixel_fraction * pixels));
+  const double spike_span = std::log(std::max(detector.spike_max_e, detector.spike_min_e) /
+                                     std::max(detector.spike_min_e, 1e-300));
+  for (long k = 0; k < spikes; ++k) {
+    const int x =
+        std::min(electrons.width_px() - 1, static_cast<int>(unit(rng) * electrons.width_px()));
+    const int y =
+        std::min(electrons.height_px() - 1, static_cast<int>(unit(rng) * electrons.height_px()));
+    electrons.at(y, x) += detector.spike_min_e * std::exp(unit(rng) * spike_span);
   }
   std::normal_distribution<double> read(0.0, detector.read_noise_e);
   const double adc_max = detector.adc_max_adu();

@@ -46,6 +46,16 @@ struct DetectorSpec {
   double hot_pixel_fraction = 0.0;
   double hot_pixel_current_e_per_s = 2000.0;
   std::uint64_t hot_pixel_seed = 1;
+  // When above hot_pixel_current_e_per_s: each hot pixel's current is drawn (fixed, from
+  // hot_pixel_seed) log-uniform between the two (real chips have a spread of hot pixels, most
+  // of them weak). 0 = every hot pixel has hot_pixel_current_e_per_s.
+  double hot_pixel_current_max_e_per_s = 0.0;
+  // Impulse noise (random telegraph signal, charge spikes): in every frame, this fraction of
+  // the pixels, at random places (the frame seed), gets an extra charge log-uniform in
+  // [spike_min_e, spike_max_e]. Single pixels, not blurred by the PSF.
+  double spike_pixel_fraction = 0.0;
+  double spike_min_e = 0.0;
+  double spike_max_e = 0.0;
 
   // Throws InputError naming the first missing, negative or impossible value; `source` says
   // where the description came from (a file name, "--sensor", ...).
@@ -113,5 +123,8 @@ image::Image render_frame_from_expected(const DetectorSpec& detector,
 
 // Pixel positions (x, y) of the hot pixels of `detector` (its fixed pattern).
 std::vector<image::PixelIndex> hot_pixel_positions(const DetectorSpec& detector);
+
+// The extra dark current (e-/s) of each hot pixel, in the order of hot_pixel_positions.
+std::vector<double> hot_pixel_currents_e_per_s(const DetectorSpec& detector);
 
 }  // namespace startrack::sim

@@ -91,7 +91,7 @@ IdealDetections ideal_detections(const image::ExtractionResult& extracted,
   out.extracted_index.reserve(extracted.stars.size());
   for (std::size_t i = 0; i < extracted.stars.size(); ++i) {
     const image::Star& s = extracted.stars[i];
-    ident::Detection d{s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px};
+    ident::Detection d{s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px, s.psf_over_pixel_chi2};
     if (model != nullptr) {
       const calib::NominalGeometry& g = model->geometry();
       const auto tangent = model->pixel_to_tangent({s.x_px, s.y_px});

@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 #include "core/common/input_error.hpp"
@@ -15,7 +16,7 @@ namespace {
 using S = SolverSettings;
 
 // The one table (ranges: see the header comment). Defaults are SolverSettings{}'s.
-const std::array<SolverSettingSpec, 12> kSpecs{{
+const std::array<SolverSettingSpec, 13> kSpecs{{
     {"fov_deg", "--fov", "field of view", 0.0, 120.0, false, true, "deg",
      "field-of-view estimate across the larger image dimension (0 = unknown: the sensor "
      "model's when there is one)",
@@ -34,6 +35,10 @@ const std::array<SolverSettingSpec, 12> kSpecs{{
     {"max_fwhm_ratio", "--max-fwhm-ratio", "max FWHM ratio", 1.0, 100.0, false, false, "",
      "drop detections wider than this times the median FWHM (not point sources)",
      &S::max_fwhm_ratio, nullptr},
+    {"min_psf_chi2", "--min-psf-chi2", "minimum PSF chi-square", -1000.0, 1000.0, false, false, "",
+     "drop detections the PSF fits better than a single hot pixel by less than this "
+     "chi-square (hot pixels, spikes: < 0; -1000 = no shape test)",
+     &S::min_psf_chi2, nullptr},
     {"pattern_stars", "--pattern-stars", "pattern stars", 4.0, 40.0, false, false, "",
      "brightest image stars combined into 4-star patterns", nullptr, &S::pattern_stars},
     {"max_verifications", "--max-verifications", "max verifications", 1.0, 100000.0, false, false,
@@ -113,6 +118,8 @@ SolverOptions to_options(const SolverSettings& s, bool tracking) {
   o.points.max_stars = s.max_stars;
   o.points.min_snr = s.min_snr;
   o.points.max_fwhm_ratio = s.max_fwhm_ratio;
+  o.points.min_psf_chi2 =
+      s.min_psf_chi2 <= -1000.0 ? -std::numeric_limits<double>::infinity() : s.min_psf_chi2;
   o.centroid_sigma_px = s.centroid_sigma_px;
   o.extract.gain_e_per_adu = s.gain_e_per_adu;
   o.degraded_residual_ratio = s.degraded_residual_ratio;

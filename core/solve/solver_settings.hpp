@@ -26,9 +26,12 @@ struct SolverSettings {
   int max_stars = 60;               // brightest point sources used
   double min_snr = 5.0;             // detections below this signal-to-noise ratio are dropped
   double max_fwhm_ratio = 2.5;      // detections wider than this times the median are dropped
-  int pattern_stars = 12;           // brightest image stars combined into patterns
-  int max_verifications = 300;      // bound on verifications per frame (bounded time)
-  double centroid_sigma_px = 0.0;   // centroid noise per axis, px; 0 = the extractor's estimate
+  // Detections the PSF fits better than one hot pixel by less than this chi-square are
+  // dropped (core/image/sharpness.hpp); -1000 = no shape test.
+  double min_psf_chi2 = 0.0;
+  int pattern_stars = 12;          // brightest image stars combined into patterns
+  int max_verifications = 300;     // bound on verifications per frame (bounded time)
+  double centroid_sigma_px = 0.0;  // centroid noise per axis, px; 0 = the extractor's estimate
   // Detector gain, e-/ADU, for the extractor's photon-noise centroid errors; 0 = unknown (the
   // errors then omit the stars' own photon noise and the solver leans on its variance factor).
   double gain_e_per_adu = 0.0;
