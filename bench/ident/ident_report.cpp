@@ -21,6 +21,7 @@
 //                     [--db-dir DIR] [--seed N] [--centroid-sigma-px 0.2]
 //                     [--frames-from stars|render] [--threads T] [--sensor-dir DIR]
 //                     [--gain-known] [--pattern-stars N] [--first-frame F]
+//                     [--min-snr S] [--no-shape-test] [--config ...|hard]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -30,6 +31,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <random>
@@ -423,10 +425,12 @@ struct CentroidErrors {
 };
 
 struct RenderOptions {
-  int threads = 1;          // rendering threads
-  bool gain_known = false;  // give the extractor the detector's gain
-  int pattern_stars = 12;   // brightest image stars combined into LIS patterns (solve's default)
-  int first_frame = 0;      // frames first_frame .. first_frame + frames - 1 (debugging)
+  int threads = 1;             // rendering threads
+  bool gain_known = false;     // give the extractor the detector's gain
+  int pattern_stars = 12;      // brightest image stars combined into LIS patterns (solve's default)
+  int first_frame = 0;         // frames first_frame .. first_frame + frames - 1 (debugging)
+  double min_snr = -1.0;       // --min-snr: the solver's point-source SNR cut (< 0 = default)
+  bool no_shape_test = false;  // --no-shape-test: solver min_psf_chi2 off (-1000)
 };
 
 void run_rendered(const Config& c, int config_index, const catalog::StarCatalog& catalog,
@@ -464,8 +468,14 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   // of its weights and its errors. --gain-known gives the extractor the detector's gain.
   if (ro.gain_known) options.extract.gain_e_per_adu = sensor.detector.gain_e_per_adu;
   options.identify.pattern_image_stars = ro.pattern_stars;
+  if (ro.min_snr >= 0.0) options.points.min_snr = ro.min_snr;
+  if (ro.no_shape_test) options.points.min_psf_chi2 = -std::numeric_limits<double>::infinity();
   std::printf("  extractor gain: %s\n",
               ro.gain_known ? "the detector's (--gain-known)" : "unknown (as startrack solve)");
+  if (ro.min_snr >= 0.0 || ro.no_shape_test) {
+    std::printf("  NOT the defaults: min_snr %.1f, shape test %s\n", options.points.min_snr,
+                ro.no_shape_test ? "off" : "on");
+  }
   if (ro.pattern_stars != 12 || ro.first_frame != 0) {
     std::printf("  NOT the defaults: --pattern-stars %d, --first-frame %d\n", ro.pattern_stars,
                 ro.first_frame);
@@ -480,7 +490,9 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   int wrong_stars = 0, false_object_matches = 0, wrong_valid = 0;
   std::vector<double> t_render, t_extract, t_solve, t_track, cross_err, roll_err, cross_sigma,
       roll_sigma, stars_used, stars_rendered, matched_count, variance_factor, centroid_sigma;
-  std::vector<double> stars_above_snr7;
+  int class_frames = 0, class_solved = 0;  // frames with >= 8 stars measured at SNR >= 7
+  std::vector<double> stars_above_snr7, stars_measured_snr7, detections_all,
+      detections_single_pixel, detections_rejected_sharp, detections_snr7;
   std::vector<double> cross_err_w, roll_err_w, cross_sigma_w, roll_sigma_w;
   std::vector<double> cross_norm, roll_norm;
   std::vector<double> t_cpu;  // thread CPU time of the whole solve call (extraction included)  //
@@ -521,6 +533,27 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
         above += s.flux_e / std::sqrt(var) >= 7.0 ? 1 : 0;
       }
       stars_above_snr7.push_back(above);
+      // The same as the extractor measures it, and what else it finds (hot pixels, spikes).
+      image::ExtractOptions every = extract_options;
+      every.max_stars = 0;  // all detections
+      const image::ExtractionResult ex = image::extract_stars(image::view_of(frame.pixels), every);
+      int measured = 0, single_pixel = 0;
+      for (const auto& st : ex.stars) single_pixel += st.psf_over_pixel_chi2 < 0.0 ? 1 : 0;
+      for (const auto& t : truth.stars) {
+        if (!t.rendered || !t.on_detector) continue;
+        for (const auto& st : ex.stars) {
+          if (std::hypot(st.x_px - t.x_px, st.y_px - t.y_px) < 1.5 && st.snr >= 7.0) {
+            ++measured;
+            break;
+          }
+        }
+      }
+      stars_measured_snr7.push_back(measured);
+      detections_all.push_back(static_cast<double>(ex.stars.size()));
+      detections_single_pixel.push_back(single_pixel);
+      detections_rejected_sharp.push_back(ex.rejected_sharp);
+      detections_snr7.push_back(static_cast<double>(std::count_if(
+          ex.stars.begin(), ex.stars.end(), [](const image::Star& st) { return st.snr >= 7.0; })));
     }
     const calib::SensorModel model = truth.model();
     const image::ImageView view = image::view_of(frame.pixels);
@@ -534,6 +567,10 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
     stars_used.push_back(sol.stars_extracted);
     const bool ok =
         sol.status == solve::SolveStatus::kValid || sol.status == solve::SolveStatus::kDegraded;
+    if (stars_measured_snr7.back() >= 8.0) {  // issue 18's class: 8-12 stars above SNR 7
+      ++class_frames;
+      class_solved += ok ? 1 : 0;
+    }
     if (k % 10 == 9 || k + 1 == frames) {
       const double elapsed_s = ms_since(start) / 1000.0;
       std::fprintf(stderr,
@@ -555,7 +592,8 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
         const image::ExtractionResult ex = image::extract_stars(view, extract_options);
         std::vector<ident::Detection> detections;
         for (const auto& s : ex.stars) {
-          detections.push_back({s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px});
+          detections.push_back(
+              {s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px, s.psf_over_pixel_chi2});
         }
         const ident::PointSources points = ident::select_point_sources(detections, options.points);
         std::printf("  not solved: frame %d, %zu point sources (rejected wide %d, faint %d):\n", f,
@@ -786,6 +824,17 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       percentile(stars_above_snr7, 0.5), percentile(stars_above_snr7, 0.05),
       percentile(stars_above_snr7, 0.95), percentile(stars_above_snr7, 0.0));
   std::printf(
+      "  stars measured at SNR >= 7 by the extractor (its snr, within 1.5 px of a rendered "
+      "star): median %.0f, 5-95 %% %.0f-%.0f, min %.0f\n",
+      percentile(stars_measured_snr7, 0.5), percentile(stars_measured_snr7, 0.05),
+      percentile(stars_measured_snr7, 0.95), percentile(stars_measured_snr7, 0.0));
+  std::printf(
+      "  extractor per frame (median): %.0f components rejected as sharp, %.0f detections "
+      "kept (%.0f at SNR >= 7), of which %.0f fail the shape test (psf_over_pixel_chi2 < "
+      "0)\n",
+      percentile(detections_rejected_sharp, 0.5), percentile(detections_all, 0.5),
+      percentile(detections_snr7, 0.5), percentile(detections_single_pixel, 0.5));
+  std::printf(
       "  stars per frame: rendered on the detector median %.0f (min %.0f); point sources used "
       "median %.0f (min %.0f); matched median %.0f (min %.0f)\n",
       percentile(stars_rendered, 0.5), percentile(stars_rendered, 0.0), percentile(stars_used, 0.5),
@@ -796,6 +845,10 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       "right but > 10 sigma off: %d\n",
       solved, frames, 100.0 * solved / frames, degraded, wrong_frames, wrong_valid, wrong_stars,
       false_object_matches, gross);
+  std::printf(
+      "  of them with >= 8 stars measured at SNR >= 7 (issue 18's class: 8-12): solved %d "
+      "/ %d = %.2f %%\n",
+      class_solved, class_frames, class_frames > 0 ? 100.0 * class_solved / class_frames : 0.0);
   std::printf("  render time (not part of the solve): median %.0f ms, p99 %.0f ms\n",
               percentile(t_render, 0.5), percentile(t_render, 0.99));
   std::printf("  extraction time (one core): median %.3f ms, p99 %.3f ms, max %.3f ms\n",
@@ -896,19 +949,24 @@ int main(int argc, char** argv) {
       sensor_dir = next();
     else if (a == "--gain-known")
       ro.gain_known = true;
+    else if (a == "--min-snr")
+      ro.min_snr = std::stod(next());
+    else if (a == "--no-shape-test")
+      ro.no_shape_test = true;
     else {
       std::fprintf(
           stderr,
           "usage: ident_report --catalog FILE [--frames N] [--config all|2|10|20|hard] "
           "[--db-dir DIR] [--seed N] [--centroid-sigma-px S] [--frames-from "
           "stars|render] [--threads T] [--sensor-dir DIR] [--gain-known] [--pattern-stars N] "
-          "[--first-frame F]\n"
+          "[--first-frame F] [--min-snr S] [--no-shape-test]\n"
           "  --frames-from stars: star lists from the catalog (no pixels; default)\n"
           "  --frames-from render: frames rendered by core/sim, solved by core/solve "
           "(--threads: rendering threads; each solve is timed on its own; --gain-known: the "
           "extractor is given the detector's gain, which startrack solve does not do; "
           "--pattern-stars: LIS pattern stars, default 12 as startrack solve; --first-frame: start "
-          "at frame F, for debugging one frame)\n");
+          "at frame F, for debugging one frame; --min-snr: the solver's min_snr; --no-shape-test: "
+          "solver min_psf_chi2 -1000)\n");
       return 2;
     }
   }

@@ -24,7 +24,7 @@ detector:
   spike_max_e: 240
 optics:
   fov_deg: 6.07
-  zero_point_e_per_s: 2.0e6    # SNR 7 at V ~7 in 50 ms
+  zero_point_e_per_s: 3.2e6    # extractor SNR 7 at V ~7 in 50 ms (bound SNR ~11)
   magnitude_limit: 8.5         # fainter stars rendered too (below the detection limit)
 sky:
   mag_per_arcsec2: 21.0

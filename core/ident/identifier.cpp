@@ -288,6 +288,13 @@ Identification identify_lost_in_space(const PatternDatabase& db, std::span<const
     return result;
   }
 
+  // Bonferroni factor of the false-match bound: every database pattern is a hypothesis the
+  // search could test, and it screens at most max_candidates of them; with many false
+  // detections (hot pixels, noise) and a small database the second can be the larger, so
+  // the bound stays honest either way.
+  const double hypotheses = std::max(static_cast<double>(h.pattern_count),
+                                     static_cast<double>(std::max(1, options.max_candidates)));
+
   // Field-of-view hypotheses (larger detector dimension).
   std::vector<double> fovs;
   if (options.fov_estimate_rad > 0.0) {
@@ -408,8 +415,7 @@ Identification identify_lost_in_space(const PatternDatabase& db, std::span<const
                         }
                         Verification ver =
                             verify(db, stars, tested, r, camera, true, first_radius,
-                                   options.match_radius_px, 4, static_cast<double>(h.pattern_count),
-                                   cone, predicted);
+                                   options.match_radius_px, 4, hypotheses, cone, predicted);
                         if (!ver.ok) continue;
                         if (ver.false_match_probability <= options.false_match_bound) {
                           result.solved = true;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace startrack::ident {
 
@@ -51,6 +52,8 @@ PointSources select_point_sources(const std::vector<Detection>& detections,
   const double max_fwhm_px =
       reference_px > 0.0 ? options.max_fwhm_ratio * std::max(1.0, reference_px) : 1e300;
   PointSources out;
+  const bool shape_test = options.min_psf_chi2 > -std::numeric_limits<double>::infinity();
+  std::vector<int> doubtful;
   for (std::size_t i = 0; i < detections.size(); ++i) {
     const Detection& d = detections[i];
     if (d.fwhm_px > max_fwhm_px) {
@@ -65,9 +68,19 @@ PointSources select_point_sources(const std::vector<Detection>& detections,
       ++out.rejected_sharp;
       continue;
     }
+    if (shape_test && d.psf_over_pixel_chi2 < kConfidentPsfChi2) {
+      doubtful.push_back(static_cast<int>(i));
+      continue;
+    }
     if (static_cast<int>(out.stars.size()) >= options.max_stars) break;
     out.stars.push_back({d.x_px, d.y_px, d.flux});
     out.detection_index.push_back(static_cast<int>(i));
+  }
+  for (const int i : doubtful) {
+    if (static_cast<int>(out.stars.size()) >= options.max_stars) break;
+    const Detection& d = detections[static_cast<std::size_t>(i)];
+    out.stars.push_back({d.x_px, d.y_px, d.flux * kDoubtfulFluxWeight});
+    out.detection_index.push_back(i);
   }
   return out;
 }

@@ -33,6 +33,16 @@ struct PointSourceOptions {
   int max_stars = 60;  // keep the brightest N (input order = brightest first)
 };
 
+// Candidate order under many false detections: a detection whose shape test favours the PSF
+// by less than this chi-square (3 sigma; a star of reported SNR 4 scores ~30, a surviving hot
+// pixel or spike 0-9) is "doubtful" and ranks after every confident one (brightest first
+// within each group), in the max_stars cut and in the flux order lost-in-space and tracking
+// take their pattern and verification stars from. Only with the shape test on.
+inline constexpr double kConfidentPsfChi2 = 9.0;
+// The doubtful stars' ImageStar::flux is their flux times this (only the order of fluxes
+// matters to identification), so the order survives identification's own sort.
+inline constexpr double kDoubtfulFluxWeight = 1e-9;
+
 struct PointSources {
   std::vector<ImageStar> stars;
   std::vector<int> detection_index;  // index of each kept star in the input
@@ -48,7 +58,8 @@ struct PointSources {
 // fewer than 10 detections have a width.
 double compact_fwhm_px(const std::vector<Detection>& detections, double min_snr);
 
-// `detections` brightest first.
+// `detections` brightest first. Output: the confident stars, then the doubtful ones
+// (kConfidentPsfChi2), each group brightest first.
 PointSources select_point_sources(const std::vector<Detection>& detections,
                                   const PointSourceOptions& options = {});
 

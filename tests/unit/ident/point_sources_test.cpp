@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -48,6 +49,44 @@ TEST(PointSources, CompactWidthIsTheStarsNotTheMedian) {
   int foliage = 0;
   for (int i : loose.detection_index) foliage += i < 60 ? 1 : 0;
   EXPECT_GT(foliage, 40);
+}
+
+// Issue 18: a frame dominated by single-pixel defects (hot pixels, spikes) brighter than the
+// stars. The shape test drops the clear ones (psf_over_pixel_chi2 < 0); the doubtful survivors
+// (0 <= chi2 < kConfidentPsfChi2) rank after every confident star, in the list and in the
+// flux order identification sorts by; with the test off, the defects own the list.
+TEST(PointSources, SinglePixelDefectsAreDroppedOrRankedLast) {
+  std::vector<Detection> d;
+  for (int i = 0; i < 200; ++i) {  // defects: bright, scores -50..-1
+    d.push_back({10.0 + i, 20.0, 40.0 - 0.1 * i, 15.0, 0.5, -50.0 + 0.245 * i});
+  }
+  for (int i = 0; i < 20; ++i) {  // doubtful survivors: chi2 0..8
+    d.push_back({10.0 + i, 40.0, 30.0 - 0.1 * i, 12.0, 0.6, 0.4 * i});
+  }
+  for (int i = 0; i < 10; ++i) {  // stars: fainter, scores ~30-60
+    d.push_back({10.0 + i, 60.0, 20.0 - i, 6.0, 2.1, 30.0 + 3.0 * i});
+  }
+  std::stable_sort(d.begin(), d.end(),
+                   [](const Detection& a, const Detection& b) { return a.flux > b.flux; });
+  PointSourceOptions o;
+  o.max_stars = 25;
+  const PointSources p = select_point_sources(d, o);
+  EXPECT_EQ(p.rejected_sharp, 200);
+  ASSERT_EQ(p.stars.size(), 25u);
+  for (int k = 0; k < 10; ++k) {  // the stars first, brightest first
+    EXPECT_NEAR(p.stars[static_cast<std::size_t>(k)].y_px, 60.0, 1e-12);
+  }
+  double weakest_star = 1e300, brightest_doubtful = 0.0;
+  for (const auto& s : p.stars) {
+    if (s.y_px == 60.0) weakest_star = std::min(weakest_star, s.flux);
+    if (s.y_px == 40.0) brightest_doubtful = std::max(brightest_doubtful, s.flux);
+  }
+  EXPECT_LT(brightest_doubtful, weakest_star);  // identification's flux order keeps it
+  o.min_psf_chi2 = -std::numeric_limits<double>::infinity();  // no shape test
+  const PointSources off = select_point_sources(d, o);
+  int stars = 0;
+  for (const auto& s : off.stars) stars += s.y_px == 60.0 ? 1 : 0;
+  EXPECT_EQ(stars, 0);
 }
 
 TEST(PointSources, TooFewWidthsGiveNoCompactWidth) {
