@@ -5,3 +5,5 @@ startrack_add_test(NAME unit_image_extract LABEL unit
 # (core/image/fixed_pattern), on frames with core/sim/detector's hot pixels
 startrack_add_test(NAME unit_image_pixel_correction LABEL unit
   SOURCES pixel_correction_test.cpp LIBS startrack_image startrack_sim_detector)
+startrack_add_test(NAME unit_image_low_noise LABEL unit
+  SOURCES low_noise_test.cpp LIBS startrack_image startrack_sim_detector)
