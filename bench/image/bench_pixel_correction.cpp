@@ -10,12 +10,14 @@
 // chip in every frame) + photon and read noise, quantised to 8 bits
 // (sim::render_frame_from_expected). The dark frame is the mean of 16 rendered dark
 // exposures (no light: bias, the hot pixels and their noise), as a user would take it.
-// Solved through the simulator's true (nominal) sensor model; an attitude is WRONG when it
-// is more than 60" from the truth; z is the chi-square z of the errors against the
-// solutions' covariances (3 dof per frame; |z| < 3 = consistent).
+// Solved with `startrack solve`'s default options through the simulator's true (nominal)
+// sensor model. --sensor FILE renders that sensor file instead (config/sensors/hard-8bit.yaml
+// is the hard set's sensor: its own hot pixels and impulse spikes, core/sim/detector). An
+// attitude is WRONG when it is more than 60" from the truth; z is the chi-square z of the
+// errors against the solutions' covariances (3 dof per frame; |z| < 3 = consistent).
 //
 // usage: bench_pixel_correction [--catalog build/state/catalog.stcat] [--db-dir build/state]
-//                               [--frames 100] [--hot-pixels 3000] [--seed 1]
+//                               [--frames 100] [--hot-pixels 3000] [--sensor FILE] [--seed 1]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -38,6 +40,7 @@
 #include "core/sim/detector.hpp"
 #include "core/sim/sky_scene.hpp"
 #include "core/solve/solve_session.hpp"
+#include "core/solve/solver_settings.hpp"
 
 using namespace startrack;
 
@@ -294,9 +297,9 @@ int main(int argc, char** argv) {
 
     const solve::ModelInUse model{std::make_shared<const calib::SensorModel>(sensor.true_model()),
                                   "truth"};
-    solve::SolverOptions options;
-    options.identify.fov_tolerance = 0.1;
-    options.tracking = false;  // every frame lost-in-space (pointings are independent)
+    // `startrack solve`'s defaults (core/solve/solver_settings.hpp), no tracking: every frame
+    // lost-in-space (the pointings are independent).
+    const solve::SolverOptions options = solve::to_options(solve::SolverSettings{}, false);
 
     struct Mode {
       const char* label;
