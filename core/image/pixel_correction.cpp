@@ -100,6 +100,10 @@ DarkFlat make_dark_flat(const CalibrationFrameInput* dark, const CalibrationFram
     });
     out.dark_source = dark->source;
     out.dark_bit_depth = dark->pixels.type == PixelType::kF32 ? 0 : dark->bit_depth;
+    std::vector<float> sorted = out.dark_adu.values();
+    const auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
+    std::nth_element(sorted.begin(), mid, sorted.end());
+    out.dark_median_adu = *mid;
     out.width_px = dark->pixels.width_px;
     out.height_px = dark->pixels.height_px;
   }
@@ -164,19 +168,49 @@ void check_frame_matches(const DarkFlat& c, int width_px, int height_px, int bit
 
 Image apply_dark_flat(const ImageView& frame, int bit_depth, const DarkFlat& c) {
   check_frame_matches(c, frame.width_px, frame.height_px, bit_depth);
-  Image out(frame.width_px, frame.height_px, PixelType::kF32);
+  const bool integer = frame.type != PixelType::kF32;
+  const int depth = bit_depth > 0 ? bit_depth : (frame.type == PixelType::kU8 ? 8 : 16);
+  const float full_adu = integer ? static_cast<float>(std::ldexp(1.0, depth) - 1.0) : 0.0f;
+  const float pedestal_adu = integer ? static_cast<float>(c.dark_median_adu) : 0.0f;
+  Image out(frame.width_px, frame.height_px, frame.type);
   const bool dark = !c.dark_adu.empty();
   const bool flat = !c.flat_gain.empty();
+  std::vector<float> row(static_cast<std::size_t>(frame.width_px));
   for (int y = 0; y < frame.height_px; ++y) {
-    float* to = out.row<float>(y);
-    for (int x = 0; x < frame.width_px; ++x) to[x] = static_cast<float>(value_at(frame, x, y));
-    if (dark) {
-      const float* d = c.dark_adu.row(y);
-      for (int x = 0; x < frame.width_px; ++x) to[x] -= d[x];
+    for (int x = 0; x < frame.width_px; ++x) {
+      row[static_cast<std::size_t>(x)] = static_cast<float>(value_at(frame, x, y));
     }
-    if (flat) {
-      const float* f = c.flat_gain.row(y);
-      for (int x = 0; x < frame.width_px; ++x) to[x] /= f[x];
+    const float* d = dark ? c.dark_adu.row(y) : nullptr;
+    const float* f = flat ? c.flat_gain.row(y) : nullptr;
+    for (int x = 0; x < frame.width_px; ++x) {
+      const float raw = row[static_cast<std::size_t>(x)];
+      float v = raw;
+      if (d != nullptr) v -= d[x];
+      if (f != nullptr) v /= f[x];
+      row[static_cast<std::size_t>(x)] = v + pedestal_adu;
+      if (integer) {
+        row[static_cast<std::size_t>(x)] =
+            raw >= full_adu ? full_adu : std::clamp(std::round(v + pedestal_adu), 0.0f, full_adu);
+      }
+    }
+    switch (frame.type) {
+      case PixelType::kU8: {
+        std::uint8_t* to = out.row<std::uint8_t>(y);
+        for (int x = 0; x < frame.width_px; ++x) {
+          to[x] = static_cast<std::uint8_t>(row[static_cast<std::size_t>(x)]);
+        }
+        break;
+      }
+      case PixelType::kU16: {
+        std::uint16_t* to = out.row<std::uint16_t>(y);
+        for (int x = 0; x < frame.width_px; ++x) {
+          to[x] = static_cast<std::uint16_t>(row[static_cast<std::size_t>(x)]);
+        }
+        break;
+      }
+      case PixelType::kF32:
+        std::copy(row.begin(), row.end(), out.row<float>(y));
+        break;
     }
   }
   return out;

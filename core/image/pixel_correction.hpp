@@ -5,8 +5,14 @@
 // applied in the one solve path (core/solve/solve_session.hpp) so `startrack solve --dark
 // --flat` and startrackd's pixel_correction settings share it.
 //
-//   corrected(x, y) = (raw(x, y) - dark(x, y)) / flat_normalised(x, y)
+//   corrected(x, y) = (raw(x, y) - dark(x, y)) / flat_normalised(x, y) + pedestal
 //   flat_normalised = flat / median(flat)
+//
+// An integer frame stays an integer frame of its type: pedestal = median(dark), the result
+// rounded and clamped to [0, 2^bit_depth - 1], a saturated raw pixel kept saturated. The
+// extractor then sees the frame it knows (its quantised-noise estimate of integer cells,
+// core/image/quantised_noise.hpp, and its saturation level), with the fixed pattern gone.
+// A float frame gets pedestal 0 and stays float.
 //
 // A masked pixel takes the median of its unmasked 8 neighbours (the raw frame's local
 // level, so a hot pixel leaves neither a peak nor a hole a detector could mistake for
@@ -34,6 +40,7 @@ struct DarkFlat {
   std::string flat_source;
   int dark_bit_depth = 0;        // 8 or 16 for an integer dark, 0 for a float one
   double flat_median_adu = 0.0;  // the median the flat was normalised by
+  double dark_median_adu = 0.0;  // the pedestal an integer frame keeps (below)
 
   bool empty() const { return dark_adu.empty() && flat_gain.empty(); }
 };
@@ -56,7 +63,7 @@ DarkFlat make_dark_flat(const CalibrationFrameInput* dark, const CalibrationFram
 // integer dark of another bit depth, or a dark value above the frame's range.
 void check_frame_matches(const DarkFlat& calibration, int width_px, int height_px, int bit_depth);
 
-// The corrected frame as float pixels (check_frame_matches first; it is called here too).
+// The corrected frame, of the frame's pixel type (above); calls check_frame_matches.
 Image apply_dark_flat(const ImageView& frame, int bit_depth, const DarkFlat& calibration);
 
 // The pixels to replace: a bitmap of the frame's size and the same pixels as a list.

@@ -54,11 +54,31 @@ TEST(PixelCorrection, SubtractsTheDarkAndDividesByTheNormalisedFlat) {
   const CalibrationFrameInput f{view_of(flat), 32, "flat.fits"};
   const DarkFlat c = make_dark_flat(&d, &f);
   EXPECT_DOUBLE_EQ(c.flat_median_adu, 2.0);
+  EXPECT_DOUBLE_EQ(c.dark_median_adu, 100.0);
+  // An integer frame stays integer with the dark's median as its pedestal.
+  frame.at<std::uint16_t>(5, 7) = 65535;  // saturated: stays saturated
   const Image out = apply_dark_flat(view_of(frame), 16, c);
-  ASSERT_EQ(out.type(), PixelType::kF32);
-  EXPECT_FLOAT_EQ(out.at<float>(0, 0), 900.0f);   // (1000 - 100) / 1
-  EXPECT_FLOAT_EQ(out.at<float>(2, 3), 900.0f);   // the hot pixel is gone
-  EXPECT_FLOAT_EQ(out.at<float>(4, 5), 1800.0f);  // (1000 - 100) / 0.5
+  ASSERT_EQ(out.type(), PixelType::kU16);
+  EXPECT_EQ(out.at<std::uint16_t>(0, 0), 1000);  // (1000 - 100) / 1 + 100
+  EXPECT_EQ(out.at<std::uint16_t>(2, 3), 1000);  // the hot pixel is gone
+  EXPECT_EQ(out.at<std::uint16_t>(4, 5), 1900);  // (1000 - 100) / 0.5 + 100
+  EXPECT_EQ(out.at<std::uint16_t>(5, 7), 65535);
+  // A float frame: no pedestal.
+  const Image fl = constant(8, 6, PixelType::kF32, 1000.0f);
+  const Image fdark = constant(8, 6, PixelType::kF32, 100.0f);
+  const CalibrationFrameInput fd{view_of(fdark), 32, "dark-float.fits"};
+  const Image fout = apply_dark_flat(view_of(fl), 32, make_dark_flat(&fd, &f));
+  ASSERT_EQ(fout.type(), PixelType::kF32);
+  EXPECT_FLOAT_EQ(fout.at<float>(0, 0), 900.0f);
+  EXPECT_FLOAT_EQ(fout.at<float>(4, 5), 1800.0f);
+  // Below 0 after the dark: clamped at 0 in an integer frame.
+  const Image low = constant(8, 6, PixelType::kU8, 3.0f);
+  Image dark8 = constant(8, 6, PixelType::kU8, 2.0f);
+  dark8.at<std::uint8_t>(1, 1) = 40;
+  const CalibrationFrameInput d8{view_of(dark8), 8, "dark8.pgm"};
+  const Image lout = apply_dark_flat(view_of(low), 8, make_dark_flat(&d8, nullptr));
+  EXPECT_EQ(lout.at<std::uint8_t>(1, 1), 0);  // 3 - 40 + 2 < 0
+  EXPECT_EQ(lout.at<std::uint8_t>(0, 0), 3);  // 3 - 2 + 2
 }
 
 TEST(PixelCorrection, BadDarkAndFlatValuesNameTheFileAndThePixel) {
