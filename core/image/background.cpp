@@ -88,9 +88,11 @@ CellEstimate estimate_cell(std::vector<float>& samples, std::vector<float>& scra
 // statistics, same clipping rule); nullopt when the histogram cannot hold the needed range
 // (then estimate_cell is used).
 constexpr int kHistogramBins = 1024;
-// At or below this first noise guess (median - 15.87 % quantile, whole ADU) integer cells are
-// fitted as a quantised normal.
-constexpr double kQuantisedSigmaMax = 3.0;
+// At or below this first noise guess (median - 15.87 % quantile, whole ADU), or when that
+// quantile is at the floor value 0 (the lower tail clipped), integer cells are fitted as a
+// quantised normal. Above it the clipped moments are good to 1 % (unit_image_low_noise,
+// 3 ADU) and cost less.
+constexpr double kQuantisedSigmaMax = 2.0;
 
 std::optional<CellEstimate> estimate_cell_integer(const std::vector<float>& samples,
                                                   std::vector<std::uint32_t>& histogram,
@@ -128,7 +130,7 @@ std::optional<CellEstimate> estimate_cell_integer(const std::vector<float>& samp
   if (median_bin < 0 || low_bin < 0) return std::nullopt;
   const double median = static_cast<double>(base + median_bin);
   double sigma = static_cast<double>(median_bin - low_bin);
-  if (sigma <= kQuantisedSigmaMax) {
+  if (sigma <= kQuantisedSigmaMax || base + low_bin <= 0) {
     // Noise within a few ADU: whole-ADU quantiles and clipping at whole values misread it
     // (and a floor at 0 clips the lower tail): the quantised-normal fit (quantised_noise.hpp).
     // The noise is the pixels' scatter, quantisation included.

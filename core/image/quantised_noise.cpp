@@ -75,8 +75,8 @@ std::optional<QuantisedNormal> fit_quantised_normal(std::span<const std::uint32_
   if (counts.empty()) return std::nullopt;
   double level = level_guess;
   double sigma = std::max(0.5, sigma_guess);
-  // Three passes: the window follows the previous fit's level and sigma.
-  for (int pass = 0; pass < 3; ++pass) {
+  // Two passes: the window follows the first fit's level and sigma.
+  for (int pass = 0; pass < 2; ++pass) {
     const Window w = window_for(counts, first_value, floor_value, level, sigma);
     if (w.hi < w.lo) return std::nullopt;
     double in_window = 0.0;
@@ -92,7 +92,7 @@ std::optional<QuantisedNormal> fit_quantised_normal(std::span<const std::uint32_
                                             {level + 0.3 * sigma, std::log(sigma)},
                                             {level, std::log(sigma) + 0.3}}};
     std::array<double, 3> fx{f(x[0]), f(x[1]), f(x[2])};
-    for (int iteration = 0; iteration < 200; ++iteration) {
+    for (int iteration = 0; iteration < 100; ++iteration) {
       // Order: best x[0], worst x[2].
       for (int a = 0; a < 2; ++a) {
         for (int b = a + 1; b < 3; ++b) {
@@ -104,7 +104,8 @@ std::optional<QuantisedNormal> fit_quantised_normal(std::span<const std::uint32_
       }
       const double spread = std::max(std::abs(x[2][0] - x[0][0]), std::abs(x[1][0] - x[0][0])) +
                             std::max(std::abs(x[2][1] - x[0][1]), std::abs(x[1][1] - x[0][1]));
-      if (spread < 1e-5) break;
+      // 1e-4 in level (ADU) and ln sigma: 100x below the statistical error of a cell.
+      if (spread < 1e-4) break;
       const std::array<double, 2> centroid{0.5 * (x[0][0] + x[1][0]), 0.5 * (x[0][1] + x[1][1])};
       auto along = [&](double t) {
         return std::array<double, 2>{centroid[0] + t * (x[2][0] - centroid[0]),
