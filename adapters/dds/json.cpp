@@ -137,7 +137,8 @@ static nlohmann::json health_fields_to_json(const SensorHealth& h) {
           {"stage_handoff_p50_s", number(h.stage_handoff_p50_s)},
           {"stage_handoff_p99_s", number(h.stage_handoff_p99_s)},
           {"stage_publish_p50_s", number(h.stage_publish_p50_s)},
-          {"stage_publish_p99_s", number(h.stage_publish_p99_s)}};
+          {"stage_publish_p99_s", number(h.stage_publish_p99_s)},
+          {"fixed_pattern_pixels", h.fixed_pattern_pixels}};
 }
 
 nlohmann::json health_to_json(const SensorHealth& h) {

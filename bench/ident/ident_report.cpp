@@ -16,10 +16,12 @@
 //     is FrameSolver's: the median extractor centroid error of the matched stars times the
 //     a-posteriori variance factor (>= 1).
 //
-// usage: ident_report --catalog build/state/catalog.stcat [--frames 1000] [--config all|2|10|20]
+// usage: ident_report --catalog build/state/catalog.stcat [--frames 1000] [--config
+// all|2|10|20|hard]
 //                     [--db-dir DIR] [--seed N] [--centroid-sigma-px 0.2]
 //                     [--frames-from stars|render] [--threads T] [--sensor-dir DIR]
 //                     [--gain-known] [--pattern-stars N] [--first-frame F]
+//                     [--min-snr S] [--no-shape-test] [--config ...|hard]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -29,6 +31,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <random>
@@ -63,6 +66,8 @@ struct Config {
   int width, height;
   double fov_deg, mag_limit, db_fov_min_deg, db_fov_max_deg, ratio_tolerance;
   const char* sensor_file;  // config/sensors/ file of --frames-from render
+  int false_stars;          // false point sources rendered per frame (--frames-from render)
+  double missing_fraction;  // catalog stars left out of the rendering
 };
 
 double percentile(std::vector<double> v, double q) {
@@ -266,7 +271,8 @@ struct RenderedFrame {
 // roll, 2 false stars, 10 % missing stars; its own seed, so frames do not depend on the order
 // (or thread) they are rendered in.
 RenderedFrame render_frame(const sim::SensorDescription& sensor, const sim::StarSource& stars,
-                           std::uint64_t seed, int config_index, int index) {
+                           std::uint64_t seed, int config_index, int index, int false_stars,
+                           double missing_fraction) {
   RenderedFrame out;
   const auto t0 = std::chrono::steady_clock::now();
   try {
@@ -280,8 +286,8 @@ RenderedFrame render_frame(const sim::SensorDescription& sensor, const sim::Star
     pointing.sky.roll_rad = 2.0 * kPi * unit(rng);
     sim::SceneSpec spec;
     spec.pointing = pointing;
-    spec.extras.false_stars = 2;
-    spec.extras.missing_fraction = 0.1;
+    spec.extras.false_stars = false_stars;
+    spec.extras.missing_fraction = missing_fraction;
     spec.seed = rng();
     out.truth = sim::compute_scene(sensor, spec, stars);
     out.pixels = sim::render_scene(sensor, out.truth);
@@ -297,14 +303,17 @@ RenderedFrame render_frame(const sim::SensorDescription& sensor, const sim::Star
 class FramePipeline {
  public:
   FramePipeline(const sim::SensorDescription& sensor, const sim::StarSource& stars,
-                std::uint64_t seed, int config_index, int first, int count, int threads)
+                std::uint64_t seed, int config_index, int first, int count, int threads,
+                int false_stars, double missing_fraction)
       : sensor_(sensor),
         stars_(stars),
         seed_(seed),
         config_index_(config_index),
         first_(first),
         count_(count),
-        ahead_(2 * std::max(1, threads)) {
+        ahead_(2 * std::max(1, threads)),
+        false_stars_(false_stars),
+        missing_fraction_(missing_fraction) {
     for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { work(); });
   }
   ~FramePipeline() {
@@ -320,7 +329,8 @@ class FramePipeline {
 
   RenderedFrame take(int index) {
     if (workers_.empty())
-      return render_frame(sensor_, stars_, seed_, config_index_, first_ + index);
+      return render_frame(sensor_, stars_, seed_, config_index_, first_ + index, false_stars_,
+                          missing_fraction_);
     std::unique_lock<std::mutex> lock(mutex_);
     changed_.wait(lock, [&] { return ready_.count(index) > 0; });
     RenderedFrame f = std::move(ready_[index]);
@@ -340,7 +350,8 @@ class FramePipeline {
         if (stop_ || next_ >= count_) return;
         index = next_++;
       }
-      RenderedFrame f = render_frame(sensor_, stars_, seed_, config_index_, first_ + index);
+      RenderedFrame f = render_frame(sensor_, stars_, seed_, config_index_, first_ + index,
+                                     false_stars_, missing_fraction_);
       {
         std::lock_guard<std::mutex> lock(mutex_);
         ready_[index] = std::move(f);
@@ -353,6 +364,8 @@ class FramePipeline {
   const sim::StarSource& stars_;
   std::uint64_t seed_;
   int config_index_, first_, count_, ahead_;
+  int false_stars_;
+  double missing_fraction_;
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable changed_;
@@ -412,10 +425,12 @@ struct CentroidErrors {
 };
 
 struct RenderOptions {
-  int threads = 1;          // rendering threads
-  bool gain_known = false;  // give the extractor the detector's gain
-  int pattern_stars = 12;   // brightest image stars combined into LIS patterns (solve's default)
-  int first_frame = 0;      // frames first_frame .. first_frame + frames - 1 (debugging)
+  int threads = 1;             // rendering threads
+  bool gain_known = false;     // give the extractor the detector's gain
+  int pattern_stars = 12;      // brightest image stars combined into LIS patterns (solve's default)
+  int first_frame = 0;         // frames first_frame .. first_frame + frames - 1 (debugging)
+  double min_snr = -1.0;       // --min-snr: the solver's point-source SNR cut (< 0 = default)
+  bool no_shape_test = false;  // --no-shape-test: solver min_psf_chi2 off (-1000)
 };
 
 void run_rendered(const Config& c, int config_index, const catalog::StarCatalog& catalog,
@@ -453,8 +468,14 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   // of its weights and its errors. --gain-known gives the extractor the detector's gain.
   if (ro.gain_known) options.extract.gain_e_per_adu = sensor.detector.gain_e_per_adu;
   options.identify.pattern_image_stars = ro.pattern_stars;
+  if (ro.min_snr >= 0.0) options.points.min_snr = ro.min_snr;
+  if (ro.no_shape_test) options.points.min_psf_chi2 = -std::numeric_limits<double>::infinity();
   std::printf("  extractor gain: %s\n",
               ro.gain_known ? "the detector's (--gain-known)" : "unknown (as startrack solve)");
+  if (ro.min_snr >= 0.0 || ro.no_shape_test) {
+    std::printf("  NOT the defaults: min_snr %.1f, shape test %s\n", options.points.min_snr,
+                ro.no_shape_test ? "off" : "on");
+  }
   if (ro.pattern_stars != 12 || ro.first_frame != 0) {
     std::printf("  NOT the defaults: --pattern-stars %d, --first-frame %d\n", ro.pattern_stars,
                 ro.first_frame);
@@ -469,6 +490,9 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   int wrong_stars = 0, false_object_matches = 0, wrong_valid = 0;
   std::vector<double> t_render, t_extract, t_solve, t_track, cross_err, roll_err, cross_sigma,
       roll_sigma, stars_used, stars_rendered, matched_count, variance_factor, centroid_sigma;
+  int class_frames = 0, class_solved = 0;  // frames with >= 8 stars measured at SNR >= 7
+  std::vector<double> stars_above_snr7, stars_measured_snr7, detections_all,
+      detections_single_pixel, detections_rejected_sharp, detections_snr7;
   std::vector<double> cross_err_w, roll_err_w, cross_sigma_w, roll_sigma_w;
   std::vector<double> cross_norm, roll_norm;
   std::vector<double> t_cpu;  // thread CPU time of the whole solve call (extraction included)  //
@@ -480,7 +504,7 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   std::mt19937_64 track_rng(seed + 7u * static_cast<unsigned>(config_index));
   const auto start = std::chrono::steady_clock::now();
   FramePipeline pipeline(sensor, stars, seed, config_index, ro.first_frame, frames,
-                         ro.threads > 1 ? ro.threads : 0);
+                         ro.threads > 1 ? ro.threads : 0, c.false_stars, c.missing_fraction);
   for (int k = 0; k < frames; ++k) {
     const int f = ro.first_frame + k;  // the frame's number (its seed)
     RenderedFrame frame = pipeline.take(k);
@@ -491,6 +515,46 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
     int rendered_on_detector = 0;
     for (const auto& s : truth.stars) rendered_on_detector += s.rendered && s.on_detector;
     stars_rendered.push_back(rendered_on_detector);
+    {
+      // Stars above SNR 7 (the best achievable flux SNR of a Gaussian PSF, background-limited
+      // form of docs/image-and-extraction.md: var = F + 4 pi sigma^2 (b + r^2 + g^2/12), e-).
+      const sim::DetectorSpec& d = sensor.detector;
+      const double scale = sensor.plate_scale_arcsec_per_px();
+      const double sky_e = sensor.optics.zero_point_e_per_s *
+                               std::pow(10.0, -0.4 * sensor.sky_mag_per_arcsec2) * scale * scale *
+                               sensor.exposure_s +
+                           d.dark_current_e_per_s * sensor.exposure_s;
+      const double v_b =
+          sky_e + d.read_noise_e * d.read_noise_e + d.gain_e_per_adu * d.gain_e_per_adu / 12.0;
+      int above = 0;
+      for (const auto& s : truth.stars) {
+        if (!s.rendered || !s.on_detector) continue;
+        const double var = s.flux_e + 4.0 * kPi * d.psf_sigma_px * d.psf_sigma_px * v_b;
+        above += s.flux_e / std::sqrt(var) >= 7.0 ? 1 : 0;
+      }
+      stars_above_snr7.push_back(above);
+      // The same as the extractor measures it, and what else it finds (hot pixels, spikes).
+      image::ExtractOptions every = extract_options;
+      every.max_stars = 0;  // all detections
+      const image::ExtractionResult ex = image::extract_stars(image::view_of(frame.pixels), every);
+      int measured = 0, single_pixel = 0;
+      for (const auto& st : ex.stars) single_pixel += st.psf_over_pixel_chi2 < 0.0 ? 1 : 0;
+      for (const auto& t : truth.stars) {
+        if (!t.rendered || !t.on_detector) continue;
+        for (const auto& st : ex.stars) {
+          if (std::hypot(st.x_px - t.x_px, st.y_px - t.y_px) < 1.5 && st.snr >= 7.0) {
+            ++measured;
+            break;
+          }
+        }
+      }
+      stars_measured_snr7.push_back(measured);
+      detections_all.push_back(static_cast<double>(ex.stars.size()));
+      detections_single_pixel.push_back(single_pixel);
+      detections_rejected_sharp.push_back(ex.rejected_sharp);
+      detections_snr7.push_back(static_cast<double>(std::count_if(
+          ex.stars.begin(), ex.stars.end(), [](const image::Star& st) { return st.snr >= 7.0; })));
+    }
     const calib::SensorModel model = truth.model();
     const image::ImageView view = image::view_of(frame.pixels);
 
@@ -503,6 +567,10 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
     stars_used.push_back(sol.stars_extracted);
     const bool ok =
         sol.status == solve::SolveStatus::kValid || sol.status == solve::SolveStatus::kDegraded;
+    if (stars_measured_snr7.back() >= 8.0) {  // issue 18's class: 8-12 stars above SNR 7
+      ++class_frames;
+      class_solved += ok ? 1 : 0;
+    }
     if (k % 10 == 9 || k + 1 == frames) {
       const double elapsed_s = ms_since(start) / 1000.0;
       std::fprintf(stderr,
@@ -524,7 +592,8 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
         const image::ExtractionResult ex = image::extract_stars(view, extract_options);
         std::vector<ident::Detection> detections;
         for (const auto& s : ex.stars) {
-          detections.push_back({s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px});
+          detections.push_back(
+              {s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px, s.psf_over_pixel_chi2});
         }
         const ident::PointSources points = ident::select_point_sources(detections, options.points);
         std::printf("  not solved: frame %d, %zu point sources (rejected wide %d, faint %d):\n", f,
@@ -747,8 +816,24 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   }
   std::printf(
       "  frames %d rendered by core/sim and solved by core/solve FrameSolver (true sensor "
-      "model); 2 false stars (PSF point sources), 10%% missing, the sensor's hot pixels\n",
-      frames);
+      "model); %d false stars (PSF point sources), %.0f%% missing, the sensor's hot pixels\n",
+      frames, c.false_stars, 100.0 * c.missing_fraction);
+  std::printf(
+      "  stars above SNR 7 per frame (expected, from the truth): median %.0f, 5-95 %% "
+      "%.0f-%.0f, min %.0f\n",
+      percentile(stars_above_snr7, 0.5), percentile(stars_above_snr7, 0.05),
+      percentile(stars_above_snr7, 0.95), percentile(stars_above_snr7, 0.0));
+  std::printf(
+      "  stars measured at SNR >= 7 by the extractor (its snr, within 1.5 px of a rendered "
+      "star): median %.0f, 5-95 %% %.0f-%.0f, min %.0f\n",
+      percentile(stars_measured_snr7, 0.5), percentile(stars_measured_snr7, 0.05),
+      percentile(stars_measured_snr7, 0.95), percentile(stars_measured_snr7, 0.0));
+  std::printf(
+      "  extractor per frame (median): %.0f components rejected as sharp, %.0f detections "
+      "kept (%.0f at SNR >= 7), of which %.0f fail the shape test (psf_over_pixel_chi2 < "
+      "0)\n",
+      percentile(detections_rejected_sharp, 0.5), percentile(detections_all, 0.5),
+      percentile(detections_snr7, 0.5), percentile(detections_single_pixel, 0.5));
   std::printf(
       "  stars per frame: rendered on the detector median %.0f (min %.0f); point sources used "
       "median %.0f (min %.0f); matched median %.0f (min %.0f)\n",
@@ -760,6 +845,10 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       "right but > 10 sigma off: %d\n",
       solved, frames, 100.0 * solved / frames, degraded, wrong_frames, wrong_valid, wrong_stars,
       false_object_matches, gross);
+  std::printf(
+      "  of them with >= 8 stars measured at SNR >= 7 (issue 18's class: 8-12): solved %d "
+      "/ %d = %.2f %%\n",
+      class_solved, class_frames, class_frames > 0 ? 100.0 * class_solved / class_frames : 0.0);
   std::printf("  render time (not part of the solve): median %.0f ms, p99 %.0f ms\n",
               percentile(t_render, 0.5), percentile(t_render, 0.99));
   std::printf("  extraction time (one core): median %.3f ms, p99 %.3f ms, max %.3f ms\n",
@@ -860,19 +949,24 @@ int main(int argc, char** argv) {
       sensor_dir = next();
     else if (a == "--gain-known")
       ro.gain_known = true;
+    else if (a == "--min-snr")
+      ro.min_snr = std::stod(next());
+    else if (a == "--no-shape-test")
+      ro.no_shape_test = true;
     else {
       std::fprintf(
           stderr,
-          "usage: ident_report --catalog FILE [--frames N] [--config all|2|10|20] "
+          "usage: ident_report --catalog FILE [--frames N] [--config all|2|10|20|hard] "
           "[--db-dir DIR] [--seed N] [--centroid-sigma-px S] [--frames-from "
           "stars|render] [--threads T] [--sensor-dir DIR] [--gain-known] [--pattern-stars N] "
-          "[--first-frame F]\n"
+          "[--first-frame F] [--min-snr S] [--no-shape-test]\n"
           "  --frames-from stars: star lists from the catalog (no pixels; default)\n"
           "  --frames-from render: frames rendered by core/sim, solved by core/solve "
           "(--threads: rendering threads; each solve is timed on its own; --gain-known: the "
           "extractor is given the detector's gain, which startrack solve does not do; "
           "--pattern-stars: LIS pattern stars, default 12 as startrack solve; --first-frame: start "
-          "at frame F, for debugging one frame)\n");
+          "at frame F, for debugging one frame; --min-snr: the solver's min_snr; --no-shape-test: "
+          "solver min_psf_chi2 -1000)\n");
       return 2;
     }
   }
@@ -905,13 +999,16 @@ int main(int argc, char** argv) {
           frames, seed);
     }
     const Config configs[] = {
-        {"2", 1024, 1024, 2.0, 10.5, 1.8, 2.4, 0.005, "seed-2deg.yaml"},
-        {"10", 1024, 1024, 10.0, 7.0, 8.0, 12.0, 0.01, "wide-10deg.yaml"},
-        {"20", 1024, 1024, 20.0, 6.0, 16.0, 24.0, 0.01, "wide-20deg.yaml"},
+        {"2", 1024, 1024, 2.0, 10.5, 1.8, 2.4, 0.005, "seed-2deg.yaml", 2, 0.1},
+        {"10", 1024, 1024, 10.0, 7.0, 8.0, 12.0, 0.01, "wide-10deg.yaml", 2, 0.1},
+        {"20", 1024, 1024, 20.0, 6.0, 16.0, 24.0, 0.01, "wide-20deg.yaml", 2, 0.1},
+        // Issue 18's hard class (not in "all"): 8-bit, ~1 ADU quantised noise, background
+        // near 0, 2895 hot pixels and ~1450 impulse spikes of 5-40 ADU per frame.
+        {"hard", 1392, 1040, 6.07, 7.5, 5.0, 7.5, 0.01, "hard-8bit.yaml", 0, 0.0},
     };
     int index = 0;
     for (const auto& c : configs) {
-      if (config == "all" || config == c.name) {
+      if ((config == "all" && std::string(c.name) != "hard") || config == c.name) {
         if (render) {
           run_rendered(c, index, catalog, db_dir, std::filesystem::path(sensor_dir) / c.sensor_file,
                        frames, seed, ro);

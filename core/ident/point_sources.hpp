@@ -4,6 +4,7 @@
 // are dropped; the typical width is the median FWHM of all detections (stars are the majority
 // of detections even in cluttered frames). Independent of the extractor's types.
 
+#include <limits>
 #include <vector>
 
 #include "core/ident/identifier.hpp"
@@ -16,20 +17,38 @@ struct Detection {
   double flux = 0.0;
   double snr = 0.0;
   double fwhm_px = 0.0;  // 0 when unknown (kept)
+  // The extractor's shape test (core/image/sharpness.hpp): chi-square advantage of the PSF
+  // over a single bright pixel; +inf when unknown (kept).
+  double psf_over_pixel_chi2 = std::numeric_limits<double>::infinity();
 };
 
 struct PointSourceOptions {
   double max_fwhm_ratio = 2.5;     // drop FWHM > ratio * max(1 px, reference FWHM)
   double reference_fwhm_px = 0.0;  // the stars' width; 0 = the median FWHM of the detections
   double min_snr = 5.0;
+  // Drop detections whose pixels the PSF fits better than a single hot pixel by less than
+  // this chi-square (hot pixels, impulse noise, cosmic-ray hits: < 0; stars ~ SNR^2 / 2).
+  // -infinity = no shape test.
+  double min_psf_chi2 = 0.0;
   int max_stars = 60;  // keep the brightest N (input order = brightest first)
 };
+
+// Candidate order under many false detections: a detection whose shape test favours the PSF
+// by less than this chi-square (3 sigma; a star of reported SNR 4 scores ~30, a surviving hot
+// pixel or spike 0-9) is "doubtful" and ranks after every confident one (brightest first
+// within each group), in the max_stars cut and in the flux order lost-in-space and tracking
+// take their pattern and verification stars from. Only with the shape test on.
+inline constexpr double kConfidentPsfChi2 = 9.0;
+// The doubtful stars' ImageStar::flux is their flux times this (only the order of fluxes
+// matters to identification), so the order survives identification's own sort.
+inline constexpr double kDoubtfulFluxWeight = 1e-9;
 
 struct PointSources {
   std::vector<ImageStar> stars;
   std::vector<int> detection_index;  // index of each kept star in the input
   int rejected_wide = 0;
   int rejected_faint = 0;
+  int rejected_sharp = 0;  // failed the shape test (a single bright pixel)
 };
 
 // The width of the compact population: the SNR-weighted mode of ln FWHM over the detections
@@ -39,7 +58,8 @@ struct PointSources {
 // fewer than 10 detections have a width.
 double compact_fwhm_px(const std::vector<Detection>& detections, double min_snr);
 
-// `detections` brightest first.
+// `detections` brightest first. Output: the confident stars, then the doubtful ones
+// (kConfidentPsfChi2), each group brightest first.
 PointSources select_point_sources(const std::vector<Detection>& detections,
                                   const PointSourceOptions& options = {});
 

@@ -2,9 +2,13 @@
 # solve, the CLI's extract, the calibration manager and the extraction benches.
 add_library(startrack_image STATIC
   background.cpp
+  quantised_noise.cpp
+  sharpness.cpp
   patch.cpp
   centroid.cpp
-  extract.cpp)
+  extract.cpp
+  pixel_correction.cpp
+  fixed_pattern.cpp)
 target_link_libraries(startrack_image
   PUBLIC Eigen3::Eigen
   PRIVATE startrack_warnings)

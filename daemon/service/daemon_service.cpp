@@ -37,6 +37,7 @@
 #include "daemon/service/instance_lock.hpp"
 #include "daemon/service/messages.hpp"
 #include "daemon/service/path_checks.hpp"
+#include "daemon/service/pixel_correction_keeper.hpp"
 #include "daemon/service/ros2_output.hpp"
 #include "daemon/service/site_in_use.hpp"
 #include "plugins/frame_source.hpp"
@@ -364,7 +365,8 @@ void publish_frame(const ProcessedFrame& frame, const Settings& settings, DdsEnd
 void supervise(const Settings& settings, systemd::SignalWaiter& signals,
                systemd::ServiceNotifier& notifier, plugins::FrameSource& source,
                const Pipeline& pipeline, const solve::SolveSession& session, HealthReport& health,
-               DdsEndpoints& dds, const BaseAttitudeInUse& base) {
+               DdsEndpoints& dds, const BaseAttitudeInUse& base,
+               PixelCorrectionKeeper& pixel_correction) {
   const auto health_period = std::chrono::milliseconds(
       static_cast<std::int64_t>(std::llround(settings.health.period_s * 1000.0)));
   std::optional<std::chrono::microseconds> watchdog =
@@ -394,6 +396,8 @@ void supervise(const Settings& settings, systemd::SignalWaiter& signals,
       const PipelineCounters pc = pipeline.counters();
       dds::SensorHealth h = health.report(source.name(), sh, pc);
       set_base_attitude_counts(h, base.counters());
+      h.fixed_pattern_pixels = static_cast<std::uint32_t>(session.fixed_pattern_flagged());
+      pixel_correction.tick(now);
       try {
         dds.health_writer.write(h);
       } catch (const std::exception& e) {
@@ -522,6 +526,8 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   // The one model slot and tracking prior: the session. A refit swaps the model in it.
   solve::SolveSession session(in.db, solve::to_options(settings.solver, settings.pipeline.tracking),
                               in.initial);
+  // Dark, flat and the learned fixed-pattern map (settings pixel_correction).
+  PixelCorrectionKeeper pixel_correction(settings.pixel_correction, session);
   SiteInUse site(settings);
   BaseAttitudeInUse base(settings);
   const solve::TimeReference time_reference{in.iers ? &*in.iers : nullptr, settings.time.dut1_s,
@@ -603,7 +609,8 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
                pipeline_options.workers, pipeline_options.queue_capacity, in.initial.model->name(),
                in.initial.calibration_id);
 
-  supervise(settings, signals, notifier, *in.source, pipeline, session, health, dds, base);
+  supervise(settings, signals, notifier, *in.source, pipeline, session, health, dds, base,
+            pixel_correction);
 
   notifier.stopping();
   const auto t_stop = std::chrono::steady_clock::now();
@@ -634,6 +641,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
       std::_Exit(kExitStopTimeout);
     }
   }
+  pixel_correction.save();
   report_stopped(pipeline, *in.source, health, dds, base, t_stop);
   return kExitOk;
 }

@@ -12,3 +12,6 @@ startrack_add_test(NAME unit_daemon_ros2_output LABEL unit TIMEOUT 60
 # daemon/service: SensorHealth's per-stage latency percentiles (bounded window)
 startrack_add_test(NAME unit_daemon_health_report LABEL unit TIMEOUT 60
   SOURCES health_report_test.cpp LIBS startrack_daemon_service)
+# daemon/service: the learned fixed-pattern map's file (atomic write, checksum, damage named)
+startrack_add_test(NAME unit_daemon_fixed_pattern_file LABEL unit TIMEOUT 60
+  SOURCES fixed_pattern_file_test.cpp LIBS startrack_daemon_service)
