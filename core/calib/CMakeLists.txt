@@ -16,7 +16,8 @@ add_library(startrack_calib_fit STATIC
   validation.cpp
   calibration_file.cpp
   frames_json.cpp
-  calibration_run.cpp)
+  calibration_run.cpp
+  head_set_fit.cpp)
 target_link_libraries(startrack_calib_fit
   PUBLIC startrack_calib startrack_astro startrack_attitude Eigen3::Eigen Ceres::ceres
          nlohmann_json::nlohmann_json

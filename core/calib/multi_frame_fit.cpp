@@ -504,6 +504,13 @@ class MultiFrameFitter {
 
 }  // namespace
 
+std::vector<double> parameter_effect_scales(const SensorModel& model) {
+  return visit_model(model.type(), [&]<typename Model>() {
+    const auto s = effect_scales<Model>(model);
+    return std::vector<double>(s.begin(), s.end());
+  });
+}
+
 MultiFrameResult fit_multi_frame(std::span<const CalibrationFrame> frames,
                                  const MultiFrameOptions& options) {
   if (frames.empty()) throw InputError("calibration: no frames given");

@@ -109,4 +109,8 @@ std::vector<std::string> default_fixed_params(CalibrationMode mode, SensorModelT
 // model's base directions of the measured pixels against the references). Optical frames.
 Eigen::Matrix3d solve_frame_attitude(const CalibrationFrame& frame, const SensorModel& model);
 
+// Per parameter of `model`: the change that moves a point at the field edge by 1 px (the
+// scaling of every fit's parameters, above; also the set calibration's, head_set_fit.hpp).
+std::vector<double> parameter_effect_scales(const SensorModel& model);
+
 }  // namespace startrack::calib
