@@ -723,6 +723,9 @@ nlohmann::json head_set_record_json(const HeadSetRun& run,
     json jh;
     jh["id"] = hf.id;
     jh["model"] = hf.model.name();
+    jh["geometry"] = {{"width_px", hf.model.geometry().width_px},
+                      {"height_px", hf.model.geometry().height_px},
+                      {"focal_length_px", hf.model.geometry().focal_length_px}};
     json params = json::object();
     for (std::size_t k = 0; k < names.size(); ++k) params[names[k]] = hf.model.params()[k];
     jh["params"] = params;
@@ -784,6 +787,66 @@ nlohmann::json head_set_record_json(const HeadSetRun& run,
   doc["warnings"] = fit.warnings;
   doc["id"] = calibration_content_id(doc);
   return doc;
+}
+
+HeadSetRecord head_set_record_from_json(const nlohmann::json& j, const std::string& source) {
+  const auto fail = [&](const std::string& what) {
+    throw InputError("set calibration record " + source + ": " + what);
+  };
+  HeadSetRecord r;
+  try {
+    if (!j.is_object() || j.value("format", "") != "startrack-head-set-calibration-1") {
+      fail("not a head-set calibration record (format startrack-head-set-calibration-1)");
+    }
+    r.id = j.at("id").get<std::string>();
+    if (calibration_content_id(j) != r.id) {
+      fail("its id " + r.id + " does not match its content (" + calibration_content_id(j) +
+           "): the file was edited or damaged after it was written");
+    }
+    r.mode = j.at("mode").get<std::string>();
+    r.reference_head = j.at("reference_head").get<std::string>();
+    const std::vector<std::string> names = param_names(SensorModelType::kPhysical);
+    for (const auto& jh : j.at("heads")) {
+      HeadSetRecordHead h;
+      h.id = jh.at("id").get<std::string>();
+      for (const HeadSetRecordHead& other : r.heads) {
+        if (other.id == h.id) fail("two heads with the id \"" + h.id + "\"");
+      }
+      const std::string where = "head " + h.id;
+      if (jh.at("model").get<std::string>() != "physical") fail(where + ": model is not physical");
+      std::vector<double> p;
+      for (const std::string& n : names) {
+        if (!jh.at("params").contains(n)) fail(where + ": parameter " + n + " missing");
+        p.push_back(jh["params"][n].get<double>());
+      }
+      const auto& g = jh.at("geometry");
+      NominalGeometry geometry;
+      geometry.width_px = g.at("width_px").get<int>();
+      geometry.height_px = g.at("height_px").get<int>();
+      geometry.focal_length_px = g.at("focal_length_px").get<double>();
+      h.model = SensorModel(SensorModelType::kPhysical, geometry, p, source + ": " + where);
+      for (std::size_t a = 0; a < 3; ++a) {
+        for (std::size_t b = 0; b < 3; ++b) {
+          h.base_from_head(static_cast<long>(a), static_cast<long>(b)) =
+              jh.at("base_from_head").at(a).at(b).get<double>();
+        }
+      }
+      const Eigen::Matrix3d& m = h.base_from_head;
+      if (!m.allFinite() || (m.transpose() * m - Eigen::Matrix3d::Identity()).norm() > 1e-9 ||
+          m.determinant() < 0) {
+        fail(where + ": base_from_head is not a proper rotation");
+      }
+      r.heads.push_back(std::move(h));
+    }
+    if (r.heads.empty()) fail("no heads");
+    if (std::none_of(r.heads.begin(), r.heads.end(),
+                     [&](const HeadSetRecordHead& h) { return h.id == r.reference_head; })) {
+      fail("the reference head \"" + r.reference_head + "\" is not one of its heads");
+    }
+  } catch (const nlohmann::json::exception& e) {
+    fail(e.what());
+  }
+  return r;
 }
 
 }  // namespace startrack::calib

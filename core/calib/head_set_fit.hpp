@@ -157,4 +157,23 @@ nlohmann::json head_set_record_json(const HeadSetRun& run,
                                     std::chrono::system_clock::time_point created,
                                     const std::string& software_version);
 
+// A set record read back: what applying it installs, every head or none.
+struct HeadSetRecordHead {
+  std::string id;
+  SensorModel model = SensorModel::nominal(SensorModelType::kPhysical, {1, 1, 1.0});
+  Eigen::Matrix3d base_from_head = Eigen::Matrix3d::Identity();
+};
+struct HeadSetRecord {
+  std::string id;
+  std::string mode;
+  std::string reference_head;
+  std::vector<HeadSetRecordHead> heads;
+};
+
+// Parses and validates a set record as a whole: throws InputError naming `source` and the
+// first problem (format, missing field, a head's model or parameters, an installation that
+// is not a proper rotation, two heads with one id, an id that does not match the content),
+// so a set record is taken entirely or not at all.
+HeadSetRecord head_set_record_from_json(const nlohmann::json& document, const std::string& source);
+
 }  // namespace startrack::calib

@@ -169,6 +169,26 @@ TEST(HeadSetFit, OpticalRecoversTheRelativeAlignmentWithinItsCovariance) {
   EXPECT_EQ(record["heads"].size(), 2u);
   EXPECT_EQ(record["id"], calibration_content_id(record));
   EXPECT_EQ(record["relative_alignment"][0]["head"], "B");
+  // Read back as a whole: every head's model and installation, or nothing.
+  const HeadSetRecord back = head_set_record_from_json(record, "test record");
+  ASSERT_EQ(back.heads.size(), 2u);
+  EXPECT_EQ(back.reference_head, "A");
+  EXPECT_LT((back.heads[1].base_from_head - fit.heads[1].base_from_head).norm(), 1e-12);
+  EXPECT_EQ(back.heads[1].model.params()[0], fit.heads[1].model.params()[0]);
+  nlohmann::json edited = record;
+  edited["heads"][1]["params"]["k1"] = 0.0;  // one head changed: the whole set is refused
+  EXPECT_THROW(head_set_record_from_json(edited, "edited"), InputError);
+  nlohmann::json skewed = record;
+  skewed["heads"][0]["base_from_head"][0][0] = 1.01;
+  skewed["id"] = calibration_content_id(skewed);
+  try {
+    head_set_record_from_json(skewed, "skewed");
+    FAIL() << "no throw";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("head A: base_from_head is not a proper rotation"),
+              std::string::npos)
+        << error.what();
+  }
 }
 
 TEST(HeadSetFit, LeadingRecoversEveryHeadsInstallationOnTheBase) {
