@@ -110,10 +110,10 @@ struct HeadSetFit {
   std::vector<std::string> warnings;
 };
 
-// Throws InputError naming the head or frame: fewer than two heads... (one head is allowed:
-// it is then the single-head fit with an installation correction in leading mode), heads
-// with different epoch counts, a model that is not physical, frames that do not fit the
-// mode, a reference head out of range, a head sharing no epoch with the reference head
+// Throws InputError naming the head or frame: no heads (one head is allowed: in leading mode
+// it is a single head's installation fit), heads with different epoch counts, a nominal
+// installation that is not a proper rotation, a model that is not physical, frames that do not fit
+// the mode, a reference head out of range, a head sharing no epoch with the reference head
 // (optical), too few stars for the free parameters, solver failure, cancellation.
 HeadSetFit fit_head_set(std::span<const HeadSetHead> heads, const HeadSetOptions& options);
 
