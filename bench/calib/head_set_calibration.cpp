@@ -189,9 +189,9 @@ int run(const Options& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
   for (int k = 0; k < opt.epochs; ++k) {
     frames::SkyPointing base;
-    base.ra_rad = 2.0 * M_PI * u(rng);
+    base.ra_rad = kTwoPi * u(rng);
     base.dec_rad = std::asin(2.0 * u(rng) - 1.0) * 0.8;
-    base.roll_rad = 2.0 * M_PI * u(rng);
+    base.roll_rad = kTwoPi * u(rng);
     const std::int64_t t = t0 + static_cast<std::int64_t>(k) * 60'000'000'000LL;
     times.push_back(t);
     for (std::size_t h = 0; h < heads.size(); ++h) {

@@ -11,6 +11,7 @@
 #include <Eigen/SVD>
 
 #include "core/common/input_error.hpp"
+#include "core/common/units.hpp"
 
 namespace startrack::calib {
 
@@ -573,7 +574,7 @@ Eigen::Vector3d rotation_vector_of(const Eigen::Matrix3d& r) {
 }
 
 double arcsec(double rad) {
-  return rad * 180.0 / M_PI * 3600.0;
+  return rad_to_arcsec(rad);
 }
 
 // A leading-mode frame seen from the head: its known attitude made the head's
@@ -773,7 +774,7 @@ nlohmann::json head_set_record_json(const HeadSetRun& run,
         {{"head", fit.heads[b].id},
          {"to", fit.heads[fit.reference_head].id},
          {"reference_ray_from_head_ray", rows},
-         {"rotation_vector_deg", {v.x() * 180 / M_PI, v.y() * 180 / M_PI, v.z() * 180 / M_PI}},
+         {"rotation_vector_deg", {rad_to_deg(v.x()), rad_to_deg(v.y()), rad_to_deg(v.z())}},
          {"sigma_arcsec", {arcsec(s.x()), arcsec(s.y()), arcsec(s.z())}}});
   }
   doc["relative_alignment"] = rel;
