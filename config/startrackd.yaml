@@ -49,6 +49,16 @@ sensor_model:
   # distortion is not modelled) until a remote calibration fixes it.
   params: {k1: -0.05, p1: 1.0e-5, rx_arcsec: 60.0, ry_arcsec: 30.0, rz_arcsec: -90.0}
 
+# The head's nominal mounting on the base (optional; default the boresight at the base's
+# zenith). The solver turns the model's head directions into the base frame by it; a leading
+# calibration fits the installation error on top of it, bootstraps it from the frames and
+# reports a configured mounting the frames contradict by more than 1 deg (docs/calibration.md).
+# mounting:
+#   boresight_elevation_deg: 60   # above the deck plane; 90 = zenith
+#   boresight_azimuth_deg: 135    # from the bow through starboard
+#   rotation_deg: 37              # about the boresight, right-handed about head +z
+# or  mounting: {base_from_head: [[r11, r12, r13], [r21, r22, r23], [r31, r32, r33]]}
+
 # A static site: enables yaw/pitch/roll to local level (optional; default none).
 site: &site
   lon_deg: 121.394444  # east positive

@@ -1,8 +1,12 @@
 #include "adapters/config/mounting_yaml.hpp"
 
+#include <algorithm>
+#include <filesystem>
 #include <string>
+#include <vector>
 
 #include "core/attitude/mounting.hpp"
+#include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 
 namespace startrack::config {
@@ -48,6 +52,42 @@ Eigen::Matrix3d read_mounting(MapReader& r) {
   a.rotation_rad = deg_to_rad(r.real("rotation_deg", Bounds::any(), "deg").value_or(0.0));
   r.finish();
   return frames::base_from_head_of(a, r.where());
+}
+
+Eigen::Matrix3d read_mounting_option(const std::string& text, const std::string& flag) {
+  if (text.find(',') != std::string::npos) {
+    std::vector<double> v;
+    std::size_t start = 0;
+    while (start <= text.size()) {
+      const std::size_t comma = std::min(text.find(',', start), text.size());
+      const auto value = parse_real(text.substr(start, comma - start));
+      if (!value) {
+        throw_bad_value(flag, '"' + text + '"', "the command line",
+                        "is not ELEV,AZ,ROT: three finite numbers, degrees");
+      }
+      v.push_back(*value);
+      start = comma + 1;
+    }
+    if (v.size() != 3) {
+      throw_bad_value(flag, '"' + text + '"', "the command line",
+                      "is not ELEV,AZ,ROT: three numbers (boresight elevation, azimuth and "
+                      "rotation about it, degrees)");
+    }
+    frames::MountingAngles a;
+    a.boresight_elevation_rad = deg_to_rad(v[0]);
+    a.boresight_azimuth_rad = deg_to_rad(v[1]);
+    a.rotation_rad = deg_to_rad(v[2]);
+    return frames::base_from_head_of(a, flag + " " + text);
+  }
+  const std::filesystem::path file(text);
+  const YAML::Node root = load_yaml_file(file);
+  if (!root.IsMap() || !root["mounting"]) {
+    throw InputError(flag + " " + text + ": the file has no `mounting` section");
+  }
+  const std::filesystem::path absolute = std::filesystem::absolute(file).lexically_normal();
+  MapReader r(root, "", Origin{file.string(), absolute.parent_path()});
+  MapReader mounting = r.map("mounting");
+  return read_mounting(mounting);
 }
 
 }  // namespace startrack::config

@@ -13,6 +13,8 @@
 // never both. An absent or empty section is the nominal mounting (the identity). A matrix
 // that is not a proper rotation (1e-6) is refused, naming the key, the file and the line.
 
+#include <string>
+
 #include <Eigen/Core>
 
 #include "adapters/config/yaml_reader.hpp"
@@ -21,5 +23,11 @@ namespace startrack::config {
 
 // Reads the mounting held by the map `r` (the `mounting` section itself) and finishes `r`.
 Eigen::Matrix3d read_mounting(MapReader& r);
+
+// A command-line mounting (`startrack solve/calibrate --mounting`): "ELEV,AZ,ROT" (degrees,
+// the angles above) or a YAML file whose `mounting` section is read as above (a sensor file
+// or startrackd's settings serve as they are; other keys of the file are ignored). Throws
+// InputError naming `flag`, the text or the file.
+Eigen::Matrix3d read_mounting_option(const std::string& text, const std::string& flag);
 
 }  // namespace startrack::config

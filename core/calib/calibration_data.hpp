@@ -59,6 +59,11 @@ struct CalibrationFrame {
   std::optional<astro::Weather> weather;  // as used for the reference (pressure 0 = no refraction)
   // Leading mode: the known attitude of the base relative to local NED (ned_from_base).
   std::optional<Eigen::Matrix3d> ned_from_base;
+  // Leading mode, with a per-frame base attitude (an INS): the angular rate of the base
+  // relative to NED at the frame, rad/s, in base axes (d/dt ned_from_base = ned_from_base
+  // [rate]x), for the fit of a constant time offset between the INS clock and the frame
+  // times (MultiFrameOptions::estimate_time_offset). nullopt = the base at rest.
+  std::optional<Eigen::Vector3d> base_rate_rad_s;
   // Leading mode: local sidereal angle of the site (Earth rotation angle + east longitude),
   // rad, to express observed ENU directions as observed (CIO-based) RA/Dec in reports.
   std::optional<double> local_era_rad;

@@ -4,6 +4,7 @@
 #include <ctime>
 #include <utility>
 
+#include "core/attitude/mounting.hpp"
 #include "core/calib/frames_json.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
@@ -53,6 +54,30 @@ nlohmann::json installation_json(const InstallationAngles& a) {
           {"roll", rad_to_arcsec(a.roll_rad)}};
 }
 
+nlohmann::json mounting_angles_json(const Eigen::Matrix3d& base_from_head) {
+  const frames::MountingAngles a = frames::mounting_angles_of(base_from_head);
+  nlohmann::json rows = nlohmann::json::array();
+  for (int i = 0; i < 3; ++i) {
+    rows.push_back({base_from_head(i, 0), base_from_head(i, 1), base_from_head(i, 2)});
+  }
+  return {{"boresight_elevation_deg", a.boresight_elevation_rad * kDegPerRad},
+          {"boresight_azimuth_deg", a.boresight_azimuth_rad * kDegPerRad},
+          {"rotation_deg", a.rotation_rad * kDegPerRad},
+          {"base_from_head", rows}};
+}
+
+// Which mounting the model was fitted with (fitted_with), the one the frames imply (measured)
+// and whether the configured one was replaced for contradicting them.
+nlohmann::json mounting_json(const MultiFrameResult& fit) {
+  nlohmann::json j = {{"fitted_with", mounting_angles_json(fit.base_from_head)},
+                      {"configured_replaced", fit.mounting_replaced}};
+  if (fit.measured_base_from_head) {
+    j["measured"] = mounting_angles_json(*fit.measured_base_from_head);
+    j["measured_vs_configured_deg"] = rad_to_deg(fit.mounting_discrepancy_rad);
+  }
+  return j;
+}
+
 }  // namespace
 
 CalibrationRun run_calibration(std::span<const CalibrationFrame> frames,
@@ -70,6 +95,11 @@ CalibrationRun run_calibration(std::span<const CalibrationFrame> frames,
   }
   if (fitted.empty()) throw InputError("calibration: no frames given");
   run.fit = fit_multi_frame(fitted, options.fit);
+  if (options.fit.mode == CalibrationMode::kLeading) {
+    // The statistics see the frames as the fit did: in the head frame of the mounting used.
+    fitted = frames_in_head(fitted, run.fit.base_from_head);
+    held_out = frames_in_head(held_out, run.fit.base_from_head);
+  }
   run.in_sample = in_sample_statistics(fitted, run.fit);
   if (!held_out.empty()) {
     run.out_of_sample = held_out_statistics(held_out, run.fit.model);
@@ -128,6 +158,12 @@ CalibrationRecord calibration_record(const CalibrationRun& run, CalibrationMode 
   s["chi_square"] = fit.chi_square;
   s["degrees_of_freedom"] = fit.degrees_of_freedom;
   s["covariance_ok"] = fit.covariance_ok;
+  if (mode == CalibrationMode::kLeading) s["mounting"] = mounting_json(fit);
+  if (fit.time_offset_s) {
+    s["time_offset_ms"] = {{"value", 1e3 * *fit.time_offset_s},
+                           {"sigma", 1e3 * fit.time_offset_sigma_s},
+                           {"meaning", "> 0: the base attitudes' time stamps are late"}};
+  }
   return record;
 }
 

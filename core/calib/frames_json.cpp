@@ -1,5 +1,7 @@
 #include "core/calib/frames_json.hpp"
 
+#include <cmath>
+
 #include "core/astro/time_scales.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
@@ -31,6 +33,10 @@ nlohmann::json frame_to_json(const CalibrationFrame& f) {
           {(*f.ned_from_base)(r, 0), (*f.ned_from_base)(r, 1), (*f.ned_from_base)(r, 2)});
     }
     jf["ned_from_base"] = rows;
+  }
+  if (f.base_rate_rad_s) {
+    jf["base_rate_deg_s"] = {rad_to_deg(f.base_rate_rad_s->x()), rad_to_deg(f.base_rate_rad_s->y()),
+                             rad_to_deg(f.base_rate_rad_s->z())};
   }
   nlohmann::json stars = nlohmann::json::array();
   for (const MatchedStar& s : f.stars) {
@@ -119,6 +125,13 @@ FramesDocument frames_document_from_json(const nlohmann::json& j, const std::str
           }
         }
         f.ned_from_base = r;
+      }
+      if (jf.contains("base_rate_deg_s")) {
+        const auto v = jf["base_rate_deg_s"].get<std::vector<double>>();
+        if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) {
+          throw InputError(where + ": base_rate_deg_s must be three finite numbers");
+        }
+        f.base_rate_rad_s = Eigen::Vector3d(deg_to_rad(v[0]), deg_to_rad(v[1]), deg_to_rad(v[2]));
       }
       for (const auto& js : jf.at("stars")) {
         MatchedStar s;

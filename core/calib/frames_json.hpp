@@ -11,6 +11,8 @@
 //                   "height_m"}, "weather": {"pressure_hpa", "temperature_c",
 //                   "relative_humidity", "wavelength_um"}, "local_era_deg",
 //                   "ned_from_base": [[3x3] rows]       (observed_enu frames),
+//                   "base_rate_deg_s": [x, y, z]        (optional: the base's rate, base
+//                                                        axes, with a per-frame attitude),
 //                   "stars": [ {"id", "vmag", "x_px", "y_px", "sigma_px",
 //                               "reference": [x, y, z] unit vector in reference_frame} ] } ] }
 

@@ -11,9 +11,12 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
+#include "core/attitude/frames.hpp"
+#include "core/attitude/mounting.hpp"
 #include "core/attitude/wahba.hpp"
 #include "core/calib/single_frame_fit.hpp"
 #include "core/common/input_error.hpp"
+#include "core/common/units.hpp"
 
 namespace startrack::calib {
 
@@ -51,6 +54,65 @@ Eigen::Matrix3d solve_frame_attitude(const CalibrationFrame& frame, const Sensor
 
 namespace {
 
+// The nearest rotation to `m` (the projection onto SO(3) through the SVD).
+Eigen::Matrix3d nearest_rotation(const Eigen::Matrix3d& m) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  return svd.matrixU() * d * svd.matrixV().transpose();
+}
+
+double rotation_angle_rad(const Eigen::Matrix3d& r) {
+  return std::acos(std::clamp(0.5 * (r.trace() - 1.0), -1.0, 1.0));
+}
+
+std::string mounting_text(const Eigen::Matrix3d& base_from_head) {
+  const frames::MountingAngles a = frames::mounting_angles_of(base_from_head);
+  std::ostringstream m;
+  m.precision(3);
+  m << std::fixed << "elevation " << a.boresight_elevation_rad * kDegPerRad << " deg, azimuth "
+    << a.boresight_azimuth_rad * kDegPerRad << " deg, rotation " << a.rotation_rad * kDegPerRad
+    << " deg";
+  return m.str();
+}
+
+}  // namespace
+
+std::vector<CalibrationFrame> frames_in_head(std::span<const CalibrationFrame> frames,
+                                             const Eigen::Matrix3d& base_from_head) {
+  std::vector<CalibrationFrame> out(frames.begin(), frames.end());
+  for (CalibrationFrame& f : out) {
+    if (f.ned_from_base) f.ned_from_base = *f.ned_from_base * base_from_head;
+    if (f.base_rate_rad_s) f.base_rate_rad_s = base_from_head.transpose() * *f.base_rate_rad_s;
+  }
+  return out;
+}
+
+std::optional<Eigen::Matrix3d> measured_mounting(std::span<const CalibrationFrame> frames,
+                                                 const SensorModel& model) {
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  int used = 0;
+  for (const CalibrationFrame& frame : frames) {
+    if (frame.reference_frame != ReferenceFrame::kObservedEnu || !frame.ned_from_base) continue;
+    const Eigen::Matrix3d b_from_enu = base_from_enu(frame);
+    std::vector<attitude::VectorObservation> obs;
+    for (const MatchedStar& s : frame.stars) {
+      const auto head = model.pixel_to_base_direction({s.x_px, s.y_px});
+      if (!head) continue;
+      obs.push_back(
+          {*head, b_from_enu * s.reference_unit, s.sigma_px / model.geometry().focal_length_px});
+    }
+    if (obs.size() < 2) continue;
+    // head_from_base of this frame; the mean of base_from_head over frames.
+    sum += attitude::solve_wahba(obs).sensor_from_reference.transpose();
+    ++used;
+  }
+  if (used == 0) return std::nullopt;
+  return nearest_rotation(sum);
+}
+
+namespace {
+
 // Residual of one star in units of its sigma (see the header).
 template <class Model>
 struct StarCost {
@@ -59,17 +121,25 @@ struct StarCost {
   std::array<double, Model::kNumParams> scale;
   double x_px, y_px, sigma_px;
   std::array<double, 3> reference;
+  // Leading mode with a time offset: the base rate (rad/s, in the head axes the frame's
+  // attitude takes the reference into); the direction d becomes d - dt rate x d, dt in ms
+  // (the block `dt_ms`). Zero otherwise.
+  std::array<double, 3> rate{};
 
   template <typename T>
-  bool operator()(const T* q, const T* attitude, T* residual) const {
+  bool operator()(const T* q, const T* attitude, const T* dt_ms, T* residual) const {
     T p[Model::kNumParams];
     for (int i = 0; i < Model::kNumParams; ++i) {
       const auto k = static_cast<std::size_t>(i);
       p[i] = T(start[k]) + T(scale[k]) * q[i];
     }
     const T ref[3] = {T(reference[0]), T(reference[1]), T(reference[2])};
-    T d[3];
-    ceres::AngleAxisRotatePoint(attitude, ref, d);
+    T r0[3];
+    ceres::AngleAxisRotatePoint(attitude, ref, r0);
+    const T dt = T(1e-3) * dt_ms[0];
+    const T d[3] = {r0[0] - dt * (T(rate[1]) * r0[2] - T(rate[2]) * r0[1]),
+                    r0[1] - dt * (T(rate[2]) * r0[0] - T(rate[0]) * r0[2]),
+                    r0[2] - dt * (T(rate[0]) * r0[1] - T(rate[1]) * r0[0])};
     T mu, nu;
     if (!base_direction_to_tangent(d, &mu, &nu)) return false;
     if constexpr (std::is_same_v<Model, Physical>) {
@@ -180,15 +250,16 @@ class MultiFrameFitter {
 
   MultiFrameResult fit() {
     choose_free_parameters();
+    if (options_.mode == CalibrationMode::kLeading) start_mounting(frames_);
     start_frames();
     scale_ = effect_scales<Model>(initial_);
-    std::copy(initial_.params().begin(), initial_.params().end(), start_.begin());
+    std::copy(start_model().params().begin(), start_model().params().end(), start_.begin());
     for (int round = 0;; ++round) {
       std::array<double, kNs> q{};
       ceres::Problem problem{ceres::Problem::Options{}};
       build_problem(problem, q);
       solve(problem);
-      // New start = solution.
+      // New start = solution (dt_ms_ is its own start).
       for (std::size_t k = 0; k < kNs; ++k) start_[k] += scale_[k] * q[k];
       const StarResiduals residuals = residuals_at_start();
       const int changed = reject_outliers(residuals);
@@ -239,7 +310,8 @@ class MultiFrameFitter {
                          " references do not fit the " + to_string(options_.mode) + " mode");
       }
       if (options_.mode == CalibrationMode::kLeading) {
-        check_references_in_field(frame, initial_, Eigen::Matrix3d::Identity());
+        // In the head frame (start_mounting): head_from_enu, held.
+        check_references_in_field(frame, start_model(), Eigen::Matrix3d::Identity());
         ff.base_from_reference = base_from_enu(frame);
         if (frame.stars.size() < 3) {
           result_.warnings.push_back(ff.name + ": only " + std::to_string(frame.stars.size()) +
@@ -261,14 +333,70 @@ class MultiFrameFitter {
     }
   }
 
-  StarCost<Model> cost_of(const MatchedStar& s) const {
+  // Leading mode: the mounting (bootstrap, see the header), the frames taken into the head
+  // frame through it (head_frames_, which frames_ then views), and the physical model's
+  // rotation started from the difference between the mounting kept and the measured one.
+  void start_mounting(std::span<const CalibrationFrame> given) {
+    result_.base_from_head = options_.base_from_head;
+    Eigen::Matrix3d start_turn = Eigen::Matrix3d::Identity();  // head' = start_turn head
+    if (options_.bootstrap_mounting) {
+      result_.measured_base_from_head = measured_mounting(given, initial_);
+    }
+    if (result_.measured_base_from_head) {
+      const Eigen::Matrix3d& measured = *result_.measured_base_from_head;
+      result_.mounting_discrepancy_rad =
+          rotation_angle_rad(options_.base_from_head.transpose() * measured);
+      if (result_.mounting_discrepancy_rad > options_.mounting_bound_rad) {
+        result_.mounting_replaced = true;
+        result_.base_from_head = measured;
+        std::ostringstream m;
+        m.precision(3);
+        m << std::fixed << "the configured mounting (" << mounting_text(options_.base_from_head)
+          << ") contradicts the frames by " << result_.mounting_discrepancy_rad * kDegPerRad
+          << " deg (more than the bound " << options_.mounting_bound_rad * kDegPerRad
+          << " deg): fitted with the mounting the lost-in-space solutions imply ("
+          << mounting_text(measured) << ")";
+        result_.warnings.push_back(m.str());
+      } else {
+        start_turn = options_.base_from_head.transpose() * measured;
+      }
+    }
+    if constexpr (std::is_same_v<Model, Physical>) {
+      // d_head = B R(r) v_C with B the nominal detector mounting: R(r') = B^T T B R(r).
+      const Eigen::Matrix3d b = frames::nominal_base_from_detector();
+      std::vector<double> p(initial_.params().begin(), initial_.params().end());
+      std::array<double, 3> r = {p[9], p[10], p[11]};
+      r = angle_axis_of(nearest_rotation(b.transpose() * start_turn * b * matrix_of(r)));
+      std::copy(r.begin(), r.end(), p.begin() + 9);
+      start_model_.emplace(initial_.type(), g_, std::move(p), "bootstrapped start");
+    }
+    head_frames_ = frames_in_head(given, result_.base_from_head);
+    frames_ = head_frames_;
+    if (options_.estimate_time_offset &&
+        std::none_of(head_frames_.begin(), head_frames_.end(),
+                     [](const CalibrationFrame& f) { return f.base_rate_rad_s.has_value(); })) {
+      throw InputError(
+          "calibration: a time offset cannot be estimated without the base's rate (no frame "
+          "has a per-frame base attitude)");
+    }
+  }
+
+  const SensorModel& start_model() const { return start_model_ ? *start_model_ : initial_; }
+
+  StarCost<Model> cost_of(std::size_t f, const MatchedStar& s) const {
+    std::array<double, 3> rate{};
+    if (frames_[f].base_rate_rad_s) {
+      rate = {frames_[f].base_rate_rad_s->x(), frames_[f].base_rate_rad_s->y(),
+              frames_[f].base_rate_rad_s->z()};
+    }
     return StarCost<Model>{g_,
                            start_,
                            scale_,
                            s.x_px,
                            s.y_px,
                            s.sigma_px,
-                           {s.reference_unit.x(), s.reference_unit.y(), s.reference_unit.z()}};
+                           {s.reference_unit.x(), s.reference_unit.y(), s.reference_unit.z()},
+                           rate};
   }
 
   // The problem of one round: the model block (held parameters through a subset manifold),
@@ -281,6 +409,9 @@ class MultiFrameFitter {
     } else if (static_cast<int>(fixed_index_.size()) >= kN) {
       problem.SetParameterBlockConstant(q.data());
     }
+    problem.AddParameterBlock(&dt_ms_, 1);
+    if (!time_offset_free()) problem.SetParameterBlockConstant(&dt_ms_);
+    residual_frame_.clear();
     int residual_stars = 0, free_attitudes = 0;
     for (std::size_t f = 0; f < frames_.size(); ++f) {
       if (!result_.frames[f].used) continue;
@@ -295,8 +426,8 @@ class MultiFrameFitter {
       }
       for (std::size_t i = 0; i < frames_[f].stars.size(); ++i) {
         if (!result_.frames[f].inlier[i]) continue;
-        auto* cost = new ceres::AutoDiffCostFunction<StarCost<Model>, 2, kN, 3>(
-            new StarCost<Model>(cost_of(frames_[f].stars[i])));
+        auto* cost = new ceres::AutoDiffCostFunction<StarCost<Model>, 2, kN, 3, 1>(
+            new StarCost<Model>(cost_of(f, frames_[f].stars[i])));
         ceres::LossFunction* loss = nullptr;
         if (options_.loss == RobustLoss::kHuber) {
           loss = new ceres::HuberLoss(options_.loss_scale_sigma);
@@ -304,11 +435,13 @@ class MultiFrameFitter {
         if (options_.loss == RobustLoss::kCauchy) {
           loss = new ceres::CauchyLoss(options_.loss_scale_sigma);
         }
-        problem.AddResidualBlock(cost, loss, q.data(), attitude_[f].data());
+        problem.AddResidualBlock(cost, loss, q.data(), attitude_[f].data(), &dt_ms_);
+        residual_frame_.push_back(f);
         ++residual_stars;
       }
     }
-    result_.degrees_of_freedom = 2 * residual_stars - free_params_ - 3 * free_attitudes;
+    result_.degrees_of_freedom =
+        2 * residual_stars - free_params_ - 3 * free_attitudes - (time_offset_free() ? 1 : 0);
     if (result_.degrees_of_freedom <= 0) {
       std::ostringstream m;
       m << "calibration: " << residual_stars << " stars (" << 2 * residual_stars
@@ -349,7 +482,7 @@ class MultiFrameFitter {
       if (!result_.frames[f].used) continue;
       for (std::size_t i = 0; i < frames_[f].stars.size(); ++i) {
         double r[2] = {1e6, 1e6};
-        cost_of(frames_[f].stars[i])(zero.data(), attitude_[f].data(), r);
+        cost_of(f, frames_[f].stars[i])(zero.data(), attitude_[f].data(), &dt_ms_, r);
         const double r2 = r[0] * r[0] + r[1] * r[1];
         out.where.emplace_back(f, i);
         out.r2_all.push_back(r2);
@@ -410,6 +543,7 @@ class MultiFrameFitter {
     result_.rms_px = n_in > 0 ? std::sqrt(sum_px2 / (2.0 * n_in)) : 0.0;
     result_.model = SensorModel(
         initial_.type(), g_, std::vector<double>(start_.begin(), start_.end()), "multi-frame fit");
+    if (time_offset_free()) result_.time_offset_s = 1e-3 * dt_ms_;
     if (changed != 0) {
       result_.warnings.push_back("outlier rejection stopped after " +
                                  std::to_string(options_.max_rejection_rounds) +
@@ -432,6 +566,7 @@ class MultiFrameFitter {
     co.num_threads = 1;
     ceres::Covariance covariance(co);
     std::vector<std::pair<const double*, const double*>> blocks = {{q.data(), q.data()}};
+    if (time_offset_free()) blocks.push_back({&dt_ms_, &dt_ms_});
     result_.covariance_ok = covariance.Compute(blocks, &problem);
     if (!result_.covariance_ok) {
       result_.warnings.push_back(
@@ -462,6 +597,38 @@ class MultiFrameFitter {
     }
     const double inflation = std::max(1.0, chi2_ / std::max(1, result_.degrees_of_freedom));
     cq *= inflation;
+    double var_dt_ms2 = 0.0;
+    if (time_offset_free()) {
+      covariance.GetCovarianceBlock(&dt_ms_, &dt_ms_, &var_dt_ms2);
+      var_dt_ms2 *= inflation;
+    }
+    if (per_frame_base_attitudes()) {
+      // An INS's error is common to the stars of a frame: the frame-clustered (sandwich)
+      // covariance sees it; kept when larger than the one from the stars' sigmas.
+      if (const auto clustered = clustered_covariance(problem, q, free_index)) {
+        const int n = static_cast<int>(clustered->rows());
+        Eigen::MatrixXd standard(n, n);
+        for (int a = 0; a < nf; ++a) {
+          for (int b = 0; b < nf; ++b) {
+            standard(a, b) = cq(free_index[static_cast<std::size_t>(a)],
+                                free_index[static_cast<std::size_t>(b)]);
+          }
+        }
+        if (n > nf) standard(nf, nf) = var_dt_ms2;
+        if (clustered->trace() > standard.trace()) {
+          for (int a = 0; a < nf; ++a) {
+            for (int b = 0; b < nf; ++b) {
+              cq(free_index[static_cast<std::size_t>(a)], free_index[static_cast<std::size_t>(b)]) =
+                  (*clustered)(a, b);
+            }
+          }
+          if (n > nf) var_dt_ms2 = std::max(var_dt_ms2, (*clustered)(nf, nf));
+          result_.frame_clustered_covariance = true;
+        }
+      }
+    }
+    if (time_offset_free())
+      result_.time_offset_sigma_s = 1e-3 * std::sqrt(std::max(0.0, var_dt_ms2));
     for (int a = 0; a < kN; ++a) {
       result_.sigma_effect_px[static_cast<std::size_t>(a)] = std::sqrt(std::max(0.0, cq(a, a)));
       for (int b = 0; b < kN; ++b) {
@@ -470,6 +637,61 @@ class MultiFrameFitter {
       }
     }
     warn_unobservable();
+  }
+
+  // True when the frames carry per-frame base attitudes (a base rate: from an INS).
+  bool per_frame_base_attitudes() const {
+    return options_.mode == CalibrationMode::kLeading &&
+           std::any_of(frames_.begin(), frames_.end(),
+                       [](const CalibrationFrame& f) { return f.base_rate_rad_s.has_value(); });
+  }
+
+  // The frame-clustered covariance of the free model parameters (tangent space, in q units)
+  // and, when fitted, of dt_ms (last): H^-1 (sum_f g_f g_f^T) H^-1 F / (F - 1), with H = J^T J
+  // and g_f = J_f^T r_f over the residuals of frame f. nullopt with fewer than 10 frames or a
+  // singular H.
+  std::optional<Eigen::MatrixXd> clustered_covariance(ceres::Problem& problem,
+                                                      std::array<double, kNs>& q,
+                                                      const std::vector<int>& free_index) {
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks = {q.data()};
+    if (time_offset_free()) eo.parameter_blocks.push_back(&dt_ms_);
+    eo.num_threads = 1;
+    double cost = 0.0;
+    std::vector<double> residuals;
+    ceres::CRSMatrix jacobian;
+    if (!problem.Evaluate(eo, &cost, &residuals, nullptr, &jacobian)) return std::nullopt;
+    const int n = jacobian.num_cols;
+    if (n != static_cast<int>(free_index.size()) + (time_offset_free() ? 1 : 0) ||
+        jacobian.num_rows != 2 * static_cast<int>(residual_frame_.size())) {
+      return std::nullopt;
+    }
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
+    std::vector<Eigen::VectorXd> g(frames_.size(), Eigen::VectorXd::Zero(n));
+    Eigen::VectorXd row(n);
+    for (int i = 0; i < jacobian.num_rows; ++i) {
+      row.setZero();
+      for (int k = jacobian.rows[static_cast<std::size_t>(i)];
+           k < jacobian.rows[static_cast<std::size_t>(i) + 1]; ++k) {
+        row(jacobian.cols[static_cast<std::size_t>(k)]) =
+            jacobian.values[static_cast<std::size_t>(k)];
+      }
+      h += row * row.transpose();
+      g[residual_frame_[static_cast<std::size_t>(i / 2)]] +=
+          row * residuals[static_cast<std::size_t>(i)];
+    }
+    Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(n, n);
+    int clusters = 0;
+    for (std::size_t f = 0; f < g.size(); ++f) {
+      if (!result_.frames[f].used || g[f].isZero(0.0)) continue;
+      meat += g[f] * g[f].transpose();
+      ++clusters;
+    }
+    if (clusters < 10) return std::nullopt;
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return std::nullopt;
+    const Eigen::MatrixXd h_inv = ldlt.solve(Eigen::MatrixXd::Identity(n, n));
+    return Eigen::MatrixXd(h_inv * meat * h_inv * (clusters / (clusters - 1.0)));
   }
 
   void warn_unobservable() {
@@ -497,6 +719,14 @@ class MultiFrameFitter {
   int free_params_ = 0;
   std::vector<std::array<double, 3>> attitude_;  // per frame, angle-axis base_from_reference
   int first_optical_ = -1;                       // optical mode: the first used frame
+  double dt_ms_ = 0.0;                           // the time offset, ms (held at 0 unless fitted)
+  std::vector<CalibrationFrame> head_frames_;    // leading: the frames in the head frame
+  std::vector<std::size_t> residual_frame_;      // per residual block (star): its frame
+  std::optional<SensorModel> start_model_;       // the physical start turned by the bootstrap
+
+  bool time_offset_free() const {
+    return options_.mode == CalibrationMode::kLeading && options_.estimate_time_offset;
+  }
   std::array<double, kNs> scale_{};
   std::array<double, kNs> start_{};
   double chi2_ = 0.0;

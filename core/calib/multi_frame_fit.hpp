@@ -14,6 +14,28 @@
 //                 is held (a principal-point shift and a tilt are the same to first order in
 //                 a small field); the installation angles that matter are the gauge-free
 //                 centre-ray angles of validation.hpp.
+//                 Mounting: the model maps pixels into the HEAD frame (core/attitude/
+//                 mounting.hpp); a frame's base directions are taken into it by the head's
+//                 mounting, head = base_from_head^T base, so (rx, ry, rz) stay the small
+//                 installation error on top of the mounting. Bootstrap: before the fit, each
+//                 frame's stars through the starting model against its base directions give
+//                 (Wahba) the mounting that frame implies; their mean on SO(3) (the chordal
+//                 mean: the sum of the rotations projected onto SO(3)) is the MEASURED
+//                 mounting. Within `mounting_bound_rad` of the configured one the configured
+//                 one is kept and the physical model's (rx, ry, rz) start from the
+//                 difference; beyond it the configured mounting contradicts the frames: the
+//                 measured one is used instead, with a warning naming both (angles in
+//                 degrees). So any mounting converges from lost-in-space solutions.
+//                 Time offset (estimate_time_offset): frames with a base rate get their base
+//                 directions turned by the rate times a shared offset dt (first order:
+//                 b' = b - dt rate x b; dt > 0 = the INS time stamps are late by dt); the
+//                 neglected terms are (|rate| dt)^2 / 2 and |d rate/dt| dt^2 / 2, e.g. 0.5"
+//                 and 3" at 6 deg/s, 0.7 rad/s^2 and dt = 20 ms, averaging out over a
+//                 rolling ship's frames.
+//                 Per-frame base attitudes (frames with a base rate): their errors (an
+//                 INS's noise) are common to a frame's stars; the covariance is then the
+//                 frame-clustered sandwich H^-1 (sum_f g_f g_f^T) H^-1 when larger (trace)
+//                 than the stars' one (MultiFrameResult::frame_clustered_covariance).
 // k3 is held at its start by default (r^6 is below 3e-11 in a 2 deg field).
 //
 // Residuals, per star: physical model: predicted minus measured pixel, over sigma_px; affine6
@@ -29,6 +51,7 @@
 // parameters, scaled by the reduced chi-square when it exceeds 1.
 
 #include <functional>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -61,6 +84,17 @@ struct MultiFrameOptions {
   int min_stars_per_frame = 3;  // optical mode; fewer: the frame is dropped with a warning
   bool compute_covariance = true;
   double unobservable_px = 1.0;  // warn when a parameter's 1-sigma effect exceeds this
+  // Leading mode: the head's configured (nominal) mounting on the base, and the largest
+  // angle by which the mounting the frames imply may differ from it before it is replaced
+  // (see above). 1 deg: six times the largest installation error of a bolted head (10'), and
+  // well inside the capture range of the fit; a nominal off by more is a different mounting
+  // (a wrong drawing, a head turned on its bracket), not an installation error.
+  Eigen::Matrix3d base_from_head = Eigen::Matrix3d::Identity();
+  double mounting_bound_rad = 0.017453292519943295;
+  bool bootstrap_mounting = true;
+  // Leading mode: also fit a constant time offset between the base attitudes and the frame
+  // times (frames without base_rate_rad_s do not constrain it).
+  bool estimate_time_offset = false;
   // Wall-clock bound of each Ceres solve (one per rejection round), s; 0 = none. A solve
   // stopped by it leaves MultiFrameResult::converged false.
   double max_solver_time_s = 0.0;
@@ -94,7 +128,34 @@ struct MultiFrameResult {
   int solver_iterations = 0;
   bool converged = true;  // the last Ceres solve met a convergence tolerance
   std::vector<std::string> warnings;
+  // Leading mode: the mounting the model was fitted with (the configured one, or the
+  // measured one when the configured one contradicted the frames), the measured one (the
+  // bootstrap; nullopt when not made) and the angle between measured and configured, rad.
+  Eigen::Matrix3d base_from_head = Eigen::Matrix3d::Identity();
+  std::optional<Eigen::Matrix3d> measured_base_from_head;
+  double mounting_discrepancy_rad = 0.0;
+  bool mounting_replaced = false;  // the configured mounting contradicted the frames
+  // With estimate_time_offset: dt (s, > 0 = the base attitudes are late) and its 1-sigma.
+  std::optional<double> time_offset_s;
+  double time_offset_sigma_s = 0.0;
+  // Leading frames with per-frame base attitudes (a base rate given): the covariance is the
+  // frame-clustered (sandwich) one when that is larger (trace) than the one from the stars'
+  // sigmas: an INS's error is common to the stars of a frame, which the star sigmas miss.
+  bool frame_clustered_covariance = false;
 };
+
+// The mounting the leading frames imply for a model (see the header: Wahba per frame of the
+// model's head directions against the frames' base directions, chordal mean over frames).
+// nullopt when no frame has 2 stars with an image.
+std::optional<Eigen::Matrix3d> measured_mounting(std::span<const CalibrationFrame> frames,
+                                                 const SensorModel& model);
+
+// Leading frames taken into the head frame of a head mounted by `base_from_head`: each
+// ned_from_base becomes ned_from_head = ned_from_base base_from_head (so base_from_enu gives
+// head_from_enu) and the base rate is expressed in head axes. What the fit, the statistics
+// and the reports of a leading calibration see (MultiFrameResult::base_from_head).
+std::vector<CalibrationFrame> frames_in_head(std::span<const CalibrationFrame> frames,
+                                             const Eigen::Matrix3d& base_from_head);
 
 // Throws InputError when no frame is usable, a frame does not fit the mode, the model is
 // affine6/poly14 in leading mode with a non-identity nominal... (never: all models work), or

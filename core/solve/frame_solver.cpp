@@ -377,6 +377,7 @@ void FrameSolver::attitude_of(const image::ExtractionResult& extracted,
       body = base_from_detector * id.camera.direction(ideal.x_px, ideal.y_px);
     }
     if (!body) continue;
+    body = options_.base_from_head * *body;  // head -> base (the mounting)
     matched_match.push_back(k);
     const astro::CatalogAstrometry astrometry = db_.star_astrometry(m.db_star);
     const Eigen::Vector3d reference =

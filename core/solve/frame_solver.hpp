@@ -7,15 +7,18 @@
 // matched stars). Pure: no threads, no I/O.
 //
 // Two ways to map pixels to directions:
-// - calibrated (a calib::SensorModel): the model maps pixels to base-frame directions, so
-//   the attitude solved here is base_from_icrs directly, with the detector mounting inside
-//   the model. Identification runs on pixel positions corrected through the model to an
-//   ideal pinhole with the model's nominal geometry, so a distorted (but modelled) lens
-//   identifies as well as a perfect one.
+// - calibrated (a calib::SensorModel): the model maps pixels to HEAD-frame directions
+//   (its "base" directions, with the nominal detector mounting and the small installation
+//   error inside the model), turned into the base frame by SolverOptions::base_from_head
+//   (the head's mounting, identity = nominal), so the attitude solved here is base_from_icrs.
+//   Identification runs on pixel positions corrected through the model to an ideal pinhole with the
+//   model's nominal geometry, so a distorted (but modelled) lens identifies as well as a perfect
+//   one.
 // - uncalibrated (no model: `startrack solve` without --calibration): identification on the
 //   measured pixels, directions through the pinhole camera the identification fitted (focal
 //   length from the matched pattern, principal point at the centre), turned into the base
-//   frame by the nominal detector mounting (frames::nominal_base_from_detector).
+//   head frame by the nominal detector mounting (frames::nominal_base_from_detector), then
+//   into the base frame by base_from_head.
 //
 // Reference directions: with the time known, the stars' geocentric apparent directions (the
 // true attitude, aberration removed); without it, the catalog (J2000 astrometric) ones.
@@ -56,6 +59,12 @@ struct SolverOptions {
   // DEGRADED when the residuals exceed the stated noise by this factor (RMS ratio), e.g. a
   // stale or wrong calibration. The covariance is then scaled up to match the residuals.
   double degraded_residual_ratio = 3.0;
+  // The head's mounting on the base (core/attitude/mounting.hpp): the model (or, without
+  // one, the nominal detector mounting) gives HEAD directions, turned into the base frame
+  // by it, so base_from_icrs = base_from_head * head_from_icrs. Identity = the nominal
+  // mounting (boresight at the base's zenith). Checked to be a rotation by whoever sets it
+  // (frames::base_from_head_of, frames::checked_rotation, config::read_mounting).
+  Eigen::Matrix3d base_from_head = Eigen::Matrix3d::Identity();
 };
 
 enum class SolveStatus { kValid, kNoStars, kNotIdentified, kDegraded };

@@ -437,6 +437,7 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
         calibration_frames_of(frames, spec);
     calib::CalibrationRunOptions options;
     options.fit.mode = spec.mode;
+    options.fit.base_from_head = conditions_.base_from_head;
     options.fit.max_solver_time_s = limits_.max_fit_time_s / (options.fit.max_rejection_rounds + 1);
     options.fit.cancelled = [this] { return cancel_fit_.load(); };
     options.fit.initial =

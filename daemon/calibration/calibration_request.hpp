@@ -12,6 +12,8 @@
 #include <string>
 #include <string_view>
 
+#include <Eigen/Core>
+
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
 #include "core/calib/multi_frame_fit.hpp"
@@ -124,6 +126,9 @@ struct CalibrationConditions {
   // A static site is configured, or position.from_dds gives one (ShipPosition): frames can
   // have a site, so a leading request without its own site is accepted.
   bool site_available = false;
+  // The head's configured mounting (settings `mounting`): a leading calibration fits the
+  // installation error on top of it (and reports a contradiction, calib::MultiFrameOptions).
+  Eigen::Matrix3d base_from_head = Eigen::Matrix3d::Identity();
 };
 
 // What the daemon knows of a frame besides its solution: its conditions exactly as the

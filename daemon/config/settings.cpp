@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "adapters/config/dds_security_yaml.hpp"
+#include "adapters/config/mounting_yaml.hpp"
 #include "adapters/config/sensor_model_yaml.hpp"
 #include "adapters/config/yaml_reader.hpp"
 #include "adapters/ros2/ros_names.hpp"
@@ -326,9 +327,12 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
                      "required)");
   }
   MapReader r(root, "", config::Origin{source_name, config_dir});
+  // clang-format off
   r.allow({"sensor_id", "log_level", "log_target", "state_dir", "catalog", "database", "dds",
            "sensor_model", "site", "position", "time", "weather", "pipeline", "solver",
-           "calibration", "health", "systemd", "ros2", "source"});
+           "calibration", "health", "systemd", "ros2", "source",
+           "mounting"});
+  // clang-format on
   Settings s;
   s.source_name = source_name;
   s.config_dir = config_dir;
@@ -362,6 +366,10 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
     s.dds.security = read_dds_security(dds);
   }
   s.sensor_model = read_sensor_model_section(r);
+  if (r.has("mounting") && !r.node("mounting").IsNull()) {
+    MapReader mounting = r.map("mounting");
+    s.base_from_head = config::read_mounting(mounting);
+  }
   if (r.has("site") && !r.node("site").IsNull()) {
     MapReader site = r.map("site");
     s.site = read_site(site);

@@ -18,6 +18,7 @@
 #include <string>
 
 #include <yaml-cpp/yaml.h>
+#include <Eigen/Core>
 
 #include "adapters/dds/security_files.hpp"
 #include "core/astro/site.hpp"
@@ -148,8 +149,12 @@ struct Settings {
   std::filesystem::path database;  // pattern database .stpdb; <state_dir>/patterns.stpdb
   DdsSettings dds;
   SensorModelSettings sensor_model;  // required key
-  std::optional<astro::Site> site;   // a static site (yaw/pitch/roll to local level)
-  PositionSettings position;         // or a moving ship's position from DDS
+  // `mounting` (config::read_mounting): the head's nominal mounting on the base, which the
+  // solver turns the model's head directions into the base frame by and the leading
+  // calibration fits the installation error on top of; identity = boresight at the zenith.
+  Eigen::Matrix3d base_from_head = Eigen::Matrix3d::Identity();
+  std::optional<astro::Site> site;  // a static site (yaw/pitch/roll to local level)
+  PositionSettings position;        // or a moving ship's position from DDS
   TimeSettings time;
   astro::Weather weather;  // defaults of core/astro/site.hpp (pressure 0 = no refraction)
   PipelineSettings pipeline;

@@ -504,8 +504,10 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   }
 
   // The one model slot and tracking prior: the session. A refit swaps the model in it.
-  solve::SolveSession session(in.db, solve::to_options(settings.solver, settings.pipeline.tracking),
-                              in.initial);
+  solve::SolverOptions solver_options =
+      solve::to_options(settings.solver, settings.pipeline.tracking);
+  solver_options.base_from_head = settings.base_from_head;  // the configured mounting
+  solve::SolveSession session(in.db, std::move(solver_options), in.initial);
   SiteInUse site(settings);
   const solve::TimeReference time_reference{in.iers ? &*in.iers : nullptr, settings.time.dut1_s,
                                             "time.dut1_s"};
@@ -522,6 +524,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   StatusPublisher write_status(dds.status_writer, settings.sensor_id);
   CalibrationConditions calibration_conditions;
   calibration_conditions.site_available = settings.site.has_value() || settings.position.from_dds;
+  calibration_conditions.base_from_head = settings.base_from_head;
   CalibrationManager calibration(
       limits_of(settings), calibration_conditions, in.initial.model, in.initial.calibration_id,
       [&](const CalibrationStatusUpdate& u) {

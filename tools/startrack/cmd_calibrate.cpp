@@ -34,10 +34,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "adapters/config/mounting_yaml.hpp"
 #include "adapters/fits/image_io.hpp"
 #include "adapters/fits/observation_keywords.hpp"
 #include "adapters/sim_output/sensor_file.hpp"
 #include "adapters/svg/svg_figure.hpp"
+#include "core/attitude/mounting.hpp"
 #include "core/calib/calibration_file.hpp"
 #include "core/calib/calibration_run.hpp"
 #include "core/calib/frames_json.hpp"
@@ -83,6 +85,12 @@ struct CalibrateArgs {
   std::optional<double> wavelength_um;
   double centroid_sigma_px = 0.0;
   std::string write_frames;
+  // Leading mode: the head's nominal mounting ("ELEV,AZ,ROT" deg or a YAML file with a
+  // `mounting` section; empty = nominal), hold the lens (fit the installation only), fit a
+  // constant time offset of the base attitudes (needs per-frame base attitudes).
+  std::string mounting;
+  bool installation_only = false;
+  bool time_offset = false;
   // The site, weather and DUT1 options are registered by cmd_calibrate_remote.cpp (they
   // serve --remote too); read here from their CLI11 options.
   const CLI::Option* site_lon = nullptr;
@@ -194,6 +202,9 @@ void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::stri
   solve::SolverOptions options;
   options.tracking = false;  // the frames are independent (hours apart, any pointing)
   options.centroid_sigma_px = a.centroid_sigma_px;
+  if (!a.mounting.empty()) {
+    options.base_from_head = config::read_mounting_option(a.mounting, "--mounting");
+  }
   const solve::FrameSolver solver(db, options);
   bool warned_pressure = false;
   ProgressBar bar("calibrate: solving images", images.size());
@@ -564,6 +575,25 @@ void run(const CalibrateArgs& a) {
   o.fit.mode = mode;
   o.fit.initial = initial ? *initial : calib::SensorModel::nominal(type, *geometry);
   o.fit.fixed_params = a.fix;
+  if (a.installation_only) {
+    if (mode != calib::CalibrationMode::kLeading) {
+      throw InputError("--installation-only: only in leading mode (--mode leading)");
+    }
+    // Every parameter but the installation angles (the physical model's rx, ry, rz) held.
+    if (type != calib::SensorModelType::kPhysical) {
+      throw InputError("--installation-only: only for the physical model (--model physical)");
+    }
+    for (const std::string& name : calib::param_names(type)) {
+      if (name != "rx_rad" && name != "ry_rad" && name != "rz_rad" &&
+          std::find(o.fit.fixed_params.begin(), o.fit.fixed_params.end(), name) ==
+              o.fit.fixed_params.end()) {
+        o.fit.fixed_params.push_back(name);
+      }
+    }
+  }
+  if (!a.mounting.empty())
+    o.fit.base_from_head = config::read_mounting_option(a.mounting, "--mounting");
+  o.fit.estimate_time_offset = a.time_offset;
   o.fit.loss = a.loss == "none"     ? calib::RobustLoss::kNone
                : a.loss == "cauchy" ? calib::RobustLoss::kCauchy
                                     : calib::RobustLoss::kHuber;
@@ -571,7 +601,11 @@ void run(const CalibrateArgs& a) {
   const calib::CalibrationRun run = calib::run_calibration(frames, o);
   const calib::MultiFrameResult& r = run.fit;
 
-  const ReportData report = report_data(frames, run, o.fit.initial, *geometry);
+  // A leading fit saw its frames in the head frame of the mounting it used.
+  const ReportData report = report_data(mode == calib::CalibrationMode::kLeading
+                                            ? calib::frames_in_head(frames, r.base_from_head)
+                                            : frames,
+                                        run, o.fit.initial, *geometry);
 
   calib::CalibrationRecord rec =
       calib::calibration_record(run, mode, std::chrono::system_clock::now(), software_version());
@@ -656,6 +690,23 @@ void run(const CalibrateArgs& a) {
         rad_to_arcsec(c.angles.tilt_y_rad), rad_to_arcsec(c.sigma_rad(1)),
         rad_to_arcsec(c.angles.roll_rad), rad_to_arcsec(c.sigma_rad(2)));
   }
+  if (mode == calib::CalibrationMode::kLeading) {
+    const frames::MountingAngles m = frames::mounting_angles_of(r.base_from_head);
+    std::printf(
+        "  mounting fitted with (%s): boresight elevation %.4f deg, azimuth %.4f deg, rotation "
+        "%.4f deg\n",
+        r.mounting_replaced ? "measured: the configured one contradicted the frames" : "configured",
+        rad_to_deg(m.boresight_elevation_rad), rad_to_deg(m.boresight_azimuth_rad),
+        rad_to_deg(m.rotation_rad));
+    if (r.measured_base_from_head) {
+      std::printf("  lost-in-space frames imply a mounting %.4f deg from the configured one\n",
+                  rad_to_deg(r.mounting_discrepancy_rad));
+    }
+  }
+  if (r.time_offset_s) {
+    std::printf("  time offset of the base attitudes: %.2f ms +- %.2f ms (> 0: late)\n",
+                1e3 * *r.time_offset_s, 1e3 * r.time_offset_sigma_s);
+  }
   if (!a.report_dir.empty()) {
     std::printf(
         "  report in %s: report.json, residuals.svg, radius.svg, frames.svg, "
@@ -724,6 +775,17 @@ void add_calibrate_command(CLI::App& app) {
   local_only.push_back(c->add_option(
       "--centroid-sigma", args->centroid_sigma_px,
       "images: centroid noise per axis, px (0 = the extractor's estimate per frame)"));
+  c->add_option("--mounting", args->mounting,
+                "leading: the head's nominal mounting on the base, ELEV,AZ,ROT (boresight "
+                "elevation and azimuth on the base, rotation about it, deg) or a YAML file with "
+                "a `mounting` section (default: boresight at the base's zenith); the fit starts "
+                "from the mounting the solved frames imply and reports a contradiction");
+  c->add_flag("--installation-only", args->installation_only,
+              "leading, physical model: hold the lens (focal length, principal point, "
+              "distortion) and fit the installation angles only");
+  c->add_flag("--time-offset", args->time_offset,
+              "leading: also fit a constant time offset between the base attitudes "
+              "(--base-attitude) and the frame times");
   local_only.push_back(c->add_option(
       "--write-frames", args->write_frames,
       "write the matched stars with their reference directions (calibration-frames JSON) "

@@ -42,6 +42,7 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "adapters/config/mounting_yaml.hpp"
 #include "adapters/fits/fits_table.hpp"
 #include "adapters/fits/image_io.hpp"
 #include "adapters/fits/observation_keywords.hpp"
@@ -67,6 +68,7 @@ namespace {
 
 struct SolveArgs {
   std::vector<std::string> images;
+  std::string mounting;  // --mounting: ELEV,AZ,ROT deg or a YAML file; empty = nominal
   std::string db;
   double fov_deg = 0.0;
   double fov_tolerance = 0.1;
@@ -299,6 +301,9 @@ solve::SolveSession& session_for(Context& ctx, int width_px, int height_px) {
   std::unique_ptr<solve::SolveSession>& slot = ctx.sessions[key];
   if (!slot) {
     solve::SolverOptions options = solve::to_options(a.solver, a.track);
+    if (!a.mounting.empty()) {
+      options.base_from_head = config::read_mounting_option(a.mounting, "--mounting");
+    }
     if (const std::optional<FovRange> hint = scale_hint_fov(a, width_px, height_px)) {
       options.identify.fov_estimate_rad = 0.5 * (hint->lo_rad + hint->hi_rad);
       options.identify.fov_tolerance = std::max(
@@ -807,6 +812,11 @@ void add_solve_command(CLI::App& app) {
                   "treat the images as a sequence: track from the previous solution, "
                   "falling back to lost-in-space");
   solve->add_flag("--json", a->json, "one JSON object per image per line");
+  solve->add_option("--mounting", a->mounting,
+                    "the head's mounting on the base: ELEV,AZ,ROT (boresight elevation and "
+                    "azimuth on the base, rotation about it, deg) or a YAML file with a "
+                    "`mounting` section; the attitude is then the base's (default: boresight at "
+                    "the base's zenith)");
   solve->add_option("--calibration", a->calibration,
                     "calibration file (startrack calibrate, or the daemon's calibrations/): "
                     "solve through its sensor model; the output then gives the base attitude, "

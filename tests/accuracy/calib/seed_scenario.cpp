@@ -62,7 +62,8 @@ std::map<std::uint32_t, sim::SkyStar> stars_about_centre(const sim::StarSource& 
   const SensorModel model = sensor.true_model();
   const auto centre_base = model.pixel_to_base_direction(
       {model.geometry().centre_x_px(), model.geometry().centre_y_px()});
-  const Eigen::Vector3d centre = truth.base_from_icrs.transpose() * *centre_base;
+  const Eigen::Vector3d centre =
+      truth.base_from_icrs.transpose() * truth.base_from_head * *centre_base;
   std::map<std::uint32_t, sim::SkyStar> by_id;
   std::map<std::uint32_t, int> count;
   for (const sim::SkyStar& s : stars(centre, deg_to_rad(2.5), sensor.optics.magnitude_limit)) {
@@ -82,6 +83,7 @@ CalibrationFrame leading_frame(const sim::StarSource& stars, const sim::SensorDe
   pointing.site = spec.site;
   pointing.utc = spec.utc;
   pointing.weather = spec.true_weather;
+  pointing.base = spec.base;
   sim::SceneSpec scene;
   scene.pointing = pointing;
   const sim::SceneTruth truth = sim::compute_scene(sensor, scene, stars);
@@ -95,7 +97,7 @@ CalibrationFrame leading_frame(const sim::StarSource& stars, const sim::SensorDe
   f.utc = spec.utc;
   f.site = spec.site;
   f.weather = spec.fit_weather;
-  f.ned_from_base = Eigen::Matrix3d::Identity();  // leveled, north-aligned
+  f.ned_from_base = frames::ned_from_base_of(spec.base);
   f.local_era_rad = astro::earth_rotation_angle_rad(ts) + spec.site.longitude_rad;
   std::normal_distribution<double> noise(0.0, spec.sigma_px);
   for (const sim::TruthStar& t : truth.stars) {

@@ -19,6 +19,7 @@
 
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
+#include "core/attitude/frames.hpp"
 #include "core/calib/calibration_data.hpp"
 #include "core/calib/sensor_model.hpp"
 #include "core/sim/sensor_description.hpp"
@@ -52,9 +53,10 @@ struct LeadingFrameSpec {
   astro::Weather fit_weather;   // the references' refraction (pressure 0 = none)
   double sigma_px = 0.1;        // Gaussian centroid noise per axis
   std::string name = "sim";
+  frames::BaseAngles base;  // the base to local NED (the frame's known ned_from_base)
 };
 
-// One leading-mode frame (observed ENU references, ned_from_base = identity): truth at the
+// One leading-mode frame (observed ENU references, ned_from_base of spec.base): truth at the
 // site and time, the noise drawn from `rng` (x then y per star, in truth order). The truth of
 // the frame goes to `truth_out` when given.
 CalibrationFrame leading_frame(const sim::StarSource& stars, const sim::SensorDescription& sensor,

@@ -11,3 +11,5 @@ startrack_add_test(NAME unit_calib_run LABEL unit
   SOURCES calibration_run_test.cpp LIBS startrack_calib_fit startrack_sim startrack_seed_scenario)
 startrack_add_test(NAME unit_calib_frames LABEL unit
   SOURCES calibration_frames_test.cpp LIBS startrack_calibration_frames)
+startrack_add_test(NAME unit_calib_leading_mounting LABEL unit
+  SOURCES leading_mounting_test.cpp LIBS startrack_calib_fit startrack_sim startrack_seed_scenario)

@@ -339,6 +339,22 @@ source: {type: sim, sim: {}, simm: {}}
                {"source.simm", "not known"});
 }
 
+// The head's mounting (`mounting`, config::read_mounting): the nominal by default, the
+// angles as given, and a matrix that is not a rotation named with its key and line.
+TEST(Settings, MountingIsTheConfiguredRotation) {
+  EXPECT_TRUE(parse(kMinimal).base_from_head.isIdentity(0.0));
+  const Settings s = parse(std::string(kMinimal) +
+                           "mounting: {boresight_elevation_deg: 60, boresight_azimuth_deg: 135, "
+                           "rotation_deg: 37}\n");
+  // The boresight (head -z) in the base: 60 deg above the deck, 135 deg from the bow.
+  const Eigen::Vector3d b = s.base_from_head * Eigen::Vector3d(0, 0, -1);
+  EXPECT_NEAR(rad_to_deg(std::asin(-b.z())), 60.0, 1e-9);
+  EXPECT_NEAR(rad_to_deg(std::atan2(b.y(), b.x())), 135.0, 1e-9);
+  expect_error(
+      std::string(kMinimal) + "mounting: {base_from_head: [[1, 0, 0], [0, 1, 0], [0, 0, -1]]}\n",
+      {"mounting.base_from_head", "reflection", "line 4"});
+}
+
 TEST(Settings, WrongTypeNamesKeyAndValue) {
   expect_error(std::string(kMinimal) + "pipeline: {workers: many}\n",
                {"pipeline.workers", "'many'", "integer"});

@@ -12,6 +12,7 @@
 
 #include "core/astro/places.hpp"
 #include "core/astro/time_scales.hpp"
+#include "core/attitude/mounting.hpp"
 #include "core/attitude/wahba.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
@@ -69,6 +70,34 @@ TEST(FrameSolver, TrueModelGivesTheTrueAttitudeWithinItsCovariance) {
     ++checked;
   }
   EXPECT_EQ(checked, 6);
+}
+
+// A head mounted at boresight elevation 60, azimuth 135, rotated 37 deg about the boresight:
+// the model gives head directions, the configured mounting turns them into the base, so the
+// solved attitude is the BASE's (within its covariance); without it, the head's.
+TEST(FrameSolver, MountedHeadGivesTheBaseAttitudeThroughItsMounting) {
+  sim::SensorDescription sensor = wide_sensor();
+  sensor.base_from_head = frames::base_from_head_of(
+      {deg_to_rad(60.0), deg_to_rad(135.0), deg_to_rad(37.0)}, "test mounting");
+  const calib::SensorModel model = sensor.true_model();
+  sim::SceneSpec spec;
+  sim::IcrsPointing pointing;
+  pointing.sky = {deg_to_rad(80.0), deg_to_rad(-20.0), deg_to_rad(10.0)};
+  pointing.utc = astro::utc_from_calendar(2026, 12, 13, 20, 0, 0.0, "test");
+  spec.pointing = pointing;
+  spec.seed = 5;
+  const sim::SceneTruth truth = sim::compute_scene(sensor, spec, testing::sky());
+  const image::Image pixels = sim::render_scene(sensor, truth);
+  SolverOptions options;
+  options.base_from_head = sensor.base_from_head;
+  const FrameSolution s = FrameSolver(database(), options)
+                              .solve(image::view_of(pixels), 16, model, conditions_of(truth));
+  ASSERT_EQ(s.status, SolveStatus::kValid) << s.reason;
+  EXPECT_LT(error_chi_square(s, truth.base_from_icrs), 16.3);  // 99.9% of chi-square(3)
+  const FrameSolution head =
+      FrameSolver(database(), {}).solve(image::view_of(pixels), 16, model, conditions_of(truth));
+  ASSERT_EQ(head.status, SolveStatus::kValid) << head.reason;
+  EXPECT_LT(error_chi_square(head, sensor.base_from_head.transpose() * truth.base_from_icrs), 16.3);
 }
 
 TEST(FrameSolver, NominalModelOfADistortedTiltedLensIsBiasedAndDegraded) {
