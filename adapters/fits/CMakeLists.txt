@@ -38,7 +38,7 @@ target_link_libraries(startrack_fits
 # DUT1); for `startrack solve` and `startrack calibrate` on images.
 add_library(startrack_fits_observation STATIC observation_keywords.cpp)
 target_link_libraries(startrack_fits_observation
-  PUBLIC startrack_fits startrack_astro
+  PUBLIC startrack_fits startrack_astro startrack_frames
   PRIVATE startrack_warnings)
 
 # startrack_fits_wcs: the FITS WCS header file of a solved frame (TAN / TAN-SIP); for

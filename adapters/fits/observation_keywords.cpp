@@ -234,6 +234,25 @@ ObservationKeywords read_observation_keywords(const LoadedImage& image, const st
     if (!k.relative_humidity) k.relative_humidity = *percent / 100.0;
   }
   k.wavelength_um = number_keyword(image, file, "WAVELENG");
+  {
+    const auto yaw = number_keyword(image, file, "BASEYAW");
+    const auto pitch = number_keyword(image, file, "BASEPIT");
+    const auto roll = number_keyword(image, file, "BASEROL");
+    const int given = (yaw ? 1 : 0) + (pitch ? 1 : 0) + (roll ? 1 : 0);
+    if (given != 0 && given != 3) {
+      throw InputError(file +
+                       ": keywords BASEYAW, BASEPIT and BASEROL (the base's attitude) come "
+                       "together: only " +
+                       std::to_string(given) + " of the three given");
+    }
+    if (given == 3) {
+      if (!(*pitch >= -90.0 && *pitch <= 90.0)) {
+        malformed(file, "BASEPIT", find_card(image, "BASEPIT")->value,
+                  "base pitch must lie in [-90, 90] deg");
+      }
+      k.base_angles = frames::BaseAngles{deg_to_rad(*yaw), deg_to_rad(*pitch), deg_to_rad(*roll)};
+    }
+  }
   const struct {
     const char* key;
     const std::optional<double>* value;

@@ -24,6 +24,12 @@
 //   RELHUM           relative humidity as a FRACTION 0..1 (what `startrack simulate` writes)
 //   HUMIDITY         relative humidity in PERCENT 0..100 (ASCOM usage); RELHUM wins if both
 //   WAVELENG         effective wavelength, um
+//   BASEYAW/BASEPIT/BASEROL  the base's attitude to local NED at mid-exposure, deg
+//                    (frames::BaseAngles: yaw = heading N through E, pitch bow up, roll
+//                    starboard down; ned_from_base = Rz(yaw) Ry(pitch) Rx(roll)): a camera
+//                    on a ship that records its INS writes them, and `startrack simulate`
+//                    writes its truth; all three or none. Leading calibration takes them as
+//                    the frame's base attitude unless --base-attitude gives an INS file.
 // OBSGEO-X/Y/Z (geocentric cartesian) are not read.
 
 #include <optional>
@@ -32,6 +38,7 @@
 #include "adapters/fits/image_io.hpp"
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
+#include "core/attitude/frames.hpp"
 
 namespace startrack::adapters {
 
@@ -46,6 +53,7 @@ struct ObservationKeywords {
   std::optional<double> temperature_c;
   std::optional<double> relative_humidity;  // 0..1
   std::optional<double> wavelength_um;
+  std::optional<frames::BaseAngles> base_angles;  // BASEYAW/BASEPIT/BASEROL
 };
 
 // Reads the keywords above from a loaded image's header (nothing for non-FITS images).

@@ -3,3 +3,9 @@
 add_executable(seed_experiment seed_experiment.cpp)
 target_link_libraries(seed_experiment PRIVATE startrack_calib_fit startrack_sim startrack_catalog
                       startrack_seed_scenario startrack_warnings)
+
+# ship_leading: the leading calibration of a mounted head on a ship underway against its
+# simulated INS (issue 15; docs/calibration.md "Leading mode"; a command, not in ctest).
+add_executable(ship_leading ship_leading.cpp)
+target_link_libraries(ship_leading PRIVATE startrack_calib_fit startrack_sim_sequence startrack_sim
+                      startrack_attitude startrack_seed_scenario startrack_warnings)

@@ -64,6 +64,11 @@ struct CalibrationFrame {
   // [rate]x), for the fit of a constant time offset between the INS clock and the frame
   // times (MultiFrameOptions::estimate_time_offset). nullopt = the base at rest.
   std::optional<Eigen::Vector3d> base_rate_rad_s;
+  // Leading mode, with a per-frame base attitude: its error covariance (dtheta about the base
+  // axes, rad^2; core/attitude/base_attitude_series.hpp). Given, the fit estimates the frame's
+  // attitude from its stars with this prior (MultiFrameOptions, "per-frame base attitudes");
+  // nullopt = exact (held).
+  std::optional<Eigen::Matrix3d> base_covariance_rad2;
   // Leading mode: local sidereal angle of the site (Earth rotation angle + east longitude),
   // rad, to express observed ENU directions as observed (CIO-based) RA/Dec in reports.
   std::optional<double> local_era_rad;

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
+
 #include "core/astro/time_scales.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
@@ -33,6 +35,14 @@ nlohmann::json frame_to_json(const CalibrationFrame& f) {
           {(*f.ned_from_base)(r, 0), (*f.ned_from_base)(r, 1), (*f.ned_from_base)(r, 2)});
     }
     jf["ned_from_base"] = rows;
+  }
+  if (f.base_covariance_rad2) {
+    nlohmann::json rows = nlohmann::json::array();
+    for (int r = 0; r < 3; ++r) {
+      rows.push_back({(*f.base_covariance_rad2)(r, 0), (*f.base_covariance_rad2)(r, 1),
+                      (*f.base_covariance_rad2)(r, 2)});
+    }
+    jf["base_covariance_rad2"] = rows;
   }
   if (f.base_rate_rad_s) {
     jf["base_rate_deg_s"] = {rad_to_deg(f.base_rate_rad_s->x()), rad_to_deg(f.base_rate_rad_s->y()),
@@ -125,6 +135,24 @@ FramesDocument frames_document_from_json(const nlohmann::json& j, const std::str
           }
         }
         f.ned_from_base = r;
+      }
+      if (jf.contains("base_covariance_rad2")) {
+        Eigen::Matrix3d c;
+        for (int a = 0; a < 3; ++a) {
+          for (int b = 0; b < 3; ++b) {
+            c(a, b) = jf["base_covariance_rad2"]
+                          .at(static_cast<std::size_t>(a))
+                          .at(static_cast<std::size_t>(b))
+                          .get<double>();
+          }
+        }
+        if (!c.allFinite() || !c.isApprox(c.transpose(), 1e-9) ||
+            c.selfadjointView<Eigen::Lower>().eigenvalues().minCoeff() < 0.0) {
+          throw InputError(where +
+                           ": base_covariance_rad2 is not a symmetric positive "
+                           "semi-definite 3x3 matrix");
+        }
+        f.base_covariance_rad2 = c;
       }
       if (jf.contains("base_rate_deg_s")) {
         const auto v = jf["base_rate_deg_s"].get<std::vector<double>>();

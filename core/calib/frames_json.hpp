@@ -13,6 +13,8 @@
 //                   "ned_from_base": [[3x3] rows]       (observed_enu frames),
 //                   "base_rate_deg_s": [x, y, z]        (optional: the base's rate, base
 //                                                        axes, with a per-frame attitude),
+//                   "base_covariance_rad2": [[3x3] rows] (optional: its uncertainty, dtheta
+//                                                        about the base axes),
 //                   "stars": [ {"id", "vmag", "x_px", "y_px", "sigma_px",
 //                               "reference": [x, y, z] unit vector in reference_frame} ] } ] }
 

@@ -84,14 +84,20 @@ std::vector<CalibrationFrame> frames_in_head(std::span<const CalibrationFrame> f
   for (CalibrationFrame& f : out) {
     if (f.ned_from_base) f.ned_from_base = *f.ned_from_base * base_from_head;
     if (f.base_rate_rad_s) f.base_rate_rad_s = base_from_head.transpose() * *f.base_rate_rad_s;
+    if (f.base_covariance_rad2) {
+      f.base_covariance_rad2 =
+          base_from_head.transpose() * *f.base_covariance_rad2 * base_from_head;
+    }
   }
   return out;
 }
 
-std::optional<Eigen::Matrix3d> measured_mounting(std::span<const CalibrationFrame> frames,
-                                                 const SensorModel& model) {
-  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
-  int used = 0;
+namespace {
+
+// The mounting each leading frame implies (see measured_mounting).
+std::vector<Eigen::Matrix3d> mounting_votes(std::span<const CalibrationFrame> frames,
+                                            const SensorModel& model) {
+  std::vector<Eigen::Matrix3d> votes;
   for (const CalibrationFrame& frame : frames) {
     if (frame.reference_frame != ReferenceFrame::kObservedEnu || !frame.ned_from_base) continue;
     const Eigen::Matrix3d b_from_enu = base_from_enu(frame);
@@ -103,12 +109,24 @@ std::optional<Eigen::Matrix3d> measured_mounting(std::span<const CalibrationFram
           {*head, b_from_enu * s.reference_unit, s.sigma_px / model.geometry().focal_length_px});
     }
     if (obs.size() < 2) continue;
-    // head_from_base of this frame; the mean of base_from_head over frames.
-    sum += attitude::solve_wahba(obs).sensor_from_reference.transpose();
-    ++used;
+    // head_from_base of this frame, as base_from_head.
+    votes.push_back(attitude::solve_wahba(obs).sensor_from_reference.transpose());
   }
-  if (used == 0) return std::nullopt;
+  return votes;
+}
+
+std::optional<Eigen::Matrix3d> mean_rotation(const std::vector<Eigen::Matrix3d>& rotations) {
+  if (rotations.empty()) return std::nullopt;
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  for (const Eigen::Matrix3d& r : rotations) sum += r;
   return nearest_rotation(sum);
+}
+
+}  // namespace
+
+std::optional<Eigen::Matrix3d> measured_mounting(std::span<const CalibrationFrame> frames,
+                                                 const SensorModel& model) {
+  return mean_rotation(mounting_votes(frames, model));
 }
 
 namespace {
@@ -152,6 +170,30 @@ struct StarCost {
       if (!Model::pixel_to_tangent(p, geometry, T(x_px), T(y_px), &mm, &nn)) return false;
       residual[0] = (mm - mu) * geometry.focal_length_px / sigma_px;
       residual[1] = (nn - nu) * geometry.focal_length_px / sigma_px;
+    }
+    return true;
+  }
+};
+
+// The prior of a leading frame's attitude (a per-frame base attitude with its covariance C,
+// head axes): the whitened rotation from the stated attitude to the fitted one,
+// L^-1 log(R R0^T) with C = L L^T.
+struct AttitudePrior {
+  std::array<double, 4> q0_inverse;  // the stated attitude's quaternion, inverted (w, x, y, z)
+  Eigen::Matrix3d whitening;         // L^-1
+
+  template <typename T>
+  bool operator()(const T* attitude, T* residual) const {
+    T q[4];
+    ceres::AngleAxisToQuaternion(attitude, q);
+    const T q0i[4] = {T(q0_inverse[0]), T(q0_inverse[1]), T(q0_inverse[2]), T(q0_inverse[3])};
+    T dq[4];
+    ceres::QuaternionProduct(q, q0i, dq);
+    T v[3];
+    ceres::QuaternionToAngleAxis(dq, v);
+    for (int i = 0; i < 3; ++i) {
+      residual[i] =
+          T(whitening(i, 0)) * v[0] + T(whitening(i, 1)) * v[1] + T(whitening(i, 2)) * v[2];
     }
     return true;
   }
@@ -330,6 +372,10 @@ class MultiFrameFitter {
         if (first_optical_ < 0) first_optical_ = static_cast<int>(f);
       }
       attitude_[f] = angle_axis_of(ff.base_from_reference);
+      if (options_.mode == CalibrationMode::kLeading) {
+        prior_attitude_.resize(frames_.size());
+        prior_attitude_[f] = attitude_[f];
+      }
     }
   }
 
@@ -339,14 +385,26 @@ class MultiFrameFitter {
   void start_mounting(std::span<const CalibrationFrame> given) {
     result_.base_from_head = options_.base_from_head;
     Eigen::Matrix3d start_turn = Eigen::Matrix3d::Identity();  // head' = start_turn head
+    double spread_rad = 0.0;
+    std::size_t votes = 0;
     if (options_.bootstrap_mounting) {
-      result_.measured_base_from_head = measured_mounting(given, initial_);
+      const std::vector<Eigen::Matrix3d> v = mounting_votes(given, initial_);
+      result_.measured_base_from_head = mean_rotation(v);
+      votes = v.size();
+      for (const Eigen::Matrix3d& r : v) {
+        spread_rad = std::max(spread_rad,
+                              rotation_angle_rad(result_.measured_base_from_head->transpose() * r));
+      }
     }
+    // The frames' mounting replaces a contradicted one only when at least two frames agree on
+    // it (within the bound): one frame, or frames that disagree (a wrong site or time turns
+    // with the sky), leave the contradiction an error (check_references_in_field).
+    const bool trusted = votes >= 2 && spread_rad <= options_.mounting_bound_rad;
     if (result_.measured_base_from_head) {
       const Eigen::Matrix3d& measured = *result_.measured_base_from_head;
       result_.mounting_discrepancy_rad =
           rotation_angle_rad(options_.base_from_head.transpose() * measured);
-      if (result_.mounting_discrepancy_rad > options_.mounting_bound_rad) {
+      if (result_.mounting_discrepancy_rad > options_.mounting_bound_rad && trusted) {
         result_.mounting_replaced = true;
         result_.base_from_head = measured;
         std::ostringstream m;
@@ -357,7 +415,7 @@ class MultiFrameFitter {
           << " deg): fitted with the mounting the lost-in-space solutions imply ("
           << mounting_text(measured) << ")";
         result_.warnings.push_back(m.str());
-      } else {
+      } else if (result_.mounting_discrepancy_rad <= options_.mounting_bound_rad) {
         start_turn = options_.base_from_head.transpose() * measured;
       }
     }
@@ -370,6 +428,11 @@ class MultiFrameFitter {
       std::copy(r.begin(), r.end(), p.begin() + 9);
       start_model_.emplace(initial_.type(), g_, std::move(p), "bootstrapped start");
     }
+    per_frame_base_attitudes_ =
+        std::any_of(given.begin(), given.end(), [](const CalibrationFrame& f) {
+          return f.base_rate_rad_s.has_value() ||
+                 (f.ned_from_base && !f.ned_from_base->isIdentity(0.0));
+        });
     head_frames_ = frames_in_head(given, result_.base_from_head);
     frames_ = head_frames_;
     if (options_.estimate_time_offset &&
@@ -412,13 +475,22 @@ class MultiFrameFitter {
     problem.AddParameterBlock(&dt_ms_, 1);
     if (!time_offset_free()) problem.SetParameterBlockConstant(&dt_ms_);
     residual_frame_.clear();
-    int residual_stars = 0, free_attitudes = 0;
+    int residual_stars = 0, free_attitudes = 0, attitude_priors = 0;
     for (std::size_t f = 0; f < frames_.size(); ++f) {
       if (!result_.frames[f].used) continue;
       problem.AddParameterBlock(attitude_[f].data(), 3);
+      const bool leading = options_.mode == CalibrationMode::kLeading;
       const bool hold =
-          options_.mode == CalibrationMode::kLeading ||
+          (leading && !frames_[f].base_covariance_rad2) ||
           (static_cast<int>(f) == first_optical_ && initial_.type() != SensorModelType::kPhysical);
+      if (leading && !hold) {
+        // A per-frame base attitude with its uncertainty: the frame's attitude is fitted to
+        // its stars under the prior of the stated one.
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<AttitudePrior, 3, 3>(new AttitudePrior(prior_of(f))),
+            nullptr, attitude_[f].data());
+        ++attitude_priors;
+      }
       if (hold) {
         problem.SetParameterBlockConstant(attitude_[f].data());
       } else {
@@ -440,8 +512,9 @@ class MultiFrameFitter {
         ++residual_stars;
       }
     }
-    result_.degrees_of_freedom =
-        2 * residual_stars - free_params_ - 3 * free_attitudes - (time_offset_free() ? 1 : 0);
+    result_.degrees_of_freedom = 2 * residual_stars + 3 * attitude_priors - free_params_ -
+                                 3 * free_attitudes - (time_offset_free() ? 1 : 0);
+    attitudes_free_ = attitude_priors > 0;
     if (result_.degrees_of_freedom <= 0) {
       std::ostringstream m;
       m << "calibration: " << residual_stars << " stars (" << 2 * residual_stars
@@ -453,8 +526,9 @@ class MultiFrameFitter {
 
   void solve(ceres::Problem& problem) {
     ceres::Solver::Options so;
-    so.linear_solver_type =
-        options_.mode == CalibrationMode::kOptical ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
+    so.linear_solver_type = options_.mode == CalibrationMode::kOptical || attitudes_free_
+                                ? ceres::DENSE_SCHUR
+                                : ceres::DENSE_QR;
     so.max_num_iterations = 200;
     so.function_tolerance = 1e-14;
     so.gradient_tolerance = 1e-14;
@@ -602,7 +676,7 @@ class MultiFrameFitter {
       covariance.GetCovarianceBlock(&dt_ms_, &dt_ms_, &var_dt_ms2);
       var_dt_ms2 *= inflation;
     }
-    if (per_frame_base_attitudes()) {
+    if (per_frame_base_attitudes() && !attitudes_free_) {
       // An INS's error is common to the stars of a frame: the frame-clustered (sandwich)
       // covariance sees it; kept when larger than the one from the stars' sigmas.
       if (const auto clustered = clustered_covariance(problem, q, free_index)) {
@@ -640,10 +714,19 @@ class MultiFrameFitter {
   }
 
   // True when the frames carry per-frame base attitudes (a base rate: from an INS).
-  bool per_frame_base_attitudes() const {
-    return options_.mode == CalibrationMode::kLeading &&
-           std::any_of(frames_.begin(), frames_.end(),
-                       [](const CalibrationFrame& f) { return f.base_rate_rad_s.has_value(); });
+  bool per_frame_base_attitudes() const { return per_frame_base_attitudes_; }
+
+  // The prior of frame f's attitude: its starting (stated) attitude and covariance.
+  AttitudePrior prior_of(std::size_t f) const {
+    AttitudePrior p;
+    std::array<double, 4> q0{};
+    ceres::AngleAxisToQuaternion(prior_attitude_[f].data(), q0.data());
+    p.q0_inverse = {q0[0], -q0[1], -q0[2], -q0[3]};
+    Eigen::Matrix3d c = *frames_[f].base_covariance_rad2;
+    c += Eigen::Matrix3d::Identity() * 1e-24;  // a zero axis stays invertible
+    const Eigen::LLT<Eigen::Matrix3d> llt(c);
+    p.whitening = llt.matrixL().solve(Eigen::Matrix3d::Identity());
+    return p;
   }
 
   // The frame-clustered covariance of the free model parameters (tangent space, in q units)
@@ -722,7 +805,10 @@ class MultiFrameFitter {
   double dt_ms_ = 0.0;                           // the time offset, ms (held at 0 unless fitted)
   std::vector<CalibrationFrame> head_frames_;    // leading: the frames in the head frame
   std::vector<std::size_t> residual_frame_;      // per residual block (star): its frame
-  std::optional<SensorModel> start_model_;       // the physical start turned by the bootstrap
+  bool per_frame_base_attitudes_ = false;        // leading: not every base leveled (identity)
+  bool attitudes_free_ = false;  // leading: frames' attitudes fitted under their priors
+  std::vector<std::array<double, 3>> prior_attitude_;  // leading: each frame's stated attitude
+  std::optional<SensorModel> start_model_;             // the physical start turned by the bootstrap
 
   bool time_offset_free() const {
     return options_.mode == CalibrationMode::kLeading && options_.estimate_time_offset;

@@ -25,17 +25,27 @@
 //                 one is kept and the physical model's (rx, ry, rz) start from the
 //                 difference; beyond it the configured mounting contradicts the frames: the
 //                 measured one is used instead, with a warning naming both (angles in
-//                 degrees). So any mounting converges from lost-in-space solutions.
+//                 degrees), when at least two frames agree on it within the bound (one frame,
+//                 or frames that disagree, as a wrong site or time does, leave the
+//                 contradiction an error). So any mounting converges from lost-in-space
+//                 solutions.
 //                 Time offset (estimate_time_offset): frames with a base rate get their base
 //                 directions turned by the rate times a shared offset dt (first order:
 //                 b' = b - dt rate x b; dt > 0 = the INS time stamps are late by dt); the
 //                 neglected terms are (|rate| dt)^2 / 2 and |d rate/dt| dt^2 / 2, e.g. 0.5"
 //                 and 3" at 6 deg/s, 0.7 rad/s^2 and dt = 20 ms, averaging out over a
 //                 rolling ship's frames.
-//                 Per-frame base attitudes (frames with a base rate): their errors (an
-//                 INS's noise) are common to a frame's stars; the covariance is then the
-//                 frame-clustered sandwich H^-1 (sum_f g_f g_f^T) H^-1 when larger (trace)
-//                 than the stars' one (MultiFrameResult::frame_clustered_covariance).
+//                 Per-frame base attitudes with their uncertainty (base_covariance_rad2,
+//                 an INS's stated sigmas): each such frame's attitude is a free block fitted
+//                 to its stars under the prior of the stated one (a whitened rotation
+//                 residual, L^-1 log(R R0^T), C = L L^T in head axes); the installation is
+//                 then what the frames agree on, weighted by the INS's and the stars'
+//                 uncertainties, and its covariance includes the INS noise (Schur
+//                 elimination of the frame blocks). Per-frame attitudes WITHOUT an
+//                 uncertainty (FITS keywords) are held; their errors are common to a
+//                 frame's stars, so the covariance is then the frame-clustered sandwich
+//                 H^-1 (sum_f g_f g_f^T) H^-1 when larger (trace) than the stars' one
+//                 (MultiFrameResult::frame_clustered_covariance).
 // k3 is held at its start by default (r^6 is below 3e-11 in a 2 deg field).
 //
 // Residuals, per star: physical model: predicted minus measured pixel, over sigma_px; affine6
@@ -138,8 +148,8 @@ struct MultiFrameResult {
   // With estimate_time_offset: dt (s, > 0 = the base attitudes are late) and its 1-sigma.
   std::optional<double> time_offset_s;
   double time_offset_sigma_s = 0.0;
-  // Leading frames with per-frame base attitudes (a base rate given): the covariance is the
-  // frame-clustered (sandwich) one when that is larger (trace) than the one from the stars'
+  // Leading frames with per-frame base attitudes (a rate, or not the identity): the covariance is
+  // the frame-clustered (sandwich) one when that is larger (trace) than the one from the stars'
   // sigmas: an INS's error is common to the stars of a frame, which the star sigmas miss.
   bool frame_clustered_covariance = false;
 };

@@ -54,6 +54,21 @@ calib::CalibrationFrame leading_calibration_frame(const MatchedFrame& frame,
   f.site = c.site;
   f.weather = weather;
   f.ned_from_base = ned_from_base;
+  if (c.base_reference) {
+    // The base's own attitude at this frame (an INS), with its rate for a time-offset fit.
+    f.ned_from_base = c.base_reference->ned_from_base;
+    // A zero rate is an unknown one (FITS keywords carry none): left out of a time offset.
+    if (!c.base_reference->rate_base_rad_s.isZero(0.0)) {
+      f.base_rate_rad_s = c.base_reference->rate_base_rad_s;
+    }
+    // Its stated uncertainty (none = exact: the frame's attitude held).
+    if (!c.base_reference->covariance_rad2.isZero(0.0)) {
+      f.base_covariance_rad2 = c.base_reference->covariance_rad2;
+    }
+  } else if (!c.base_reference_missing_reason.empty()) {
+    throw InputError(frame.name + ": no base attitude (" + c.base_reference_missing_reason +
+                     "): not usable for a leading calibration");
+  }
   f.local_era_rad = astro::earth_rotation_angle_rad(t) + c.site->longitude_rad;
   f.stars.reserve(frame.stars.size());
   for (const SolvedStar& s : frame.stars) {

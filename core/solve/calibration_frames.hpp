@@ -7,7 +7,11 @@
 //   leading  observed place (diurnal aberration, Earth rotation, refraction from the weather
 //            when pressure > 0) at the site, as a local east-north-up unit vector
 //            (calib::ReferenceFrame::kObservedEnu), with the known attitude of the base to
-//            local NED (`ned_from_base`; identity = leveled and north-aligned).
+//            local NED: the frame's own base reference (FrameConditions::base_reference,
+//            an INS interpolated to mid-exposure, with its rate) when it has one, else
+//            `ned_from_base` (identity = leveled and north-aligned, the default). A frame
+//            whose base reference is missing for a reason (an INS configured, its samples
+//            stale or a gap) is refused.
 //   optical  geocentric apparent direction in GCRS axes (calib::ReferenceFrame::kGcrsApparent).
 //
 // The conditions are the frame's own, as the solver used them (FrameConditions): its time
@@ -37,8 +41,9 @@ struct MatchedFrame {
   std::vector<SolvedStar> stars;
 };
 
-// Throws InputError (naming the frame) when the frame has no time or no site, or the site,
-// the weather or the polar motion is impossible.
+// Throws InputError (naming the frame) when the frame has no time or no site, its base
+// reference is missing for a reason, or the site, the weather or the polar motion is
+// impossible.
 calib::CalibrationFrame leading_calibration_frame(
     const MatchedFrame& frame, const Eigen::Matrix3d& ned_from_base = Eigen::Matrix3d::Identity());
 

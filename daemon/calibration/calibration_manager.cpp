@@ -322,6 +322,12 @@ void CalibrationManager::on_frame(const solve::FrameSolution& solution, const Fr
     ++a.frames_without_site;
     return;
   }
+  if (a.spec.mode == calib::CalibrationMode::kLeading && !info.conditions.base_reference &&
+      !info.conditions.base_reference_missing_reason.empty()) {
+    // A base attitude source is configured but gave none for this frame: never leveled.
+    ++a.frames_without_base_attitude;
+    return;
+  }
   const astro::TwoPartJd tai = info.conditions.time->tai;
   if (a.frames.empty()) a.first_tai = tai;
   a.elapsed_s = ((tai.jd1 - a.first_tai.jd1) + (tai.jd2 - a.first_tai.jd2)) * kSecondsPerDay;
@@ -388,6 +394,10 @@ void CalibrationManager::worker_loop() {
       if (a.frames_without_site > 0) {
         m << "; " << a.frames_without_site
           << " solved frames had no site (no ShipPosition yet, none configured)";
+      }
+      if (a.frames_without_base_attitude > 0) {
+        m << "; " << a.frames_without_base_attitude
+          << " solved frames had no base attitude (BaseAttitude stale, a gap or none yet)";
       }
       u.reason = m.str();
       active_.reset();

@@ -107,6 +107,8 @@ class CalibrationManager {
     CalibrationState state = CalibrationState::kCollecting;
     std::vector<solve::MatchedFrame> frames;
     std::size_t frames_without_site = 0;  // leading mode: solved, but no site known yet
+    // Leading mode: solved, but the configured base attitude source gave none for it.
+    std::size_t frames_without_base_attitude = 0;
     astro::TwoPartJd first_tai;
     double elapsed_s = 0.0;
     bool collection_done = false;

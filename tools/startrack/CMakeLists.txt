@@ -49,7 +49,8 @@ target_link_libraries(startrack-calibrate PRIVATE startrack_cli_main startrack_c
   startrack_warnings
   nlohmann_json::nlohmann_json startrack_fits startrack_fits_observation startrack_sim_output
   startrack_ident startrack_calib_fit startrack_calibration_frames startrack_solve
-  startrack_dds startrack_cli_dds_security startrack_svg)  # startrack_svg: --report figures
+  startrack_dds startrack_cli_dds_security startrack_svg  # startrack_svg: --report figures
+  startrack_ins_file)  # --base-attitude
 
 add_executable(startrack-monitor monitor_main.cpp cmd_monitor.cpp)
 target_compile_definitions(startrack-monitor PRIVATE ${startrack_cli_definitions})

@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -37,8 +38,11 @@
 #include "adapters/config/mounting_yaml.hpp"
 #include "adapters/fits/image_io.hpp"
 #include "adapters/fits/observation_keywords.hpp"
+#include "adapters/ins_file/ins_file.hpp"
 #include "adapters/sim_output/sensor_file.hpp"
 #include "adapters/svg/svg_figure.hpp"
+#include "core/astro/posix_time.hpp"
+#include "core/attitude/base_attitude_series.hpp"
 #include "core/attitude/mounting.hpp"
 #include "core/calib/calibration_file.hpp"
 #include "core/calib/calibration_run.hpp"
@@ -89,6 +93,7 @@ struct CalibrateArgs {
   // `mounting` section; empty = nominal), hold the lens (fit the installation only), fit a
   // constant time offset of the base attitudes (needs per-frame base attitudes).
   std::string mounting;
+  std::string base_attitude;  // images, leading: the INS file (adapters/ins_file)
   bool installation_only = false;
   bool time_offset = false;
   // The site, weather and DUT1 options are registered by cmd_calibrate_remote.cpp (they
@@ -152,6 +157,32 @@ void read_frames_document(Inputs& in, const std::string& path, calib::SensorMode
   }
 }
 
+// The INS file's samples as one series for the whole file (its own limits: every sample
+// kept, no "now"; gaps and holds as the daemon's defaults). A refused sample (out of order,
+// non-finite, not a rotation) is an error naming the file.
+attitude::BaseAttitudeSeries base_attitude_series_of(const std::string& path) {
+  const std::vector<attitude::BaseAttitudeSample> samples = ins_file::read_ins_file(path);
+  if (samples.size() < 2) {
+    throw InputError(path + " (--base-attitude): " + std::to_string(samples.size()) +
+                     " samples; at least 2 are needed to interpolate");
+  }
+  attitude::BaseAttitudeLimits limits;
+  limits.max_samples = samples.size() + 2;
+  const double span_s = 1e-9 * static_cast<double>(samples.back().utc_ns - samples.front().utc_ns);
+  limits.max_span_s = std::max(limits.max_span_s, span_s + 1.0);
+  limits.max_age_s = limits.max_span_s;
+  attitude::BaseAttitudeSeries series(limits);
+  std::size_t k = 0;
+  for (const attitude::BaseAttitudeSample& sample : samples) {
+    ++k;
+    const attitude::SampleResult r = series.add(sample, std::numeric_limits<std::int64_t>::max());
+    if (r.refusal != attitude::SampleRefusal::kNone) {
+      throw InputError(path + " (--base-attitude): sample " + std::to_string(k) + ": " + r.reason);
+    }
+  }
+  return series;
+}
+
 // The images: each solved with the starting model, its matched stars converted to a
 // calibration frame by the daemon's code (core/solve/calibration_frames.hpp).
 void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::string>& images,
@@ -197,6 +228,15 @@ void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::stri
   over.relative_humidity = value_of(a.humidity);
   over.wavelength_um = a.wavelength_um;
 
+  // The base's attitude per frame: the INS file's samples, interpolated to each image's
+  // mid-exposure (the daemon's series; the whole file kept).
+  std::optional<attitude::BaseAttitudeSeries> base_series;
+  if (!a.base_attitude.empty()) {
+    if (mode != calib::CalibrationMode::kLeading) {
+      throw InputError("--base-attitude: only in leading mode (--mode leading)");
+    }
+    base_series = base_attitude_series_of(a.base_attitude);
+  }
   const ident::PatternDatabase db =
       ident::PatternDatabase::open(a.db.empty() ? default_database_path() : a.db);
   solve::SolverOptions options;
@@ -237,6 +277,24 @@ void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::stri
     conditions.site = obs.site;
     conditions.eop.dut1_s = obs.dut1_s;
     conditions.weather = obs.weather;
+    if (base_series) {
+      const attitude::LookupResult looked =
+          base_series->at(astro::posix_ns_from_utc(obs.time->utc));
+      if (!looked.reference) {
+        const std::string why = "no base attitude from " + a.base_attitude + ": " + looked.reason;
+        std::fprintf(stderr, "startrack calibrate: %s skipped (%s)\n", file.c_str(), why.c_str());
+        in.skipped.emplace_back(file, why);
+        bar.update(++done);
+        continue;
+      }
+      conditions.base_reference = looked.reference;
+    } else if (mode == calib::CalibrationMode::kLeading && keywords.base_angles) {
+      // The camera's record of the base attitude (no rate: no time offset from these).
+      attitude::BaseReference b;
+      b.ned_from_base = frames::ned_from_base_of(*keywords.base_angles);
+      b.source = file + " keywords BASEYAW/BASEPIT/BASEROL";
+      conditions.base_reference = b;
+    }
     const solve::FrameSolution s =
         solver.solve(image::view_of(loaded.pixels), loaded.bit_depth <= 16 ? loaded.bit_depth : 16,
                      *solving, conditions);
@@ -261,6 +319,10 @@ void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::stri
                        {"time_source", obs.time_source},
                        {"dut1_source", obs.dut1_source}};
     if (mode == calib::CalibrationMode::kLeading) {
+      src["base_attitude_source"] = base_series ? a.base_attitude
+                                    : keywords.base_angles
+                                        ? file + " keywords BASEYAW/BASEPIT/BASEROL"
+                                        : std::string("leveled, north-aligned (none given)");
       src["site_source"] = obs.site_source;
       src["weather_source"] = obs.weather_source.empty() ? "defaults" : obs.weather_source;
     }
@@ -775,17 +837,27 @@ void add_calibrate_command(CLI::App& app) {
   local_only.push_back(c->add_option(
       "--centroid-sigma", args->centroid_sigma_px,
       "images: centroid noise per axis, px (0 = the extractor's estimate per frame)"));
-  c->add_option("--mounting", args->mounting,
-                "leading: the head's nominal mounting on the base, ELEV,AZ,ROT (boresight "
-                "elevation and azimuth on the base, rotation about it, deg) or a YAML file with "
-                "a `mounting` section (default: boresight at the base's zenith); the fit starts "
-                "from the mounting the solved frames imply and reports a contradiction");
-  c->add_flag("--installation-only", args->installation_only,
-              "leading, physical model: hold the lens (focal length, principal point, "
-              "distortion) and fit the installation angles only");
-  c->add_flag("--time-offset", args->time_offset,
-              "leading: also fit a constant time offset between the base attitudes "
-              "(--base-attitude) and the frame times");
+  local_only.push_back(c->add_option(
+      "--mounting", args->mounting,
+      "leading: the head's nominal mounting on the base, ELEV,AZ,ROT (boresight "
+      "elevation and azimuth on the base, rotation about it, deg) or a YAML file with "
+      "a `mounting` section (default: boresight at the base's zenith); the fit starts "
+      "from the mounting the solved frames imply and reports a contradiction"));
+  local_only.push_back(
+      c->add_option(
+           "--base-attitude", args->base_attitude,
+           "images, leading: the base's attitude per frame from an INS file (JSON lines or CSV of "
+           "time, attitude NED<-base, sigma: docs/attitude.md), interpolated to each image's "
+           "mid-exposure; without it the base is leveled and north-aligned")
+          ->check(CLI::ExistingFile));
+  local_only.push_back(
+      c->add_flag("--installation-only", args->installation_only,
+                  "leading, physical model: hold the lens (focal length, principal point, "
+                  "distortion) and fit the installation angles only"));
+  local_only.push_back(
+      c->add_flag("--time-offset", args->time_offset,
+                  "leading: also fit a constant time offset between the base attitudes "
+                  "(--base-attitude) and the frame times"));
   local_only.push_back(c->add_option(
       "--write-frames", args->write_frames,
       "write the matched stars with their reference directions (calibration-frames JSON) "

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/astro/places.hpp"
+#include "core/attitude/frames.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/solve/calibration_frames.hpp"
@@ -88,6 +89,34 @@ TEST(CalibrationFrames, MissingTimeOrSiteIsNamed) {
   EXPECT_NO_THROW((void)optical_calibration_frame(m));
   m.conditions.time.reset();
   EXPECT_THROW((void)optical_calibration_frame(m), InputError);
+}
+
+// The frame's own base attitude (an INS, FrameConditions::base_reference) replaces the
+// leveled base, with its rate (a zero rate is an unknown one); a base reference missing for a
+// reason (an INS configured, its samples stale) refuses the frame, naming it and the reason.
+TEST(CalibrationFrames, LeadingFrameTakesTheFramesOwnBaseAttitude) {
+  MatchedFrame m = frame_with({});
+  EXPECT_TRUE(leading_calibration_frame(m).ned_from_base->isIdentity(0.0));
+  attitude::BaseReference b;
+  b.ned_from_base = frames::ned_from_base_of({deg_to_rad(40.0), deg_to_rad(2.0), deg_to_rad(-8.0)});
+  b.rate_base_rad_s = Eigen::Vector3d(0.1, -0.02, 0.01);
+  b.source = "ins1";
+  m.conditions.base_reference = b;
+  const calib::CalibrationFrame f = leading_calibration_frame(m);
+  EXPECT_TRUE(f.ned_from_base->isApprox(b.ned_from_base, 1e-15));
+  ASSERT_TRUE(f.base_rate_rad_s);
+  EXPECT_TRUE(f.base_rate_rad_s->isApprox(b.rate_base_rad_s, 1e-15));
+  m.conditions.base_reference->rate_base_rad_s.setZero();
+  EXPECT_FALSE(leading_calibration_frame(m).base_rate_rad_s);
+  m.conditions.base_reference.reset();
+  m.conditions.base_reference_missing_reason = "stale: the newest sample is 3.2 s old";
+  try {
+    (void)leading_calibration_frame(m);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("test frame"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("3.2 s old"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -64,6 +64,28 @@ TEST(ObservationKeywords, WhatTheSimulatorWrites) {
   EXPECT_DOUBLE_EQ(*k.relative_humidity, 0.5);
 }
 
+// The base's attitude a ship's camera records (and the simulator writes): degrees, all
+// three or none; a pitch beyond 90 deg named.
+TEST(ObservationKeywords, BaseAttitudeKeywords) {
+  const ObservationKeywords k = read_observation_keywords(
+      header({{"BASEYAW", "123.5"}, {"BASEPIT", "-2.5"}, {"BASEROL", "7.25"}}), "x.fits");
+  ASSERT_TRUE(k.base_angles);
+  EXPECT_NEAR(k.base_angles->yaw_rad, deg_to_rad(123.5), 1e-15);
+  EXPECT_NEAR(k.base_angles->pitch_rad, deg_to_rad(-2.5), 1e-15);
+  EXPECT_NEAR(k.base_angles->roll_rad, deg_to_rad(7.25), 1e-15);
+  EXPECT_FALSE(read_observation_keywords(header({}), "x.fits").base_angles);
+  const std::string partial = error_of([] {
+    read_observation_keywords(header({{"BASEYAW", "1"}, {"BASEROL", "2"}}), "x.fits");
+  });
+  EXPECT_NE(partial.find("x.fits"), std::string::npos) << partial;
+  EXPECT_NE(partial.find("only 2 of the three"), std::string::npos) << partial;
+  const std::string pitch = error_of([] {
+    read_observation_keywords(header({{"BASEYAW", "1"}, {"BASEPIT", "95"}, {"BASEROL", "2"}}),
+                              "x.fits");
+  });
+  EXPECT_NE(pitch.find("BASEPIT"), std::string::npos) << pitch;
+}
+
 TEST(ObservationKeywords, DateObsIsTheStartOfTheExposure) {
   const auto k = read_observation_keywords(
       header({{"DATE-OBS", "2026-12-13T10:00:00"}, {"EXPTIME", "30"}}), "a.fits");

@@ -1,0 +1,241 @@
+// ship_leading: the leading calibration of a head on a ship underway against its INS (issue 15,
+// docs/calibration.md "Leading mode").
+//
+//   ship   at the seed's site, heading 30 deg, roll +-10 deg (9 s), pitch +-3 deg (7 s), two
+//          turns of 90 deg (60 s each, raised-cosine rate) at 1/3 and 2/3 of the run
+//          (core/sim/sky_sequence ship profile);
+//   INS    50 Hz, 0.01 deg roll/pitch and 0.05 deg heading white noise, 20 ms latency (its
+//          stamps are late by 20 ms), no bias (core/sim/ins_stream), interpolated to each
+//          frame's mid-exposure on the rotation group (core/attitude/base_attitude_series);
+//   head   the seed's 2 deg sensor (~20 stars at V 4.7 on the synthetic sky, 0.05 px centroid
+//          noise, distortion) mounted at boresight elevation 60, azimuth 135, rotated 37 deg
+//          about the boresight (configured), plus an unknown installation error of
+//          (6', -5', 8') about the head's x, y, z (the true model's rx, ry, rz).
+//
+// MEASURED STARS = the simulator's exact truth positions plus Gaussian centroid noise (no
+// rendering or identification: `integration_calibrate_ship_images` covers those). The frames'
+// base attitudes are the INS's; the fit is the one leading calibration path
+// (calib::run_calibration) with the mounting bootstrap and, by default, the time offset.
+//
+// Reported: the boresight (tilt) error and the rotation about the boresight against the
+// truth, with the fit's 1-sigma (frame-clustered when the INS noise dominates), and the
+// fitted latency.
+//
+// Usage: ship_leading [--frames N] [--rate HZ] [--seed S] [--no-time-offset]
+//                     [--noise-scale X (times the INS noise above)] [--latency-ms MS]
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/astro/posix_time.hpp"
+#include "core/attitude/base_attitude_series.hpp"
+#include "core/attitude/frames.hpp"
+#include "core/attitude/mounting.hpp"
+#include "core/calib/calibration_run.hpp"
+#include "core/calib/multi_frame_fit.hpp"
+#include "core/common/input_error.hpp"
+#include "core/common/units.hpp"
+#include "core/sim/ins_stream.hpp"
+#include "core/sim/sky_sequence.hpp"
+#include "core/sim/synthetic_sky.hpp"
+#include "tests/accuracy/calib/seed_scenario.hpp"
+
+using namespace startrack;
+
+namespace {
+
+struct Args {
+  int frames = 3000;
+  double rate_hz = 5.0;
+  std::uint64_t seed = 1;
+  bool time_offset = true;
+  double noise_scale = 1.0;  // times the INS noise of the issue (0.01/0.05 deg)
+  double latency_s = 0.020;
+};
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    const auto next = [&]() -> std::string {
+      if (i + 1 >= argc) throw InputError(k + " needs a value");
+      return argv[++i];
+    };
+    if (k == "--frames") {
+      a.frames = std::stoi(next());
+    } else if (k == "--rate") {
+      a.rate_hz = std::stod(next());
+    } else if (k == "--seed") {
+      a.seed = std::stoull(next());
+    } else if (k == "--noise-scale") {
+      a.noise_scale = std::stod(next());
+    } else if (k == "--latency-ms") {
+      a.latency_s = 1e-3 * std::stod(next());
+    } else if (k == "--no-time-offset") {
+      a.time_offset = false;
+    } else {
+      throw InputError("unknown option " + k +
+                       " (--frames N, --rate HZ, --seed S, --no-time-offset)");
+    }
+  }
+  if (a.frames < 20 || !(a.rate_hz > 0.0 && a.rate_hz <= 50.0)) {
+    throw InputError("--frames must be >= 20 and --rate in (0, 50] Hz");
+  }
+  return a;
+}
+
+double angle_arcsec(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return rad_to_arcsec(std::atan2(a.cross(b).norm(), a.dot(b)));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  const Args args = parse(argc, argv);
+  const double duration_s = args.frames / args.rate_hz;
+
+  // The head: the seed's sensor, its installation error in the true model's rotation.
+  sim::SensorDescription sensor = calib::seed::seed_sensor(0.0, 4.7);
+  const Eigen::Vector3d installation_rad(arcsec_to_rad(6 * 60.0), arcsec_to_rad(-5 * 60.0),
+                                         arcsec_to_rad(8 * 60.0));
+  sensor.true_model_params[9] = installation_rad.x();
+  sensor.true_model_params[10] = installation_rad.y();
+  sensor.true_model_params[11] = installation_rad.z();
+  const Eigen::Matrix3d mounting = frames::base_from_head_of(
+      {deg_to_rad(60.0), deg_to_rad(135.0), deg_to_rad(37.0)}, "the bench's mounting");
+  sensor.base_from_head = mounting;
+
+  // The ship.
+  sim::SequenceSpec spec;
+  spec.site = calib::seed::seed_site();
+  spec.epoch_utc_ns = astro::posix_ns_from_utc(calib::seed::seed_utc(-3.0));
+  spec.motion.profile = sim::MotionProfile::kShip;
+  spec.motion.heading_rad = deg_to_rad(30.0);
+  spec.motion.roll_amplitude_rad = deg_to_rad(10.0);
+  spec.motion.roll_period_s = 9.0;
+  spec.motion.pitch_amplitude_rad = deg_to_rad(3.0);
+  spec.motion.pitch_period_s = 7.0;
+  spec.motion.turns = {{duration_s / 3.0, 60.0, deg_to_rad(90.0)},
+                       {2.0 * duration_s / 3.0, 60.0, deg_to_rad(90.0)}};
+  const sim::StarSource stars = sim::synthetic_sky({});
+  const sim::SkySequence sequence(sensor, stars, spec);
+
+  // The INS and its series (the whole run kept: a file's worth).
+  sim::InsSpec ins;
+  ins.rate_hz = 50.0;
+  ins.roll_pitch_noise_rad = deg_to_rad(0.01) * args.noise_scale;
+  ins.heading_noise_rad = deg_to_rad(0.05) * args.noise_scale;
+  ins.latency_s = args.latency_s;
+  ins.seed = args.seed;
+  const std::int64_t t0 = spec.epoch_utc_ns;
+  const std::int64_t t1 = t0 + static_cast<std::int64_t>((duration_s + 2.0) * 1e9);
+  const std::vector<sim::InsSample> samples = sim::simulate_ins(sequence, ins, t0, t1);
+  attitude::BaseAttitudeLimits limits;
+  limits.max_span_s = duration_s + 10.0;
+  limits.max_samples = samples.size() + 2;
+  limits.max_age_s = duration_s + 10.0;
+  attitude::BaseAttitudeSeries series(limits);
+  for (const sim::InsSample& s : samples) {
+    attitude::BaseAttitudeSample b;
+    b.utc_ns = s.utc_ns;
+    b.q_ned_from_base = Eigen::Quaterniond(frames::ned_from_base_of(s.measured));
+    b.sigma_rad = s.sigma_rad;  // roll, pitch, yaw ~ base x, y, z
+    b.source = "sim-ins";
+    const attitude::SampleResult r = series.add(b, std::numeric_limits<std::int64_t>::max());
+    if (r.refusal != attitude::SampleRefusal::kNone) throw InputError(r.reason);
+  }
+
+  // The frames: truth from the ship's attitude at mid-exposure, base attitude from the INS.
+  std::mt19937_64 rng(args.seed);
+  std::vector<calib::CalibrationFrame> frames;
+  double largest_rate = 0.0;
+  for (int k = 0; k < args.frames; ++k) {
+    const std::int64_t t =
+        t0 + static_cast<std::int64_t>(std::llround((1.0 + k / args.rate_hz) * 1e9));
+    calib::seed::LeadingFrameSpec f;
+    f.site = *spec.site;
+    f.utc = astro::utc_from_posix_ns(t);
+    f.sigma_px = 0.05;
+    f.name = "frame " + std::to_string(k);
+    f.base = *sequence.base_angles_at(t);
+    calib::CalibrationFrame frame = calib::seed::leading_frame(stars, sensor, f, rng);
+    const attitude::LookupResult looked = series.at(t);
+    if (!looked.reference) throw InputError(frame.name + ": " + looked.reason);
+    frame.ned_from_base = looked.reference->ned_from_base;
+    frame.base_rate_rad_s = looked.reference->rate_base_rad_s;
+    frame.base_covariance_rad2 = looked.reference->covariance_rad2;
+    largest_rate = std::max(largest_rate, looked.reference->rate_base_rad_s.norm());
+    if (frame.stars.size() >= 3) frames.push_back(std::move(frame));
+  }
+
+  calib::CalibrationRunOptions o;
+  o.fit.mode = calib::CalibrationMode::kLeading;
+  o.fit.initial = calib::seed::design_model(sensor, 0.0);
+  o.fit.base_from_head = mounting;
+  o.fit.estimate_time_offset = args.time_offset;
+  o.fit.max_rejection_rounds = 2;
+  const calib::CalibrationRun run = calib::run_calibration(frames, o);
+  const calib::MultiFrameResult& fit = run.fit;
+
+  // The truth against the fit: the base direction of the detector centre (the boresight:
+  // tilt) and the rotation about it (from a point 400 px off the centre along x).
+  const calib::SensorModel truth = sensor.true_model();
+  const calib::NominalGeometry& g = truth.geometry();
+  const calib::PixelPoint centre{g.centre_x_px(), g.centre_y_px()};
+  const calib::PixelPoint edge{g.centre_x_px() + 400.0, g.centre_y_px()};
+  const Eigen::Vector3d bt = mounting * *truth.pixel_to_base_direction(centre);
+  const Eigen::Vector3d bf = fit.base_from_head * *fit.model.pixel_to_base_direction(centre);
+  const Eigen::Vector3d et = mounting * *truth.pixel_to_base_direction(edge);
+  const Eigen::Vector3d ef = fit.base_from_head * *fit.model.pixel_to_base_direction(edge);
+  const double tilt_arcsec = angle_arcsec(bt, bf);
+  // Rotation about the boresight: the angle between the edge points' components
+  // perpendicular to the true boresight, signed about it.
+  const Eigen::Vector3d pt = (et - bt.dot(et) * bt).normalized();
+  const Eigen::Vector3d pf = (ef - bt.dot(ef) * bt).normalized();
+  const double roll_arcsec = rad_to_arcsec(std::atan2(bt.dot(pt.cross(pf)), pt.dot(pf)));
+  // The installation's 1-sigma (gauge-free centre-ray angles, calibration_run).
+  double sigma_tilt_x = 0.0, sigma_tilt_y = 0.0, sigma_roll = 0.0;
+  if (run.installation_vs_nominal) {
+    sigma_tilt_x = rad_to_arcsec(run.installation_vs_nominal->sigma_rad(0));
+    sigma_tilt_y = rad_to_arcsec(run.installation_vs_nominal->sigma_rad(1));
+    sigma_roll = rad_to_arcsec(run.installation_vs_nominal->sigma_rad(2));
+  }
+  std::printf(
+      "ship_leading: %zu frames (%.1f Hz, %.0f s), %d stars used, %d outliers, rms %.4f px\n",
+      frames.size(), args.rate_hz, duration_s, fit.stars_used, fit.outliers_rejected, fit.rms_px);
+  std::printf(
+      "  INS 50 Hz, noise %.4f/%.4f/%.4f deg, latency %.1f ms; largest base rate %.2f deg/s\n",
+      0.01 * args.noise_scale, 0.01 * args.noise_scale, 0.05 * args.noise_scale,
+      1e3 * args.latency_s, rad_to_deg(largest_rate));
+  std::printf("  mounting: configured kept: %s; frames imply %.4f deg from it\n",
+              fit.mounting_replaced ? "no" : "yes", rad_to_deg(fit.mounting_discrepancy_rad));
+  std::printf(
+      "  tilt (boresight) error %.3f\"   (target <= 1\"; 1-sigma tilt_x %.3f\", tilt_y %.3f\")\n",
+      tilt_arcsec, sigma_tilt_x, sigma_tilt_y);
+  std::printf(
+      "  rotation about the boresight error %.3f\" (1-sigma %.3f\": %.2f sigma; target <= 3)\n",
+      roll_arcsec, sigma_roll, sigma_roll > 0 ? std::fabs(roll_arcsec) / sigma_roll : 0.0);
+  std::printf("  covariance: %s\n", fit.frame_clustered_covariance
+                                        ? "frame-clustered (the INS noise dominates)"
+                                        : "from the stars' sigmas");
+  if (fit.time_offset_s) {
+    std::printf("  time offset %.3f ms +- %.3f ms (truth %.1f ms; target within 2 ms)\n",
+                1e3 * *fit.time_offset_s, 1e3 * fit.time_offset_sigma_s, 1e3 * args.latency_s);
+  }
+  std::printf("  solver: %d iterations, %s\n", fit.solver_iterations,
+              fit.converged ? "converged" : "NOT converged");
+  for (const std::string& w : fit.warnings) std::printf("  warning: %s\n", w.c_str());
+  const bool ok = tilt_arcsec <= 1.0 &&
+                  (sigma_roll <= 0 || std::fabs(roll_arcsec) <= 3 * sigma_roll) &&
+                  (!fit.time_offset_s || std::fabs(*fit.time_offset_s - args.latency_s) <= 0.002);
+  std::printf("  %s\n", ok ? "PASS" : "FAIL");
+  return ok ? 0 : 1;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "ship_leading: %s\n", e.what());
+  return 2;
+}
