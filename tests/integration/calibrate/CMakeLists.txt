@@ -7,3 +7,12 @@ startrack_add_test(NAME integration_calibrate_images LABEL integration
 target_compile_definitions(integration_calibrate_images PRIVATE
   STARTRACK_BIN="$<TARGET_FILE:startrack>")
 add_dependencies(integration_calibrate_images startrack)
+
+# `startrack calibrate --mounting --base-attitude` on a mounted head's FITS frames from a
+# rolling ship plus an INS file (issue 15).
+startrack_add_test(NAME integration_calibrate_ship_images LABEL integration
+  SOURCES calibrate_ship_test.cpp LIBS startrack_calib_fit startrack_astro startrack_frames
+  nlohmann_json::nlohmann_json FIXTURES "catalog_file;wide_database" TIMEOUT 120)
+target_compile_definitions(integration_calibrate_ship_images PRIVATE
+  STARTRACK_BIN="$<TARGET_FILE:startrack>")
+add_dependencies(integration_calibrate_ship_images startrack)
