@@ -293,7 +293,21 @@ class MultiFrameFitter {
   MultiFrameResult fit() {
     choose_free_parameters();
     if (options_.mode == CalibrationMode::kLeading) start_mounting(frames_);
-    start_frames();
+    try {
+      start_frames();
+    } catch (const InputError& e) {
+      if (!result_.measured_base_from_head || result_.mounting_replaced ||
+          result_.mounting_discrepancy_rad <= options_.mounting_bound_rad) {
+        throw;
+      }
+      std::ostringstream m;
+      m.precision(3);
+      m << std::fixed << e.what() << "; the frames imply a mounting "
+        << result_.mounting_discrepancy_rad * kDegPerRad << " deg from the configured one ("
+        << mounting_text(*result_.measured_base_from_head)
+        << "): if the head is mounted so, configure it (`mounting`, --mounting)";
+      throw InputError(m.str());
+    }
     scale_ = effect_scales<Model>(initial_);
     std::copy(start_model().params().begin(), start_model().params().end(), start_.begin());
     for (int round = 0;; ++round) {
@@ -399,7 +413,17 @@ class MultiFrameFitter {
     // The frames' mounting replaces a contradicted one only when at least two frames agree on
     // it (within the bound): one frame, or frames that disagree (a wrong site or time turns
     // with the sky), leave the contradiction an error (check_references_in_field).
-    const bool trusted = votes >= 2 && spread_rad <= options_.mounting_bound_rad;
+    bool trusted = votes >= 2 && spread_rad <= options_.mounting_bound_rad;
+    // Only a turn about the configured boresight is taken from the frames: a boresight of its
+    // own (elevation, azimuth) cannot be told from a wrong site or time over a short run, so
+    // that contradiction stays an error, naming the mounting the frames imply.
+    if (result_.measured_base_from_head) {
+      const double boresight_rad = std::acos(
+          std::clamp(frames::boresight_in_base(options_.base_from_head)
+                         .dot(frames::boresight_in_base(*result_.measured_base_from_head)),
+                     -1.0, 1.0));
+      if (boresight_rad > options_.mounting_bound_rad) trusted = false;
+    }
     if (result_.measured_base_from_head) {
       const Eigen::Matrix3d& measured = *result_.measured_base_from_head;
       result_.mounting_discrepancy_rad =

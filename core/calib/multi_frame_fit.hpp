@@ -25,10 +25,13 @@
 //                 one is kept and the physical model's (rx, ry, rz) start from the
 //                 difference; beyond it the configured mounting contradicts the frames: the
 //                 measured one is used instead, with a warning naming both (angles in
-//                 degrees), when at least two frames agree on it within the bound (one frame,
-//                 or frames that disagree, as a wrong site or time does, leave the
-//                 contradiction an error). So any mounting converges from lost-in-space
-//                 solutions.
+//                 degrees), when at least two frames agree on it within the bound and it keeps
+//                 the configured boresight within the bound (a turn about the boresight,
+//                 any angle). One frame, frames that disagree, or a boresight of its own
+//                 (which a wrong site or time cannot be told from over a short run) leave
+//                 the contradiction an error that names the measured mounting. So a head
+//                 turned by any angle about its boresight converges from lost-in-space
+//                 solutions, and any other mounting once its boresight is configured.
 //                 Time offset (estimate_time_offset): frames with a base rate get their base
 //                 directions turned by the rate times a shared offset dt (first order:
 //                 b' = b - dt rate x b; dt > 0 = the INS time stamps are late by dt); the

@@ -240,9 +240,9 @@ TEST(CalibrateShip, MountedHeadOnARollingShipAgainstAnInsFile) {
   }
   expect_installation(st, truth);
 
-  // The head declared at the nominal mounting (boresight at the zenith): the frames say
-  // otherwise by ~30 deg; the bootstrap takes theirs (and says so).
-  const RunResult boot = calibrate("90,0,0", "bootstrapped");
+  // The head declared turned 90 deg about its boresight from where it is: the bootstrap takes
+  // the frames' mounting (and says so).
+  const RunResult boot = calibrate("60,135,127", "bootstrapped");
   ASSERT_EQ(boot.code, 0) << boot.err;
   const nlohmann::json jb = nlohmann::json::parse(boot.out);
   EXPECT_TRUE(jb.at("statistics").at("mounting").at("configured_replaced").get<bool>());
