@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -34,10 +35,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "adapters/config/mounting_yaml.hpp"
 #include "adapters/fits/image_io.hpp"
 #include "adapters/fits/observation_keywords.hpp"
+#include "adapters/ins_file/ins_file.hpp"
 #include "adapters/sim_output/sensor_file.hpp"
 #include "adapters/svg/svg_figure.hpp"
+#include "core/astro/posix_time.hpp"
+#include "core/attitude/base_attitude_series.hpp"
+#include "core/attitude/mounting.hpp"
 #include "core/calib/calibration_file.hpp"
 #include "core/calib/calibration_run.hpp"
 #include "core/calib/frames_json.hpp"
@@ -83,6 +89,13 @@ struct CalibrateArgs {
   std::optional<double> wavelength_um;
   double centroid_sigma_px = 0.0;
   std::string write_frames;
+  // Leading mode: the head's nominal mounting ("ELEV,AZ,ROT" deg or a YAML file with a
+  // `mounting` section; empty = nominal), hold the lens (fit the installation only), fit a
+  // constant time offset of the base attitudes (needs per-frame base attitudes).
+  std::string mounting;
+  std::string base_attitude;  // images, leading: the INS file (adapters/ins_file)
+  bool installation_only = false;
+  bool time_offset = false;
   // The site, weather and DUT1 options are registered by cmd_calibrate_remote.cpp (they
   // serve --remote too); read here from their CLI11 options.
   const CLI::Option* site_lon = nullptr;
@@ -144,6 +157,32 @@ void read_frames_document(Inputs& in, const std::string& path, calib::SensorMode
   }
 }
 
+// The INS file's samples as one series for the whole file (its own limits: every sample
+// kept, no "now"; gaps and holds as the daemon's defaults). A refused sample (out of order,
+// non-finite, not a rotation) is an error naming the file.
+attitude::BaseAttitudeSeries base_attitude_series_of(const std::string& path) {
+  const std::vector<attitude::BaseAttitudeSample> samples = ins_file::read_ins_file(path);
+  if (samples.size() < 2) {
+    throw InputError(path + " (--base-attitude): " + std::to_string(samples.size()) +
+                     " samples; at least 2 are needed to interpolate");
+  }
+  attitude::BaseAttitudeLimits limits;
+  limits.max_samples = samples.size() + 2;
+  const double span_s = 1e-9 * static_cast<double>(samples.back().utc_ns - samples.front().utc_ns);
+  limits.max_span_s = std::max(limits.max_span_s, span_s + 1.0);
+  limits.max_age_s = limits.max_span_s;
+  attitude::BaseAttitudeSeries series(limits);
+  std::size_t k = 0;
+  for (const attitude::BaseAttitudeSample& sample : samples) {
+    ++k;
+    const attitude::SampleResult r = series.add(sample, std::numeric_limits<std::int64_t>::max());
+    if (r.refusal != attitude::SampleRefusal::kNone) {
+      throw InputError(path + " (--base-attitude): sample " + std::to_string(k) + ": " + r.reason);
+    }
+  }
+  return series;
+}
+
 // The images: each solved with the starting model, its matched stars converted to a
 // calibration frame by the daemon's code (core/solve/calibration_frames.hpp).
 void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::string>& images,
@@ -189,11 +228,23 @@ void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::stri
   over.relative_humidity = value_of(a.humidity);
   over.wavelength_um = a.wavelength_um;
 
+  // The base's attitude per frame: the INS file's samples, interpolated to each image's
+  // mid-exposure (the daemon's series; the whole file kept).
+  std::optional<attitude::BaseAttitudeSeries> base_series;
+  if (!a.base_attitude.empty()) {
+    if (mode != calib::CalibrationMode::kLeading) {
+      throw InputError("--base-attitude: only in leading mode (--mode leading)");
+    }
+    base_series = base_attitude_series_of(a.base_attitude);
+  }
   const ident::PatternDatabase db =
       ident::PatternDatabase::open(a.db.empty() ? default_database_path() : a.db);
   solve::SolverOptions options;
   options.tracking = false;  // the frames are independent (hours apart, any pointing)
   options.centroid_sigma_px = a.centroid_sigma_px;
+  if (!a.mounting.empty()) {
+    options.base_from_head = config::read_mounting_option(a.mounting, "--mounting");
+  }
   const solve::FrameSolver solver(db, options);
   bool warned_pressure = false;
   ProgressBar bar("calibrate: solving images", images.size());
@@ -226,6 +277,24 @@ void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::stri
     conditions.site = obs.site;
     conditions.eop.dut1_s = obs.dut1_s;
     conditions.weather = obs.weather;
+    if (base_series) {
+      const attitude::LookupResult looked =
+          base_series->at(astro::posix_ns_from_utc(obs.time->utc));
+      if (!looked.reference) {
+        const std::string why = "no base attitude from " + a.base_attitude + ": " + looked.reason;
+        std::fprintf(stderr, "startrack calibrate: %s skipped (%s)\n", file.c_str(), why.c_str());
+        in.skipped.emplace_back(file, why);
+        bar.update(++done);
+        continue;
+      }
+      conditions.base_reference = looked.reference;
+    } else if (mode == calib::CalibrationMode::kLeading && keywords.base_angles) {
+      // The camera's record of the base attitude (no rate: no time offset from these).
+      attitude::BaseReference b;
+      b.ned_from_base = frames::ned_from_base_of(*keywords.base_angles);
+      b.source = file + " keywords BASEYAW/BASEPIT/BASEROL";
+      conditions.base_reference = b;
+    }
     const solve::FrameSolution s =
         solver.solve(image::view_of(loaded.pixels), loaded.bit_depth <= 16 ? loaded.bit_depth : 16,
                      *solving, conditions);
@@ -250,6 +319,10 @@ void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::stri
                        {"time_source", obs.time_source},
                        {"dut1_source", obs.dut1_source}};
     if (mode == calib::CalibrationMode::kLeading) {
+      src["base_attitude_source"] = base_series ? a.base_attitude
+                                    : keywords.base_angles
+                                        ? file + " keywords BASEYAW/BASEPIT/BASEROL"
+                                        : std::string("leveled, north-aligned (none given)");
       src["site_source"] = obs.site_source;
       src["weather_source"] = obs.weather_source.empty() ? "defaults" : obs.weather_source;
     }
@@ -564,6 +637,25 @@ void run(const CalibrateArgs& a) {
   o.fit.mode = mode;
   o.fit.initial = initial ? *initial : calib::SensorModel::nominal(type, *geometry);
   o.fit.fixed_params = a.fix;
+  if (a.installation_only) {
+    if (mode != calib::CalibrationMode::kLeading) {
+      throw InputError("--installation-only: only in leading mode (--mode leading)");
+    }
+    // Every parameter but the installation angles (the physical model's rx, ry, rz) held.
+    if (type != calib::SensorModelType::kPhysical) {
+      throw InputError("--installation-only: only for the physical model (--model physical)");
+    }
+    for (const std::string& name : calib::param_names(type)) {
+      if (name != "rx_rad" && name != "ry_rad" && name != "rz_rad" &&
+          std::find(o.fit.fixed_params.begin(), o.fit.fixed_params.end(), name) ==
+              o.fit.fixed_params.end()) {
+        o.fit.fixed_params.push_back(name);
+      }
+    }
+  }
+  if (!a.mounting.empty())
+    o.fit.base_from_head = config::read_mounting_option(a.mounting, "--mounting");
+  o.fit.estimate_time_offset = a.time_offset;
   o.fit.loss = a.loss == "none"     ? calib::RobustLoss::kNone
                : a.loss == "cauchy" ? calib::RobustLoss::kCauchy
                                     : calib::RobustLoss::kHuber;
@@ -571,7 +663,11 @@ void run(const CalibrateArgs& a) {
   const calib::CalibrationRun run = calib::run_calibration(frames, o);
   const calib::MultiFrameResult& r = run.fit;
 
-  const ReportData report = report_data(frames, run, o.fit.initial, *geometry);
+  // A leading fit saw its frames in the head frame of the mounting it used.
+  const ReportData report = report_data(mode == calib::CalibrationMode::kLeading
+                                            ? calib::frames_in_head(frames, r.base_from_head)
+                                            : frames,
+                                        run, o.fit.initial, *geometry);
 
   calib::CalibrationRecord rec =
       calib::calibration_record(run, mode, std::chrono::system_clock::now(), software_version());
@@ -656,6 +752,23 @@ void run(const CalibrateArgs& a) {
         rad_to_arcsec(c.angles.tilt_y_rad), rad_to_arcsec(c.sigma_rad(1)),
         rad_to_arcsec(c.angles.roll_rad), rad_to_arcsec(c.sigma_rad(2)));
   }
+  if (mode == calib::CalibrationMode::kLeading) {
+    const frames::MountingAngles m = frames::mounting_angles_of(r.base_from_head);
+    std::printf(
+        "  mounting fitted with (%s): boresight elevation %.4f deg, azimuth %.4f deg, rotation "
+        "%.4f deg\n",
+        r.mounting_replaced ? "measured: the configured one contradicted the frames" : "configured",
+        rad_to_deg(m.boresight_elevation_rad), rad_to_deg(m.boresight_azimuth_rad),
+        rad_to_deg(m.rotation_rad));
+    if (r.measured_base_from_head) {
+      std::printf("  lost-in-space frames imply a mounting %.4f deg from the configured one\n",
+                  rad_to_deg(r.mounting_discrepancy_rad));
+    }
+  }
+  if (r.time_offset_s) {
+    std::printf("  time offset of the base attitudes: %.2f ms +- %.2f ms (> 0: late)\n",
+                1e3 * *r.time_offset_s, 1e3 * r.time_offset_sigma_s);
+  }
   if (!a.report_dir.empty()) {
     std::printf(
         "  report in %s: report.json, residuals.svg, radius.svg, frames.svg, "
@@ -724,6 +837,27 @@ void add_calibrate_command(CLI::App& app) {
   local_only.push_back(c->add_option(
       "--centroid-sigma", args->centroid_sigma_px,
       "images: centroid noise per axis, px (0 = the extractor's estimate per frame)"));
+  local_only.push_back(c->add_option(
+      "--mounting", args->mounting,
+      "leading: the head's nominal mounting on the base, ELEV,AZ,ROT (boresight "
+      "elevation and azimuth on the base, rotation about it, deg) or a YAML file with "
+      "a `mounting` section (default: boresight at the base's zenith); the fit starts "
+      "from the mounting the solved frames imply and reports a contradiction"));
+  local_only.push_back(
+      c->add_option(
+           "--base-attitude", args->base_attitude,
+           "images, leading: the base's attitude per frame from an INS file (JSON lines or CSV of "
+           "time, attitude NED<-base, sigma: docs/attitude.md), interpolated to each image's "
+           "mid-exposure; without it the base is leveled and north-aligned")
+          ->check(CLI::ExistingFile));
+  local_only.push_back(
+      c->add_flag("--installation-only", args->installation_only,
+                  "leading, physical model: hold the lens (focal length, principal point, "
+                  "distortion) and fit the installation angles only"));
+  local_only.push_back(
+      c->add_flag("--time-offset", args->time_offset,
+                  "leading: also fit a constant time offset between the base attitudes "
+                  "(--base-attitude) and the frame times"));
   local_only.push_back(c->add_option(
       "--write-frames", args->write_frames,
       "write the matched stars with their reference directions (calibration-frames JSON) "

@@ -14,3 +14,5 @@ startrack_add_test(NAME unit_calib_frames LABEL unit
 # core/calib/head_set_fit: the set calibration of two heads (synthetic stars, seconds)
 startrack_add_test(NAME unit_calib_head_set LABEL unit
   SOURCES head_set_fit_test.cpp LIBS startrack_calib_fit startrack_frames)
+startrack_add_test(NAME unit_calib_leading_mounting LABEL unit
+  SOURCES leading_mounting_test.cpp LIBS startrack_calib_fit startrack_sim startrack_seed_scenario)
