@@ -130,7 +130,12 @@ std::optional<CellEstimate> estimate_cell_integer(const std::vector<float>& samp
   if (median_bin < 0 || low_bin < 0) return std::nullopt;
   const double median = static_cast<double>(base + median_bin);
   double sigma = static_cast<double>(median_bin - low_bin);
-  if (sigma <= kQuantisedSigmaMax || base + low_bin <= 0) {
+  // The fit needs a spread: when the central 68 % of the samples are one value (a flat or
+  // saturated cell, noise << 1 ADU) the old path's plain standard deviation is kept (0 for a
+  // flat frame, which is then refused with its reason).
+  const long high_bin = order_statistic(static_cast<std::size_t>(0.84134 * static_cast<double>(n)));
+  const bool spread = high_bin < 0 || high_bin != low_bin;
+  if (spread && (sigma <= kQuantisedSigmaMax || base + low_bin <= 0)) {
     // Noise within a few ADU: whole-ADU quantiles and clipping at whole values misread it
     // (and a floor at 0 clips the lower tail): the quantised-normal fit (quantised_noise.hpp).
     // The noise is the pixels' scatter, quantisation included.
