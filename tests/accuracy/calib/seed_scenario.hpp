@@ -53,7 +53,7 @@ struct LeadingFrameSpec {
   astro::Weather fit_weather;   // the references' refraction (pressure 0 = none)
   double sigma_px = 0.1;        // Gaussian centroid noise per axis
   std::string name = "sim";
-  frames::BaseAngles base;  // the base to local NED (the frame's known ned_from_base)
+  frames::BaseAngles base{};  // the base to local NED (the frame's known ned_from_base)
 };
 
 // One leading-mode frame (observed ENU references, ned_from_base of spec.base): truth at the
