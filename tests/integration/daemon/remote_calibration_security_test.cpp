@@ -84,6 +84,15 @@ TEST(DaemonCalibrationSecurity, OverridesFloodCancelAndLogInjection) {
         << remote.stdout_text();
   }
   {
+    // The requester exits on the status it read; this subscriber is another participant and
+    // may take the same sample a little later: wait for both before counting (a daemon that
+    // published one still fails the count below).
+    const auto ratchet_statuses = [](const auto& r) {
+      int n = 0;
+      for (const auto& s : r.statuses) n += dds::to_string(s.requester) == "ratchet-test";
+      return n;
+    };
+    subscriber.wait_until([&](const auto& r) { return ratchet_statuses(r) >= 2; }, 10s);
     const auto r = subscriber.snapshot();
     int refused = 0;
     for (const auto& s : r.statuses) {
