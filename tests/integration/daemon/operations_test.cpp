@@ -65,12 +65,19 @@ TEST(Operations, StatusReportsEachSensorAndExitsByState) {
   const Ran cli_version = run({STARTRACK_BIN, "--version"}, dir / "cli-version", 30);
   EXPECT_EQ(cli_version.out, "startrack " + daemon_version + "\n");
 
-  const Ran json = run({STARTRACK_BIN, "status", "--json", "--wait", "30"}, dir / "status-json");
-  ASSERT_EQ(json.code, 0) << json.out << json.err;
-  const nlohmann::json j = nlohmann::json::parse(json.out);
+  // Every sensor on the domain: `status` returns once it has heard from one, and other tests'
+  // daemons may share this loopback domain under ctest -j, so ask again (bounded) until this
+  // test's sensor is among those heard.
+  Ran json;
+  nlohmann::json j;
   const nlohmann::json* mine = nullptr;
-  for (const auto& s : j.at("sensors")) {
-    if (s.at("sensor_id") == config.sensor_id) mine = &s;
+  for (int attempt = 0; attempt < 20 && mine == nullptr; ++attempt) {
+    json = run({STARTRACK_BIN, "status", "--json", "--wait", "30"}, dir / "status-json");
+    ASSERT_EQ(json.code, 0) << json.out << json.err;
+    j = nlohmann::json::parse(json.out);
+    for (const auto& s : j.at("sensors")) {
+      if (s.at("sensor_id") == config.sensor_id) mine = &s;
+    }
   }
   ASSERT_NE(mine, nullptr) << json.out;
   EXPECT_EQ(mine->at("state"), "healthy") << mine->dump();
