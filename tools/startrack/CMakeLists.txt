@@ -26,12 +26,17 @@ target_link_libraries(startrack PRIVATE startrack_catalog)
 target_link_libraries(startrack PRIVATE startrack_image startrack_fits startrack_fits_observation)
 target_link_libraries(startrack PRIVATE startrack_sim_output startrack_sim)
 # simulate --motion ship: the ship profile and its INS file.
-target_link_libraries(startrack PRIVATE startrack_sim_sequence startrack_ins_file)
+target_link_libraries(startrack PRIVATE startrack_sim_sequence startrack_ins_file startrack_cli_ins)
 target_link_libraries(startrack PRIVATE startrack_ident startrack_attitude)
 target_link_libraries(startrack PRIVATE startrack_solve)
 # solve --calibration reads calibration files (calibration_file.cpp); no Ceres code is pulled in.
 target_link_libraries(startrack PRIVATE startrack_calib_fit)
 target_link_libraries(startrack PRIVATE startrack_fits_wcs)  # solve --wcs-dir
+
+# The simulated INS options and records of simulate and navsim (ins_options.hpp).
+add_library(startrack_cli_ins STATIC ins_options.cpp)
+target_link_libraries(startrack_cli_ins PUBLIC CLI11::CLI11 startrack_sim_sequence startrack_ins_file
+  PRIVATE startrack_attitude startrack_warnings)
 
 # The DDS Security options of the DDS commands (calibrate --remote, monitor).
 add_library(startrack_cli_dds_security STATIC dds_security_options.cpp)
@@ -70,7 +75,7 @@ add_executable(startrack-navsim navsim_main.cpp cmd_navsim.cpp)
 target_compile_definitions(startrack-navsim PRIVATE ${startrack_cli_definitions})
 target_link_libraries(startrack-navsim PRIVATE startrack_cli_main startrack_warnings
   startrack_dds startrack_cli_dds_security startrack_sim_settings startrack_sim_sequence
-  startrack_config startrack_ins_file)
+  startrack_config startrack_ins_file startrack_cli_ins)
 
 # status: the latest SensorHealth and CalibrationStatus of every sensor (one-shot).
 add_executable(startrack-status status_main.cpp cmd_status.cpp)

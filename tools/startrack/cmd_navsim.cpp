@@ -38,6 +38,7 @@
 #include "plugins/sim/sim_settings.hpp"
 #include "tools/startrack/commands.hpp"
 #include "tools/startrack/dds_security_options.hpp"
+#include "tools/startrack/ins_options.hpp"
 #include "tools/startrack/state_paths.hpp"
 
 namespace startrack::cli {
@@ -53,11 +54,7 @@ struct NavsimArgs {
   std::optional<dds_domainid_t> domain;
   std::string base_id;
   std::string source_name = "navsim";
-  double rate_hz = 50.0;
-  double roll_pitch_noise_deg = 0.01;
-  double heading_noise_deg = 0.05;
-  double heading_bias_deg = 0.0, pitch_bias_deg = 0.0, roll_bias_deg = 0.0;
-  double latency_ms = 0.0;
+  InsOptions ins;
   std::uint64_t seed = 1;
   double duration_s = 0.0;  // 0 = until stopped
   double lead_s = 0.5;
@@ -72,16 +69,6 @@ std::int64_t wall_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::system_clock::now().time_since_epoch())
       .count();
-}
-
-ins_file::InsRecord record_of(const sim::InsSample& s, const std::string& source) {
-  ins_file::InsRecord r;
-  r.sample.utc_ns = s.utc_ns;
-  r.sample.q_ned_from_base = Eigen::Quaterniond(frames::ned_from_base_of(s.measured));
-  r.sample.sigma_rad = s.sigma_rad;
-  r.sample.source = source;
-  r.truth = s.truth_at_stamp;
-  return r;
 }
 
 dds::BaseAttitude message_of(const sim::InsSample& s, const std::string& base_id,
@@ -102,7 +89,7 @@ dds::BaseAttitude message_of(const sim::InsSample& s, const std::string& base_id
 }
 
 void run(const NavsimArgs& a) {
-  if (!(a.rate_hz > 0.0)) throw_bad_value("rate", a.rate_hz, "--rate-hz", "must be > 0");
+  if (!(a.ins.rate_hz > 0.0)) throw_bad_value("rate", a.ins.rate_hz, "--rate-hz", "must be > 0");
   if (a.duration_s < 0.0) throw_bad_value("duration", a.duration_s, "--duration-s", "is negative");
   if (!a.ins_file.empty() && !(a.duration_s > 0.0))
     throw InputError("navsim: --ins-file needs --duration-s (the file holds every sample)");
@@ -129,20 +116,13 @@ void run(const NavsimArgs& a) {
       settings, [](const Eigen::Vector3d&, double, double) { return std::vector<sim::SkyStar>{}; },
       epoch);
 
-  sim::InsSpec spec;
-  spec.rate_hz = a.rate_hz;
-  spec.roll_pitch_noise_rad = deg_to_rad(a.roll_pitch_noise_deg);
-  spec.heading_noise_rad = deg_to_rad(a.heading_noise_deg);
-  spec.bias = {deg_to_rad(a.heading_bias_deg), deg_to_rad(a.pitch_bias_deg),
-               deg_to_rad(a.roll_bias_deg)};
-  spec.latency_s = 1e-3 * a.latency_ms;
+  sim::InsSpec spec = ins_spec_of(a.ins, a.seed);
 
   std::vector<ins_file::InsRecord> records;
   if (a.no_publish) {
-    spec.seed = a.seed;
     for (const sim::InsSample& s : sim::simulate_ins(
              sequence, spec, epoch, epoch + static_cast<std::int64_t>(a.duration_s * 1e9)))
-      records.push_back(record_of(s, a.source_name));
+      records.push_back(ins_record_of(s, a.source_name));
     ins_file::write_ins_file(a.ins_file, records);
     std::printf("navsim: %zu samples written to %s\n", records.size(), a.ins_file.c_str());
     return;
@@ -154,7 +134,7 @@ void run(const NavsimArgs& a) {
   std::signal(SIGTERM, on_navsim_signal);
   std::printf(
       "navsim: publishing startrack/BaseAttitude base '%s' source '%s' at %.1f Hz, epoch %s\n",
-      base_id.c_str(), a.source_name.c_str(), a.rate_hz,
+      base_id.c_str(), a.source_name.c_str(), a.ins.rate_hz,
       astro::format_utc_posix_ns(epoch, 3).c_str());
   std::fflush(stdout);
 
@@ -175,7 +155,7 @@ void run(const NavsimArgs& a) {
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
       if (g_navsim_stop != 0) break;
       writer.write(message_of(s, base_id, a.source_name));
-      if (!a.ins_file.empty()) records.push_back(record_of(s, a.source_name));
+      if (!a.ins_file.empty()) records.push_back(ins_record_of(s, a.source_name));
       last_ns = s.utc_ns;
       ++published;
     }
@@ -202,21 +182,7 @@ void add_navsim_command(CLI::App& app) {
   c->add_option("--base-id", args->base_id,
                 "BaseAttitude.base_id (default: the configuration's sensor_id)");
   c->add_option("--source-name", args->source_name, "BaseAttitude.source")->capture_default_str();
-  c->add_option("--rate-hz", args->rate_hz, "INS output rate")->capture_default_str();
-  c->add_option("--roll-pitch-noise-deg", args->roll_pitch_noise_deg,
-                "1-sigma white noise of roll and pitch")
-      ->capture_default_str();
-  c->add_option("--heading-noise-deg", args->heading_noise_deg, "1-sigma white noise of heading")
-      ->capture_default_str();
-  c->add_option("--heading-bias-deg", args->heading_bias_deg, "added to every heading")
-      ->capture_default_str();
-  c->add_option("--pitch-bias-deg", args->pitch_bias_deg, "added to every pitch")
-      ->capture_default_str();
-  c->add_option("--roll-bias-deg", args->roll_bias_deg, "added to every roll")
-      ->capture_default_str();
-  c->add_option("--latency-ms", args->latency_ms,
-                "the INS's time stamps are late by this: a sample stamped t describes t - latency")
-      ->capture_default_str();
+  add_ins_options(*c, args->ins, "", "", false);
   c->add_option("--seed", args->seed, "noise seed")->capture_default_str();
   c->add_option("--duration-s", args->duration_s, "stop after this much simulated time (0: never)")
       ->capture_default_str();

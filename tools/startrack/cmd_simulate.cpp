@@ -30,6 +30,7 @@
 #include "core/sim/sky_sequence.hpp"
 #include "core/sim/synthetic_sky.hpp"
 #include "tools/startrack/commands.hpp"
+#include "tools/startrack/ins_options.hpp"
 #include "tools/startrack/progress.hpp"
 #include "tools/startrack/state_paths.hpp"
 
@@ -61,10 +62,7 @@ struct SimulateOptions {
   std::vector<std::string> turns;  // ship: "START_S,DURATION_S,CHANGE_DEG" each
   // ship: the INS file beside the frames (ins.jsonl), its rate, noise, bias and latency.
   bool ins = true;
-  double ins_rate_hz = 50.0;
-  double ins_roll_pitch_noise_deg = 0.01, ins_heading_noise_deg = 0.05;
-  double ins_heading_bias_deg = 0.0, ins_pitch_bias_deg = 0.0, ins_roll_bias_deg = 0.0;
-  double ins_latency_ms = 0.0;
+  InsOptions ins_options;
   int false_stars = 0;
   bool planet = false;
   int streaks = 0;
@@ -193,33 +191,19 @@ sim::SequenceSpec ship_sequence_spec(const SimulateOptions& o) {
 // The INS stream of the ship's motion from 1 s before the first frame to 1 s after the last,
 // written to <out>/ins.jsonl with its truth.
 void write_ins_file(const SimulateOptions& o, const sim::SkySequence& ship) {
-  sim::InsSpec spec;
-  spec.rate_hz = o.ins_rate_hz;
-  spec.roll_pitch_noise_rad = deg_to_rad(o.ins_roll_pitch_noise_deg);
-  spec.heading_noise_rad = deg_to_rad(o.ins_heading_noise_deg);
-  spec.bias = {deg_to_rad(o.ins_heading_bias_deg), deg_to_rad(o.ins_pitch_bias_deg),
-               deg_to_rad(o.ins_roll_bias_deg)};
-  spec.latency_s = 1e-3 * o.ins_latency_ms;
-  spec.seed = o.seed;
+  const sim::InsSpec spec = ins_spec_of(o.ins_options, o.seed);
   const std::int64_t t0 = ship.spec().epoch_utc_ns - astro::kNsPerSecond;
   const std::int64_t t1 =
       ship.spec().epoch_utc_ns +
       static_cast<std::int64_t>(std::llround((o.count - 1) * o.interval_s * 1e9)) +
       astro::kNsPerSecond;
   std::vector<ins_file::InsRecord> records;
-  for (const sim::InsSample& s : sim::simulate_ins(ship, spec, t0, t1)) {
-    ins_file::InsRecord r;
-    r.sample.utc_ns = s.utc_ns;
-    r.sample.q_ned_from_base = Eigen::Quaterniond(frames::ned_from_base_of(s.measured));
-    r.sample.sigma_rad = s.sigma_rad;  // roll, pitch, yaw = about base x, y, z
-    r.sample.source = "simulate";
-    r.truth = s.truth_at_stamp;
-    records.push_back(r);
-  }
+  for (const sim::InsSample& s : sim::simulate_ins(ship, spec, t0, t1))
+    records.push_back(ins_record_of(s, "simulate"));
   const std::filesystem::path path = std::filesystem::path(o.out_dir) / "ins.jsonl";
   ins_file::write_ins_file(path, records);
   std::printf("%s: %zu INS samples at %.1f Hz\n", path.string().c_str(), records.size(),
-              o.ins_rate_hz);
+              o.ins_options.rate_hz);
 }
 
 // The pointing of frame i.
@@ -368,18 +352,7 @@ void add_simulate_command(CLI::App& app) {
                   "ship: a smooth turn START_S,DURATION_S,CHANGE_DEG (repeatable; + = to "
                   "starboard)");
   cmd->add_flag("!--no-ins", o->ins, "ship: do not write the INS file ins.jsonl");
-  cmd->add_option("--ins-rate", o->ins_rate_hz, "ship: INS rate, Hz")->capture_default_str();
-  cmd->add_option("--ins-roll-pitch-noise", o->ins_roll_pitch_noise_deg,
-                  "ship: INS 1-sigma roll and pitch noise, deg")
-      ->capture_default_str();
-  cmd->add_option("--ins-heading-noise", o->ins_heading_noise_deg,
-                  "ship: INS 1-sigma heading noise, deg")
-      ->capture_default_str();
-  cmd->add_option("--ins-heading-bias", o->ins_heading_bias_deg, "ship: INS heading bias, deg");
-  cmd->add_option("--ins-pitch-bias", o->ins_pitch_bias_deg, "ship: INS pitch bias, deg");
-  cmd->add_option("--ins-roll-bias", o->ins_roll_bias_deg, "ship: INS roll bias, deg");
-  cmd->add_option("--ins-latency", o->ins_latency_ms,
-                  "ship: INS latency, ms (a sample stamped t describes t - latency)");
+  add_ins_options(*cmd, o->ins_options, "ins-", "ship: ", true);
   cmd->add_option("--false-stars", o->false_stars, "star-like false objects per frame");
   cmd->add_flag("--planet", o->planet, "add a planet-bright (V = -2) spot");
   cmd->add_option("--streaks", o->streaks, "satellite streaks per frame");
