@@ -48,8 +48,9 @@ void unite(std::vector<int>& parent, int a, int b) {
 }
 
 struct Detection {
-  std::vector<Run> runs;
+  std::vector<Run> runs;  // sorted by row, then by x
   std::vector<int> parent;
+  std::int64_t detected = 0;  // pixels in the runs
   bool overflow = false;
 };
 
@@ -186,11 +187,17 @@ void candidate_bits_16(const std::uint16_t* col, const std::uint16_t* bound, std
   for (; g < groups; ++g) scalar_group(g);
 }
 
-// The one pass over the frame: 3x3 box sum against the threshold (a 3x3 mean of independent
+// The one pass over rows [y_begin, y_end) of the frame (all of them, or one strip; y_begin a
+// multiple of kKeyStep): 3x3 box sum against the threshold (a 3x3 mean of independent
 // pixels has noise / 3), runs of detected pixels, unions with the previous row's overlapping
 // runs (8-connectivity). Integer frames take the pre-test above first (same detections).
+// A strip computes exactly what the full pass computes for its rows: its first row is a key
+// row (thresholds filled, not carried), and the rolling column sums of integer frames are
+// exact, so restarting them gives the same sums. Stops with overflow once more than
+// max_detected pixels are detected.
 template <typename T>
-Detection detect(const ImageView& image, const BackgroundMap& background, double k_sigma) {
+Detection detect(const ImageView& image, const BackgroundMap& background, double k_sigma,
+                 int y_begin, int y_end, std::int64_t max_detected) {
   const int w = image.width_px, h = image.height_px;
   const auto uw = static_cast<std::size_t>(w);
   std::vector<float> level(uw), noise(uw), key_hi(uw), threshold(uw), column(uw);
@@ -202,9 +209,7 @@ Detection detect(const ImageView& image, const BackgroundMap& background, double
   bool pretest = false;  // the current key block takes the pre-test
   int column_row = -1;   // the row `column` holds the float column sums of
   Detection det;
-  const auto max_detected =
-      static_cast<std::int64_t>(kMaxDetectedFraction * w * static_cast<double>(h));
-  std::int64_t detected = 0;
+  std::int64_t& detected = det.detected;
   std::size_t prev_begin = 0, prev_end = 0;
   const auto k = static_cast<float>(k_sigma);
   // The noise floor of integer data: quantisation alone gives 1/sqrt(12) ADU.
@@ -212,7 +217,7 @@ Detection detect(const ImageView& image, const BackgroundMap& background, double
   int key_y = -1;
   std::vector<float> slope(uw);
   int previous_next = -1;
-  for (int y = 0; y < h; ++y) {
+  for (int y = y_begin; y < y_end; ++y) {
     if (y / kKeyStep * kKeyStep != key_y) {
       key_y = y / kKeyStep * kKeyStep;
       const int key_next = std::min(h - 1, key_y + kKeyStep);
@@ -445,6 +450,10 @@ void check_inputs(const ImageView& image, const ExtractOptions& options) {
   if (!(options.gain_e_per_adu >= 0.0)) {
     throw_bad_value("gain_e_per_adu", options.gain_e_per_adu, "extract options", "must be >= 0");
   }
+  if (options.tile_rows_px < 0 || options.tile_rows_px % kKeyStep != 0) {
+    throw_bad_value("tile_rows_px", options.tile_rows_px, "extract options",
+                    "must be 0 (automatic) or a positive multiple of 8");
+  }
 }
 
 // 2. Records the frame's median background and noise; false, with the reason, when there is
@@ -465,17 +474,71 @@ bool background_usable(const BackgroundMap& background, ExtractionResult& result
   return true;
 }
 
-// 3. The detection pass for the image's pixel type.
-Detection detect_pixels(const ImageView& image, const BackgroundMap& background, double k_sigma) {
+// 3. The detection pass for the image's pixel type, over rows [y_begin, y_end).
+Detection detect_rows(const ImageView& image, const BackgroundMap& background, double k_sigma,
+                      int y_begin, int y_end, std::int64_t max_detected) {
   switch (image.type) {
     case PixelType::kU8:
-      return detect<std::uint8_t>(image, background, k_sigma);
+      return detect<std::uint8_t>(image, background, k_sigma, y_begin, y_end, max_detected);
     case PixelType::kU16:
-      return detect<std::uint16_t>(image, background, k_sigma);
+      return detect<std::uint16_t>(image, background, k_sigma, y_begin, y_end, max_detected);
     case PixelType::kF32:
-      return detect<float>(image, background, k_sigma);
+      return detect<float>(image, background, k_sigma, y_begin, y_end, max_detected);
   }
   return {};
+}
+
+// Appends strip `next` (the rows after those of `into`) to `into`: its runs and union-find
+// links shifted by the runs already there, then the runs of the seam's two rows (into's
+// last row y_seam - 1, next's first row y_seam) joined by the single pass's rule (overlap
+// or diagonal contact). The runs stay in row order, so the components come out in the
+// single pass's order.
+void append_strip(Detection& into, const Detection& next, int y_seam) {
+  const std::size_t offset = into.runs.size();
+  std::size_t above = offset;  // first run of into's row y_seam - 1
+  while (above > 0 && into.runs[above - 1].y == y_seam - 1) --above;
+  into.runs.insert(into.runs.end(), next.runs.begin(), next.runs.end());
+  for (const int p : next.parent) into.parent.push_back(p + static_cast<int>(offset));
+  into.detected += next.detected;
+  std::size_t p = above;
+  for (std::size_t c = offset; c < into.runs.size() && into.runs[c].y == y_seam; ++c) {
+    const Run& cur = into.runs[c];
+    while (p < offset && into.runs[p].x1 < cur.x0 - 1) ++p;
+    for (std::size_t q = p; q < offset && into.runs[q].x0 <= cur.x1 + 1; ++q) {
+      unite(into.parent, static_cast<int>(c), static_cast<int>(q));
+    }
+  }
+}
+
+int tile_rows_of(const ExtractOptions& options) {
+  return options.tile_rows_px > 0 ? options.tile_rows_px : 256;
+}
+
+// The detection over the whole frame: one pass, or strips run by `runner` and joined.
+Detection detect_pixels(const ImageView& image, const BackgroundMap& background, double k_sigma,
+                        const ExtractOptions& options, const TileRunner& runner) {
+  const int h = image.height_px;
+  const auto max_detected =
+      static_cast<std::int64_t>(kMaxDetectedFraction * image.width_px * static_cast<double>(h));
+  const int rows = tile_rows_of(options);
+  const int strips = (h + rows - 1) / rows;
+  if (!runner || strips <= 1) {
+    return detect_rows(image, background, k_sigma, 0, h, max_detected);
+  }
+  std::vector<Detection> parts(static_cast<std::size_t>(strips));
+  runner(strips, [&](int s) {
+    parts[static_cast<std::size_t>(s)] = detect_rows(image, background, k_sigma, s * rows,
+                                                     std::min(h, (s + 1) * rows), max_detected);
+  });
+  Detection det = std::move(parts[0]);
+  for (int s = 1; s < strips && !det.overflow; ++s) {
+    const Detection& part = parts[static_cast<std::size_t>(s)];
+    det.overflow = part.overflow;
+    append_strip(det, part, s * rows);
+  }
+  // The single pass stops as soon as its running count passes the bound: so does the sum.
+  det.overflow = det.overflow || det.detected > max_detected;
+  return det;
 }
 
 // Raw ADU at and above which a pixel is saturated: the option, else the ADC maximum of the
@@ -837,6 +900,11 @@ std::string describe_flags(std::uint32_t flags) {
 }
 
 ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& options) {
+  return extract_stars(image, options, TileRunner{});
+}
+
+ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& options,
+                               const TileRunner& runner) {
   check_inputs(image, options);
   ExtractionResult result;
   result.width_px = image.width_px;
@@ -844,7 +912,7 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
   const BackgroundMap background = estimate_background(image, options.background);
   if (!background_usable(background, result)) return result;
 
-  Detection det = detect_pixels(image, background, options.threshold_sigma);
+  Detection det = detect_pixels(image, background, options.threshold_sigma, options, runner);
   if (det.overflow) {
     result.reason =
         "more than 20 % of the pixels are above the threshold: not a star field "
@@ -865,8 +933,19 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
                            sigma_guess,
                            neighbour_ratio(std::min(0.7, sigma_guess)),
                            std::max(3, static_cast<int>(std::ceil(3.0 * sigma_guess)))};
-  for (const Component& c : components) {
-    const ComponentOutcome out = measure_component(frame, c);
+  // Each component is measured on its own (the pieces a runner may spread); the outcomes
+  // are then counted in component order, as the single pass counts them.
+  std::vector<ComponentOutcome> outcomes(components.size());
+  const auto measure = [&](int i) {
+    const auto u = static_cast<std::size_t>(i);
+    outcomes[u] = measure_component(frame, components[u]);
+  };
+  if (runner && components.size() > 1) {
+    runner(static_cast<int>(components.size()), measure);
+  } else {
+    for (std::size_t i = 0; i < components.size(); ++i) measure(static_cast<int>(i));
+  }
+  for (const ComponentOutcome& out : outcomes) {
     result.rejected_sharp += out.sharp_peaks_skipped;
     switch (out.rejection) {
       case Rejection::kNone:

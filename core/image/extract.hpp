@@ -6,8 +6,18 @@
 //
 // Works in place on any ImageView (8-bit, 12/16-bit, float) up to 64 Mpixel: the frame is
 // read, never copied (only small windows around each star are).
+//
+// Tiles: given a TileRunner, the detection pass runs as strips of rows (full-width tiles,
+// tile_rows_px each, a multiple of 8 rows so every strip starts on a threshold key row) and
+// the per-component measurement as one piece per component, on whatever threads the runner
+// uses. A strip reads one row above and below itself for the 3x3 box (the overlap) and owns
+// the runs of its own rows; the components are then joined across each seam by the same
+// 8-connectivity rule the single pass applies between rows, so a star on a seam is one
+// component, found once. The result is identical to the single pass, star for star, bit for
+// bit, however the runner orders or spreads the pieces.
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -40,7 +50,16 @@ struct ExtractOptions {
   bool keep_rejected = false;    // keep sharp and elongated blobs (flagged) in the list
   CentroidMethod method = CentroidMethod::kGaussianFit;
   BackgroundOptions background;
+  // Rows per detection strip when a TileRunner is given (a multiple of 8, >= 8); 0 =
+  // automatic: 256 rows (8 strips on a 2048-row frame). Ignored without a runner.
+  int tile_rows_px = 0;
 };
+
+// Runs job(0) ... job(count - 1), each exactly once, in any order and on any threads, and
+// returns when all have finished (rethrowing a job's exception). Core starts no thread: the
+// caller's runner does (the daemon's pipeline lends its idle workers). An empty runner runs
+// nothing itself: extract_stars then takes the single pass on the calling thread.
+using TileRunner = std::function<void(int count, const std::function<void(int)>& job)>;
 
 struct Star {
   double x_px = 0.0;  // sub-pixel centroid, project pixel convention
@@ -79,6 +98,10 @@ struct ExtractionResult {
 // Throws InputError for an empty view, more than 64 Mpixel, or bad options. A frame without a
 // usable background (flat, all NaN) gives an empty star list and a reason.
 ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& options = {});
+// The same, its detection strips and component measurements run by `runner` (identical
+// result; an empty runner is the call above).
+ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& options,
+                               const TileRunner& runner);
 
 // "saturated|edge|..." for a flag mask ("" for 0).
 std::string describe_flags(std::uint32_t flags);

@@ -7,3 +7,7 @@ startrack_add_test(NAME unit_image_pixel_correction LABEL unit
   SOURCES pixel_correction_test.cpp LIBS startrack_image startrack_sim_detector)
 startrack_add_test(NAME unit_image_low_noise LABEL unit
   SOURCES low_noise_test.cpp LIBS startrack_image startrack_sim_detector)
+# tiled extraction: strips and per-component pieces run by a TileRunner give the single
+# pass's result bit for bit (stars on seams, 1-pixel frames, overflow)
+startrack_add_test(NAME unit_image_extract_tiles LABEL unit
+  SOURCES extract_tiles_test.cpp LIBS startrack_image startrack_sim_detector Threads::Threads)
