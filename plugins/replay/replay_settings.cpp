@@ -126,6 +126,9 @@ ReplaySettings parse_replay_settings(config::MapReader r, const SourceContext&) 
       r.real("frame_rate_hz", config::Bounds::closed(0.0, 1000.0), "Hz", "0 = unpaced")
           .value_or(0.0);
   s.loop = r.boolean("loop").value_or(false);
+  s.cache_mb =
+      r.real("cache_mb", config::Bounds::closed(0.0, 1048576.0), "MiB", "0 = decode every time")
+          .value_or(s.cache_mb);
   r.finish();
   return s;
 }

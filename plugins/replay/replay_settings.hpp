@@ -27,6 +27,9 @@ struct ReplaySettings {
   std::optional<std::int64_t> start_utc_ns;  // nullopt = "now" (when the source starts)
   double frame_rate_hz = 0.0;                // 0 = as fast as the consumer takes them
   bool loop = false;
+  // Decoded frames kept in memory (MiB): each file is decoded once and served from memory
+  // on every later pass while the decoded frames fit; 0 = decode every time.
+  double cache_mb = 1024.0;
 };
 
 // File names the replay reads when no pattern is given (lower case; matched ignoring case).

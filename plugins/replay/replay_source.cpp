@@ -44,6 +44,12 @@ struct ReadFrame {
 // start_time + k / frame_rate_hz (k seconds when unpaced). A file that cannot be read is
 // counted in dropped_other (its slot and sequence number are used up), never thrown.
 //
+// Each file is decoded once while the decoded frames fit in cache_mb: later passes copy the
+// frame from memory (a memcpy, not a decode). When paced, a frame is prepared (copied or
+// decoded) half a period before its due time, as a camera's DMA fills a buffer before the
+// frame is received: that work is not in the latency the daemon measures, and it does not
+// fall on the previous frame's processing.
+//
 // Each unreadable file is logged once (context.log, the first time it is skipped; a looped
 // replay does not repeat it) with its reason; health() keeps the count and the last reason.
 class ReplaySource final : public FrameSource {
@@ -60,6 +66,7 @@ class ReplaySource final : public FrameSource {
     health_.other["files"] = settings_.files.size();
     health_.other["passes"] = 0;
     health_.other["late_resyncs"] = 0;
+    health_.other["cached_files"] = 0;
   }
 
   std::string name() const override { return "replay"; }
@@ -72,6 +79,17 @@ class ReplaySource final : public FrameSource {
       if (stopped()) return std::nullopt;
       if (!pending_) {
         if (finished()) return std::nullopt;
+        if (settings_.frame_rate_hz > 0.0) {
+          // Prepared half a period before it is due rather than at once: the copy (or the
+          // decode) then stays clear of the previous frame's processing on the daemon's
+          // cores while that takes less than half a period.
+          const Clock::time_point prepare_at =
+              due(next_index_) - std::chrono::duration_cast<Clock::duration>(0.5 * period());
+          std::unique_lock lock(mutex_);
+          wake_.wait_until(lock, std::min(prepare_at, deadline), [&] { return stopped_; });
+          if (stopped_) return std::nullopt;
+          if (Clock::now() < prepare_at) return std::nullopt;  // timeout
+        }
         pending_ = read(next_index_);
         if (!pending_) {
           ++next_index_;  // counted in read(); the slot is used up
@@ -173,8 +191,25 @@ class ReplaySource final : public FrameSource {
     health_.detail = "streaming";
   }
 
-  // Reads frame `index`; nullopt (counted, reason in detail) when the file is unusable.
+  // Frame `index` from the cache, else read (and cached while the cache has room); nullopt
+  // (counted, reason in detail) when the file is unusable (it is read again next pass).
   std::optional<ReadFrame> read(std::uint64_t index) {
+    const std::size_t file = index % file_count();
+    if (cache_.empty()) cache_.resize(file_count());
+    if (cache_[file]) return *cache_[file];  // a copy: the frame owns its pixels
+    std::optional<ReadFrame> r = decode(index);
+    const auto bytes = static_cast<double>(r ? r->frame.pixels.size_bytes() : 0);
+    if (r && cache_bytes_ + bytes <= settings_.cache_mb * 1048576.0) {
+      cache_bytes_ += bytes;
+      cache_[file] = *r;
+      std::lock_guard lock(mutex_);
+      ++health_.other["cached_files"];
+    }
+    return r;
+  }
+
+  // Decodes frame `index` from its file.
+  std::optional<ReadFrame> decode(std::uint64_t index) {
     const std::filesystem::path& path = settings_.files[index % file_count()];
     const std::string name = path.filename().string();
     try {
@@ -232,6 +267,8 @@ class ReplaySource final : public FrameSource {
   std::int64_t start_utc_ns_ = 0;
   std::uint64_t next_index_ = 0;
   std::optional<ReadFrame> pending_;
+  std::vector<std::optional<ReadFrame>> cache_;  // by file: decoded once (settings_.cache_mb)
+  double cache_bytes_ = 0.0;
 
   // Shared with stop() and health().
   mutable std::mutex mutex_;

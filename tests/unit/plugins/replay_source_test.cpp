@@ -163,6 +163,30 @@ TEST_F(ReplaySourceTest, LoopsAndPaces) {
   EXPECT_EQ(source->health().other.at("passes"), 3u);
 }
 
+// Each file is decoded once and served from memory on the later passes (the cache), so a
+// file overwritten after the first pass still replays as it was; with cache_mb: 0 every
+// pass decodes the file again. Pixels and header values come back identical either way.
+TEST_F(ReplaySourceTest, LaterPassesAreServedFromMemory) {
+  const std::vector<adapters::FitsKeyword> exposure{{"EXPTIME", 0.1, ""}};
+  for (const bool cached : {true, false}) {
+    SCOPED_TRACE(cached ? "cached" : "cache_mb: 0");
+    adapters::write_fits(frames_ / "a.fits", startrack::image::view_of(test_image(100)), exposure);
+    const std::unique_ptr<FrameSource> source =
+        make(std::string("pattern: 'a.fits'\nloop: true\n") + (cached ? "" : "cache_mb: 0\n"));
+    const auto first = source->next_frame(1s);
+    ASSERT_TRUE(first);
+    EXPECT_EQ(first->pixels.at<std::uint16_t>(3, 4), 100);
+    EXPECT_EQ(source->health().other.at("cached_files"), cached ? 1u : 0u);
+    adapters::write_fits(frames_ / "a.fits", startrack::image::view_of(test_image(555)), exposure);
+    const auto second = source->next_frame(1s);
+    ASSERT_TRUE(second);
+    EXPECT_EQ(second->source_sequence, 1u);
+    EXPECT_EQ(second->pixels.at<std::uint16_t>(3, 4), cached ? 100 : 555);
+    EXPECT_DOUBLE_EQ(second->exposure_s, 0.1);
+    EXPECT_EQ(second->origin, "a.fits");
+  }
+}
+
 TEST_F(ReplaySourceTest, StopUnblocks) {
   const std::unique_ptr<FrameSource> source = make("frame_rate_hz: 0.2\n");
   ASSERT_TRUE(source->next_frame(1s));
