@@ -6,8 +6,16 @@
 // table of the last SensorHealth (p50 and p99 of each stage over its last 10 s).
 //
 //   build/bench/daemon/bench_daemon_load [--source sim|replay] [--seconds 12]
-//       [--sizes 1024,2048] [--rates 2,4,8,16] [--workers 0]
+//       [--sizes 1024,2048] [--rates 2,4,8,16] [--workers 0] [--tile-helpers 1]
+//       [--frames-dir DIR] [--daemon-prefix 'chrt -f 20']
 //       [--database build/state/wide-10deg.stpdb]
+//
+// --tile-helpers 0 turns off pipeline.tile_helpers (each frame's extraction on one worker):
+// the same binary with and without the idle workers' help. --frames-dir keeps the replay's
+// rendered frames in DIR/frames-<size> and reuses them when they are there (rendering 12
+// frames of 4096^2 takes minutes). --daemon-prefix runs the daemon under a command (words
+// split at spaces), e.g. 'chrt -f 20' for the real-time FIFO policy a systemd unit's
+// CPUSchedulingPolicy=fifo gives (docs/operations.md, "Latency").
 //
 // Every run is a 10 deg field of view (so one pattern database serves every size; the pixel
 // scale changes), a ship rolling at the seed's site, and the 10 deg sensor's true model.
@@ -22,6 +30,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -118,6 +127,9 @@ int main(int argc, char** argv) {
   std::string sizes_text = "1024,2048";
   std::string rates_text = "2,4,8,16";
   int workers = 0;
+  int tile_helpers = 1;
+  std::string frames_root;
+  std::string daemon_prefix;
   std::string state = STARTRACK_STATE_DIR;
   std::string database = state + "/wide-10deg.stpdb";
   std::string source = "sim";
@@ -125,6 +137,14 @@ int main(int argc, char** argv) {
   app.add_option("--sizes", sizes_text, "frame sizes, px (square)")->capture_default_str();
   app.add_option("--rates", rates_text, "frame rates, Hz")->capture_default_str();
   app.add_option("--workers", workers, "daemon workers (0 = cores)")->capture_default_str();
+  app.add_option("--tile-helpers", tile_helpers, "pipeline.tile_helpers (1 = on, 0 = off)")
+      ->check(CLI::Range(0, 1))
+      ->capture_default_str();
+  app.add_option("--daemon-prefix", daemon_prefix,
+                 "command the daemon runs under, e.g. 'chrt -f 20' (words split at spaces)");
+  app.add_option("--frames-dir", frames_root,
+                 "replay frames kept in DIR/frames-<size>, reused when present (default: a "
+                 "new temporary folder)");
   app.add_option("--database", database, "10 deg pattern database")->capture_default_str();
   app.add_option("--source", source, "sim (live rendering) or replay (pre-rendered frames)")
       ->check(CLI::IsMember({"sim", "replay"}))
@@ -144,9 +164,11 @@ int main(int argc, char** argv) {
   startrack::dds::Reader<startrack::dds::Attitude> attitudes(participant, attitude_topic, 256);
   startrack::dds::Reader<startrack::dds::SensorHealth> health(participant, health_topic);
 
-  std::printf("startrackd load, %s source (%.0f s per point, workers %s, %u cores)\n",
-              source.c_str(), seconds, workers == 0 ? "= cores" : std::to_string(workers).c_str(),
-              std::thread::hardware_concurrency());
+  std::printf(
+      "startrackd load, %s source (%.0f s per point, workers %s, tile helpers %s, %u cores)\n",
+      source.c_str(), seconds, workers == 0 ? "= cores" : std::to_string(workers).c_str(),
+      tile_helpers != 0 ? "on" : "off", std::thread::hardware_concurrency());
+  if (!daemon_prefix.empty()) std::printf("daemon run under: %s\n", daemon_prefix.c_str());
   const auto header = [] {
     std::printf("%6s %6s | %8s %8s %6s %6s | %6s | %9s %9s %9s | %9s %9s | %9s %9s\n", "size",
                 "rate", "recv/s", "publ/s", "dropQ", "dropS", "CPU%", "lat p50", "lat p95",
@@ -155,8 +177,13 @@ int main(int argc, char** argv) {
   header();
   for (const int size : parse_list(sizes_text)) {
     const std::string sensor = sensor_file(dir, size);
-    const std::string frames_dir = dir + "/frames-" + std::to_string(size);
-    if (source == "replay") {
+    const std::string frames_dir =
+        (frames_root.empty() ? dir : frames_root) + "/frames-" + std::to_string(size);
+    std::error_code listed;
+    const bool have_frames = !frames_root.empty() &&
+                             std::filesystem::is_directory(frames_dir, listed) &&
+                             !std::filesystem::is_empty(frames_dir, listed);
+    if (source == "replay" && !have_frames) {
       startrack::testing::ChildProcess simulate(
           {STARTRACK_BIN, "simulate", "--sensor", sensor, "--out", frames_dir, "--count", "12",
            "--motion", "random", "--time", "2026-12-13T20:00:00Z", "--catalog",
@@ -178,7 +205,9 @@ int main(int argc, char** argv) {
             << ", fov_deg: 10.0, params: {k1: -0.05, rx_arcsec: 60.0, ry_arcsec: 30.0,"
             << " rz_arcsec: -90.0}}\n"
             << "site: {lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}\n"
-            << "pipeline: {workers: " << workers << ", queue_capacity: 4}\n";
+            << "pipeline: {workers: " << workers
+            << ", queue_capacity: 4, tile_helpers: " << (tile_helpers != 0 ? "true" : "false")
+            << "}\n";
         if (source == "replay") {
           out << "source:\n  type: replay\n  replay:\n    folder: " << frames_dir
               << "\n    pattern: '*.fits'\n    loop: true\n    frame_rate_hz: " << rate << "\n";
@@ -190,8 +219,13 @@ int main(int argc, char** argv) {
               << " roll_period_s: 12.0, pitch_amplitude_deg: 1.5, pitch_period_s: 9.0}\n";
         }
       }
-      startrack::testing::ChildProcess daemon({STARTRACKD_BIN, "--config", config}, {},
-                                              dir + "/" + sensor_id);
+      std::vector<std::string> command;
+      {
+        std::istringstream words(daemon_prefix);
+        for (std::string word; words >> word;) command.push_back(word);
+      }
+      command.insert(command.end(), {STARTRACKD_BIN, "--config", config});
+      startrack::testing::ChildProcess daemon(command, {}, dir + "/" + sensor_id);
       // Wait for the first attitude, then measure a steady window.
       std::vector<double> latency_s, e2e_s;
       std::size_t valid = 0;

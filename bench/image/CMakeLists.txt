@@ -4,10 +4,11 @@ add_executable(extraction_accuracy extraction_accuracy.cpp)
 target_link_libraries(extraction_accuracy PRIVATE startrack_image startrack_sim_detector
                       startrack_warnings)
 
-# bench_extraction: extraction time per frame (Google Benchmark).
+# bench_extraction: extraction time per frame (Google Benchmark), single pass and in tiles on
+# daemon/pipeline/tile_helpers.hpp (header only).
 add_executable(bench_extraction bench_extraction.cpp)
 target_link_libraries(bench_extraction PRIVATE startrack_image startrack_sim_detector
-                      benchmark::benchmark startrack_warnings)
+                      benchmark::benchmark startrack_warnings Threads::Threads)
 
 # compare_sextractor: side-by-side with Debian's source-extractor (run:
 # bench/image/compare_sextractor.sh).
@@ -27,3 +28,8 @@ target_link_libraries(bench_pixel_correction PRIVATE startrack_solve startrack_s
                       startrack_ident startrack_image startrack_warnings)
 target_compile_definitions(bench_pixel_correction PRIVATE
   STARTRACK_STATE_DIR="${STARTRACK_STATE_DIR}")
+
+# tiles_identity: tiled extraction (two threads) against the single pass on real files.
+add_executable(tiles_identity tiles_identity.cpp)
+target_link_libraries(tiles_identity PRIVATE startrack_image startrack_fits startrack_warnings
+                      Threads::Threads)

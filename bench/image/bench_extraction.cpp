@@ -1,17 +1,29 @@
 // bench_extraction: Google Benchmark of extract_stars per frame, for 1024^2, 2048^2 and
 // 4096^2 frames, 8 and 16 bit, with 20, 200 and 2000 stars (random positions, fluxes
 // log-uniform from SNR ~10 to saturation), PSF sigma 1 px, sky 50 e-/px, read noise 5 e-.
+// BM_ExtractTiled: the same frames in tiles (detection strips of 256 rows, one piece per
+// star) on the daemon's mechanism (daemon/pipeline/tile_helpers.hpp: the calling thread
+// plus `threads - 1` helper threads that wait to be woken, as the pipeline's idle workers
+// do); it checks that the stars are the single pass's, and aborts if not.
 //   bench_extraction [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
+#include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <random>
+#include <thread>
 #include <tuple>
 #include <vector>
 
 #include "core/image/extract.hpp"
 #include "core/image/opencv_interop.hpp"
 #include "core/sim/detector.hpp"
+#include "daemon/pipeline/tile_helpers.hpp"
 
 namespace {
 
@@ -67,6 +79,92 @@ BENCHMARK(BM_Extract)
     ->ArgNames({"size", "bits", "stars"})
     ->ArgsProduct({{1024, 2048, 4096}, {8, 16}, {20, 200, 2000}})
     ->Unit(benchmark::kMillisecond);
+
+// `threads - 1` helper threads serving a TileHelpers, asleep until a job is posted (the
+// pipeline's idle workers, without the frame queue).
+class HelperThreads {
+ public:
+  explicit HelperThreads(int threads) {
+    for (int t = 1; t < threads; ++t) {
+      threads_.emplace_back([this] {
+        std::unique_lock lock(mutex_);
+        while (true) {
+          wake_.wait(lock, [&] { return stopping_ || helpers_.pending(); });
+          if (stopping_) return;
+          lock.unlock();
+          helpers_.help();
+          lock.lock();
+        }
+      });
+    }
+  }
+  ~HelperThreads() {
+    {
+      std::lock_guard lock(mutex_);
+      stopping_ = true;
+    }
+    wake_.notify_all();
+    for (std::thread& t : threads_) t.join();
+  }
+  startrack::image::TileRunner runner() { return helpers_.runner(); }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stopping_ = false;
+  startrack::daemon::TileHelpers helpers_{[this] {
+    { std::lock_guard lock(mutex_); }
+    wake_.notify_all();
+  }};
+  std::vector<std::thread> threads_;
+};
+
+bool same_stars(const startrack::image::ExtractionResult& a,
+                const startrack::image::ExtractionResult& b) {
+  if (a.stars.size() != b.stars.size() || a.components != b.components) return false;
+  for (std::size_t i = 0; i < a.stars.size(); ++i) {
+    const auto &s = a.stars[i], &t = b.stars[i];
+    if (std::memcmp(&s.x_px, &t.x_px, sizeof s.x_px) != 0 ||
+        std::memcmp(&s.y_px, &t.y_px, sizeof s.y_px) != 0 ||
+        std::memcmp(&s.flux_adu, &t.flux_adu, sizeof s.flux_adu) != 0 || s.flags != t.flags) {
+      return false;
+    }
+  }
+  return true;
+}
+
+void BM_ExtractTiled(benchmark::State& state) {
+  const int size = static_cast<int>(state.range(0));
+  const int bits = static_cast<int>(state.range(1));
+  const int stars = static_cast<int>(state.range(2));
+  const int threads = static_cast<int>(state.range(3));
+  const cv::Mat& frame = frame_for(size, bits, stars);
+  startrack::image::ExtractOptions options;
+  options.bit_depth = bits;
+  const auto view = startrack::image::view_of(frame);
+  const auto single = startrack::image::extract_stars(view, options);
+  HelperThreads pool(threads);
+  const startrack::image::TileRunner runner = pool.runner();
+  std::size_t found = 0;
+  for (auto _ : state) {
+    auto result = startrack::image::extract_stars(view, options, runner);
+    found = result.stars.size();
+    if (!same_stars(result, single)) {
+      std::fprintf(stderr, "bench_extraction: tiled stars differ from the single pass\n");
+      std::abort();
+    }
+    benchmark::DoNotOptimize(result);
+  }
+  state.counters["stars_found"] = static_cast<double>(found);
+  state.counters["Mpix/s"] = benchmark::Counter(static_cast<double>(size) * size * 1e-6,
+                                                benchmark::Counter::kIsIterationInvariantRate);
+}
+
+BENCHMARK(BM_ExtractTiled)
+    ->ArgNames({"size", "bits", "stars", "threads"})
+    ->ArgsProduct({{1024, 2048, 4096}, {8, 16}, {20, 200, 2000}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -157,13 +157,13 @@ FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
 
 FrameSolution FrameSolver::solve(const image::ImageView& pixels, int bit_depth,
                                  const calib::SensorModel* model, const FrameConditions& conditions,
-                                 const TrackingPrior* prior) const {
+                                 const TrackingPrior* prior, const image::TileRunner& tiles) const {
   check_frame(pixels.width_px, pixels.height_px, model);
   const auto t0 = Clock::now();
   image::ExtractOptions extract_options = options_.extract;
   extract_options.bit_depth = bit_depth;
   extract_options.max_stars = std::max(4 * options_.points.max_stars, 300);
-  const image::ExtractionResult extracted = image::extract_stars(pixels, extract_options);
+  const image::ExtractionResult extracted = image::extract_stars(pixels, extract_options, tiles);
   const double t_extract_ms = ms_between(t0, Clock::now());
   FrameSolution out = solve_extracted(extracted, model, conditions, prior);
   out.t_extract_ms = t_extract_ms;

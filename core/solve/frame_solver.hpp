@@ -197,10 +197,12 @@ class FrameSolver {
   // `model` nullptr = uncalibrated (see above). `prior` (may be null) is tried first when
   // options().tracking and its camera has the frame's size. Never throws for a frame that
   // has no, few or garbage stars (status says why). Throws InputError for an empty image or
-  // a model whose geometry does not match the image size.
+  // a model whose geometry does not match the image size. `tiles` (may be empty) runs the
+  // extraction's pieces (image::TileRunner; the result does not depend on it).
   FrameSolution solve(const image::ImageView& pixels, int bit_depth,
                       const calib::SensorModel* model, const FrameConditions& conditions,
-                      const TrackingPrior* prior = nullptr) const;
+                      const TrackingPrior* prior = nullptr,
+                      const image::TileRunner& tiles = {}) const;
   // Calibrated, tracking from `previous` (may be null) when it was identified.
   FrameSolution solve(const image::ImageView& pixels, int bit_depth,
                       const calib::SensorModel& model, const FrameConditions& conditions,

@@ -64,14 +64,15 @@ void SolveSession::record(std::uint64_t sequence, std::optional<std::int64_t> ut
 
 SessionResult SolveSession::solve(const image::ImageView& pixels, int bit_depth,
                                   std::uint64_t sequence, std::optional<std::int64_t> utc_posix_ns,
-                                  const FrameConditions& conditions) {
+                                  const FrameConditions& conditions,
+                                  const image::TileRunner& tiles) {
   SessionResult out;
   out.model = model();
   const std::optional<TrackingPrior> prior = prior_for(utc_posix_ns, &out.propagated);
   image::Image corrected;
   const image::ImageView view = corrected_view(pixels, bit_depth, corrected);
-  out.solution =
-      solver_.solve(view, bit_depth, out.model.model.get(), conditions, prior ? &*prior : nullptr);
+  out.solution = solver_.solve(view, bit_depth, out.model.model.get(), conditions,
+                               prior ? &*prior : nullptr, tiles);
   record(sequence, utc_posix_ns, out.solution);
   return out;
 }

@@ -68,9 +68,11 @@ class SolveSession {
   // `sequence` orders frames (the newest solved one becomes the prior; frames may finish
   // out of order); `utc_posix_ns` (nullopt = unknown) lets the prior be propagated at the
   // body rate of the two latest consecutive solutions, when both are within kMaxRateAge_s.
-  // Throws as FrameSolver::solve does.
+  // Throws as FrameSolver::solve does. `tiles` (may be empty) runs the extraction's pieces
+  // (image::TileRunner; the result does not depend on it).
   SessionResult solve(const image::ImageView& pixels, int bit_depth, std::uint64_t sequence,
-                      std::optional<std::int64_t> utc_posix_ns, const FrameConditions& conditions);
+                      std::optional<std::int64_t> utc_posix_ns, const FrameConditions& conditions,
+                      const image::TileRunner& tiles = {});
 
   // The same from a list of star positions (FrameSolver::solve_centroids) measured on a
   // `width_px` x `height_px` frame.

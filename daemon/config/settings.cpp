@@ -152,7 +152,7 @@ astro::Weather read_weather(MapReader& r) {
 
 PipelineSettings read_pipeline(MapReader& r) {
   r.allow({"workers", "queue_capacity", "max_frame_age_s", "tracking", "stall_timeout_s",
-           "stop_timeout_s"});
+           "stop_timeout_s", "tile_helpers"});
   PipelineSettings s;
   s.workers =
       static_cast<int>(r.integer("workers", 0, 64, "0 = one worker per core").value_or(s.workers));
@@ -165,6 +165,7 @@ PipelineSettings read_pipeline(MapReader& r) {
       r.real("stall_timeout_s", Bounds::closed(0.5, 600.0), "s").value_or(s.stall_timeout_s);
   s.stop_timeout_s =
       r.real("stop_timeout_s", Bounds::closed(0.1, 60.0), "s").value_or(s.stop_timeout_s);
+  s.tile_helpers = r.boolean("tile_helpers").value_or(s.tile_helpers);
   return s;
 }
 

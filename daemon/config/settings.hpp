@@ -103,6 +103,9 @@ struct PipelineSettings {
   // On SIGTERM, every thread is waited for until this long after the signal; one still
   // running is abandoned and the process exits with kExitStopTimeout, s, [0.1, 60].
   double stop_timeout_s = 2.0;
+  // Idle workers help the busy ones with their frame's extraction tiles (same stars;
+  // daemon/pipeline/tile_helpers.hpp); false: each frame's extraction on one worker.
+  bool tile_helpers = true;
 };
 
 // The frame solver's settings: core/solve/solver_settings.hpp (one table of keys, ranges and

@@ -44,6 +44,31 @@ class DropOldestQueue {
     return item;
   }
 
+  // pop(), but also returns nullopt, when no item is queued, as soon as `other_work()` is
+  // true (a queued item comes first): it is evaluated under the queue's lock on entry and
+  // after every wake, so whoever makes it true must call notify_waiters() afterwards.
+  template <typename Predicate>
+  std::optional<T> pop_unless(Predicate other_work) {
+    std::unique_lock lock(mutex_);
+    ready_.wait(lock, [&] { return closed_ || !items_.empty() || other_work(); });
+    if (items_.empty()) return std::nullopt;
+    T item = std::move(items_.front());
+    items_.pop_front();
+    return item;
+  }
+
+  // Wakes every waiting pop_unless() to look at its predicate again.
+  void notify_waiters() {
+    { std::lock_guard lock(mutex_); }
+    ready_.notify_all();
+  }
+
+  // Closed and drained: the workers end.
+  bool finished() const {
+    std::lock_guard lock(mutex_);
+    return closed_ && items_.empty();
+  }
+
   void close() {
     {
       std::lock_guard lock(mutex_);

@@ -155,7 +155,14 @@ void Pipeline::acquisition_loop() {
 
 void Pipeline::worker_loop(int index) {
   std::atomic<std::int64_t>& busy_since = worker_busy_since_ns_[static_cast<std::size_t>(index)];
-  while (std::optional<QueuedFrame> item = queue_.pop()) {
+  while (true) {
+    // Between frames: help a busy worker with its extraction's pieces.
+    std::optional<QueuedFrame> item =
+        queue_.pop_unless([this] { return options_.tile_helpers && tile_helpers_.pending(); });
+    if (!item) {
+      if (tile_helpers_.help() || !queue_.finished()) continue;
+      break;
+    }
     busy_since = steady_now_ns();
     struct Idle {
       std::atomic<std::int64_t>& b;
@@ -185,9 +192,10 @@ void Pipeline::solve_frame(const QueuedFrame& item, ProcessedFrame& out) {
     out.conditions =
         conditions_ ? conditions_(frame.utc_mid_exposure_ns) : solve::FrameConditions{};
     out.stages.conditions_s = seconds_since(t0);
-    solve::SessionResult result =
-        session_.solve(image::view_of(frame.pixels), frame.bit_depth, item.sequence,
-                       frame.utc_mid_exposure_ns, *out.conditions);
+    solve::SessionResult result = session_.solve(
+        image::view_of(frame.pixels), frame.bit_depth, item.sequence, frame.utc_mid_exposure_ns,
+        *out.conditions,
+        options_.tile_helpers && worker_count_ > 1 ? tile_helpers_.runner() : image::TileRunner{});
     out.solution = std::move(result.solution);
     out.stages.extraction_s = 1e-3 * out.solution.t_extract_ms;
     out.stages.identification_s = 1e-3 * out.solution.t_identify_ms;

@@ -3,7 +3,9 @@
 //   acquisition thread: source.next_frame() -> daemon sequence number -> bounded queue
 //                       (drop oldest when full, counted)
 //   worker pool:        stale check -> the frame's conditions (once) -> solve::SolveSession
-//                       (the model in use, the tracking prior, every attempt) -> result
+//                       (the model in use, the tracking prior, every attempt) -> result;
+//                       a worker waiting for a frame helps the busy ones with their
+//                       extraction's tiles (tile_helpers.hpp, PipelineOptions::tile_helpers)
 //   publication:        reorder by sequence -> sink (DDS Attitude, calibration manager), run
 //                       by the thread whose outcome completes the order (no thread hop:
 //                       on a loaded machine each wake-up of another thread costs a
@@ -36,6 +38,7 @@
 #include "daemon/pipeline/bounded_thread.hpp"
 #include "daemon/pipeline/frame_queue.hpp"
 #include "daemon/pipeline/reorder_buffer.hpp"
+#include "daemon/pipeline/tile_helpers.hpp"
 #include "plugins/frame_source.hpp"
 
 namespace startrack::daemon {
@@ -45,6 +48,10 @@ struct PipelineOptions {
   std::size_t queue_capacity = 4;
   double max_frame_age_s = 2.0;  // frames older than this when a worker takes them: dropped
   std::chrono::milliseconds acquisition_poll{200};
+  // Idle workers run pieces of the busy workers' extraction (detection strips, star
+  // measurements: image::TileRunner), so one frame uses every core the pool has. The stars
+  // are the same either way; false: each frame's extraction on its own worker alone.
+  bool tile_helpers = true;
 };
 
 // Where one frame's time went, stage by stage, seconds of the steady clock, each measured
@@ -153,6 +160,7 @@ class Pipeline {
   DropSink drops_;
 
   DropOldestQueue<QueuedFrame> queue_;
+  TileHelpers tile_helpers_{[this] { queue_.notify_waiters(); }};
   std::mutex order_mutex_;  // the reorder buffer and every sink call
   ReorderBuffer<Outcome> reorder_;
 

@@ -568,6 +568,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   pipeline_options.workers = settings.pipeline.worker_count();
   pipeline_options.queue_capacity = static_cast<std::size_t>(settings.pipeline.queue_capacity);
   pipeline_options.max_frame_age_s = settings.pipeline.max_frame_age_s;
+  pipeline_options.tile_helpers = settings.pipeline.tile_helpers;
   Pipeline pipeline(
       *in.source, session, pipeline_options, conditions,
       [&](const ProcessedFrame& frame) {

@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <map>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "daemon/pipeline/frame_queue.hpp"
 #include "daemon/pipeline/pipeline.hpp"
 #include "daemon/pipeline/reorder_buffer.hpp"
+#include "daemon/pipeline/tile_helpers.hpp"
 #include "tests/unit/solve/solve_test_support.hpp"
 
 namespace startrack::daemon {
@@ -215,6 +217,100 @@ TEST(Pipeline, OverloadDropsAreCountedAndEverySequenceIsAccountedFor) {
   std::size_t drops = 0;
   for (const auto& [s, what] : outcome) drops += what == "queue_full" ? 1u : 0u;
   EXPECT_EQ(drops, c.dropped_queue_full);
+}
+
+// TileHelpers: every piece runs exactly once; a helper thread that calls help() runs pieces
+// of the posted job at the same time as its owner (each of the two pieces waits until both
+// have started: run alone they would wait out the 20 s bound and fail); a piece's exception
+// reaches run()'s caller.
+TEST(TileHelpers, HelpersRunPiecesConcurrentlyAndEachOnce) {
+  std::mutex m;
+  std::condition_variable cv;
+  bool stop = false;
+  TileHelpers helpers([&] {
+    { std::lock_guard lock(m); }
+    cv.notify_all();
+  });
+  std::thread helper([&] {
+    std::unique_lock lock(m);
+    while (true) {
+      cv.wait(lock, [&] { return stop || helpers.pending(); });
+      if (stop) return;
+      lock.unlock();
+      helpers.help();
+      lock.lock();
+    }
+  });
+  {
+    std::mutex pm;
+    std::condition_variable both;
+    int started = 0;
+    std::vector<std::thread::id> ran_on(2);
+    helpers.run(2, [&](int i) {
+      std::unique_lock lock(pm);
+      ++started;
+      ran_on[static_cast<std::size_t>(i)] = std::this_thread::get_id();
+      both.notify_all();
+      EXPECT_TRUE(both.wait_for(lock, std::chrono::seconds(20), [&] { return started == 2; }));
+    });
+    EXPECT_EQ(started, 2);
+    EXPECT_NE(ran_on[0], ran_on[1]);
+  }
+  std::vector<std::atomic<int>> runs(500);
+  for (int round = 0; round < 20; ++round) {
+    helpers.run(500, [&](int i) { ++runs[static_cast<std::size_t>(i)]; });
+  }
+  for (const std::atomic<int>& r : runs) EXPECT_EQ(r.load(), 20);
+  EXPECT_THROW(helpers.run(64,
+                           [](int i) {
+                             if (i == 37) throw std::runtime_error("piece 37");
+                           }),
+               std::runtime_error);
+  {
+    std::lock_guard lock(m);
+    stop = true;
+  }
+  cv.notify_all();
+  helper.join();
+  EXPECT_FALSE(helpers.pending());
+}
+
+// The pipeline with its idle workers helping (the default) publishes the same solutions as
+// with each frame's extraction on its own worker: frames 80 ms apart, so each is solved
+// before the next arrives (the tracking prior is then the same in both runs) while the
+// other worker is idle and helps.
+TEST(Pipeline, TileHelpersLeaveTheSolutionsUnchanged) {
+  const std::vector<RenderedFrame> frames = some_frames();
+  std::vector<std::vector<ProcessedFrame>> runs;
+  for (const bool helped : {true, false}) {
+    PrerenderedSource source(frames, 6, std::chrono::milliseconds(80));
+    std::mutex m;
+    std::vector<ProcessedFrame> published;
+    PipelineOptions options;
+    options.workers = 2;
+    options.queue_capacity = 64;
+    options.max_frame_age_s = 60.0;
+    options.tile_helpers = helped;
+    solve::SolveSession session(solve::testing::database(), {}, true_model());
+    Pipeline pipeline(source, session, options, {}, [&](const ProcessedFrame& p) {
+      std::lock_guard lock(m);
+      published.push_back(p);
+    });
+    pipeline.start();
+    for (int i = 0; i < 1000 && source.produced() < 6; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    pipeline.stop();
+    ASSERT_EQ(published.size(), 6u);
+    runs.push_back(std::move(published));
+  }
+  for (std::size_t i = 0; i < 6; ++i) {
+    const solve::FrameSolution& a = runs[0][i].solution;
+    const solve::FrameSolution& b = runs[1][i].solution;
+    EXPECT_EQ(a.status, b.status) << "frame " << i;
+    EXPECT_EQ(a.stars_extracted, b.stars_extracted) << "frame " << i;
+    EXPECT_EQ(a.base_from_icrs, b.base_from_icrs) << "frame " << i;
+  }
 }
 
 TEST(Pipeline, ModelSwapTakesEffectForLaterFrames) {
