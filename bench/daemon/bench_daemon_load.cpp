@@ -7,21 +7,22 @@
 //
 //   build/bench/daemon/bench_daemon_load [--source sim|replay] [--seconds 12]
 //       [--sizes 1024,2048] [--rates 2,4,8,16] [--workers 0] [--tile-helpers 1]
-//       [--frames-dir DIR] [--daemon-prefix 'chrt -f 20']
+//       [--frames-dir DIR] [--daemon-prefix '/usr/bin/chrt -f 20']
 //       [--database build/state/wide-10deg.stpdb]
 //
 // --tile-helpers 0 turns off pipeline.tile_helpers (each frame's extraction on one worker):
 // the same binary with and without the idle workers' help. --frames-dir keeps the replay's
 // rendered frames in DIR/frames-<size> and reuses them when they are there (rendering 12
 // frames of 4096^2 takes minutes). --daemon-prefix runs the daemon under a command (words
-// split at spaces), e.g. 'chrt -f 20' for the real-time FIFO policy a systemd unit's
-// CPUSchedulingPolicy=fifo gives (docs/operations.md, "Latency").
+// split at spaces, the first a path), e.g. '/usr/bin/chrt -f 20' for the real-time FIFO policy a
+// systemd unit's CPUSchedulingPolicy=fifo gives (docs/operations.md, "Latency").
 //
 // Every run is a 10 deg field of view (so one pattern database serves every size; the pixel
 // scale changes), a ship rolling at the seed's site, and the 10 deg sensor's true model.
 // `sim` renders every frame live inside the daemon (rendering then costs more CPU than
 // solving); `replay` serves 12 frames rendered beforehand (`startrack simulate`) in a loop,
-// so the figures are the pipeline's own.
+// decoded once into memory before the first frame (preload: true), so the figures are the
+// pipeline's own.
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -141,7 +142,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1))
       ->capture_default_str();
   app.add_option("--daemon-prefix", daemon_prefix,
-                 "command the daemon runs under, e.g. 'chrt -f 20' (words split at spaces)");
+                 "command the daemon runs under, e.g. '/usr/bin/chrt -f 20' (words split at "
+                 "spaces; the first a path)");
   app.add_option("--frames-dir", frames_root,
                  "replay frames kept in DIR/frames-<size>, reused when present (default: a "
                  "new temporary folder)");
@@ -210,7 +212,8 @@ int main(int argc, char** argv) {
             << "}\n";
         if (source == "replay") {
           out << "source:\n  type: replay\n  replay:\n    folder: " << frames_dir
-              << "\n    pattern: '*.fits'\n    loop: true\n    frame_rate_hz: " << rate << "\n";
+              << "\n    pattern: '*.fits'\n    loop: true\n    preload: true\n    frame_rate_hz: "
+              << rate << "\n";
         } else {
           out << "source:\n  type: sim\n  sim:\n    sensor_file: " << sensor
               << "\n    catalog: " << state << "/catalog.stcat\n    frame_rate_hz: " << rate

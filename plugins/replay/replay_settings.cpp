@@ -129,6 +129,7 @@ ReplaySettings parse_replay_settings(config::MapReader r, const SourceContext&) 
   s.cache_mb =
       r.real("cache_mb", config::Bounds::closed(0.0, 1048576.0), "MiB", "0 = decode every time")
           .value_or(s.cache_mb);
+  s.preload = r.boolean("preload").value_or(false);
   r.finish();
   return s;
 }

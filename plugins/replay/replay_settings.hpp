@@ -30,6 +30,9 @@ struct ReplaySettings {
   // Decoded frames kept in memory (MiB): each file is decoded once and served from memory
   // on every later pass while the decoded frames fit; 0 = decode every time.
   double cache_mb = 1024.0;
+  // Decode the files that fit in the cache before the first frame (the replay then starts
+  // late but serves every frame from memory, the first pass included).
+  bool preload = false;
 };
 
 // File names the replay reads when no pattern is given (lower case; matched ignoring case).

@@ -74,7 +74,10 @@ class ReplaySource final : public FrameSource {
   std::optional<Frame> next_frame(std::chrono::milliseconds timeout) override {
     const Clock::time_point deadline = Clock::now() + timeout;
     if (stopped()) return std::nullopt;
-    if (!started_) start();
+    if (!started_) {
+      if (!preload_until(deadline)) return std::nullopt;  // still loading: a timeout
+      start();
+    }
     while (true) {
       if (stopped()) return std::nullopt;
       if (!pending_) {
@@ -191,6 +194,45 @@ class ReplaySource final : public FrameSource {
     health_.detail = "streaming";
   }
 
+  // With preload, decodes the files into the cache, in order, until they are all there, the
+  // cache is full or `deadline` passes (at least one file per call, so any timeout makes
+  // progress); true when done.
+  // Called again on each next_frame() until done, so the caller's thread keeps returning. A
+  // file that cannot be read is left out here, and counted when its turn comes.
+  bool preload_until(Clock::time_point deadline) {
+    if (!settings_.preload) return true;
+    if (cache_.empty()) cache_.resize(file_count());
+    {
+      std::lock_guard lock(mutex_);
+      health_.detail = "preloading";
+    }
+    while (preload_next_ < file_count()) {
+      if (stopped()) return false;
+      const std::size_t file = preload_next_++;
+      std::optional<ReadFrame> r;
+      try {
+        r = load(settings_.files[file]);
+      } catch (const std::exception&) {
+        r.reset();  // counted at its turn
+      }
+      if (r && !keep(file, *r)) break;  // the cache is full
+      if (preload_next_ < file_count() && Clock::now() >= deadline) return false;
+    }
+    preload_next_ = file_count();
+    return true;
+  }
+
+  // Caches `r` as file `file` when it fits; false when it does not.
+  bool keep(std::size_t file, const ReadFrame& r) {
+    const auto bytes = static_cast<double>(r.frame.pixels.size_bytes());
+    if (cache_bytes_ + bytes > settings_.cache_mb * 1048576.0) return false;
+    cache_bytes_ += bytes;
+    cache_[file] = r;
+    std::lock_guard lock(mutex_);
+    ++health_.other["cached_files"];
+    return true;
+  }
+
   // Frame `index` from the cache, else read (and cached while the cache has room); nullopt
   // (counted, reason in detail) when the file is unusable (it is read again next pass).
   std::optional<ReadFrame> read(std::uint64_t index) {
@@ -198,13 +240,7 @@ class ReplaySource final : public FrameSource {
     if (cache_.empty()) cache_.resize(file_count());
     if (cache_[file]) return *cache_[file];  // a copy: the frame owns its pixels
     std::optional<ReadFrame> r = decode(index);
-    const auto bytes = static_cast<double>(r ? r->frame.pixels.size_bytes() : 0);
-    if (r && cache_bytes_ + bytes <= settings_.cache_mb * 1048576.0) {
-      cache_bytes_ += bytes;
-      cache_[file] = *r;
-      std::lock_guard lock(mutex_);
-      ++health_.other["cached_files"];
-    }
+    if (r) (void)keep(file, *r);
     return r;
   }
 
@@ -213,6 +249,26 @@ class ReplaySource final : public FrameSource {
     const std::filesystem::path& path = settings_.files[index % file_count()];
     const std::string name = path.filename().string();
     try {
+      return load(path);
+    } catch (const std::exception& e) {
+      const std::size_t file = index % file_count();
+      std::string reason = name + " skipped: " + e.what();
+      if (log_ && !reported_[file]) {
+        reported_[file] = true;
+        log_(LogLevel::kWarn, "replay: " + reason);
+      }
+      std::lock_guard lock(mutex_);
+      ++health_.dropped_other;
+      last_drop_ = std::move(reason);
+      health_.detail = last_drop_;
+      return std::nullopt;
+    }
+  }
+
+  // The frame of file `path`; throws for a file that cannot be read or has float pixels.
+  ReadFrame load(const std::filesystem::path& path) const {
+    const std::string name = path.filename().string();
+    {
       adapters::LoadedImage image = adapters::read_image(path);
       if (image.pixels.type() == startrack::image::PixelType::kF32) {
         throw InputError(path.string() + ": " + std::to_string(image.bit_depth) +
@@ -242,18 +298,6 @@ class ReplaySource final : public FrameSource {
         r.has_time = true;
       }
       return r;
-    } catch (const std::exception& e) {
-      const std::size_t file = index % file_count();
-      std::string reason = name + " skipped: " + e.what();
-      if (log_ && !reported_[file]) {
-        reported_[file] = true;
-        log_(LogLevel::kWarn, "replay: " + reason);
-      }
-      std::lock_guard lock(mutex_);
-      ++health_.dropped_other;
-      last_drop_ = std::move(reason);
-      health_.detail = last_drop_;
-      return std::nullopt;
     }
   }
 
@@ -269,6 +313,7 @@ class ReplaySource final : public FrameSource {
   std::optional<ReadFrame> pending_;
   std::vector<std::optional<ReadFrame>> cache_;  // by file: decoded once (settings_.cache_mb)
   double cache_bytes_ = 0.0;
+  std::size_t preload_next_ = 0;  // the next file preload_until() decodes
 
   // Shared with stop() and health().
   mutable std::mutex mutex_;

@@ -187,6 +187,35 @@ TEST_F(ReplaySourceTest, LaterPassesAreServedFromMemory) {
   }
 }
 
+// preload: the files are in memory before the first frame, so a file overwritten after the
+// source started (and before its turn) still replays as it was; an unreadable file is
+// counted at its turn, not during the preload; next_frame() returns at its timeout while
+// preloading, one file decoded per call at least (zero timeouts: the 4 files of the folder
+// take at most 4 calls).
+TEST_F(ReplaySourceTest, PreloadDecodesEveryFileBeforeTheFirstFrame) {
+  const std::vector<adapters::FitsKeyword> exposure{{"EXPTIME", 0.1, ""}};
+  const std::unique_ptr<FrameSource> source = make("preload: true\n");
+  std::optional<Frame> first;
+  int calls = 0;
+  while (!first && calls < 4) {
+    first = source->next_frame(0ms);
+    ++calls;
+  }
+  ASSERT_TRUE(first) << "no frame after " << calls << " calls";
+  EXPECT_EQ(first->origin, "a.fits");
+  EXPECT_EQ(source->health().other.at("cached_files"), 3u);  // a, b, d (c is unreadable)
+  EXPECT_EQ(source->health().dropped_other, 0u);
+  adapters::write_fits(frames_ / "b.fits", startrack::image::view_of(test_image(555)), exposure);
+  const auto second = source->next_frame(1s);
+  ASSERT_TRUE(second);
+  EXPECT_EQ(second->origin, "b.fits");
+  EXPECT_EQ(second->pixels.at<std::uint16_t>(3, 4), 200);  // as preloaded
+  const auto third = source->next_frame(1s);               // c_bad.fits skipped at its turn: d.png
+  ASSERT_TRUE(third);
+  EXPECT_EQ(third->origin, "d.png");
+  EXPECT_EQ(source->health().dropped_other, 1u);
+}
+
 TEST_F(ReplaySourceTest, StopUnblocks) {
   const std::unique_ptr<FrameSource> source = make("frame_rate_hz: 0.2\n");
   ASSERT_TRUE(source->next_frame(1s));
