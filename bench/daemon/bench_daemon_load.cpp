@@ -172,9 +172,9 @@ int main(int argc, char** argv) {
       tile_helpers != 0 ? "on" : "off", std::thread::hardware_concurrency());
   if (!daemon_prefix.empty()) std::printf("daemon run under: %s\n", daemon_prefix.c_str());
   const auto header = [] {
-    std::printf("%6s %6s | %8s %8s %6s %6s | %6s | %9s %9s %9s | %9s %9s | %9s %9s\n", "size",
-                "rate", "recv/s", "publ/s", "dropQ", "dropS", "CPU%", "lat p50", "lat p95",
-                "lat p99", "beyond50", "beyond99", "e2e p50", "e2e p99");
+    std::printf("%6s %6s | %8s %8s %8s %6s %6s | %6s | %9s %9s %9s | %9s %9s | %9s %9s\n", "size",
+                "rate", "recv/s", "publ/s", "valid/s", "dropQ", "dropS", "CPU%", "lat p50",
+                "lat p95", "lat p99", "beyond50", "beyond99", "e2e p50", "e2e p99");
   };
   header();
   for (const int size : parse_list(sizes_text)) {
