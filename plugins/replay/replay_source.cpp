@@ -44,6 +44,12 @@ struct ReadFrame {
 // start_time + k / frame_rate_hz (k seconds when unpaced). A file that cannot be read is
 // counted in dropped_other (its slot and sequence number are used up), never thrown.
 //
+// Each file is decoded once while the decoded frames fit in cache_mb: later passes copy the
+// frame from memory (a memcpy, not a decode). When paced, a frame is prepared (copied or
+// decoded) half a period before its due time, as a camera's DMA fills a buffer before the
+// frame is received: that work is not in the latency the daemon measures, and it does not
+// fall on the previous frame's processing.
+//
 // Each unreadable file is logged once (context.log, the first time it is skipped; a looped
 // replay does not repeat it) with its reason; health() keeps the count and the last reason.
 class ReplaySource final : public FrameSource {
@@ -60,6 +66,7 @@ class ReplaySource final : public FrameSource {
     health_.other["files"] = settings_.files.size();
     health_.other["passes"] = 0;
     health_.other["late_resyncs"] = 0;
+    health_.other["cached_files"] = 0;
   }
 
   std::string name() const override { return "replay"; }
@@ -67,11 +74,25 @@ class ReplaySource final : public FrameSource {
   std::optional<Frame> next_frame(std::chrono::milliseconds timeout) override {
     const Clock::time_point deadline = Clock::now() + timeout;
     if (stopped()) return std::nullopt;
-    if (!started_) start();
+    if (!started_) {
+      if (!preload_until(deadline)) return std::nullopt;  // still loading: a timeout
+      start();
+    }
     while (true) {
       if (stopped()) return std::nullopt;
       if (!pending_) {
         if (finished()) return std::nullopt;
+        if (settings_.frame_rate_hz > 0.0) {
+          // Prepared half a period before it is due rather than at once: the copy (or the
+          // decode) then stays clear of the previous frame's processing on the daemon's
+          // cores while that takes less than half a period.
+          const Clock::time_point prepare_at =
+              due(next_index_) - std::chrono::duration_cast<Clock::duration>(0.5 * period());
+          std::unique_lock lock(mutex_);
+          wake_.wait_until(lock, std::min(prepare_at, deadline), [&] { return stopped_; });
+          if (stopped_) return std::nullopt;
+          if (Clock::now() < prepare_at) return std::nullopt;  // timeout
+        }
         pending_ = read(next_index_);
         if (!pending_) {
           ++next_index_;  // counted in read(); the slot is used up
@@ -173,11 +194,81 @@ class ReplaySource final : public FrameSource {
     health_.detail = "streaming";
   }
 
-  // Reads frame `index`; nullopt (counted, reason in detail) when the file is unusable.
+  // With preload, decodes the files into the cache, in order, until they are all there, the
+  // cache is full or `deadline` passes (at least one file per call, so any timeout makes
+  // progress); true when done.
+  // Called again on each next_frame() until done, so the caller's thread keeps returning. A
+  // file that cannot be read is left out here, and counted when its turn comes.
+  bool preload_until(Clock::time_point deadline) {
+    if (!settings_.preload) return true;
+    if (cache_.empty()) cache_.resize(file_count());
+    {
+      std::lock_guard lock(mutex_);
+      health_.detail = "preloading";
+    }
+    while (preload_next_ < file_count()) {
+      if (stopped()) return false;
+      const std::size_t file = preload_next_++;
+      std::optional<ReadFrame> r;
+      try {
+        r = load(settings_.files[file]);
+      } catch (const std::exception&) {
+        r.reset();  // counted at its turn
+      }
+      if (r && !keep(file, *r)) break;  // the cache is full
+      if (preload_next_ < file_count() && Clock::now() >= deadline) return false;
+    }
+    preload_next_ = file_count();
+    return true;
+  }
+
+  // Caches `r` as file `file` when it fits; false when it does not.
+  bool keep(std::size_t file, const ReadFrame& r) {
+    const auto bytes = static_cast<double>(r.frame.pixels.size_bytes());
+    if (cache_bytes_ + bytes > settings_.cache_mb * 1048576.0) return false;
+    cache_bytes_ += bytes;
+    cache_[file] = r;
+    std::lock_guard lock(mutex_);
+    ++health_.other["cached_files"];
+    return true;
+  }
+
+  // Frame `index` from the cache, else read (and cached while the cache has room); nullopt
+  // (counted, reason in detail) when the file is unusable (it is read again next pass).
   std::optional<ReadFrame> read(std::uint64_t index) {
+    const std::size_t file = index % file_count();
+    if (cache_.empty()) cache_.resize(file_count());
+    if (cache_[file]) return *cache_[file];  // a copy: the frame owns its pixels
+    std::optional<ReadFrame> r = decode(index);
+    if (r) (void)keep(file, *r);
+    return r;
+  }
+
+  // Decodes frame `index` from its file.
+  std::optional<ReadFrame> decode(std::uint64_t index) {
     const std::filesystem::path& path = settings_.files[index % file_count()];
     const std::string name = path.filename().string();
     try {
+      return load(path);
+    } catch (const std::exception& e) {
+      const std::size_t file = index % file_count();
+      std::string reason = name + " skipped: " + e.what();
+      if (log_ && !reported_[file]) {
+        reported_[file] = true;
+        log_(LogLevel::kWarn, "replay: " + reason);
+      }
+      std::lock_guard lock(mutex_);
+      ++health_.dropped_other;
+      last_drop_ = std::move(reason);
+      health_.detail = last_drop_;
+      return std::nullopt;
+    }
+  }
+
+  // The frame of file `path`; throws for a file that cannot be read or has float pixels.
+  ReadFrame load(const std::filesystem::path& path) const {
+    const std::string name = path.filename().string();
+    {
       adapters::LoadedImage image = adapters::read_image(path);
       if (image.pixels.type() == startrack::image::PixelType::kF32) {
         throw InputError(path.string() + ": " + std::to_string(image.bit_depth) +
@@ -207,18 +298,6 @@ class ReplaySource final : public FrameSource {
         r.has_time = true;
       }
       return r;
-    } catch (const std::exception& e) {
-      const std::size_t file = index % file_count();
-      std::string reason = name + " skipped: " + e.what();
-      if (log_ && !reported_[file]) {
-        reported_[file] = true;
-        log_(LogLevel::kWarn, "replay: " + reason);
-      }
-      std::lock_guard lock(mutex_);
-      ++health_.dropped_other;
-      last_drop_ = std::move(reason);
-      health_.detail = last_drop_;
-      return std::nullopt;
     }
   }
 
@@ -232,6 +311,9 @@ class ReplaySource final : public FrameSource {
   std::int64_t start_utc_ns_ = 0;
   std::uint64_t next_index_ = 0;
   std::optional<ReadFrame> pending_;
+  std::vector<std::optional<ReadFrame>> cache_;  // by file: decoded once (settings_.cache_mb)
+  double cache_bytes_ = 0.0;
+  std::size_t preload_next_ = 0;  // the next file preload_until() decodes
 
   // Shared with stop() and health().
   mutable std::mutex mutex_;

@@ -163,6 +163,59 @@ TEST_F(ReplaySourceTest, LoopsAndPaces) {
   EXPECT_EQ(source->health().other.at("passes"), 3u);
 }
 
+// Each file is decoded once and served from memory on the later passes (the cache), so a
+// file overwritten after the first pass still replays as it was; with cache_mb: 0 every
+// pass decodes the file again. Pixels and header values come back identical either way.
+TEST_F(ReplaySourceTest, LaterPassesAreServedFromMemory) {
+  const std::vector<adapters::FitsKeyword> exposure{{"EXPTIME", 0.1, ""}};
+  for (const bool cached : {true, false}) {
+    SCOPED_TRACE(cached ? "cached" : "cache_mb: 0");
+    adapters::write_fits(frames_ / "a.fits", startrack::image::view_of(test_image(100)), exposure);
+    const std::unique_ptr<FrameSource> source =
+        make(std::string("pattern: 'a.fits'\nloop: true\n") + (cached ? "" : "cache_mb: 0\n"));
+    const auto first = source->next_frame(1s);
+    ASSERT_TRUE(first);
+    EXPECT_EQ(first->pixels.at<std::uint16_t>(3, 4), 100);
+    EXPECT_EQ(source->health().other.at("cached_files"), cached ? 1u : 0u);
+    adapters::write_fits(frames_ / "a.fits", startrack::image::view_of(test_image(555)), exposure);
+    const auto second = source->next_frame(1s);
+    ASSERT_TRUE(second);
+    EXPECT_EQ(second->source_sequence, 1u);
+    EXPECT_EQ(second->pixels.at<std::uint16_t>(3, 4), cached ? 100 : 555);
+    EXPECT_DOUBLE_EQ(second->exposure_s, 0.1);
+    EXPECT_EQ(second->origin, "a.fits");
+  }
+}
+
+// preload: the files are in memory before the first frame, so a file overwritten after the
+// source started (and before its turn) still replays as it was; an unreadable file is
+// counted at its turn, not during the preload; next_frame() returns at its timeout while
+// preloading, one file decoded per call at least (zero timeouts: the 4 files of the folder
+// take at most 4 calls).
+TEST_F(ReplaySourceTest, PreloadDecodesEveryFileBeforeTheFirstFrame) {
+  const std::vector<adapters::FitsKeyword> exposure{{"EXPTIME", 0.1, ""}};
+  const std::unique_ptr<FrameSource> source = make("preload: true\n");
+  std::optional<Frame> first;
+  int calls = 0;
+  while (!first && calls < 4) {
+    first = source->next_frame(0ms);
+    ++calls;
+  }
+  ASSERT_TRUE(first) << "no frame after " << calls << " calls";
+  EXPECT_EQ(first->origin, "a.fits");
+  EXPECT_EQ(source->health().other.at("cached_files"), 3u);  // a, b, d (c is unreadable)
+  EXPECT_EQ(source->health().dropped_other, 0u);
+  adapters::write_fits(frames_ / "b.fits", startrack::image::view_of(test_image(555)), exposure);
+  const auto second = source->next_frame(1s);
+  ASSERT_TRUE(second);
+  EXPECT_EQ(second->origin, "b.fits");
+  EXPECT_EQ(second->pixels.at<std::uint16_t>(3, 4), 200);  // as preloaded
+  const auto third = source->next_frame(1s);               // c_bad.fits skipped at its turn: d.png
+  ASSERT_TRUE(third);
+  EXPECT_EQ(third->origin, "d.png");
+  EXPECT_EQ(source->health().dropped_other, 1u);
+}
+
 TEST_F(ReplaySourceTest, StopUnblocks) {
   const std::unique_ptr<FrameSource> source = make("frame_rate_hz: 0.2\n");
   ASSERT_TRUE(source->next_frame(1s));
