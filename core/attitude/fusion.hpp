@@ -87,9 +87,12 @@ struct FusionOptions {
   // 21.1 = probability 1e-4 for a head that agrees.
   double disagreement_chi2 = 21.1;
   bool scale_by_residuals = true;  // per-head a-posteriori variance factor (above)
+  // fuse_head_histories: the number of a head's own frames (nearest the fusion time, at least
+  // one on each side) its attitude is interpolated through (3: quadratic, 4: cubic).
+  int interpolation_frames = 3;
 
   // Throws InputError naming the first value out of range (min_stars >= 2, times >= 0,
-  // ratios > 0).
+  // ratios > 0, interpolation_frames 3..4).
   void validate() const;
 };
 
@@ -108,12 +111,25 @@ enum class HeadOutcome {
 // "not_determined", "residuals", "disagrees"
 const char* to_string(HeadOutcome outcome);
 
+// How a head's stars were brought to the fusion time.
+enum class HeadAlignment {
+  kNone,          // not aligned (dropped before, or simultaneous without a rate)
+  kRate,          // turned at the caller's body rate over dt
+  kInterpolated,  // turned by the head's own frames on both sides (fuse_head_histories)
+};
+const char* to_string(HeadAlignment alignment);  // "none", "rate", "interpolated"
+
 struct HeadContribution {
   std::string head;
   HeadOutcome outcome = HeadOutcome::kUnavailable;
   std::string reason;  // empty when used
   int stars = 0;
-  double dt_s = 0.0;               // fusion time - the head's frame time, s
+  double dt_s = 0.0;  // fusion time - the head's frame time, s
+  HeadAlignment alignment = HeadAlignment::kNone;
+  // kInterpolated: the head's frames the interpolation went through (its newest among them
+  // is at fusion time - dt_s + lead_s: lead_s is the latency the interpolation costs).
+  int interpolation_frames = 0;
+  double lead_s = 0.0;
   double variance_factor = 1.0;    // chi2 / dof of the head's own fit (before max(1, .))
   double residual_ratio = 0.0;     // sqrt(variance_factor): own RMS residual / stated noise
   double disagreement_chi2 = 0.0;  // against the other heads' fusion (0: not tested)
@@ -152,6 +168,42 @@ struct FusedAttitude {
 FusedAttitude fuse_heads(std::span<const HeadObservation> heads, std::int64_t fusion_utc_ns,
                          const std::optional<frames::AngularVelocity>& rate,
                          const FusionOptions& options = {});
+
+// One head's recent frames for fuse_head_histories: each a HeadObservation of the same head
+// (its own installation and time; any order; unavailable frames allowed and skipped).
+struct HeadHistory {
+  std::vector<HeadObservation> frames;
+};
+
+// Fuses the heads at `fusion_utc_ns` from each head's own recent frames: the TIME ALIGNMENT
+// WITHOUT AN EXTERNAL RATE (docs/attitude.md, "Time alignment"). Per head:
+//   - a usable frame within simultaneous_s of the fusion time: taken as is;
+//   - else options.interpolation_frames usable frames within max_age_s, at least one before
+//     and one after the fusion time: the head's attitude at the fusion time is the
+//     polynomial (Lagrange, weights L_j) through its frames' rotation vectors relative to the
+//     frame nearest the fusion time (k), and k's stars are turned by it; the head's error is
+//     then sum_j L_j dtheta_j, so its covariance is sum_j L_j^2 P_j (P_j each frame's own,
+//     variance-factor scaled, base frame; frames independent), which replaces P_k in the
+//     joint covariance: P = P_stars + sum_h J_h (C_h - I_h^-1) J_h^T + the installation and
+//     rate terms of fuse_heads. Interpolation, never extrapolation: the latency is the wait
+//     for the head's frame after the fusion time (HeadContribution::lead_s);
+//   - else, with a `rate`: the frame nearest the fusion time turned at that rate (fuse_heads);
+//   - else the head drops out (no_rate, the reason says which frames were missing).
+// "Usable" frame: available, >= min_stars stars, determined, own residuals within
+// max_residual_ratio. Then the reference-kind, residual and disagreement tests of fuse_heads.
+// Throws InputError as fuse_heads (naming the head and frame), and for a history whose frames
+// name different heads.
+FusedAttitude fuse_head_histories(std::span<const HeadHistory> heads, std::int64_t fusion_utc_ns,
+                                  const std::optional<frames::AngularVelocity>& rate,
+                                  const FusionOptions& options = {});
+
+// The fusion time for fuse_head_histories without a rate: the newest frame time (of any
+// head) at which every live head (one with an available frame within max_age_s of the newest
+// frame of all) has a frame within simultaneous_s or options.interpolation_frames available
+// frames within max_age_s with one on each side. nullopt: no such time (no frames, or a live
+// head's frames do not bracket any; then fuse at newest_frame_utc_ns with a rate, or wait).
+std::optional<std::int64_t> interpolation_fusion_utc_ns(std::span<const HeadHistory> heads,
+                                                        const FusionOptions& options = {});
 
 // The newest mid-exposure among the heads that are not unavailable (nullopt: none), the
 // natural fusion time (the newest head needs no propagation).
