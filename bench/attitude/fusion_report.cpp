@@ -22,7 +22,10 @@
 //                  latest solutions, the fused one included (its own frames in the base frame,
 //                  quadratic: a constant angular acceleration; the rate then shares that
 //                  frame's noise, which the fusion's covariance takes as independent), (b) of an
-//                  INS: the true mean rate plus 1"/s noise per axis. The floor: the same
+//                  INS: the true mean rate plus 1"/s noise per axis, (c) none: the heads' own
+//                  frames (attitude::fuse_head_histories): the zenith head's attitude
+//                  interpolated to the bow45 frame through 3 (quadratic) or 4 (cubic) of its
+//                  frames around it, at the latency of its next frame(s). The floor: the same
 //                  zenith frames fused with a bow45 frame exposed at the same instant (no
 //                  alignment), whose fused covariance (star noise only) is the floor's
 //                  prediction.
@@ -361,6 +364,7 @@ void run_static(const Setup& setup, const char* title, std::vector<Head> heads, 
   });
   Report r;
   r.heads.resize(heads.size());
+  std::size_t histories_differ = 0;
   for (std::size_t i = 0; i < setup.frames; ++i) {
     std::vector<attitude::HeadObservation> obs;
     std::vector<const HeadFrame*> used;
@@ -373,9 +377,24 @@ void run_static(const Setup& setup, const char* title, std::vector<Head> heads, 
     }
     const attitude::FusedAttitude fused =
         attitude::fuse_heads(obs, frames[0][i].utc_ns, std::nullopt);
+    // The daemon's path from frame histories: simultaneous frames are taken as is, so it must
+    // be the same fusion.
+    std::vector<attitude::HeadHistory> histories(obs.size());
+    for (std::size_t h = 0; h < obs.size(); ++h) histories[h].frames = {obs[h]};
+    const attitude::FusedAttitude from_histories =
+        attitude::fuse_head_histories(histories, frames[0][i].utc_ns, std::nullopt);
+    if (from_histories.valid != fused.valid ||
+        (fused.valid &&
+         (attitude::attitude_error_rad(from_histories.base_from_icrs, fused.base_from_icrs).norm() >
+              1e-12 ||
+          (from_histories.covariance_rad2 - fused.covariance_rad2).norm() >
+              1e-9 * fused.covariance_rad2.norm())))
+      ++histories_differ;
     account(r, heads, used, fused, truths[i]);
   }
   print(r, heads);
+  std::printf("  fuse_head_histories (one frame per head) differs from fuse_heads in %zu of %zu\n",
+              histories_differ, setup.frames);
 }
 
 // The moving base: the ship profile's truth, zenith at 10 Hz, bow45 at 5 Hz offset by
@@ -408,7 +427,7 @@ void run_moving(const Setup& setup, std::vector<Head> heads, double offset_ms,
   // Zenith frames j at 0.1 j s; fused frame i pairs zenith frame k = 2 i + 3 with the bow45
   // frame `offset` after it (and, for the floor, one exposed with it). Frames k-3 .. k-1 are
   // the track the rate comes from.
-  const std::size_t zenith_count = 2 * setup.frames + 3;
+  const std::size_t zenith_count = 2 * setup.frames + 4;  // k + 2 for the cubic interpolation
   std::vector<HeadFrame> zenith(zenith_count), bow(setup.frames), bow_with(setup.frames);
   auto truth_at = [&](std::int64_t t) {
     return ship.scene(0, t, heads[0].sensor.exposure_s).base_from_icrs;
@@ -445,8 +464,10 @@ void run_moving(const Setup& setup, std::vector<Head> heads, double offset_ms,
   const double ins_sigma = arcsec_to_rad(1.0);  // rad/s per axis: a marine INS's rate, 1"/s
   std::mt19937_64 ins_rng(setup.seed + 77u);
   std::normal_distribution<double> ins_noise(0.0, ins_sigma);
-  Report floor, tracked, ins;
-  for (Report* r : {&floor, &tracked, &ins}) r->heads.resize(heads.size());
+  Report floor, tracked, ins, interpolated[2];
+  for (Report* r : {&floor, &tracked, &ins, &interpolated[0], &interpolated[1]})
+    r->heads.resize(heads.size());
+  std::vector<double> lead_ms[2];
   std::vector<double> rate_sigma_arcsec_s, rate_error_arcsec_s;
   for (std::size_t i = 0; i < setup.frames; ++i) {
     const std::size_t k = 2 * i + 3;
@@ -490,6 +511,28 @@ void run_moving(const Setup& setup, std::vector<Head> heads, double offset_ms,
       measured->covariance_rad2_s2 = Eigen::Matrix3d::Identity() * ins_sigma * ins_sigma;
     }
     account(ins, heads, {&z, &b}, attitude::fuse_heads(obs, b.utc_ns, measured), b.truth);
+    // No rate: each head's own frames around the fusion time (fuse_head_histories), the
+    // zenith frames the daemon holds once the one after the bow45 frame is in (k - 2 .. k + 1
+    // for the quadratic, .. k + 2 for the cubic), the fusion time the newest all heads bracket.
+    for (int order = 0; order < 2; ++order) {
+      std::vector<attitude::HeadHistory> histories(2);
+      for (std::size_t m = k - 2; m <= k + 1 + static_cast<std::size_t>(order); ++m)
+        histories[0].frames.push_back(observation(0, zenith[m]));
+      histories[1].frames.push_back(observation(1, b));
+      attitude::FusionOptions options;
+      options.interpolation_frames = 3 + order;
+      const std::optional<std::int64_t> t_f =
+          attitude::interpolation_fusion_utc_ns(histories, options);
+      if (t_f != b.utc_ns) {
+        throw InputError("moving: the interpolation's fusion time is not the bow45 frame's (" +
+                         std::to_string(t_f.value_or(0) - b.utc_ns) + " ns off)");
+      }
+      const attitude::FusedAttitude fused =
+          attitude::fuse_head_histories(histories, *t_f, std::nullopt, options);
+      if (fused.heads[0].alignment == attitude::HeadAlignment::kInterpolated)
+        lead_ms[order].push_back(1e3 * fused.heads[0].lead_s);
+      account(interpolated[order], heads, {&z, &b}, fused, b.truth);
+    }
   }
   std::printf(
       "\n-- the floor: %s exposed WITH the %s frame (same scenario, no time alignment) --\n",
@@ -505,14 +548,32 @@ void run_moving(const Setup& setup, std::vector<Head> heads, double offset_ms,
   std::printf("\n-- %.0f ms offset, body rate of an INS (the true mean rate + 1\"/s per axis) --\n",
               offset_ms);
   print(ins, heads);
+  for (int order = 0; order < 2; ++order) {
+    std::printf(
+        "\n-- %.0f ms offset, no rate: fuse_head_histories, the %s head's attitude interpolated "
+        "through %d of its own frames around the fusion time (%s), its covariance through the "
+        "same weights; latency (wait for its frame after the fusion time) median %.0f ms, "
+        "interpolated in %zu of %zu fused frames --\n",
+        offset_ms, heads[0].name.c_str(), 3 + order, order == 0 ? "quadratic" : "cubic",
+        percentile(lead_ms[order], 0.5), lead_ms[order].size(), setup.frames);
+    print(interpolated[order], heads);
+  }
   const char* axis[3] = {"x", "y", "z"};
   std::printf("\n  fused median error per base axis, offset / floor:");
   for (int a = 0; a < 3; ++a) {
-    std::printf("  %s: tracking %.3f\" (%.2fx), INS %.3f\" (%.2fx), floor %.3f\";", axis[a],
-                tracked.fused.median(a), tracked.fused.median(a) / floor.fused.median(a),
-                ins.fused.median(a), ins.fused.median(a) / floor.fused.median(a),
-                floor.fused.median(a));
+    std::printf(
+        "  %s: tracking-rate %.3f\" (%.2fx), INS %.3f\" (%.2fx), interpolated quadratic %.3f\" "
+        "(%.2fx), cubic %.3f\" (%.2fx), floor %.3f\";",
+        axis[a], tracked.fused.median(a), tracked.fused.median(a) / floor.fused.median(a),
+        ins.fused.median(a), ins.fused.median(a) / floor.fused.median(a),
+        interpolated[0].fused.median(a), interpolated[0].fused.median(a) / floor.fused.median(a),
+        interpolated[1].fused.median(a), interpolated[1].fused.median(a) / floor.fused.median(a),
+        floor.fused.median(a));
   }
+  std::printf(
+      "\n  chi-square z: floor %.2f, tracking-rate %.2f, INS %.2f, quadratic %.2f, cubic %.2f",
+      floor.chi.z(), tracked.chi.z(), ins.chi.z(), interpolated[0].chi.z(),
+      interpolated[1].chi.z());
   std::printf("\n");
   std::fflush(stdout);
 }

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -73,6 +76,11 @@ std::string fixed(double value, int decimals) {
 struct Candidate {
   std::size_t index = 0;  // into the input and the contributions
   double dt_s = 0.0;
+  double rate_dt_s = 0.0;  // the dt the caller's rate turned it over (0: not by the rate)
+  bool apparent_references = true;
+  // Interpolated heads: C_h, the covariance of the head's attitude at the fusion time
+  // (sum_j L_j^2 P_j), which replaces I_h^-1 in the joint covariance.
+  std::optional<Eigen::Matrix3d> carried_covariance_rad2;
   Eigen::Matrix3d installation_rad2 = Eigen::Matrix3d::Zero();
   std::vector<VectorObservation> stars;                   // base frame, at the fusion time
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();  // I_h with the sigmas of `stars`
@@ -108,7 +116,11 @@ Joint solve_joint(const std::vector<const Candidate*>& set,
   for (const Candidate* c : set) {
     const Eigen::Matrix3d j = p * c->information;
     joint.covariance_rad2 += j * c->installation_rad2 * j.transpose();
-    j_rate += c->dt_s * j;
+    if (c->carried_covariance_rad2) {
+      joint.covariance_rad2 +=
+          j * (*c->carried_covariance_rad2 - c->information.inverse()) * j.transpose();
+    }
+    j_rate += c->rate_dt_s * j;
   }
   if (rate) joint.covariance_rad2 += j_rate * rate->covariance_rad2_s2 * j_rate.transpose();
   joint.covariance_rad2 = 0.5 * (joint.covariance_rad2 + joint.covariance_rad2.transpose());
@@ -132,6 +144,21 @@ void FusionOptions::validate() const {
     throw_bad_value("max_residual_ratio", max_residual_ratio, source, "must be > 0");
   if (!(disagreement_chi2 > 0.0))
     throw_bad_value("disagreement_chi2", disagreement_chi2, source, "must be > 0");
+  if (interpolation_frames < 3 || interpolation_frames > 4)
+    throw_bad_value("interpolation_frames", interpolation_frames, source,
+                    "must be 3 (quadratic) or 4 (cubic)");
+}
+
+const char* to_string(HeadAlignment alignment) {
+  switch (alignment) {
+    case HeadAlignment::kNone:
+      return "none";
+    case HeadAlignment::kRate:
+      return "rate";
+    case HeadAlignment::kInterpolated:
+      return "interpolated";
+  }
+  return "unknown";
 }
 
 const char* to_string(HeadOutcome outcome) {
@@ -227,74 +254,76 @@ std::optional<std::int64_t> newest_frame_utc_ns(std::span<const HeadObservation>
   return newest;
 }
 
-FusedAttitude fuse_heads(std::span<const HeadObservation> heads, std::int64_t fusion_utc_ns,
-                         const std::optional<frames::AngularVelocity>& rate,
-                         const FusionOptions& options) {
-  options.validate();
+namespace {
+
+void check_rate(const std::optional<frames::AngularVelocity>& rate) {
+  if (!rate) return;
+  if (!rate->base_rad_s.allFinite())
+    throw InputError("fusion body rate (from the caller) is not finite");
+  check_covariance(rate->covariance_rad2_s2, "body rate covariance", "the caller");
+}
+
+// Stage 1 of one head frame: what needs no attitude (availability, stars, age, rate), then
+// the alignment at the caller's rate. The contribution `c` says why when it returns nullopt.
+std::optional<Candidate> candidate_of(const HeadObservation& head, std::size_t index,
+                                      const std::string& source, std::int64_t fusion_utc_ns,
+                                      const std::optional<frames::AngularVelocity>& rate,
+                                      const FusionOptions& options, HeadContribution& c) {
+  c.head = head.head;
+  c.stars = static_cast<int>(head.stars.size());
+  c.dt_s = 1e-9 * static_cast<double>(fusion_utc_ns - head.utc_mid_exposure_ns);
+  if (!head.unavailable.empty()) {
+    c.outcome = HeadOutcome::kUnavailable;
+    c.reason = head.unavailable;
+    return std::nullopt;
+  }
+  check_stars(head, source);
+  if (c.stars < options.min_stars) {
+    c.outcome = HeadOutcome::kTooFewStars;
+    c.reason = std::to_string(c.stars) + " stars, fewer than " + std::to_string(options.min_stars);
+    return std::nullopt;
+  }
+  if (std::fabs(c.dt_s) > options.max_age_s) {
+    c.outcome = HeadOutcome::kStale;
+    c.reason = "frame " + fixed(c.dt_s, 3) + " s from the fusion time, more than " +
+               fixed(options.max_age_s, 3) + " s";
+    return std::nullopt;
+  }
+  if (!rate && std::fabs(c.dt_s) > options.simultaneous_s) {
+    c.outcome = HeadOutcome::kNoRate;
+    c.reason =
+        "frame " + fixed(c.dt_s, 4) + " s from the fusion time and no body rate to bring it there";
+    return std::nullopt;
+  }
+  Candidate candidate;
+  candidate.index = index;
+  candidate.dt_s = c.dt_s;
+  candidate.apparent_references = head.apparent_references;
+  candidate.installation_rad2 = head.installation_covariance_rad2;
   if (rate) {
-    if (!rate->base_rad_s.allFinite())
-      throw InputError("fusion body rate (from the caller) is not finite");
-    check_covariance(rate->covariance_rad2_s2, "body rate covariance", "the caller");
+    candidate.rate_dt_s = c.dt_s;
+    c.alignment = HeadAlignment::kRate;
   }
-  FusedAttitude out;
-  out.utc_ns = fusion_utc_ns;
-  out.heads.resize(heads.size());
-
-  // Stage 1: what needs no attitude (availability, stars, age, rate), then the alignment.
-  std::vector<Candidate> candidates;
-  for (std::size_t k = 0; k < heads.size(); ++k) {
-    const HeadObservation& head = heads[k];
-    const std::string source = head_source(head, k);
-    check_rotation(head.base_from_head, source);
-    check_covariance(head.installation_covariance_rad2, "installation covariance", source);
-    HeadContribution& c = out.heads[k];
-    c.head = head.head;
-    c.stars = static_cast<int>(head.stars.size());
-    c.dt_s = 1e-9 * static_cast<double>(fusion_utc_ns - head.utc_mid_exposure_ns);
-    if (!head.unavailable.empty()) {
-      c.outcome = HeadOutcome::kUnavailable;
-      c.reason = head.unavailable;
-      continue;
-    }
-    check_stars(head, source);
-    if (c.stars < options.min_stars) {
-      c.outcome = HeadOutcome::kTooFewStars;
-      c.reason =
-          std::to_string(c.stars) + " stars, fewer than " + std::to_string(options.min_stars);
-      continue;
-    }
-    if (std::fabs(c.dt_s) > options.max_age_s) {
-      c.outcome = HeadOutcome::kStale;
-      c.reason = "frame " + fixed(c.dt_s, 3) + " s from the fusion time, more than " +
-                 fixed(options.max_age_s, 3) + " s";
-      continue;
-    }
-    if (!rate && std::fabs(c.dt_s) > options.simultaneous_s) {
-      c.outcome = HeadOutcome::kNoRate;
-      c.reason = "frame " + fixed(c.dt_s, 4) +
-                 " s from the fusion time and no body rate to bring it there";
-      continue;
-    }
-    Candidate candidate;
-    candidate.index = k;
-    candidate.dt_s = c.dt_s;
-    candidate.installation_rad2 = head.installation_covariance_rad2;
-    const Eigen::Matrix3d turn =
-        (rate ? base_motion(rate->base_rad_s, c.dt_s) : Eigen::Matrix3d::Identity()) *
-        head.base_from_head;
-    candidate.stars.reserve(head.stars.size());
-    for (const auto& s : head.stars) {
-      candidate.stars.push_back({(turn * s.body).normalized(), s.reference, s.sigma_rad});
-    }
-    candidates.push_back(std::move(candidate));
+  const Eigen::Matrix3d turn =
+      (rate ? base_motion(rate->base_rad_s, c.dt_s) : Eigen::Matrix3d::Identity()) *
+      head.base_from_head;
+  candidate.stars.reserve(head.stars.size());
+  for (const auto& s : head.stars) {
+    candidate.stars.push_back({(turn * s.body).normalized(), s.reference, s.sigma_rad});
   }
+  return candidate;
+}
 
+// Stages 2-5 over the candidates of stage 1: one kind of reference, each head's own fit,
+// the disagreement test, the joint solution. `out.heads` holds every head's contribution.
+FusedAttitude finish(FusedAttitude out, std::vector<Candidate> candidates,
+                     const std::optional<frames::AngularVelocity>& rate,
+                     const FusionOptions& options) {
   // Stage 2: one kind of reference (apparent wins: it is the true attitude).
-  const bool any_apparent = std::any_of(candidates.begin(), candidates.end(), [&](const auto& c) {
-    return heads[c.index].apparent_references;
-  });
+  const bool any_apparent = std::any_of(candidates.begin(), candidates.end(),
+                                        [&](const auto& c) { return c.apparent_references; });
   std::erase_if(candidates, [&](const Candidate& c) {
-    if (heads[c.index].apparent_references == any_apparent) return false;
+    if (c.apparent_references == any_apparent) return false;
     out.heads[c.index].outcome = HeadOutcome::kReferenceKind;
     out.heads[c.index].reason =
         "catalog (J2000) references while other heads have apparent ones (no time?)";
@@ -362,7 +391,7 @@ FusedAttitude fuse_heads(std::span<const HeadObservation> heads, std::int64_t fu
       // Two heads: the test is symmetric; the one whose own fit is worse goes.
       worst = candidates[0].raw_variance_factor >= candidates[1].raw_variance_factor ? 0 : 1;
       const Candidate& other = candidates[1 - worst];
-      why = "it and head '" + heads[other.index].head + "' disagree by chi-square " +
+      why = "it and head '" + out.heads[other.index].head + "' disagree by chi-square " +
             fixed(chi2[worst], 1) + " (3 dof), above " + fixed(options.disagreement_chi2, 1) +
             "; its own residuals are the larger";
     }
@@ -410,6 +439,270 @@ FusedAttitude fuse_heads(std::span<const HeadObservation> heads, std::int64_t fu
     out.stars += static_cast<int>(c->stars.size());
   }
   return out;
+}
+
+// One frame of a head history on its own: usable for the interpolation or not (why), its
+// attitude in the base frame and covariance (sigmas scaled as stage 3 does).
+struct FrameFit {
+  std::string unusable;  // empty: usable
+  double tau_s = 0.0;    // frame time - fusion time
+  Eigen::Matrix3d base_from_icrs = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d covariance_rad2 = Eigen::Matrix3d::Zero();
+};
+
+FrameFit fit_frame(const HeadObservation& f, std::int64_t fusion_utc_ns,
+                   const FusionOptions& options) {
+  FrameFit fit;
+  fit.tau_s = 1e-9 * static_cast<double>(f.utc_mid_exposure_ns - fusion_utc_ns);
+  if (!f.unavailable.empty()) {
+    fit.unusable = "unavailable: " + f.unavailable;
+    return fit;
+  }
+  if (static_cast<int>(f.stars.size()) < options.min_stars) {
+    fit.unusable = std::to_string(f.stars.size()) + " stars";
+    return fit;
+  }
+  std::vector<VectorObservation> stars;
+  stars.reserve(f.stars.size());
+  for (const auto& s : f.stars) {
+    stars.push_back({(f.base_from_head * s.body).normalized(), s.reference, s.sigma_rad});
+  }
+  AttitudeSolution own;
+  try {
+    own = solve_wahba(stars);
+  } catch (const InputError&) {
+    fit.unusable = "not determined";
+    return fit;
+  }
+  const double factor = own.chi_square / (2.0 * static_cast<double>(stars.size()) - 3.0);
+  if (std::sqrt(factor) > options.max_residual_ratio) {
+    fit.unusable = "residuals " + fixed(std::sqrt(factor), 2) + " x the noise";
+    return fit;
+  }
+  const double scale = options.scale_by_residuals ? std::max(1.0, factor) : 1.0;
+  fit.base_from_icrs = own.sensor_from_reference;
+  fit.covariance_rad2 = scale * information_of(stars).inverse();
+  return fit;
+}
+
+// The nodes of the interpolation at tau = 0 among `taus` (frame time - fusion time, s, of
+// usable frames within max_age_s): the nearest before and after, then the nearest others up to
+// `count`; empty when there are not `count` or none on one side.
+std::vector<std::size_t> interpolation_nodes(const std::vector<double>& taus, int count) {
+  std::vector<std::size_t> order(taus.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return std::fabs(taus[a]) < std::fabs(taus[b]); });
+  std::vector<std::size_t> nodes;
+  auto first_with = [&](auto&& pred) {
+    for (std::size_t i : order) {
+      if (pred(taus[i])) return std::optional<std::size_t>(i);
+    }
+    return std::optional<std::size_t>();
+  };
+  const auto before = first_with([](double t) { return t < 0.0; });
+  const auto after = first_with([](double t) { return t > 0.0; });
+  if (!before || !after || static_cast<int>(taus.size()) < count) return nodes;
+  nodes = {*before, *after};
+  for (std::size_t i : order) {
+    if (static_cast<int>(nodes.size()) >= count) break;
+    if (i != *before && i != *after) nodes.push_back(i);
+  }
+  if (static_cast<int>(nodes.size()) < count) nodes.clear();
+  return nodes;
+}
+
+}  // namespace
+
+FusedAttitude fuse_heads(std::span<const HeadObservation> heads, std::int64_t fusion_utc_ns,
+                         const std::optional<frames::AngularVelocity>& rate,
+                         const FusionOptions& options) {
+  options.validate();
+  check_rate(rate);
+  FusedAttitude out;
+  out.utc_ns = fusion_utc_ns;
+  out.heads.resize(heads.size());
+  std::vector<Candidate> candidates;
+  for (std::size_t k = 0; k < heads.size(); ++k) {
+    const HeadObservation& head = heads[k];
+    const std::string source = head_source(head, k);
+    check_rotation(head.base_from_head, source);
+    check_covariance(head.installation_covariance_rad2, "installation covariance", source);
+    auto candidate = candidate_of(head, k, source, fusion_utc_ns, rate, options, out.heads[k]);
+    if (candidate) candidates.push_back(std::move(*candidate));
+  }
+  return finish(std::move(out), std::move(candidates), rate, options);
+}
+
+FusedAttitude fuse_head_histories(std::span<const HeadHistory> heads, std::int64_t fusion_utc_ns,
+                                  const std::optional<frames::AngularVelocity>& rate,
+                                  const FusionOptions& options) {
+  options.validate();
+  check_rate(rate);
+  FusedAttitude out;
+  out.utc_ns = fusion_utc_ns;
+  out.heads.resize(heads.size());
+  std::vector<Candidate> candidates;
+  for (std::size_t k = 0; k < heads.size(); ++k) {
+    const std::vector<HeadObservation>& frames = heads[k].frames;
+    HeadContribution& c = out.heads[k];
+    if (frames.empty()) {
+      c.outcome = HeadOutcome::kUnavailable;
+      c.reason = "no frames";
+      continue;
+    }
+    const std::string head_id = frames.front().head;
+    for (std::size_t j = 0; j < frames.size(); ++j) {
+      const std::string source = head_source(frames[j], k) + ", frame " + std::to_string(j);
+      if (frames[j].head != head_id) {
+        throw InputError("fusion head history #" + std::to_string(k) + ": frame " +
+                         std::to_string(j) + " is of head '" + frames[j].head + "', frame 0 of '" +
+                         head_id + "': one history per head");
+      }
+      check_rotation(frames[j].base_from_head, source);
+      check_covariance(frames[j].installation_covariance_rad2, "installation covariance", source);
+      if (frames[j].unavailable.empty()) check_stars(frames[j], source);
+    }
+    std::vector<FrameFit> fits;
+    fits.reserve(frames.size());
+    for (const auto& f : frames) fits.push_back(fit_frame(f, fusion_utc_ns, options));
+    // The usable frame nearest the fusion time decides the kind of references; without any,
+    // the newest frame says why the head drops.
+    std::optional<std::size_t> nearest;
+    for (std::size_t j = 0; j < fits.size(); ++j) {
+      if (!fits[j].unusable.empty()) continue;
+      if (!nearest || std::fabs(fits[j].tau_s) < std::fabs(fits[*nearest].tau_s)) nearest = j;
+    }
+    if (!nearest) {
+      std::size_t newest = 0;
+      for (std::size_t j = 1; j < frames.size(); ++j) {
+        if (frames[j].utc_mid_exposure_ns > frames[newest].utc_mid_exposure_ns) newest = j;
+      }
+      auto candidate = candidate_of(frames[newest], k, head_source(frames[newest], k),
+                                    fusion_utc_ns, rate, options, c);
+      if (candidate) candidates.push_back(std::move(*candidate));  // then dropped by stage 3
+      continue;
+    }
+    const HeadObservation& near_frame = frames[*nearest];
+    const std::string source = head_source(near_frame, k);
+    if (std::fabs(fits[*nearest].tau_s) <= options.simultaneous_s) {
+      auto candidate = candidate_of(near_frame, k, source, fusion_utc_ns, rate, options, c);
+      if (candidate) candidates.push_back(std::move(*candidate));
+      continue;
+    }
+    std::vector<std::size_t> eligible;
+    std::vector<double> taus;
+    for (std::size_t j = 0; j < fits.size(); ++j) {
+      if (!fits[j].unusable.empty() || std::fabs(fits[j].tau_s) > options.max_age_s) continue;
+      if (frames[j].apparent_references != near_frame.apparent_references) continue;
+      eligible.push_back(j);
+      taus.push_back(fits[j].tau_s);
+    }
+    const std::vector<std::size_t> nodes = interpolation_nodes(taus, options.interpolation_frames);
+    if (nodes.empty()) {
+      // No interpolation: the caller's rate, or the head drops (candidate_of says which).
+      auto candidate = candidate_of(near_frame, k, source, fusion_utc_ns, rate, options, c);
+      if (candidate) {
+        candidates.push_back(std::move(*candidate));
+      } else if (c.outcome == HeadOutcome::kNoRate) {
+        c.reason += "; " + std::to_string(eligible.size()) + " usable frame(s) within " +
+                    fixed(options.max_age_s, 3) + " s, " +
+                    std::to_string(options.interpolation_frames) +
+                    " with one on each side of the fusion time needed to interpolate";
+      }
+      continue;
+    }
+    // The reference frame: the node nearest the fusion time (nodes are sorted so: the nearest
+    // of before/after is one of the first two).
+    std::size_t ref = eligible[nodes[0]];
+    double lead_s = 0.0;
+    for (std::size_t n : nodes) {
+      if (std::fabs(fits[eligible[n]].tau_s) < std::fabs(fits[ref].tau_s)) ref = eligible[n];
+      lead_s = std::max(lead_s, fits[eligible[n]].tau_s);
+    }
+    // phi_j: frame j relative to the reference, base_from_icrs_j = exp(-[phi_j x]) base_ref;
+    // phi(0) = sum_j L_j(0) phi_j, C = sum_j L_j(0)^2 P_j.
+    Eigen::Vector3d phi = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d carried = Eigen::Matrix3d::Zero();
+    for (std::size_t a : nodes) {
+      double weight = 1.0;
+      for (std::size_t b : nodes) {
+        if (b != a) weight *= (0.0 - taus[b]) / (taus[a] - taus[b]);
+      }
+      const FrameFit& fit = fits[eligible[a]];
+      const Eigen::AngleAxisd relative(fit.base_from_icrs * fits[ref].base_from_icrs.transpose());
+      phi += weight * (-relative.angle() * relative.axis());
+      carried += weight * weight * fit.covariance_rad2;
+    }
+    c.head = near_frame.head;
+    c.stars = static_cast<int>(frames[ref].stars.size());
+    c.dt_s = -fits[ref].tau_s;
+    c.alignment = HeadAlignment::kInterpolated;
+    c.interpolation_frames = static_cast<int>(nodes.size());
+    c.lead_s = lead_s;
+    Candidate candidate;
+    candidate.index = k;
+    candidate.dt_s = c.dt_s;
+    candidate.apparent_references = frames[ref].apparent_references;
+    candidate.installation_rad2 = frames[ref].installation_covariance_rad2;
+    candidate.carried_covariance_rad2 = 0.5 * (carried + carried.transpose());
+    const Eigen::Matrix3d turn = base_motion(phi, 1.0) * frames[ref].base_from_head;
+    for (const auto& s : frames[ref].stars) {
+      candidate.stars.push_back({(turn * s.body).normalized(), s.reference, s.sigma_rad});
+    }
+    candidates.push_back(std::move(candidate));
+  }
+  return finish(std::move(out), std::move(candidates), rate, options);
+}
+
+std::optional<std::int64_t> interpolation_fusion_utc_ns(std::span<const HeadHistory> heads,
+                                                        const FusionOptions& options) {
+  options.validate();
+  auto available = [&](const HeadObservation& f) {
+    return f.unavailable.empty() && static_cast<int>(f.stars.size()) >= options.min_stars;
+  };
+  std::optional<std::int64_t> newest;
+  for (const auto& h : heads) {
+    for (const auto& f : h.frames) {
+      if (available(f) && (!newest || f.utc_mid_exposure_ns > *newest))
+        newest = f.utc_mid_exposure_ns;
+    }
+  }
+  if (!newest) return std::nullopt;
+  const auto age_ns = static_cast<std::int64_t>(std::llround(options.max_age_s * 1e9));
+  const auto simultaneous_ns =
+      static_cast<std::int64_t>(std::llround(options.simultaneous_s * 1e9));
+  std::vector<const HeadHistory*> live;
+  std::vector<std::int64_t> times;
+  for (const auto& h : heads) {
+    bool is_live = false;
+    for (const auto& f : h.frames) {
+      if (!available(f)) continue;
+      if (f.utc_mid_exposure_ns >= *newest - age_ns) is_live = true;
+      times.push_back(f.utc_mid_exposure_ns);
+    }
+    if (is_live) live.push_back(&h);
+  }
+  std::sort(times.begin(), times.end(), std::greater<>());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  for (const std::int64_t t : times) {
+    const bool every = std::all_of(live.begin(), live.end(), [&](const HeadHistory* h) {
+      int near = 0;
+      bool before = false, after = false;
+      for (const auto& f : h->frames) {
+        if (!available(f)) continue;
+        const std::int64_t d = f.utc_mid_exposure_ns - t;
+        if (std::abs(d) <= simultaneous_ns) return true;
+        if (std::abs(d) > age_ns) continue;
+        ++near;
+        before = before || d < 0;
+        after = after || d > 0;
+      }
+      return before && after && near >= options.interpolation_frames;
+    });
+    if (every) return t;
+  }
+  return std::nullopt;
 }
 
 }  // namespace startrack::attitude

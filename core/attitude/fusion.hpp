@@ -28,7 +28,10 @@
 //   J_w = P_stars sum_h dt_h I_h, C_w the body rate's covariance (rad^2/s^2): one rate error
 //                             turns every head by dt_h times it (correlated across heads).
 // The rate is taken as independent of the stars of this fusion (true when it comes from
-// earlier fused attitudes or a gyro; conservative otherwise).
+// earlier fused attitudes or a gyro; NOT when it comes from the same frames: then the errors
+// are correlated and the covariance optimistic, docs/attitude.md). Without an external rate,
+// fuse_head_histories aligns each head by interpolating through its own frames around the
+// fusion time, with that head's covariance through the same weights (below).
 //
 // Per-head a-posteriori variance factor (as FrameSolver): each head's star sigmas are scaled
 // by sqrt(max(1, chi2_h / (2 n_h - 3))) of the head's own fit, so one head alone fuses to

@@ -373,6 +373,182 @@ TEST(Fusion, MeanRateFromTrackExactForConstantAcceleration) {
   EXPECT_THROW(mean_rate_between(three, from, from), InputError);
 }
 
+// The time alignment from the heads' own frames (fuse_head_histories), no rate given: the
+// base turns at ~1.2 deg/s with a constant angular acceleration of 0.5 deg/s^2 (the motion is
+// quadratic in its rotation vector, so the quadratic through three frames is exact to the
+// second-order terms of composing rotations, ~1e-7 rad over 0.1 s, below the noise). The up
+// head exposes at 10 Hz (frames 20 ms, 120 ms before and 80 ms after the fusion time), the
+// side head once, at the fusion time. A straight line through two frames would be off by
+// alpha/2 x 0.02 x 0.08 s^2 = 1.4" (more than the 0.3" sigma of a 12-star head's cross axes).
+// The floor: the same base with the up head exposed AT the fusion time (no alignment).
+// Asserted: chi-square of the fused errors against the fused covariance over 1000 trials
+// within 4.5 sd (3N dof, sd sqrt(6N)); the predicted covariance at most the floor's (the
+// quadratic's weights -0.08, 0.96, 0.12 give the up head 0.94 of its frame variance); the
+// measured mean-square error over the floor's within 1.17 (two independent estimates of
+// 3000 squared errors each: the ratio's sd is sqrt(2 x 2 / 3000) = 3.7 %, 4.5 sd = 17 %).
+TEST(Fusion, HistoriesInterpolatedAtTheFloorWithoutARate) {
+  std::mt19937_64 rng(23);
+  const Eigen::Vector3d omega = deg_to_rad(1.0) * Eigen::Vector3d(0.5, -0.3, 1.0);
+  const Eigen::Vector3d alpha = deg_to_rad(0.5) * Eigen::Vector3d(-0.6, 0.8, 0.0);
+  auto turn_over = [&](double tau_s) {  // base_from_icrs(t_f + tau) = turn * base_from_icrs(t_f)
+    return base_motion(omega * tau_s + 0.5 * alpha * tau_s * tau_s, 1.0);
+  };
+  constexpr int kTrials = 1000;
+  double chi_interpolated = 0.0, chi_cubic = 0.0, mse = 0.0, mse_floor = 0.0;
+  double predicted = 0.0, predicted_floor = 0.0;
+  for (int t = 0; t < kTrials; ++t) {
+    const Eigen::Matrix3d truth = random_rotation(rng);  // at the fusion time kT0_ns
+    HeadHistory up, side;
+    for (const double tau : {-0.22, -0.12, -0.02, 0.08}) {
+      up.frames.push_back(observe(rng, "up", kHeadUp, turn_over(tau) * truth, 12, kSigma,
+                                  kT0_ns + static_cast<std::int64_t>(std::llround(tau * 1e9))));
+    }
+    side.frames.push_back(observe(rng, "side", kHeadSide, truth, 12, kSigma, kT0_ns));
+    const std::vector<HeadHistory> heads = {up, side};
+    FusionOptions options;
+    options.scale_by_residuals = false;
+    const FusedAttitude f = fuse_head_histories(heads, kT0_ns, std::nullopt, options);
+    ASSERT_TRUE(f.valid) << f.reason;
+    ASSERT_EQ(f.heads_used, 2) << f.heads[0].reason;
+    EXPECT_EQ(f.heads[0].alignment, HeadAlignment::kInterpolated);
+    EXPECT_EQ(f.heads[0].interpolation_frames, 3);
+    EXPECT_NEAR(f.heads[0].dt_s, 0.02, 1e-9);
+    EXPECT_NEAR(f.heads[0].lead_s, 0.08, 1e-9);  // the latency: the frame 80 ms later
+    EXPECT_EQ(f.heads[1].alignment, HeadAlignment::kNone);
+    const Eigen::Vector3d e = attitude_error_rad(f.base_from_icrs, truth);
+    chi_interpolated += chi_square(e, f.covariance_rad2);
+    mse += e.squaredNorm();
+    predicted += f.covariance_rad2.trace();
+    options.interpolation_frames = 4;
+    const FusedAttitude cubic = fuse_head_histories(heads, kT0_ns, std::nullopt, options);
+    ASSERT_EQ(cubic.heads[0].interpolation_frames, 4);
+    chi_cubic += chi_square(attitude_error_rad(cubic.base_from_icrs, truth), cubic.covariance_rad2);
+    // The floor: the up head exposed with the side head.
+    const std::vector<HeadObservation> together = {
+        observe(rng, "up", kHeadUp, truth, 12, kSigma, kT0_ns), side.frames[0]};
+    FusionOptions plain;
+    plain.scale_by_residuals = false;
+    const FusedAttitude floor = fuse_heads(together, kT0_ns, std::nullopt, plain);
+    ASSERT_EQ(floor.heads_used, 2);
+    const Eigen::Vector3d e_floor = attitude_error_rad(floor.base_from_icrs, truth);
+    mse_floor += e_floor.squaredNorm();
+    predicted_floor += floor.covariance_rad2.trace();
+  }
+  const double dof = 3.0 * kTrials;
+  EXPECT_NEAR(chi_interpolated, dof, 4.5 * std::sqrt(2.0 * dof));
+  EXPECT_NEAR(chi_cubic, dof, 4.5 * std::sqrt(2.0 * dof));
+  EXPECT_LE(predicted, predicted_floor);
+  EXPECT_LT(mse / mse_floor, 1.17);
+}
+
+// Without a frame after the fusion time the head is not extrapolated: it drops (no_rate,
+// saying what interpolation needs), or, given a rate, is turned at that rate as fuse_heads
+// does (the INS path), with the same result.
+TEST(Fusion, HistoriesNeverExtrapolateWithoutARate) {
+  std::mt19937_64 rng(24);
+  const Eigen::Vector3d omega = deg_to_rad(1.0) * Eigen::Vector3d(0.5, -0.3, 1.0);
+  const Eigen::Matrix3d truth = random_rotation(rng);
+  HeadHistory up, side;
+  for (const double tau : {-0.22, -0.12, -0.02}) {
+    up.frames.push_back(observe(rng, "up", kHeadUp, base_motion(omega, tau) * truth, 12, kSigma,
+                                kT0_ns + static_cast<std::int64_t>(std::llround(tau * 1e9))));
+  }
+  side.frames.push_back(observe(rng, "side", kHeadSide, truth, 12, kSigma, kT0_ns));
+  const std::vector<HeadHistory> heads = {up, side};
+  const FusedAttitude f = fuse_head_histories(heads, kT0_ns, std::nullopt);
+  EXPECT_EQ(f.heads[0].outcome, HeadOutcome::kNoRate);
+  EXPECT_NE(f.heads[0].reason.find("one on each side"), std::string::npos) << f.heads[0].reason;
+  EXPECT_EQ(f.contributing(), std::vector<std::string>{"side"});
+  frames::AngularVelocity ins;
+  ins.base_rad_s = omega;
+  ins.covariance_rad2_s2 = Eigen::Matrix3d::Identity() * 1e-12;
+  const FusedAttitude with_rate = fuse_head_histories(heads, kT0_ns, ins);
+  ASSERT_EQ(with_rate.heads_used, 2);
+  EXPECT_EQ(with_rate.heads[0].alignment, HeadAlignment::kRate);
+  const std::vector<HeadObservation> newest = {up.frames[2], side.frames[0]};
+  const FusedAttitude direct = fuse_heads(newest, kT0_ns, ins);
+  EXPECT_LT(attitude_error_rad(with_rate.base_from_icrs, direct.base_from_icrs).norm(), 1e-12);
+  EXPECT_LT((with_rate.covariance_rad2 - direct.covariance_rad2).norm(),
+            1e-9 * direct.covariance_rad2.norm());
+  // A frame at the fusion time is taken as is: the same as fuse_heads of those frames.
+  HeadHistory up_now = up;
+  up_now.frames.push_back(observe(rng, "up", kHeadUp, truth, 12, kSigma, kT0_ns));
+  const std::vector<HeadHistory> now = {up_now, side};
+  const FusedAttitude simultaneous = fuse_head_histories(now, kT0_ns, std::nullopt);
+  const std::vector<HeadObservation> together = {up_now.frames[3], side.frames[0]};
+  const FusedAttitude expected = fuse_heads(together, kT0_ns, std::nullopt);
+  ASSERT_EQ(simultaneous.heads_used, 2);
+  EXPECT_LT(attitude_error_rad(simultaneous.base_from_icrs, expected.base_from_icrs).norm(), 1e-12);
+  EXPECT_LT((simultaneous.covariance_rad2 - expected.covariance_rad2).norm(),
+            1e-9 * expected.covariance_rad2.norm());
+}
+
+// An unusable frame of a head's history (camera down) is skipped: the interpolation goes
+// through the next usable frame after the fusion time (a longer wait, lead_s says so).
+TEST(Fusion, HistoriesSkipUnusableFrames) {
+  std::mt19937_64 rng(25);
+  const Eigen::Matrix3d truth = random_rotation(rng);
+  HeadHistory up, side;
+  for (const double tau : {-0.22, -0.12, -0.02, 0.08, 0.18}) {
+    up.frames.push_back(observe(rng, "up", kHeadUp, truth, 12, kSigma,
+                                kT0_ns + static_cast<std::int64_t>(std::llround(tau * 1e9))));
+  }
+  up.frames[3].unavailable = "camera down";
+  side.frames.push_back(observe(rng, "side", kHeadSide, truth, 12, kSigma, kT0_ns));
+  const std::vector<HeadHistory> heads = {up, side};
+  const FusedAttitude f = fuse_head_histories(heads, kT0_ns, std::nullopt);
+  ASSERT_EQ(f.heads_used, 2) << f.heads[0].reason;
+  EXPECT_EQ(f.heads[0].interpolation_frames, 3);
+  EXPECT_NEAR(f.heads[0].lead_s, 0.18, 1e-9);  // waits for the next usable frame
+  EXPECT_NEAR(f.heads[0].dt_s, 0.02, 1e-9);
+}
+
+TEST(Fusion, HistoriesBadInputNamed) {
+  std::mt19937_64 rng(26);
+  const Eigen::Matrix3d truth = random_rotation(rng);
+  HeadHistory mixed;
+  mixed.frames.push_back(observe(rng, "up", kHeadUp, truth, 12, kSigma, kT0_ns));
+  mixed.frames.push_back(observe(rng, "side", kHeadSide, truth, 12, kSigma, kT0_ns));
+  try {
+    fuse_head_histories(std::vector{mixed}, kT0_ns, std::nullopt);
+    FAIL() << "no throw";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'side'"), std::string::npos) << e.what();
+  }
+  FusionOptions options;
+  options.interpolation_frames = 5;
+  EXPECT_THROW(fuse_head_histories(std::vector<HeadHistory>{}, kT0_ns, std::nullopt, options),
+               InputError);
+  const FusedAttitude none = fuse_head_histories(std::vector<HeadHistory>(1), kT0_ns, std::nullopt);
+  EXPECT_FALSE(none.valid);
+  EXPECT_EQ(none.heads[0].outcome, HeadOutcome::kUnavailable);
+}
+
+// The fusion time: the newest frame time every live head brackets (10 Hz up head, 5 Hz side
+// head 20 ms after every second up frame): not the up head's newest frame (the side head has
+// none after it), but the side head's frame between up frames; a head whose frames are all
+// older than max_age_s before the newest frame, or unavailable, does not hold it back.
+TEST(Fusion, InterpolationFusionTimeNewestBracketed) {
+  auto frame = [](const char* id, double t_s, bool available = true) {
+    HeadObservation h;
+    h.head = id;
+    h.utc_mid_exposure_ns = kT0_ns + static_cast<std::int64_t>(std::llround(t_s * 1e9));
+    h.stars.resize(5);
+    if (!available) h.unavailable = "lost";
+    return h;
+  };
+  std::vector<HeadHistory> heads(4);
+  for (const double t : {0.0, 0.1, 0.2, 0.3}) heads[0].frames.push_back(frame("up", t));
+  for (const double t : {0.02, 0.22}) heads[1].frames.push_back(frame("side", t));
+  heads[2].frames.push_back(frame("dead", -1.0));
+  heads[3].frames.push_back(frame("blind", 0.31, false));
+  EXPECT_EQ(interpolation_fusion_utc_ns(heads), std::optional<std::int64_t>(kT0_ns + 220'000'000));
+  heads[1].frames.pop_back();  // the side head's newest not yet in: the one before
+  EXPECT_EQ(interpolation_fusion_utc_ns(heads), std::optional<std::int64_t>(kT0_ns + 20'000'000));
+  heads[0].frames.resize(2);  // up frames 0, 0.1: only two around 0.02, three needed
+  EXPECT_EQ(interpolation_fusion_utc_ns(heads), std::nullopt);
+}
+
 TEST(Fusion, NewestFrameTimeIgnoresUnavailableHeads) {
   std::vector<HeadObservation> heads(3);
   heads[0].utc_mid_exposure_ns = 10;
