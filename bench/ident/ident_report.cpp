@@ -21,7 +21,7 @@
 //                     [--db-dir DIR] [--seed N] [--centroid-sigma-px 0.2]
 //                     [--frames-from stars|render] [--threads T] [--sensor-dir DIR]
 //                     [--gain-known] [--pattern-stars N] [--first-frame F]
-//                     [--min-snr S] [--no-shape-test] [--config ...|hard]
+//                     [--min-snr S] [--no-shape-test] [--db-mag-limit V] [--config ...|hard]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -430,6 +430,7 @@ struct RenderOptions {
   int pattern_stars = 12;      // brightest image stars combined into LIS patterns (solve's default)
   int first_frame = 0;         // frames first_frame .. first_frame + frames - 1 (debugging)
   double min_snr = -1.0;       // --min-snr: the solver's point-source SNR cut (< 0 = default)
+  double db_mag_limit = 0.0;   // --db-mag-limit: the database's V limit (0 = the config's)
   bool no_shape_test = false;  // --no-shape-test: solver min_psf_chi2 off (-1000)
 };
 
@@ -490,7 +491,9 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   int wrong_stars = 0, false_object_matches = 0, wrong_valid = 0;
   std::vector<double> t_render, t_extract, t_solve, t_track, cross_err, roll_err, cross_sigma,
       roll_sigma, stars_used, stars_rendered, matched_count, variance_factor, centroid_sigma;
-  int class_frames = 0, class_solved = 0;  // frames with >= 8 stars measured at SNR >= 7
+  int class_frames = 0, class_solved = 0;   // frames with >= 8 stars measured at SNR >= 7
+  double v_at_snr7 = 0.0, v_at_snr5 = 0.0;  // the magnitude at truth SNR 7 and 5
+  std::vector<double> faint_predicted, faint_matched;  // faint verification of solved frames
   std::vector<double> stars_above_snr7, stars_measured_snr7, detections_all,
       detections_single_pixel, detections_rejected_sharp, detections_snr7;
   std::vector<double> cross_err_w, roll_err_w, cross_sigma_w, roll_sigma_w;
@@ -533,6 +536,15 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
         above += s.flux_e / std::sqrt(var) >= 7.0 ? 1 : 0;
       }
       stars_above_snr7.push_back(above);
+      // The magnitude at that SNR: F / sqrt(F + n v_b) = S gives F = (S^2 + sqrt(S^4 +
+      // 4 S^2 n v_b)) / 2 e-, V = -2.5 log10(F / (zero point x exposure)).
+      const double n_vb = 4.0 * kPi * d.psf_sigma_px * d.psf_sigma_px * v_b;
+      auto v_at = [&](double snr) {
+        const double f_e = 0.5 * (snr * snr + std::sqrt(std::pow(snr, 4) + 4.0 * snr * snr * n_vb));
+        return -2.5 * std::log10(f_e / (sensor.optics.zero_point_e_per_s * sensor.exposure_s));
+      };
+      v_at_snr7 = v_at(7.0);
+      v_at_snr5 = v_at(5.0);
       // The same as the extractor measures it, and what else it finds (hot pixels, spikes).
       image::ExtractOptions every = extract_options;
       every.max_stars = 0;  // all detections
@@ -621,6 +633,8 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       continue;
     }
     ++solved;
+    faint_predicted.push_back(sol.identification.faint_predicted);
+    faint_matched.push_back(sol.identification.faint_matched);
     if (sol.status == solve::SolveStatus::kDegraded) ++degraded;
     matched_count.push_back(static_cast<double>(sol.matched.size()));
 
@@ -823,6 +837,18 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       "%.0f-%.0f, min %.0f\n",
       percentile(stars_above_snr7, 0.5), percentile(stars_above_snr7, 0.05),
       percentile(stars_above_snr7, 0.95), percentile(stars_above_snr7, 0.0));
+  if (v_at_snr7 != 0.0) {
+    std::printf(
+        "  truth SNR 7 reached at V %.2f, SNR 5 at V %.2f (the catalog depth the sensor sees)\n",
+        v_at_snr7, v_at_snr5);
+  }
+  if (!faint_predicted.empty()) {
+    std::printf(
+        "  faint verification of the solved frames (catalog stars looked up among the detections "
+        "below the SNR cut): predicted median %.0f, found median %.0f (p90 %.0f)\n",
+        percentile(faint_predicted, 0.5), percentile(faint_matched, 0.5),
+        percentile(faint_matched, 0.9));
+  }
   std::printf(
       "  stars measured at SNR >= 7 by the extractor (its snr, within 1.5 px of a rendered "
       "star): median %.0f, 5-95 %% %.0f-%.0f, min %.0f\n",
@@ -953,20 +979,23 @@ int main(int argc, char** argv) {
       ro.min_snr = std::stod(next());
     else if (a == "--no-shape-test")
       ro.no_shape_test = true;
+    else if (a == "--db-mag-limit")
+      ro.db_mag_limit = std::stod(next());
     else {
       std::fprintf(
           stderr,
           "usage: ident_report --catalog FILE [--frames N] [--config all|2|10|20|hard] "
           "[--db-dir DIR] [--seed N] [--centroid-sigma-px S] [--frames-from "
           "stars|render] [--threads T] [--sensor-dir DIR] [--gain-known] [--pattern-stars N] "
-          "[--first-frame F] [--min-snr S] [--no-shape-test]\n"
+          "[--first-frame F] [--min-snr S] [--no-shape-test] [--db-mag-limit V]\n"
           "  --frames-from stars: star lists from the catalog (no pixels; default)\n"
           "  --frames-from render: frames rendered by core/sim, solved by core/solve "
           "(--threads: rendering threads; each solve is timed on its own; --gain-known: the "
           "extractor is given the detector's gain, which startrack solve does not do; "
           "--pattern-stars: LIS pattern stars, default 12 as startrack solve; --first-frame: start "
           "at frame F, for debugging one frame; --min-snr: the solver's min_snr; --no-shape-test: "
-          "solver min_psf_chi2 -1000)\n");
+          "solver min_psf_chi2 -1000; --db-mag-limit: the database's V limit instead of the "
+          "config's)\n");
       return 2;
     }
   }
@@ -1010,8 +1039,10 @@ int main(int argc, char** argv) {
     for (const auto& c : configs) {
       if ((config == "all" && std::string(c.name) != "hard") || config == c.name) {
         if (render) {
-          run_rendered(c, index, catalog, db_dir, std::filesystem::path(sensor_dir) / c.sensor_file,
-                       frames, seed, ro);
+          Config deeper = c;
+          if (ro.db_mag_limit > 0.0) deeper.mag_limit = ro.db_mag_limit;
+          run_rendered(deeper, index, catalog, db_dir,
+                       std::filesystem::path(sensor_dir) / c.sensor_file, frames, seed, ro);
         } else {
           run(c, catalog, db_dir, frames, seed, sigma);
         }

@@ -39,4 +39,23 @@ double false_match_probability(const ChanceMatchInput& in) {
                            binomial_upper_tail(in.matched, in.tested_image_stars, p));
 }
 
+double sequential_hypotheses(int index, int cap) {
+  const int n = std::max(1, cap);
+  // H(n) exactly for small n, else its upper bound ln n + gamma + 1 / (2n) (within 1e-5 at
+  // n = 20, so the factor is never smaller than the exact one).
+  double harmonic = 0.0;
+  if (n <= 20) {
+    for (int i = 1; i <= n; ++i) harmonic += 1.0 / i;
+  } else {
+    harmonic = std::log(static_cast<double>(n)) + 0.5772156649015329 + 0.5 / n;
+  }
+  return std::clamp(index, 1, n) * harmonic;
+}
+
+double combined_p_value(double p1, double p2) {
+  const double t = std::clamp(p1, 0.0, 1.0) * std::clamp(p2, 0.0, 1.0);
+  if (!(t > 0.0)) return 0.0;
+  return std::min(1.0, t * (1.0 - std::log(t)));
+}
+
 }  // namespace startrack::ident

@@ -27,4 +27,20 @@ struct ChanceMatchInput {
 // min(1, hypotheses * P(X >= k)).
 double false_match_probability(const ChanceMatchInput& in);
 
+// The Bonferroni factor of the index-th hypothesis (1-based) of a search that tests at most
+// `cap` of them in a fixed order and stops at the first accepted: index x H(cap), H the
+// harmonic number. Accepting hypothesis h when its own chance probability P_h is <=
+// alpha / (h H(cap)) spends alpha / (h H(cap)) on it, and these sum to <= alpha over the
+// cap, so a wrong match is accepted with probability <= alpha (union bound; no independence
+// between hypotheses needed). The reported false-match probability h H(cap) P_h is the
+// smallest alpha at which h would be accepted. Cheaper than the uniform cap x P_h for the
+// first cap / H(cap) hypotheses (1900 of 20000), where the brightest-first search finds a
+// right match; for cap = 20000, H = 10.48.
+double sequential_hypotheses(int index, int cap);
+
+// Fisher's combination of two independent p-values: P(U1 U2 <= t) = t (1 - ln t) for t =
+// p1 p2 (U1, U2 uniform; conservative for p-values that are only bounded by the uniform, as
+// binomial tails are). Used for the bright and the faint verification of one attitude.
+double combined_p_value(double p1, double p2);
+
 }  // namespace startrack::ident

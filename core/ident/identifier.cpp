@@ -127,9 +127,75 @@ bool refit(const PatternDatabase& db, std::span<const ImageStar> stars,
   return true;
 }
 
+// The faint-detection test of a candidate attitude (docs/identification.md, "Faint
+// verification"). Catalog stars predicted on the detector that the bright verification did
+// not match (and that are neither blended with another prediction nor within 2 r of a tested
+// image star, whose own light or fragments would be no independent evidence) are looked up
+// among the faint detections (below the point-source SNR cut, none of them a tested star,
+// none within 2 r of one). Null hypothesis: the attitude is wrong, so each such prediction
+// falls at a place unrelated to the faint detections, and has one within r with probability
+// q <= N pi r^2 / A (N faint detections considered, A the detector area: the union bound over
+// the detections, whatever their arrangement); the count of predictions that find one is
+// then at most Binomial(m, q) in its upper tail. The faint detections hold the hot pixels and
+// noise peaks that passed the shape test: their density is what q is made of.
+struct FaintEvidence {
+  int predicted = 0;  // m
+  int matched = 0;    // k
+  double p_value = 1.0;
+};
+
+FaintEvidence faint_evidence(std::span<const Prediction> all, std::span<const StarMatch> matches,
+                             std::span<const ImageStar> stars, std::span<const int> tested,
+                             std::span<const ImageStar> faint, const PinholeCamera& camera,
+                             double radius_px) {
+  FaintEvidence out;
+  const double r2 = radius_px * radius_px;
+  const double exclusion2 = 4.0 * r2;  // (2 r)^2
+  auto d2 = [](double ax, double ay, double bx, double by) {
+    return (ax - bx) * (ax - bx) + (ay - by) * (ay - by);
+  };
+  auto near_tested = [&](double x, double y) {
+    for (const int i : tested) {
+      const ImageStar& s = stars[static_cast<std::size_t>(i)];
+      if (d2(s.x_px, s.y_px, x, y) < exclusion2) return true;
+    }
+    return false;
+  };
+  std::vector<const ImageStar*> detections;
+  for (const ImageStar& f : faint) {
+    if (!near_tested(f.x_px, f.y_px)) detections.push_back(&f);
+  }
+  std::vector<char> used(detections.size(), 0);
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const Prediction& p = all[i];
+    const bool matched = std::any_of(matches.begin(), matches.end(),
+                                     [&](const StarMatch& m) { return m.db_star == p.db_star; });
+    if (matched || near_tested(p.x_px, p.y_px)) continue;
+    bool blended = false;
+    for (std::size_t j = 0; j < all.size() && !blended; ++j) {
+      blended = j != i && d2(all[j].x_px, all[j].y_px, p.x_px, p.y_px) < exclusion2;
+    }
+    if (blended) continue;
+    ++out.predicted;
+    for (std::size_t j = 0; j < detections.size(); ++j) {
+      if (!used[j] && d2(detections[j]->x_px, detections[j]->y_px, p.x_px, p.y_px) <= r2) {
+        used[j] = 1;
+        ++out.matched;
+        break;
+      }
+    }
+  }
+  const double area_px2 = static_cast<double>(camera.width_px) * camera.height_px;
+  const double q =
+      std::min(1.0, static_cast<double>(detections.size()) * kPi * r2 / std::max(area_px2, 1.0));
+  out.p_value = binomial_upper_tail(out.matched, out.predicted, q);
+  return out;
+}
+
 struct Verification {
   bool ok = false;
   double false_match_probability = 1.0;
+  int faint_predicted = 0, faint_matched = 0;
   Eigen::Matrix3d r;
   PinholeCamera camera;
   std::vector<StarMatch> matches;
@@ -137,9 +203,10 @@ struct Verification {
 
 // Predict, associate, refit, re-associate at the final radius, and score.
 Verification verify(const PatternDatabase& db, std::span<const ImageStar> stars,
-                    std::span<const int> tested, Eigen::Matrix3d r, PinholeCamera camera,
-                    bool fit_focal, double first_radius_px, double final_radius_px,
-                    int assumed_matches, double hypotheses, std::vector<std::uint32_t>& cone,
+                    std::span<const int> tested, std::span<const ImageStar> faint,
+                    Eigen::Matrix3d r, PinholeCamera camera, bool fit_focal, double first_radius_px,
+                    double final_radius_px, double max_radius_px, int assumed_matches,
+                    double hypotheses, std::vector<std::uint32_t>& cone,
                     std::vector<Prediction>& predicted) {
   Verification v;
   const std::size_t limit = std::max<std::size_t>(2 * tested.size(), 20);
@@ -181,8 +248,23 @@ Verification verify(const PatternDatabase& db, std::span<const ImageStar> stars,
   chance.predicted_stars = static_cast<int>(predicted.size());
   chance.match_radius_px = final_radius_px;
   chance.detector_area_px2 = static_cast<double>(camera.width_px) * camera.height_px;
-  chance.hypotheses = hypotheses;
-  v.false_match_probability = chance.matched <= 0 ? 1.0 : false_match_probability(chance);
+  chance.hypotheses = 1.0;
+  const double bright_p = chance.matched <= 0 ? 1.0 : false_match_probability(chance);
+  if (faint.empty()) {
+    v.false_match_probability = std::min(1.0, std::max(1.0, hypotheses) * bright_p);
+  } else {
+    // The faint detections the catalog predicts: independent evidence (other catalog stars,
+    // other detections), combined with the bright test by Fisher's rule for two p-values.
+    predict(db, r, camera, limit, 2.0 * final_radius_px, cone, predicted, all);
+    const double faint_radius_px =
+        std::clamp(2.0 * final_radius_px, std::min(1.5, max_radius_px), max_radius_px);
+    const FaintEvidence evidence =
+        faint_evidence(all, matches, stars, tested, faint, camera, faint_radius_px);
+    v.faint_predicted = evidence.predicted;
+    v.faint_matched = evidence.matched;
+    v.false_match_probability =
+        std::min(1.0, std::max(1.0, hypotheses) * combined_p_value(bright_p, evidence.p_value));
+  }
   v.ok = true;
   v.r = r;
   v.camera = camera;
@@ -247,7 +329,8 @@ const char* to_string(IdentificationMode mode) {
 }
 
 Identification identify_lost_in_space(const PatternDatabase& db, std::span<const ImageStar> stars,
-                                      int width_px, int height_px, const IdentifyOptions& options) {
+                                      int width_px, int height_px, const IdentifyOptions& options,
+                                      std::span<const ImageStar> faint) {
   if (width_px <= 0 || height_px <= 0) {
     throw_bad_value("detector size", std::to_string(width_px) + "x" + std::to_string(height_px),
                     "identification input", "must be positive");
@@ -288,12 +371,12 @@ Identification identify_lost_in_space(const PatternDatabase& db, std::span<const
     return result;
   }
 
-  // Bonferroni factor of the false-match bound: every database pattern is a hypothesis the
-  // search could test, and it screens at most max_candidates of them; with many false
-  // detections (hot pixels, noise) and a small database the second can be the larger, so
-  // the bound stays honest either way.
-  const double hypotheses = std::max(static_cast<double>(h.pattern_count),
-                                     static_cast<double>(std::max(1, options.max_candidates)));
+  // Bonferroni factor of the false-match bound: the search tests at most max_candidates
+  // hypotheses (database patterns matching an image pattern's shape and scale), in a fixed
+  // order (brightest image stars first), and stops at the first accepted; the candidate
+  // index-th spends its own share of the bound (false_match.hpp, sequential_hypotheses), so
+  // the bound holds over the whole search whatever the database's size.
+  const int candidate_cap = std::max(1, options.max_candidates);
 
   // Field-of-view hypotheses (larger detector dimension).
   std::vector<double> fovs;
@@ -414,8 +497,10 @@ Identification identify_lost_in_space(const PatternDatabase& db, std::span<const
                           return result;
                         }
                         Verification ver =
-                            verify(db, stars, tested, r, camera, true, first_radius,
-                                   options.match_radius_px, 4, hypotheses, cone, predicted);
+                            verify(db, stars, tested, faint, r, camera, true, first_radius,
+                                   options.match_radius_px, options.match_radius_px, 4,
+                                   sequential_hypotheses(result.candidates_verified, candidate_cap),
+                                   cone, predicted);
                         if (!ver.ok) continue;
                         if (ver.false_match_probability <= options.false_match_bound) {
                           result.solved = true;
@@ -423,6 +508,8 @@ Identification identify_lost_in_space(const PatternDatabase& db, std::span<const
                           result.camera = ver.camera;
                           result.matches = std::move(ver.matches);
                           result.false_match_probability = ver.false_match_probability;
+                          result.faint_predicted = ver.faint_predicted;
+                          result.faint_matched = ver.faint_matched;
                           return result;
                         }
                         best_rejected = std::min(best_rejected, ver.false_match_probability);
@@ -441,7 +528,7 @@ Identification identify_lost_in_space(const PatternDatabase& db, std::span<const
 
 Identification track(const PatternDatabase& db, std::span<const ImageStar> stars,
                      const PinholeCamera& camera, const Eigen::Matrix3d& predicted_sensor_from_icrs,
-                     const TrackOptions& options) {
+                     const TrackOptions& options, std::span<const ImageStar> faint) {
   Identification result;
   result.mode = IdentificationMode::kTracking;
   const std::vector<int> order = by_brightness(stars);
@@ -456,9 +543,9 @@ Identification track(const PatternDatabase& db, std::span<const ImageStar> stars
   }
   std::vector<std::uint32_t> cone;
   std::vector<Prediction> predicted;
-  Verification ver =
-      verify(db, stars, tested, predicted_sensor_from_icrs, camera, false, options.search_radius_px,
-             options.match_radius_px, 0, 1.0, cone, predicted);
+  Verification ver = verify(db, stars, tested, faint, predicted_sensor_from_icrs, camera, false,
+                            options.search_radius_px, options.match_radius_px,
+                            options.match_radius_px, 0, 1.0, cone, predicted);
   if (!ver.ok || static_cast<int>(ver.matches.size()) < options.min_matches) {
     result.reason = "too few stars near their predicted positions";
     return result;
@@ -475,6 +562,8 @@ Identification track(const PatternDatabase& db, std::span<const ImageStar> stars
   result.sensor_from_icrs = ver.r;
   result.camera = ver.camera;
   result.matches = std::move(ver.matches);
+  result.faint_predicted = ver.faint_predicted;
+  result.faint_matched = ver.faint_matched;
   return result;
 }
 

@@ -71,19 +71,30 @@ struct Identification {
   int patterns_tried = 0;       // image 4-star patterns looked up
   int candidates_verified = 0;  // database patterns screened (shape, FOV, other stars)
   int full_verifications = 0;   // candidates that reached the full verification
+  // Of the accepted match: catalog stars looked up among the faint detections, and found.
+  int faint_predicted = 0;
+  int faint_matched = 0;
 };
 
 // Lost-in-space. Never throws for star lists that are empty, tiny or garbage: returns
 // solved = false with a reason. Throws InputError for a non-positive detector size.
+// `faint`: detections too faint to be pattern or tested stars (below the point-source SNR
+// cut), used only as evidence: the catalog stars a candidate attitude predicts that the
+// bright verification did not match are looked up among them, and the chance of what is
+// found, from their density and the match radius, joins the false-match probability
+// (docs/identification.md, "Faint verification"). Never matched stars: the attitude and
+// `matches` come from `stars` alone. Empty = the bright test alone.
 Identification identify_lost_in_space(const PatternDatabase& db, std::span<const ImageStar> stars,
                                       int width_px, int height_px,
-                                      const IdentifyOptions& options = {});
+                                      const IdentifyOptions& options = {},
+                                      std::span<const ImageStar> faint = {});
 
 // Tracking from a predicted attitude (catalog frame) and a known camera. solved = false when
-// too few stars match the prediction; the caller then falls back to lost-in-space.
+// too few stars match the prediction; the caller then falls back to lost-in-space. `faint`
+// as for lost-in-space.
 Identification track(const PatternDatabase& db, std::span<const ImageStar> stars,
                      const PinholeCamera& camera, const Eigen::Matrix3d& predicted_sensor_from_icrs,
-                     const TrackOptions& options = {});
+                     const TrackOptions& options = {}, std::span<const ImageStar> faint = {});
 
 // The attitude dt_s later for a constant body rate (rad/s, sensor frame):
 // R(t + dt) = exp(-[omega dt x]) R(t).

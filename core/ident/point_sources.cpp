@@ -62,6 +62,10 @@ PointSources select_point_sources(const std::vector<Detection>& detections,
     }
     if (d.snr < options.min_snr) {
       ++out.rejected_faint;
+      if (d.psf_over_pixel_chi2 >= options.min_psf_chi2) {
+        out.faint.push_back({d.x_px, d.y_px, d.flux});
+        out.faint_detection_index.push_back(static_cast<int>(i));
+      }
       continue;
     }
     if (d.psf_over_pixel_chi2 < options.min_psf_chi2) {
@@ -72,7 +76,8 @@ PointSources select_point_sources(const std::vector<Detection>& detections,
       doubtful.push_back(static_cast<int>(i));
       continue;
     }
-    if (static_cast<int>(out.stars.size()) >= options.max_stars) break;
+    // Past the cut the scan goes on for the faint detections only.
+    if (static_cast<int>(out.stars.size()) >= options.max_stars) continue;
     out.stars.push_back({d.x_px, d.y_px, d.flux});
     out.detection_index.push_back(static_cast<int>(i));
   }
@@ -96,7 +101,8 @@ PointSourceIdentification identify_point_sources(const PatternDatabase& db,
     out.identification.reason = "no point sources among the detections";
     return out;
   }
-  out.identification = identify_lost_in_space(db, out.points.stars, width_px, height_px, identify);
+  out.identification =
+      identify_lost_in_space(db, out.points.stars, width_px, height_px, identify, out.points.faint);
   out.compact_fwhm_px = compact_fwhm_px(detections, points.min_snr);
   if (out.identification.solved || !(out.compact_fwhm_px > 0.0)) return out;
   PointSourceOptions tight = points;
@@ -107,7 +113,8 @@ PointSourceIdentification identify_point_sources(const PatternDatabase& db,
   IdentifyOptions half = identify;
   half.max_verifications = std::max(1, identify.max_verifications / 2);
   half.max_candidates = std::max(1, identify.max_candidates / 2);
-  Identification retry = identify_lost_in_space(db, compact.stars, width_px, height_px, half);
+  Identification retry =
+      identify_lost_in_space(db, compact.stars, width_px, height_px, half, compact.faint);
   if (retry.solved) {
     out.identification = std::move(retry);
     out.points = std::move(compact);

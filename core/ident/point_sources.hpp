@@ -49,6 +49,11 @@ struct PointSources {
   int rejected_wide = 0;
   int rejected_faint = 0;
   int rejected_sharp = 0;  // failed the shape test (a single bright pixel)
+  // The detections below min_snr that pass the width and shape tests: not stars to build on,
+  // but the evidence of the faint verification (identify_lost_in_space's `faint`); brightest
+  // first, with their index in the input.
+  std::vector<ImageStar> faint;
+  std::vector<int> faint_detection_index;
 };
 
 // The width of the compact population: the SNR-weighted mode of ln FWHM over the detections
@@ -59,7 +64,7 @@ struct PointSources {
 double compact_fwhm_px(const std::vector<Detection>& detections, double min_snr);
 
 // `detections` brightest first. Output: the confident stars, then the doubtful ones
-// (kConfidentPsfChi2), each group brightest first.
+// (kConfidentPsfChi2), each group brightest first; and the faint ones (PointSources::faint).
 PointSources select_point_sources(const std::vector<Detection>& detections,
                                   const PointSourceOptions& options = {});
 

@@ -274,7 +274,8 @@ ident::Identification FrameSolver::identify(const std::vector<ident::Detection>&
   ident::Identification id;
   if (options_.tracking && prior != nullptr && points.stars.size() >= 4 &&
       prior->camera.width_px == width && prior->camera.height_px == height) {
-    id = ident::track(db_, points.stars, prior->camera, prior->sensor_from_icrs, options_.track);
+    id = ident::track(db_, points.stars, prior->camera, prior->sensor_from_icrs, options_.track,
+                      points.faint);
     if (id.solved) return id;
   }
   ident::IdentifyOptions identify = options_.identify;
@@ -304,8 +305,8 @@ ident::Identification FrameSolver::confirmed_through_model(const ident::PointSou
   // Confirm the match with the calibrated camera: predict every catalog star through the
   // model's focal length from the lost-in-space attitude, re-associate and re-test the
   // significance, as tracking does.
-  ident::Identification confirmed =
-      ident::track(db_, points.stars, nominal_camera(model), id.sensor_from_icrs, options_.track);
+  ident::Identification confirmed = ident::track(db_, points.stars, nominal_camera(model),
+                                                 id.sensor_from_icrs, options_.track, points.faint);
   if (!confirmed.solved) {
     id.solved = false;
     id.reason = "lost-in-space match not confirmed through the sensor model's focal length (" +

@@ -119,6 +119,89 @@ TEST(LostInSpace, SolvesSyntheticFramesWithoutWrongMatches) {
   EXPECT_GE(rich, frames / 2);  // the test is about something
 }
 
+// The sequential Bonferroni factors spend at most the whole bound over the search's cap
+// (sum of 1 / (h H(cap)) <= 1, and within 1e-4 of it: the harmonic bound is tight), and
+// Fisher's combination is a p-value: P(combined <= a) = a for two independent uniforms,
+// within the binomial noise of the Monte Carlo (200000 draws, 4 sigma).
+TEST(FalseMatch, SequentialFactorsAndFisherCombination) {
+  for (const int cap : {1, 7, 20, 21, 20000}) {
+    double spent = 0.0;
+    for (int h = 1; h <= cap; ++h) spent += 1.0 / sequential_hypotheses(h, cap);
+    EXPECT_LE(spent, 1.0 + 1e-12) << cap;
+    EXPECT_GT(spent, 1.0 - 1e-4) << cap;
+  }
+  EXPECT_NEAR(sequential_hypotheses(1, 20000), 10.48, 0.01);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const int draws = 200000;
+  for (const double a : {0.1, 0.01, 0.001}) {
+    int below = 0;
+    for (int i = 0; i < draws; ++i) below += combined_p_value(u(rng), u(rng)) <= a ? 1 : 0;
+    const double sigma = std::sqrt(draws * a * (1.0 - a));
+    EXPECT_NEAR(below, draws * a, 4.0 * sigma) << a;
+  }
+  EXPECT_DOUBLE_EQ(combined_p_value(1.0, 1.0), 1.0);
+  EXPECT_DOUBLE_EQ(combined_p_value(0.0, 0.5), 0.0);
+}
+
+// A sparse frame (issue 18): 6 catalog stars and 3 false ones bright enough to build
+// patterns on, the rest of the field's stars only among 60 faint false detections (hot
+// pixels and noise peaks that passed the shape test). The bright test alone cannot reach
+// 1e-9: 2 chance matches of 5 stars at p ~ 2e-4 give ~3e-7 before any Bonferroni factor.
+// With the faint detections the catalog predicts it does, every match right; and pure
+// noise, bright and faint, never solves.
+TEST(LostInSpace, SparseFramesSolveOnTheFaintDetectionsTheCatalogPredicts) {
+  const PatternDatabase& db = test_database();
+  std::mt19937_64 rng(2018);
+  std::uniform_real_distribution<double> ux(-0.5, 1023.5), uy(-0.5, 767.5), u(0.0, 1.0);
+  IdentifyOptions options;
+  options.fov_estimate_rad = deg_to_rad(15.0);
+  int frames = 0, solved = 0, solved_bright_only = 0, wrong = 0;
+  for (int f = 0; f < 40; ++f) {
+    StarListSimOptions sim = sim_options(15.0);
+    sim.false_stars = 0;
+    const Eigen::Matrix3d truth = random_attitude(rng);
+    const auto frame = simulate_star_list(db, truth, sim, rng);
+    if (frame.stars.size() < 12) continue;  // 6 bright + at least 6 faint real stars
+    ++frames;
+    std::vector<ImageStar> bright(frame.stars.begin(), frame.stars.begin() + 6);
+    std::vector<std::int64_t> bright_truth(frame.truth.begin(), frame.truth.begin() + 6);
+    for (int i = 0; i < 3; ++i) {  // false, ranked among the real ones
+      bright.push_back({ux(rng), uy(rng), bright[static_cast<std::size_t>(i)].flux * 0.99});
+      bright_truth.push_back(-1);
+    }
+    std::vector<ImageStar> faint(frame.stars.begin() + 6, frame.stars.end());
+    for (int i = 0; i < 60; ++i) faint.push_back({ux(rng), uy(rng), 1e-6 * u(rng)});
+    const Identification alone = identify_lost_in_space(db, bright, 1024, 768, options);
+    solved_bright_only += alone.solved ? 1 : 0;
+    const Identification id = identify_lost_in_space(db, bright, 1024, 768, options, faint);
+    if (!id.solved) continue;
+    ++solved;
+    EXPECT_LE(id.false_match_probability, 1e-9);
+    EXPECT_GE(id.faint_matched, 3);
+    for (const auto& m : id.matches) {
+      if (bright_truth[static_cast<std::size_t>(m.image_index)] !=
+          static_cast<std::int64_t>(m.db_star)) {
+        ++wrong;
+      }
+    }
+  }
+  ASSERT_GE(frames, 15);  // the test is about something
+  EXPECT_EQ(solved_bright_only, 0);
+  EXPECT_EQ(wrong, 0);
+  // A frame fails only when no 4 of its 6 bright stars verify (2 of the 3 false stars close
+  // to a real one, or the 6 real stars nearly collinear): allow 1 in 10.
+  EXPECT_GE(solved, frames * 9 / 10) << solved << " of " << frames;
+
+  for (int trial = 0; trial < 10; ++trial) {
+    std::vector<ImageStar> bright, faint;
+    for (int i = 0; i < 12; ++i) bright.push_back({ux(rng), uy(rng), 1.0 + u(rng)});
+    for (int i = 0; i < 150; ++i) faint.push_back({ux(rng), uy(rng), 1e-6 * u(rng)});
+    const Identification id = identify_lost_in_space(db, bright, 1024, 768, options, faint);
+    EXPECT_FALSE(id.solved) << "trial " << trial << ": P " << id.false_match_probability;
+  }
+}
+
 // Random star lists (pure noise) and too few stars: never solved, always a reason.
 TEST(LostInSpace, NoiseAndTinyInputsAreRejected) {
   const PatternDatabase& db = test_database();

@@ -89,6 +89,27 @@ TEST(PointSources, SinglePixelDefectsAreDroppedOrRankedLast) {
   EXPECT_EQ(stars, 0);
 }
 
+// The faint verification's list: the detections below the SNR cut that pass the width and
+// shape tests, brightest first, also past the max_stars cut; single-pixel defects stay out.
+TEST(PointSources, FaintDetectionsAreKeptForVerificationOnly) {
+  std::vector<Detection> d;
+  for (int i = 0; i < 30; ++i) d.push_back({10.0 + i, 10.0, 100.0 - i, 20.0, 2.0, 100.0});
+  for (int i = 0; i < 8; ++i) d.push_back({10.0 + i, 30.0, 50.0 - i, 3.5, 2.0, 6.0});   // faint
+  for (int i = 0; i < 5; ++i) d.push_back({10.0 + i, 50.0, 40.0 - i, 3.5, 0.5, -5.0});  // defects
+  for (int i = 0; i < 4; ++i) d.push_back({10.0 + i, 70.0, 30.0 - i, 3.5, 9.0, 6.0});   // wide
+  PointSourceOptions o;
+  o.max_stars = 20;
+  const PointSources p = select_point_sources(d, o);
+  EXPECT_EQ(p.stars.size(), 20u);
+  ASSERT_EQ(p.faint.size(), 8u);
+  ASSERT_EQ(p.faint_detection_index.size(), 8u);
+  for (std::size_t k = 0; k < p.faint.size(); ++k) {
+    EXPECT_EQ(p.faint[k].y_px, 30.0);
+    EXPECT_EQ(p.faint_detection_index[k], 30 + static_cast<int>(k));
+  }
+  EXPECT_EQ(p.rejected_faint, 13);  // the 8 kept for verification and the 5 defects
+}
+
 TEST(PointSources, TooFewWidthsGiveNoCompactWidth) {
   std::vector<Detection> d(5, Detection{1.0, 1.0, 100.0, 50.0, 1.8});
   EXPECT_EQ(compact_fwhm_px(d, 5.0), 0.0);
