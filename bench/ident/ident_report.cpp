@@ -1033,7 +1033,7 @@ int main(int argc, char** argv) {
         {"20", 1024, 1024, 20.0, 6.0, 16.0, 24.0, 0.01, "wide-20deg.yaml", 2, 0.1},
         // Issue 18's hard class (not in "all"): 8-bit, ~1 ADU quantised noise, background
         // near 0, 2895 hot pixels and ~1450 impulse spikes of 5-40 ADU per frame.
-        {"hard", 1392, 1040, 6.07, 7.5, 5.0, 7.5, 0.01, "hard-8bit.yaml", 0, 0.0},
+        {"hard", 1392, 1040, 6.07, 8.0, 5.0, 7.5, 0.01, "hard-8bit.yaml", 0, 0.0},
     };
     int index = 0;
     for (const auto& c : configs) {

@@ -13,7 +13,9 @@
 // Solved with `startrack solve`'s default options through the simulator's true (nominal)
 // sensor model. --sensor FILE renders that sensor file instead (config/sensors/hard-8bit.yaml
 // is the hard set's sensor: its own hot pixels and impulse spikes, core/sim/detector). An
-// attitude is WRONG when it is more than 60" from the truth; z is the chi-square z of the
+// attitude is WRONG when it is more than 60" from the truth across the boresight, or in roll
+// by more than 60" and 5 of its own roll sigmas (a right solution on 5 close stars can be 90"
+// off in roll at 2 sigma); z is the chi-square z of the
 // errors against the solutions' covariances (3 dof per frame; |z| < 3 = consistent).
 //
 // usage: bench_pixel_correction [--catalog build/state/catalog.stcat] [--db-dir build/state]
@@ -102,7 +104,9 @@ image::Image render_with_hot(const sim::SensorDescription& s, const std::vector<
 
 ident::PatternDatabase database(const catalog::StarCatalog& catalog,
                                 const std::filesystem::path& dir) {
-  const auto path = dir / "bench_pixel_correction_5.0-7.5deg_V7.0.stpdb";
+  // V 8: the stars the hard sensor detects (truth SNR 5, the point-source cut, at V 7.9), as
+  // ident_report's hard database, so the faint verification has them to predict.
+  const auto path = dir / "bench_pixel_correction_5.0-7.5deg_V8.0.stpdb";
   if (std::filesystem::exists(path)) {
     try {
       return ident::PatternDatabase::open(path);
@@ -114,7 +118,7 @@ ident::PatternDatabase database(const catalog::StarCatalog& catalog,
   ident::DatabaseBuildOptions o;
   o.fov_min_rad = deg_to_rad(5.0);
   o.fov_max_rad = deg_to_rad(7.5);
-  o.mag_limit = 7.0;
+  o.mag_limit = 8.0;
   const auto input = ident::database_input_from_catalog(catalog, o.mag_limit);
   ident::write_database_file(path,
                              ident::build_pattern_database(input, o, catalog.source_checksum()));
@@ -134,6 +138,7 @@ struct Tally {
   std::vector<double> error_arcsec, t_ms;
   int masked = 0;
   int no_stars = 0, not_identified = 0;
+  int wide_roll = 0;                  // right, roll error > 60" but within 5 of its sigmas
   std::vector<double> point_sources;  // of the frames not solved
   void add(const solve::FrameSolution& s, const sim::SceneTruth& truth, double t) {
     ++frames;
@@ -144,10 +149,24 @@ struct Tally {
       return;
     }
     const Eigen::Vector3d e = attitude::attitude_error_rad(s.base_from_icrs, truth.base_from_icrs);
-    if (rad_to_arcsec(e.norm()) > 60.0) {
+    // WRONG: a misidentification, off by arcminutes at least (a star named as its neighbour
+    // moves the attitude by pixels, 15.7" each): more than 60" across the boresight, or in
+    // roll more than 60" and 5 of the frame's own roll sigmas (a right solution on 5 close
+    // stars has a roll sigma of ~50", so 60" alone would call it wrong).
+    const double cross_arcsec = rad_to_arcsec(std::hypot(e.x(), e.y()));
+    const double roll_arcsec = std::fabs(rad_to_arcsec(e.z()));
+    const bool roll_off = roll_arcsec > std::max(60.0, 5.0 * rad_to_arcsec(s.sigma_roll_rad));
+    if (cross_arcsec > 60.0 || roll_off) {
       ++wrong;
+      std::printf(
+          "    WRONG frame %d: error cross-boresight %.1f\" roll %.1f\" (sigma %.1f\" / %.1f\"), "
+          "%zu stars matched, false-match probability %.2g, %s\n",
+          frames - 1, cross_arcsec, roll_arcsec, rad_to_arcsec(s.sigma_cross_boresight_rad),
+          rad_to_arcsec(s.sigma_roll_rad), s.matched.size(), s.false_match_probability,
+          solve::to_string(s.status));
       return;
     }
+    if (roll_arcsec > 60.0) ++wide_roll;
     ++solved;
     error_arcsec.push_back(rad_to_arcsec(std::hypot(e.x(), e.y())));
     chi += e.dot(s.covariance_rad2.inverse() * e);
@@ -166,8 +185,10 @@ struct Tally {
         "%5.2f\"  %6.1f ms/frame  masked %d px\n",
         label, solved, frames, 100.0 * solved / std::max(frames, 1), wrong, z, median(error_arcsec),
         median(t_ms), masked);
-    std::printf("  %-44s not solved: %d no_stars, %d not_identified (median %.0f point sources)\n",
-                "", no_stars, not_identified, median(point_sources));
+    std::printf(
+        "  %-44s not solved: %d no_stars, %d not_identified (median %.0f point sources); "
+        "solved with roll > 60\" (< 5 sigma): %d\n",
+        "", no_stars, not_identified, median(point_sources), wide_roll);
   }
 };
 

@@ -273,7 +273,7 @@ Verification verify(const PatternDatabase& db, std::span<const ImageStar> stars,
 }
 
 // True when enough of the pattern stars outside the candidate have a catalog star within
-// radius_px of where the candidate attitude puts them on the sky: 2 of >= 4, 1 of 1-3.
+// radius_px of where the candidate attitude puts them on the sky: 2 of >= 6, 1 of 1-5.
 bool others_match(const PatternDatabase& db, std::span<const ImageStar> stars,
                   std::span<const int> pattern_stars,
                   const std::array<std::size_t, 4>& in_candidate, const Eigen::Matrix3d& r,
@@ -288,7 +288,10 @@ bool others_match(const PatternDatabase& db, std::span<const ImageStar> stars,
     db.cone(sky, radius_px / camera.focal_px, db.header().mag_limit, cone);
     if (!cone.empty()) ++hits;
   }
-  const int required = others >= 4 ? 2 : (others >= 1 ? 1 : 0);
+  // A sparse list (fewer than 6 others: a frame of 5-6 real stars among false detections)
+  // leaves a right candidate 1 other real star at most; the screen only saves time (the full
+  // verification decides), so it then asks for 1.
+  const int required = others >= 6 ? 2 : (others >= 1 ? 1 : 0);
   return hits >= required;
 }
 
