@@ -501,6 +501,7 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   std::vector<double> t_cpu;  // thread CPU time of the whole solve call (extraction included)  //
                               // |error| / the frame's own sigma
   ChiSquare chi, chi_raw, chi_weighted;
+  ChiSquare chi_sparse, chi_rich;  // frames with < 8 / >= 8 stars matched
   CentroidErrors all, isolated, blended, faint, middle, bright;
   std::vector<std::string> failures;
   std::normal_distribution<double> normal(0.0, 1.0);
@@ -739,6 +740,7 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
     cross_norm.push_back(std::fabs(z.y()));
     roll_norm.push_back(std::fabs(z.z()));
     chi.add(e, sol.covariance_rad2);
+    (sol.matched.size() < 8 ? chi_sparse : chi_rich).add(e, sol.covariance_rad2);
 
     // Diagnostics: the covariance before the variance factor, the centroid errors against
     // the truth, and an attitude weighted star by star with the extractor's own errors.
@@ -917,6 +919,10 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       percentile(centroid_sigma, 0.5), percentile(variance_factor, 0.5),
       percentile(variance_factor, 0.9));
   std::printf("    chi-square without the variance factor: z = %.2f\n", chi_raw.z());
+  std::printf(
+      "    chi-square by stars matched: < 8: %.1f for %.0f dof (z = %.2f); >= 8: %.1f for %.0f "
+      "dof (z = %.2f)\n",
+      chi_sparse.sum, chi_sparse.dof(), chi_sparse.z(), chi_rich.sum, chi_rich.dof(), chi_rich.z());
   all.print("centroid vs truth, all matched:");
   isolated.print("  isolated:");
   blended.print("  blended (neighbour < 4 sigma+2 px):");
