@@ -150,3 +150,16 @@ source:
     weather: {pressure_hpa: 0.0, temperature_c: 10.0, relative_humidity: 0.5,
               wavelength_um: 0.55}
     # truth_file: /tmp/startrack-truth.jsonl   # simulator truth per frame, JSON lines
+
+# Several camera heads on one base (docs/operations.md, "heads"): instead of the top-level
+# sensor_model and source, a list of heads, each its own id, sensor_model, source and
+# mounting; the fused attitude is then the sensor's main output (Attitude head "").
+# heads:
+#   - id: zenith
+#     sensor_model: {calibration_file: /var/lib/startrack/zenith-cal.json}
+#     source: {type: aravis, aravis: {address: 192.168.10.21}}
+#   - id: side
+#     sensor_model: {calibration_file: /var/lib/startrack/side-cal.json}
+#     source: {type: aravis, aravis: {address: 192.168.10.22}}
+#     mounting: {boresight_elevation_deg: 45.0, boresight_azimuth_deg: 90.0, rotation_deg: 0.0}
+# fusion: {max_age_s: 0.5}

@@ -13,7 +13,8 @@ add_library(startrack_daemon_service STATIC
   service/instance_lock.cpp
   service/daemon_service.cpp
   service/first_start.cpp
-  service/ros2_output.cpp)
+  service/ros2_output.cpp
+  service/head_fusion.cpp)
 target_link_libraries(startrack_daemon_service
   PUBLIC startrack_pipeline startrack_dds startrack_ros2 startrack_calibration_manager startrack_daemon_config
          startrack_systemd startrack_plugins spdlog::spdlog

@@ -56,7 +56,10 @@ nlohmann::json attitude_to_json(const Attitude& a) {
                    {"calibration_id", to_string(a.calibration_id)},
                    {"sensor_model", to_string(a.sensor_model)},
                    {"latency_s", static_cast<double>(a.latency_ns) * 1e-9},
-                   {"reason", to_string(a.reason)}};
+                   {"reason", to_string(a.reason)},
+                   {"head", to_string(a.head)},
+                   {"heads_used", to_string(a.heads_used)},
+                   {"heads_configured", a.heads_configured}};
   for (double c : a.covariance_rad2) j["covariance_rad2"].push_back(number(c));
   if (a.local_level_valid) {
     j["yaw_deg"] = deg(a.yaw_rad);
@@ -100,7 +103,9 @@ nlohmann::json health_to_json(const SensorHealth& h) {
           {"workers", h.workers},
           {"queue_depth", h.queue_depth},
           {"queue_capacity", h.queue_capacity},
-          {"software_version", to_string(h.software_version)}};
+          {"software_version", to_string(h.software_version)},
+          {"head", to_string(h.head)},
+          {"heads_status", to_string(h.heads_status)}};
 }
 
 nlohmann::json status_to_json(const CalibrationStatus& s) {

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "adapters/config/dds_security_yaml.hpp"
+#include "adapters/config/mounting_yaml.hpp"
 #include "adapters/config/sensor_model_yaml.hpp"
 #include "adapters/config/yaml_reader.hpp"
 #include "adapters/ros2/ros_names.hpp"
@@ -315,6 +316,80 @@ SourceSettings read_source(MapReader& root) {
   return s;
 }
 
+// ---- heads --------------------------------------------------------------------------------
+
+bool valid_head_id(const std::string& id) {
+  return id.size() <= 16 && valid_sensor_id(id);
+}
+
+// The camera an aravis head names ("address 10.0.0.5", "serial ABC"), "" for other sources.
+std::string camera_of(const SourceSettings& source) {
+  if (source.type != "aravis" || !source.section.IsMap()) return "";
+  for (const char* key : {"address", "device_id", "serial"}) {
+    const YAML::Node v = source.section[key];
+    if (v && v.IsScalar()) return std::string(key) + " " + v.as<std::string>();
+  }
+  return "";
+}
+
+// heads: a list of {id, source, sensor_model, mounting}; ids unique, no camera twice.
+std::vector<HeadSettings> read_heads(MapReader& root) {
+  const YAML::Node list = root.node("heads");
+  if (!list.IsSequence() || list.size() == 0) {
+    root.fail("heads",
+              "must be a list of one or more heads ({id, source, sensor_model, mounting})");
+  }
+  for (const char* key : {"source", "sensor_model"}) {
+    if (root.has(key)) {
+      root.fail(key, "cannot be combined with heads: give each head its own " + std::string(key));
+    }
+  }
+  std::vector<HeadSettings> heads;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string path = "heads[" + std::to_string(i) + "]";
+    if (!list[i].IsMap()) {
+      throw InputError(path + " (from " + root.where("heads") +
+                       ") must be a map {id, source, sensor_model, mounting}");
+    }
+    MapReader h(list[i], path, root.origin());
+    h.allow({"id", "source", "sensor_model", "mounting"});
+    HeadSettings head;
+    head.key_path = path;
+    const std::optional<std::string> id = h.text("id");
+    if (!id) h.fail_missing("id", "every head needs an id (e.g. zenith, port)");
+    if (!valid_head_id(*id))
+      h.fail("id", "must be 1 to 16 characters of A-Z, a-z, 0-9, '_' and '-'");
+    for (const HeadSettings& other : heads) {
+      if (other.id == *id)
+        h.fail("id", "is also the id of " + other.key_path + ": ids must differ");
+    }
+    head.id = *id;
+    head.sensor_model = read_sensor_model_section(h);
+    head.source = read_source(h);
+    if (h.has("mounting")) {
+      MapReader m = h.map("mounting");
+      head.base_from_head = config::read_mounting(m);
+    }
+    const std::string camera = camera_of(head.source);
+    for (const HeadSettings& other : heads) {
+      if (!camera.empty() && camera == camera_of(other.source)) {
+        h.fail("source", "names the camera (" + camera + ") of " + other.key_path + " (head '" +
+                             other.id + "'): each head needs its own camera");
+      }
+    }
+    heads.push_back(std::move(head));
+  }
+  return heads;
+}
+
+FusionSettings read_fusion(MapReader& r) {
+  r.allow({"max_age_s", "min_stars"});
+  FusionSettings f;
+  f.max_age_s = r.real("max_age_s", Bounds::above(0.0, 10.0), "s").value_or(f.max_age_s);
+  f.min_stars = static_cast<int>(r.integer("min_stars", 2, 1000, "stars").value_or(f.min_stars));
+  return f;
+}
+
 }  // namespace
 
 Settings parse_settings(const YAML::Node& root, const std::string& source_name,
@@ -326,9 +401,10 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
                      "required)");
   }
   MapReader r(root, "", config::Origin{source_name, config_dir});
-  r.allow({"sensor_id", "log_level", "log_target", "state_dir", "catalog", "database", "dds",
-           "sensor_model", "site", "position", "time", "weather", "pipeline", "solver",
-           "calibration", "health", "systemd", "ros2", "source"});
+  r.allow({"sensor_id", "log_level",    "log_target",  "state_dir", "catalog", "database",
+           "dds",       "sensor_model", "site",        "position",  "time",    "weather",
+           "pipeline",  "solver",       "calibration", "health",    "systemd", "ros2",
+           "source",    "heads",        "fusion"});
   Settings s;
   s.source_name = source_name;
   s.config_dir = config_dir;
@@ -361,7 +437,17 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
     s.dds.domain_id = static_cast<int>(dds.integer("domain_id", 0, 230).value_or(s.dds.domain_id));
     s.dds.security = read_dds_security(dds);
   }
-  s.sensor_model = read_sensor_model_section(r);
+  if (r.has("heads")) {
+    s.heads = read_heads(r);
+    s.sensor_model = s.heads.front().sensor_model;
+    s.source = s.heads.front().source;
+  } else {
+    s.sensor_model = read_sensor_model_section(r);
+  }
+  {
+    MapReader fusion = r.map("fusion");
+    s.fusion = read_fusion(fusion);
+  }
   if (r.has("site") && !r.node("site").IsNull()) {
     MapReader site = r.map("site");
     s.site = read_site(site);
@@ -410,7 +496,13 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
     MapReader ros2 = r.map("ros2");
     s.ros2 = read_ros2(ros2);
   }
-  s.source = read_source(r);
+  if (s.heads.empty()) {
+    s.source = read_source(r);
+    HeadSettings implicit;
+    implicit.source = s.source;
+    implicit.sensor_model = s.sensor_model;
+    s.heads.push_back(std::move(implicit));
+  }
   return s;
 }
 

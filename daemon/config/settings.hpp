@@ -17,7 +17,10 @@
 #include <optional>
 #include <string>
 
+#include <vector>
+
 #include <yaml-cpp/yaml.h>
+#include <Eigen/Core>
 
 #include "adapters/dds/security_files.hpp"
 #include "core/astro/site.hpp"
@@ -137,6 +140,26 @@ struct SourceSettings {
   YAML::Node section;
 };
 
+// One camera head of the sensor (docs/operations.md, "Several heads"): its own frame source,
+// sensor model and installation on the base (v_base = base_from_head v_head,
+// core/attitude/mounting.hpp). Without a `heads:` list the configuration is one implicit
+// head: id "" and the top-level source and sensor_model.
+struct HeadSettings {
+  std::string id;        // [A-Za-z0-9_-]{1,16} in a `heads:` list; "" for the implicit head
+  std::string key_path;  // "heads[1]" (messages); "" for the implicit head
+  SourceSettings source;
+  SensorModelSettings sensor_model;
+  Eigen::Matrix3d base_from_head = Eigen::Matrix3d::Identity();  // `mounting` (identity: nominal)
+};
+
+// How the heads' attitudes are joined (core/attitude/fusion.hpp, FusionOptions); used with
+// two heads or more.
+struct FusionSettings {
+  // A head's newest frame older than this at the fusion time drops out as stale, s, (0, 10].
+  double max_age_s = 0.5;
+  int min_stars = 3;  // a head with fewer matched stars drops out, [2, 1000]
+};
+
 struct Settings {
   std::string source_name;              // where the settings came from (the file), for messages
   std::filesystem::path config_dir;     // folder relative paths were resolved against
@@ -158,7 +181,12 @@ struct Settings {
   HealthSettings health;
   SystemdSettings systemd;
   Ros2Settings ros2;
-  SourceSettings source;  // required key
+  SourceSettings source;  // required key (without `heads:`); heads[0]'s with a `heads:` list
+  // Every head, at least one: the implicit one (id "", `source`, `sensor_model`) or the
+  // `heads:` list in its order. With a list, `source` and `sensor_model` above are heads[0]'s
+  // (the calibration manager serves that head).
+  std::vector<HeadSettings> heads;
+  FusionSettings fusion;
 };
 
 // Reads, parses and validates the configuration file. Throws InputError naming the file

@@ -32,6 +32,7 @@
 #include "daemon/calibration/calibration_manager.hpp"
 #include "daemon/pipeline/bounded_thread.hpp"
 #include "daemon/pipeline/pipeline.hpp"
+#include "daemon/service/head_fusion.hpp"
 #include "daemon/service/health_report.hpp"
 #include "daemon/service/instance_lock.hpp"
 #include "daemon/service/messages.hpp"
@@ -85,13 +86,29 @@ CalibrationLimits limits_of(const Settings& s) {
   return l;
 }
 
-plugins::SourceContext source_context_of(const Settings& s) {
-  return {s.source.key_path, s.config_dir.string(), s.state_dir.string(), s.source_name,
+plugins::SourceContext source_context_of(const Settings& s, const SourceSettings& source) {
+  return {source.key_path, s.config_dir.string(), s.state_dir.string(), s.source_name,
           [](plugins::LogLevel level, const std::string& line) {
             spdlog::log(
                 level == plugins::LogLevel::kWarn ? spdlog::level::warn : spdlog::level::info, "{}",
                 line);
           }};
+}
+
+// A head's frame source (its own section; "heads[1].source.aravis" in messages).
+std::unique_ptr<plugins::FrameSource> make_head_source(const Settings& s, const HeadSettings& h) {
+  SourceSettings source = h.source;
+  if (!h.key_path.empty()) source.key_path = h.key_path + "." + source.key_path;
+  return plugins::make_source(source.type, source.section, source_context_of(s, source));
+}
+
+// The model a head other than the first starts with: its configured one (the calibration
+// manager serves the first head; docs/operations.md, "Several heads").
+solve::ModelInUse configured_head_model(const HeadSettings& h) {
+  return {std::make_shared<const calib::SensorModel>(h.sensor_model.model),
+          h.sensor_model.calibration_id.empty()
+              ? std::string("configured-") + h.sensor_model.model.name()
+              : h.sensor_model.calibration_id};
 }
 
 // The model at start-up: the calibration folder's current one, else (current.json or its
@@ -167,9 +184,8 @@ std::string check_service_config(const Settings& settings) {
   const solve::ModelInUse model = initial_model(settings);
   validate_limits(limits_of(settings));
   // The plugin validates its own section; a source is built and dropped again at once.
-  {
-    auto source = plugins::make_source(settings.source.type, settings.source.section,
-                                       source_context_of(settings));
+  for (const HeadSettings& head : settings.heads) {
+    auto source = make_head_source(settings, head);
   }
   return "configuration " + settings.source_name + " is valid: sensor " + settings.sensor_id +
          ", source " + settings.source.type + ", model " + model.model->name() + " (" +
@@ -188,15 +204,23 @@ struct ServiceInputs {
     spdlog::info("pattern database {} ({} stars)", settings.database.string(), db.stars().size());
     if (settings.time.iers_file)
       iers = astro::IersTable::load_finals2000a(*settings.time.iers_file);
-    source = plugins::make_source(settings.source.type, settings.source.section,
-                                  source_context_of(settings));
-    spdlog::info("frame source {} ({})", source->name(), settings.source.key_path);
+    for (std::size_t i = 0; i < settings.heads.size(); ++i) {
+      const HeadSettings& head = settings.heads[i];
+      sources.push_back(make_head_source(settings, head));
+      if (i > 0) models.push_back(configured_head_model(head));
+      spdlog::info("frame source {} ({}{})", sources.back()->name(),
+                   head.id.empty() ? "" : "head " + head.id + ", ", head.source.key_path);
+    }
+    source = sources.front().get();
   }
   std::string calibration_fallback;  // why current.json was not used ("" when it was)
   ident::PatternDatabase db;
   solve::ModelInUse initial;
   std::optional<astro::IersTable> iers;
-  std::unique_ptr<plugins::FrameSource> source;
+  // One per head, in settings.heads order; `source` is the first head's.
+  std::vector<std::unique_ptr<plugins::FrameSource>> sources;
+  plugins::FrameSource* source = nullptr;
+  std::vector<solve::ModelInUse> models;  // of heads[1..] (heads[0]'s is `initial`)
 };
 
 // Stage: the DDS participant, its topics, writers and readers.
@@ -347,12 +371,108 @@ void publish_frame(const ProcessedFrame& frame, const Settings& settings, DdsEnd
                 frame.solution.residual_rms_arcsec, 1e3 * frame.latency_s);
 }
 
+// One head at run time: its source, its session (model in use and tracking prior), its
+// health counters and its pipeline. A single-head sensor has one, with id "".
+struct HeadRun {
+  HeadRun(const HeadSettings& h, plugins::FrameSource& src, const ident::PatternDatabase& db,
+          const solve::SolverOptions& options, solve::ModelInUse model,
+          const std::string& sensor_id)
+      : head(h), source(src), session(db, options, std::move(model)), health(sensor_id) {}
+  const HeadSettings& head;
+  plugins::FrameSource& source;
+  solve::SolveSession session;
+  HealthReport health;
+  std::unique_ptr<Pipeline> pipeline;
+};
+
+// Stage (a head's publisher thread, in its sequence order) with two heads or more: the
+// head's own attitude of the base (keyed by its id), then the fusion of every head's newest
+// frame (head ""), the sensor's main output, also on ROS 2.
+void publish_head_frame(std::size_t index, const ProcessedFrame& frame, const Settings& settings,
+                        DdsEndpoints& dds, HeadRun& run, HeadFusion& fusion,
+                        CalibrationManager& calibration,
+                        std::atomic<std::uint64_t>& attitude_write_errors) {
+  run.health.record(frame);
+  const HeadFusion::Result fused = fusion.on_frame(index, frame);
+  try {
+    dds::Attitude own =
+        attitude_message(in_base_frame(frame, run.head.base_from_head), settings.sensor_id);
+    dds::copy_bounded(own.head, run.head.id);
+    own.heads_configured = static_cast<std::uint32_t>(settings.heads.size());
+    dds.attitude_writer.write(own);
+    dds.attitude_writer.write(
+        fused_attitude_message(fused, frame, settings.sensor_id, settings.heads.size()));
+  } catch (const std::exception& e) {
+    if (attitude_write_errors++ % 100 == 0) spdlog::error("Attitude not published: {}", e.what());
+  }
+  if (index == 0) {
+    // The calibration manager serves the first head, in its own frame (as a single head).
+    FrameInfo info;
+    info.name = "frame " + std::to_string(frame.sequence);
+    if (frame.conditions) info.conditions = *frame.conditions;
+    calibration.on_frame(frame.solution, info);
+  }
+  spdlog::debug("head {} frame {}: {} stars {}/{}; fused {}: {} heads ({}), {} stars", run.head.id,
+                frame.sequence, solve::to_string(frame.solution.status),
+                frame.solution.matched.size(), frame.solution.stars_extracted, fused.sequence,
+                fused.fused.heads_used, fusion.heads_status(), fused.fused.stars);
+}
+
+// The sensor's SensorHealth (head "") with several heads: the heads' counters summed, the
+// worst head's camera state, each head's fusion outcome, the fused solutions' rate.
+dds::SensorHealth sensor_health_of(const std::vector<dds::SensorHealth>& heads,
+                                   const HeadFusion& fusion, std::uint64_t& last_fused_valid,
+                                   std::chrono::steady_clock::time_point& last_report) {
+  dds::SensorHealth h = heads.front();
+  dds::copy_bounded(h.head, "");
+  dds::copy_bounded(h.source, "heads");
+  std::string detail;
+  for (std::size_t i = 1; i < heads.size(); ++i) {
+    const dds::SensorHealth& o = heads[i];
+    h.frames_received += o.frames_received;
+    h.frames_processed += o.frames_processed;
+    h.frames_valid += o.frames_valid;
+    h.dropped_queue_full += o.dropped_queue_full;
+    h.dropped_incomplete += o.dropped_incomplete;
+    h.dropped_timeout += o.dropped_timeout;
+    h.dropped_other += o.dropped_other;
+    h.camera_losses += o.camera_losses;
+    h.reconnections += o.reconnections;
+    h.frame_rate_hz += o.frame_rate_hz;
+    h.latency_p50_s = std::max(h.latency_p50_s, o.latency_p50_s);
+    h.latency_p95_s = std::max(h.latency_p95_s, o.latency_p95_s);
+    h.latency_p99_s = std::max(h.latency_p99_s, o.latency_p99_s);
+    h.latency_max_s = std::max(h.latency_max_s, o.latency_max_s);
+    h.workers += o.workers;
+    h.queue_depth += o.queue_depth;
+    h.queue_capacity += o.queue_capacity;
+    // CameraState: STREAMING (1) is the good one; any other state of a head is the sensor's.
+    if (o.camera_state != startrack_CAMERA_STREAMING) h.camera_state = o.camera_state;
+  }
+  for (const dds::SensorHealth& o : heads) {
+    if (o.camera_state != startrack_CAMERA_STREAMING)
+      detail += (detail.empty() ? "" : "; ") + dds::to_string(o.head) + ": " +
+                dds::to_string(o.camera_detail);
+  }
+  dds::copy_bounded(h.camera_detail, detail);
+  dds::copy_bounded(h.heads_status, fusion.heads_status());
+  const auto now = std::chrono::steady_clock::now();
+  const double interval_s =
+      std::max(1e-6, std::chrono::duration<double>(now - last_report).count());
+  const std::uint64_t valid = fusion.fused_valid();
+  h.solve_rate_hz = static_cast<double>(valid - last_fused_valid) / interval_s;
+  last_fused_valid = valid;
+  last_report = now;
+  return h;
+}
+
 // Stage: health reports, watchdog pings and signals until SIGTERM/SIGINT or the end of a
 // finished source.
 void supervise(const Settings& settings, systemd::SignalWaiter& signals,
-               systemd::ServiceNotifier& notifier, plugins::FrameSource& source,
-               const Pipeline& pipeline, const solve::SolveSession& session, HealthReport& health,
-               DdsEndpoints& dds) {
+               systemd::ServiceNotifier& notifier, std::vector<std::unique_ptr<HeadRun>>& runs,
+               const HeadFusion* fusion, DdsEndpoints& dds) {
+  std::uint64_t last_fused_valid = 0;
+  auto last_sensor_report = std::chrono::steady_clock::now();
   const auto health_period = std::chrono::milliseconds(
       static_cast<std::int64_t>(std::llround(settings.health.period_s * 1000.0)));
   std::optional<std::chrono::microseconds> watchdog =
@@ -364,8 +484,13 @@ void supervise(const Settings& settings, systemd::SignalWaiter& signals,
     const auto now = std::chrono::steady_clock::now();
     // The watchdog vouches for progress, not for this loop: each next_frame() return (frame
     // or timeout, a lost camera included) and each frame through a worker and the publisher.
-    const std::optional<std::string> stall_now =
-        pipeline.stalled(settings.pipeline.stall_timeout_s);
+    std::optional<std::string> stall_now;
+    for (const auto& run : runs) {
+      if (stall_now) break;
+      stall_now = run->pipeline->stalled(settings.pipeline.stall_timeout_s);
+      if (stall_now && !run->head.id.empty())
+        stall_now = "head " + run->head.id + ": " + *stall_now;
+    }
     if (stall_now && !stall) {
       spdlog::error("pipeline stalled: {}; the watchdog is no longer pinged", *stall_now);
     } else if (!stall_now && stall) {
@@ -377,23 +502,39 @@ void supervise(const Settings& settings, systemd::SignalWaiter& signals,
       next_watchdog = now + *watchdog;
     }
     if (now >= next_health) {
-      plugins::SourceHealth sh = source.health();
-      if (stall) sh.detail = "STALLED: " + *stall;
-      const PipelineCounters pc = pipeline.counters();
-      const dds::SensorHealth h = health.report(source.name(), sh, pc);
-      try {
-        dds.health_writer.write(h);
-      } catch (const std::exception& e) {
-        spdlog::error("SensorHealth not published: {}", e.what());
+      std::vector<dds::SensorHealth> reports;
+      std::string status;
+      bool finished = true;
+      for (const auto& run : runs) {
+        plugins::SourceHealth sh = run->source.health();
+        if (stall) sh.detail = "STALLED: " + *stall;
+        const PipelineCounters pc = run->pipeline->counters();
+        dds::SensorHealth h = run->health.report(run->source.name(), sh, pc);
+        dds::copy_bounded(h.head, run->head.id);
+        reports.push_back(h);
+        status += (status.empty() ? "" : " | ") +
+                  (run->head.id.empty() ? std::string() : "head " + run->head.id + ": ") +
+                  status_line(pc, sh, run->session.model(), h.solve_rate_hz);
+        finished = finished && sh.state == plugins::CameraState::kFinished &&
+                   pc.processed + pc.dropped_queue_full + pc.dropped_stale >= pc.received;
       }
-      if (dds.ros2) dds.ros2->publish_health(h);
+      // One head: its report is the sensor's (head ""); several: each head's, then the sensor's.
+      if (fusion) {
+        reports.push_back(sensor_health_of(reports, *fusion, last_fused_valid, last_sensor_report));
+      }
+      for (const dds::SensorHealth& h : reports) {
+        try {
+          dds.health_writer.write(h);
+        } catch (const std::exception& e) {
+          spdlog::error("SensorHealth not published: {}", e.what());
+        }
+      }
+      if (dds.ros2) dds.ros2->publish_health(reports.back());
       // Unsecured: said in every STATUS= line too (`systemctl status`), not only at start.
-      notifier.status((stall ? "STALLED: " + *stall + "; " : std::string()) +
-                      status_line(pc, sh, session.model(), h.solve_rate_hz) +
+      notifier.status((stall ? "STALLED: " + *stall + "; " : std::string()) + status +
                       (settings.dds.security ? "" : "; DDS UNSECURED"));
       next_health = now + health_period;
-      if (sh.state == plugins::CameraState::kFinished &&
-          pc.processed + pc.dropped_queue_full + pc.dropped_stale >= pc.received) {
+      if (finished) {
         spdlog::info("frame source finished; stopping");
         return;
       }
@@ -459,22 +600,28 @@ std::string joined(const std::vector<std::string>& names) {
 }
 
 // Stage: the last SensorHealth and the run's summary (after every thread has stopped).
-void report_stopped(const Pipeline& pipeline, plugins::FrameSource& source, HealthReport& health,
-                    DdsEndpoints& dds, std::chrono::steady_clock::time_point t_stop) {
-  const PipelineCounters pc = pipeline.counters();
-  const plugins::SourceHealth sh = source.health();
-  try {
-    dds.health_writer.write(health.report(source.name(), sh, pc));
-  } catch (const std::exception& e) {
-    spdlog::error("final SensorHealth not published: {}", e.what());
+void report_stopped(std::vector<std::unique_ptr<HeadRun>>& runs, DdsEndpoints& dds,
+                    std::chrono::steady_clock::time_point t_stop) {
+  for (const auto& run : runs) {
+    const PipelineCounters pc = run->pipeline->counters();
+    const plugins::SourceHealth sh = run->source.health();
+    try {
+      dds::SensorHealth h = run->health.report(run->source.name(), sh, pc);
+      dds::copy_bounded(h.head, run->head.id);
+      dds.health_writer.write(h);
+    } catch (const std::exception& e) {
+      spdlog::error("final SensorHealth not published: {}", e.what());
+    }
+    const LatencyPercentiles lat = run->health.run_latency();
+    spdlog::info(
+        "{}stopped in {:.0f} ms: {} frames received, {} published ({} valid, {} degraded), {} "
+        "dropped (queue {}, stale {}); latency p50 {:.1f} ms p99 {:.1f} ms",
+        run->head.id.empty() ? std::string() : "head " + run->head.id + ": ",
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_stop)
+            .count(),
+        pc.received, pc.processed, pc.valid, pc.degraded, pc.dropped_queue_full + pc.dropped_stale,
+        pc.dropped_queue_full, pc.dropped_stale, 1e3 * lat.p50_s, 1e3 * lat.p99_s);
   }
-  const LatencyPercentiles lat = health.run_latency();
-  spdlog::info(
-      "stopped in {:.0f} ms: {} frames received, {} published ({} valid, {} degraded), {} dropped "
-      "(queue {}, stale {}); latency p50 {:.1f} ms p99 {:.1f} ms",
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_stop).count(),
-      pc.received, pc.processed, pc.valid, pc.degraded, pc.dropped_queue_full + pc.dropped_stale,
-      pc.dropped_queue_full, pc.dropped_stale, 1e3 * lat.p50_s, 1e3 * lat.p99_s);
 }
 
 }  // namespace
@@ -503,9 +650,19 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
     return kExitInUse;
   }
 
-  // The one model slot and tracking prior: the session. A refit swaps the model in it.
-  solve::SolveSession session(in.db, solve::to_options(settings.solver, settings.pipeline.tracking),
-                              in.initial);
+  // The one model slot and tracking prior of each head: its session. A refit swaps the model
+  // in the first head's.
+  std::vector<std::unique_ptr<HeadRun>> runs;
+  for (std::size_t i = 0; i < settings.heads.size(); ++i) {
+    runs.push_back(
+        std::make_unique<HeadRun>(settings.heads[i], *in.sources[i], in.db,
+                                  solve::to_options(settings.solver, settings.pipeline.tracking),
+                                  i == 0 ? in.initial : in.models[i - 1], settings.sensor_id));
+  }
+  solve::SolveSession& session = runs.front()->session;
+  // Two heads or more: the fusion stage (one head's attitude is the sensor's as it is).
+  std::unique_ptr<HeadFusion> fusion;
+  if (settings.heads.size() > 1) fusion = std::make_unique<HeadFusion>(settings);
   SiteInUse site(settings);
   const solve::TimeReference time_reference{in.iers ? &*in.iers : nullptr, settings.time.dut1_s,
                                             "time.dut1_s"};
@@ -532,20 +689,28 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
         spdlog::info("sensor model swapped: now {}", id);
       });
 
-  HealthReport health(settings.sensor_id);
   std::atomic<std::uint64_t> attitude_write_errors{0};
   PipelineOptions pipeline_options;
   pipeline_options.workers = settings.pipeline.worker_count();
   pipeline_options.queue_capacity = static_cast<std::size_t>(settings.pipeline.queue_capacity);
   pipeline_options.max_frame_age_s = settings.pipeline.max_frame_age_s;
-  Pipeline pipeline(
-      *in.source, session, pipeline_options, conditions,
-      [&](const ProcessedFrame& frame) {
-        publish_frame(frame, settings, dds, health, calibration, attitude_write_errors);
-      },
-      [](std::uint64_t sequence, const std::string& cause) {
-        spdlog::debug("frame {} dropped: {}", sequence, cause);
-      });
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    HeadRun& run = *runs[i];
+    FrameSink sink = [&, i](const ProcessedFrame& frame) {
+      if (fusion) {
+        publish_head_frame(i, frame, settings, dds, *runs[i], *fusion, calibration,
+                           attitude_write_errors);
+      } else {
+        publish_frame(frame, settings, dds, runs[i]->health, calibration, attitude_write_errors);
+      }
+    };
+    run.pipeline = std::make_unique<Pipeline>(
+        run.source, run.session, pipeline_options, conditions, std::move(sink),
+        [id = run.head.id](std::uint64_t sequence, const std::string& cause) {
+          spdlog::debug("{}frame {} dropped: {}", id.empty() ? "" : "head " + id + ": ", sequence,
+                        cause);
+        });
+  }
 
   // ShipPositions and calibration requests from the wire, on their own thread.
   std::atomic<bool> stopping{false};
@@ -560,13 +725,15 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
     }
   });
 
-  pipeline.start();
-  notifier.ready("started: source " + in.source->name() + ", model " + in.initial.calibration_id);
-  spdlog::info("startrackd ready: {} worker(s), queue {}, sensor model {} ({})",
+  for (const auto& run : runs) run->pipeline->start();
+  notifier.ready("started: source " + in.source->name() + ", model " + in.initial.calibration_id +
+                 (runs.size() > 1 ? ", " + std::to_string(runs.size()) + " heads" : ""));
+  spdlog::info("startrackd ready: {} worker(s), queue {}, sensor model {} ({}){}",
                pipeline_options.workers, pipeline_options.queue_capacity, in.initial.model->name(),
-               in.initial.calibration_id);
+               in.initial.calibration_id,
+               runs.size() > 1 ? ", " + std::to_string(runs.size()) + " heads fused" : "");
 
-  supervise(settings, signals, notifier, *in.source, pipeline, session, health, dds);
+  supervise(settings, signals, notifier, runs, fusion.get(), dds);
 
   notifier.stopping();
   const auto t_stop = std::chrono::steady_clock::now();
@@ -578,8 +745,12 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
     // The manager joins its own threads (a fit may be running), in parallel with the
     // pipeline's drain (on_frame() after its stop is a no-op), bounded the same way.
     BoundedThread calibration_stop("calibration manager", [&] { calibration.stop(); });
-    // Drains the queue: every frame taken is published.
-    std::vector<std::string> abandoned = pipeline.stop(deadline);
+    // Drains the queues: every frame taken is published.
+    std::vector<std::string> abandoned;
+    for (const auto& run : runs) {
+      for (const std::string& name : run->pipeline->stop(deadline))
+        abandoned.push_back(run->head.id.empty() ? name : "head " + run->head.id + " " + name);
+    }
     // Both were told at t_stop; past the deadline they still get 0.2 s to be seen ended.
     const auto late = std::max(deadline, std::chrono::steady_clock::now() + 200ms);
     if (!calibration_stop.join_until(late)) abandoned.push_back(calibration_stop.name());
@@ -596,7 +767,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
       std::_Exit(kExitStopTimeout);
     }
   }
-  report_stopped(pipeline, *in.source, health, dds, t_stop);
+  report_stopped(runs, dds, t_stop);
   return kExitOk;
 }
 

@@ -137,6 +137,7 @@ dds::Attitude attitude_message(const ProcessedFrame& frame, const std::string& s
               frame.conditions->site_missing_reason;
   }
   dds::copy_bounded(a.reason, reason);
+  a.heads_configured = 1;  // head "": the sensor's own attitude (several heads: the daemon sets)
   return a;
 }
 

@@ -55,6 +55,7 @@ class StopSignals {
 
 struct MonitorArgs {
   std::string sensor_id;
+  std::string head;  // "": every sample; "fused": the sensor's own (head ""); else a head's id
   std::optional<dds_domainid_t> domain;
   bool json = false;
   long long count = 0;
@@ -68,9 +69,19 @@ void print_json(const char* topic, nlohmann::json j) {
   std::fflush(stdout);
 }
 
+// " [head port]" for a head's own sample, " [fused zenith,port of 2]" for the fused one of a
+// sensor of several heads, "" for a single head's.
+std::string head_label(const dds::Attitude& a) {
+  const std::string head = dds::to_string(a.head);
+  if (!head.empty()) return " [head " + head + "]";
+  if (a.heads_configured <= 1) return "";
+  return " [fused " + dds::to_string(a.heads_used) + " of " + std::to_string(a.heads_configured) +
+         "]";
+}
+
 void print_attitude(const dds::Attitude& a) {
-  std::printf("attitude %s #%llu %s %s %s", dds::to_string(a.sensor_id).c_str(),
-              static_cast<unsigned long long>(a.sequence),
+  std::printf("attitude %s%s #%llu %s %s %s", dds::to_string(a.sensor_id).c_str(),
+              head_label(a).c_str(), static_cast<unsigned long long>(a.sequence),
               astro::format_utc_posix_ns(a.frame_time.utc_posix_ns, 3).c_str(),
               dds::to_string(a.status).c_str(), dds::to_string(a.mode).c_str());
   if (a.status == startrack_ATTITUDE_VALID || a.status == startrack_ATTITUDE_DEGRADED) {
@@ -94,11 +105,13 @@ void print_attitude(const dds::Attitude& a) {
 
 void print_health(const dds::SensorHealth& h) {
   std::printf(
-      "health   %s %s camera %s  received %llu processed %llu valid %llu  dropped "
+      "health   %s%s %s camera %s  received %llu processed %llu valid %llu  dropped "
       "queue/incomplete/timeout/other %llu/%llu/%llu/%llu  %.2f Hz, solved %.2f Hz  latency "
       "p50/p95/p99 %.1f/%.1f/%.1f ms  queue %u/%u",
-      dds::to_string(h.sensor_id).c_str(), dds::to_string(h.source).c_str(),
-      dds::to_string(h.camera_state).c_str(), static_cast<unsigned long long>(h.frames_received),
+      dds::to_string(h.sensor_id).c_str(),
+      h.head[0] == '\0' ? "" : (" [head " + dds::to_string(h.head) + "]").c_str(),
+      dds::to_string(h.source).c_str(), dds::to_string(h.camera_state).c_str(),
+      static_cast<unsigned long long>(h.frames_received),
       static_cast<unsigned long long>(h.frames_processed),
       static_cast<unsigned long long>(h.frames_valid),
       static_cast<unsigned long long>(h.dropped_queue_full),
@@ -109,6 +122,8 @@ void print_health(const dds::SensorHealth& h) {
       h.queue_capacity);
   const std::string detail = dds::to_string(h.camera_detail);
   if (!detail.empty()) std::printf("  (%s)", detail.c_str());
+  const std::string heads = dds::to_string(h.heads_status);
+  if (!heads.empty()) std::printf("  heads: %s", heads.c_str());
   std::printf("\n");
   std::fflush(stdout);
 }
@@ -145,6 +160,11 @@ void run(const MonitorArgs& args) {
   const auto wanted = [&](const char(&id)[33]) {
     return args.sensor_id.empty() || dds::to_string(id) == args.sensor_id;
   };
+  // --head: "fused" = the sensor's own samples (head ""), an id = that head's.
+  const auto wanted_head = [&](const char(&head)[17]) {
+    if (args.head.empty()) return true;
+    return dds::to_string(head) == (args.head == "fused" ? std::string() : args.head);
+  };
   long long attitudes = 0;
   while (g_stop == 0) {
     const auto now = std::chrono::steady_clock::now();
@@ -160,14 +180,14 @@ void run(const MonitorArgs& args) {
         print_status(s);
     }
     for (const auto& h : health.take()) {
-      if (!wanted(h.sensor_id)) continue;
+      if (!wanted(h.sensor_id) || !wanted_head(h.head)) continue;
       if (args.json)
         print_json("health", dds::health_to_json(h));
       else
         print_health(h);
     }
     for (const auto& a : attitude.take()) {
-      if (!wanted(a.sensor_id)) continue;
+      if (!wanted(a.sensor_id) || !wanted_head(a.head)) continue;
       if (args.json)
         print_json("attitude", dds::attitude_to_json(a));
       else
@@ -207,6 +227,9 @@ void add_monitor_command(CLI::App& app) {
       "comes from CYCLONEDDS_URI (docs/interfaces.md); the identity on a secured domain from\n"
       "--security (docs/operations.md, DDS Security).");
   c->add_option("--sensor-id", args->sensor_id, "show only this sensor (default: every sensor)");
+  c->add_option("--head", args->head,
+                "with several heads: 'fused' = only the sensor's fused samples, or a head's id "
+                "= only that head's own (default: every sample)");
   c->add_option("--domain", args->domain, "DDS domain id (default: Cyclone's configured one, 0)");
   c->add_flag("--json", args->json,
               "one JSON object per line, with a \"topic\" field: attitude, health, "

@@ -101,3 +101,11 @@ target_compile_definitions(integration_daemon_operations PRIVATE
 add_dependencies(integration_daemon_operations startrackd startrack)
 # The lifecycle test writes calibration files of its own (the corrupt-current fallback).
 target_link_libraries(integration_daemon_lifecycle PRIVATE startrack_calib_fit)
+# Two heads over GigE Vision (issue 16): two fakecams -> one startrackd with a heads: list ->
+# DDS; in its own network namespace (root), so its GVCP addresses and DDS domain 44 are its own.
+startrack_add_test(NAME integration_daemon_heads_gige LABEL integration
+  SOURCES heads_gige_test.cpp LIBS startrack_dds startrack_attitude nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 120)
+target_compile_definitions(integration_daemon_heads_gige PRIVATE
+  STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
+add_dependencies(integration_daemon_heads_gige startrackd startrack)

@@ -170,10 +170,12 @@ class Subscriber {
  public:
   // Keeps only the samples of `sensor_id` (tests may run side by side on one domain).
   // `security`: the participant's DDS Security identity (nullopt = unsecured).
+  // `domain`: the DDS domain (nullopt = Cyclone's configured one, 0).
   explicit Subscriber(std::string sensor_id,
-                      const std::optional<dds::SecurityFiles>& security = std::nullopt)
+                      const std::optional<dds::SecurityFiles>& security = std::nullopt,
+                      std::optional<dds_domainid_t> domain = std::nullopt)
       : sensor_id_(std::move(sensor_id)),
-        participant_(std::nullopt, security),
+        participant_(domain, security),
         attitude_topic_(participant_),
         health_topic_(participant_),
         status_topic_(participant_),

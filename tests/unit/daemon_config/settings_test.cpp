@@ -670,5 +670,82 @@ TEST(Settings, Ros2SectionIsOffByDefaultAndChecksRosNames) {
   expect_error(std::string(kMinimal) + "ros2: {topic: /x}\n", {"ros2.topic", "not known"});
 }
 
+// ---- several heads (issue 16) -------------------------------------------------------------
+
+// Two heads: one aravis camera by address at the base's zenith, one by serial on the beam.
+const char* kTwoHeads = R"(
+heads:
+  - id: zenith
+    sensor_model: {type: physical, width_px: 1024, height_px: 1024, fov_deg: 2.0}
+    source: {type: aravis, aravis: {address: 10.0.0.5}}
+  - id: side
+    sensor_model: {type: physical, width_px: 2048, height_px: 2048, fov_deg: 2.0}
+    source: {type: aravis, aravis: {serial: CAM-2}}
+    mounting: {boresight_elevation_deg: 45.0, boresight_azimuth_deg: 90.0, rotation_deg: 0.0}
+fusion: {max_age_s: 0.25}
+)";
+
+TEST(SettingsHeads, SingleHeadConfigurationIsOneImplicitHead) {
+  const Settings s = parse(kMinimal);
+  ASSERT_EQ(s.heads.size(), 1u);
+  EXPECT_EQ(s.heads[0].id, "");
+  EXPECT_EQ(s.heads[0].source.type, "sim");
+  EXPECT_EQ(s.heads[0].sensor_model.model.geometry().height_px, 768);
+  EXPECT_TRUE(s.heads[0].base_from_head.isIdentity(0.0));
+  EXPECT_DOUBLE_EQ(s.fusion.max_age_s, 0.5);
+}
+
+TEST(SettingsHeads, HeadsListGivesEachHeadItsSourceModelAndMounting) {
+  const Settings s = parse(kTwoHeads);
+  ASSERT_EQ(s.heads.size(), 2u);
+  EXPECT_EQ(s.heads[0].id, "zenith");
+  EXPECT_EQ(s.heads[1].id, "side");
+  EXPECT_EQ(s.heads[1].key_path, "heads[1]");
+  EXPECT_EQ(s.heads[1].source.type, "aravis");
+  EXPECT_EQ(s.heads[1].source.section["serial"].as<std::string>(), "CAM-2");
+  EXPECT_EQ(s.heads[1].sensor_model.model.geometry().width_px, 2048);
+  EXPECT_TRUE(s.heads[0].base_from_head.isIdentity(0.0));
+  // Boresight (head -z) at 45 deg elevation towards starboard (+y): base (0, c, -c).
+  const Eigen::Vector3d boresight = s.heads[1].base_from_head * Eigen::Vector3d(0, 0, -1);
+  EXPECT_NEAR(boresight.x(), 0.0, 1e-12);
+  EXPECT_NEAR(boresight.y(), std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(boresight.z(), -std::sqrt(0.5), 1e-12);
+  // The first head's source and model are the sensor's (the calibration manager's head).
+  EXPECT_EQ(s.source.section["address"].as<std::string>(), "10.0.0.5");
+  EXPECT_EQ(s.sensor_model.model.geometry().width_px, 1024);
+  EXPECT_DOUBLE_EQ(s.fusion.max_age_s, 0.25);
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  if (at == std::string::npos) throw std::logic_error("no '" + from + "' in the test document");
+  return text.replace(at, from.size(), to);
+}
+
+TEST(SettingsHeads, BadHeadsAreNamed) {
+  // Identical ids.
+  expect_error(replaced(kTwoHeads, "id: side", "id: zenith"),
+               {"heads[1].id", "zenith", "also the id of heads[0]"});
+  // Two heads on one camera (by address, by serial).
+  expect_error(replaced(kTwoHeads, "serial: CAM-2", "address: 10.0.0.5"),
+               {"heads[1].source", "address 10.0.0.5", "heads[0]", "zenith", "its own camera"});
+  expect_error(
+      replaced(replaced(kTwoHeads, "address: 10.0.0.5", "serial: CAM-2"), "id: side", "id: port"),
+      {"heads[1].source", "serial CAM-2", "its own camera"});
+  // A mounting that is not a rotation (a reflection).
+  expect_error(replaced(kTwoHeads,
+                        "mounting: {boresight_elevation_deg: 45.0, boresight_azimuth_deg: 90.0, "
+                        "rotation_deg: 0.0}",
+                        "mounting: {base_from_head: [[1, 0, 0], [0, 1, 0], [0, 0, -1]]}"),
+               {"heads[1].mounting", "rotation"});
+  // A head without an id, a bad id, and top-level source beside the list.
+  expect_error(replaced(kTwoHeads, "id: side", "name: side"), {"heads[1]", "name"});
+  expect_error(replaced(kTwoHeads, "id: side", "id: \"side head\""), {"heads[1].id", "side head"});
+  expect_error(std::string(kTwoHeads) + "source: {type: sim, sim: {}}\n",
+               {"source", "cannot be combined with heads"});
+  expect_error("heads: []\n", {"heads", "list of one or more"});
+  expect_error(replaced(kTwoHeads, "max_age_s: 0.25", "max_age_s: 0"), {"fusion.max_age_s", "'0'"});
+}
+
 }  // namespace
 }  // namespace startrack::daemon

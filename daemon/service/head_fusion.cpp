@@ -1,0 +1,171 @@
+#include "daemon/service/head_fusion.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "adapters/dds/bounded_string.hpp"
+#include "adapters/dds/timestamp.hpp"
+#include "core/attitude/frames.hpp"
+#include "core/common/input_error.hpp"
+#include "core/common/units.hpp"
+#include "core/solve/head_observation.hpp"
+#include "daemon/service/messages.hpp"
+
+namespace startrack::daemon {
+
+namespace {
+
+// Fused attitudes kept for the body rate (two or three: mean_rate_between's polynomial).
+constexpr std::size_t kTrackLength = 3;
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ",") + n;
+  return s;
+}
+
+}  // namespace
+
+HeadFusion::HeadFusion(const Settings& settings) {
+  for (const HeadSettings& h : settings.heads) {
+    ids_.push_back(h.id);
+    base_from_head_.push_back(h.base_from_head);
+  }
+  options_.max_age_s = settings.fusion.max_age_s;
+  options_.min_stars = settings.fusion.min_stars;
+  options_.validate();
+  latest_.resize(ids_.size());
+}
+
+HeadFusion::Result HeadFusion::on_frame(std::size_t head, const ProcessedFrame& frame) {
+  std::lock_guard lock(mutex_);
+  latest_.at(head) = solve::head_observation_of(frame.solution, ids_[head], base_from_head_[head],
+                                                frame.info.utc_mid_exposure_ns);
+  std::vector<attitude::HeadObservation> heads;
+  heads.reserve(ids_.size());
+  for (std::size_t i = 0; i < ids_.size(); ++i) {
+    if (latest_[i]) {
+      heads.push_back(*latest_[i]);
+    } else {
+      attitude::HeadObservation none;
+      none.head = ids_[i];
+      none.base_from_head = base_from_head_[i];
+      none.unavailable = "no frame yet";
+      heads.push_back(std::move(none));
+    }
+  }
+  // The fusion time: the newest frame of any head (a late frame does not move it back).
+  const std::int64_t t_fusion =
+      attitude::newest_frame_utc_ns(heads).value_or(frame.info.utc_mid_exposure_ns);
+  // The body rate from the fused track, over the span the heads' frames are brought across;
+  // a track older than a few max_age_s is no longer the ship's motion: dropped.
+  const auto max_age_ns = static_cast<std::int64_t>(std::llround(4.0 * options_.max_age_s * 1e9));
+  while (!track_.empty() && t_fusion - track_.front().utc_ns > max_age_ns) track_.pop_front();
+  std::optional<frames::AngularVelocity> rate;
+  std::int64_t t_oldest = t_fusion;
+  for (const attitude::HeadObservation& h : heads) {
+    if (h.unavailable.empty()) t_oldest = std::min(t_oldest, h.utc_mid_exposure_ns);
+  }
+  if (track_.size() >= 2 && t_oldest < t_fusion) {
+    rate = attitude::mean_rate_between(
+        std::vector<attitude::TimedAttitude>(track_.begin(), track_.end()), t_oldest, t_fusion);
+  }
+  Result r;
+  r.fused = attitude::fuse_heads(heads, t_fusion, rate, options_);
+  r.sequence = ++sequence_;
+  if (r.fused.valid) {
+    ++valid_;
+    // One attitude per instant in the track (mean_rate_between needs distinct times).
+    if (track_.empty() || track_.back().utc_ns < r.fused.utc_ns) {
+      track_.push_back({r.fused.utc_ns, r.fused.base_from_icrs, r.fused.covariance_rad2});
+      if (track_.size() > kTrackLength) track_.pop_front();
+    }
+  }
+  std::string status;
+  for (const attitude::HeadContribution& c : r.fused.heads)
+    status += (status.empty() ? "" : ", ") + c.head + " " + attitude::to_string(c.outcome);
+  status_ = status;
+  return r;
+}
+
+std::string HeadFusion::heads_status() const {
+  std::lock_guard lock(mutex_);
+  return status_;
+}
+
+std::uint64_t HeadFusion::fused_valid() const {
+  std::lock_guard lock(mutex_);
+  return valid_;
+}
+
+dds::Attitude fused_attitude_message(const HeadFusion::Result& result,
+                                     const ProcessedFrame& trigger, const std::string& sensor_id,
+                                     std::size_t heads_configured) {
+  const attitude::FusedAttitude& f = result.fused;
+  dds::Attitude a = attitude_message(trigger, sensor_id);
+  a.sequence = result.sequence;
+  a.frame_time = dds::timestamp_from_utc_posix_ns(f.utc_ns);
+  a.heads_configured = static_cast<std::uint32_t>(heads_configured);
+  dds::copy_bounded(a.heads_used, joined(f.contributing()));
+  // The local level of the fused attitude is not computed yet (docs/operations.md).
+  a.local_level_valid = false;
+  a.yaw_rad = a.pitch_rad = a.roll_rad = 0.0;
+  a.sigma_yaw_rad = a.sigma_pitch_rad = a.sigma_roll_level_rad = 0.0;
+  for (int i = 0; i < 4; ++i) a.q_base_from_ned[i] = i == 0 ? 1.0 : 0.0;
+  for (double& v : a.level_covariance_rad2) v = 0.0;
+  std::string reason;
+  for (const attitude::HeadContribution& c : f.heads) {
+    if (c.outcome == attitude::HeadOutcome::kUsed) continue;
+    reason += (reason.empty() ? "" : "; ") + c.head + ": " + attitude::to_string(c.outcome);
+  }
+  if (!f.valid) {
+    a.status = startrack_ATTITUDE_NOT_IDENTIFIED;
+    for (double& v : a.covariance_rad2) v = 0.0;
+    for (int i = 0; i < 4; ++i) a.q_base_from_icrs[i] = i == 0 ? 1.0 : 0.0;
+    a.boresight_ra_rad = a.boresight_dec_rad = a.boresight_roll_rad = 0.0;
+    a.sigma_cross_boresight_rad = a.sigma_roll_rad = 0.0;
+    a.stars_matched = 0;
+    a.residual_rms_rad = 0.0;
+    dds::copy_bounded(a.reason, "no head contributed: " + reason);
+    return a;
+  }
+  a.status = startrack_ATTITUDE_VALID;
+  const auto q = frames::scalar_first(frames::attitude_quaternion(f.base_from_icrs));
+  for (int i = 0; i < 4; ++i) a.q_base_from_icrs[i] = q[static_cast<std::size_t>(i)];
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) a.covariance_rad2[3 * r + c] = f.covariance_rad2(r, c);
+  }
+  const frames::SkyPointing p = frames::sky_pointing_of(f.base_from_icrs);
+  a.boresight_ra_rad = p.ra_rad;
+  a.boresight_dec_rad = p.dec_rad;
+  a.boresight_roll_rad = p.roll_rad;
+  // As FrameSolver: boresight along base -z.
+  a.sigma_cross_boresight_rad =
+      std::sqrt(0.5 * (f.covariance_rad2(0, 0) + f.covariance_rad2(1, 1)));
+  a.sigma_roll_rad = std::sqrt(f.covariance_rad2(2, 2));
+  a.stars_matched = static_cast<std::uint32_t>(f.stars);
+  a.residual_rms_rad = arcsec_to_rad(f.residual_rms_arcsec);
+  dds::copy_bounded(a.reason, reason.empty() ? std::string() : "heads missing: " + reason);
+  return a;
+}
+
+ProcessedFrame in_base_frame(const ProcessedFrame& frame, const Eigen::Matrix3d& base_from_head) {
+  if (base_from_head.isIdentity(0.0)) return frame;
+  ProcessedFrame out = frame;
+  solve::FrameSolution& s = out.solution;
+  if (!solve::has_attitude(s)) return out;
+  s.base_from_icrs = base_from_head * s.base_from_icrs;
+  s.covariance_rad2 = frames::covariance_in_frame(base_from_head, s.covariance_rad2);
+  s.pointing = frames::sky_pointing_of(s.base_from_icrs);
+  s.sigma_cross_boresight_rad =
+      std::sqrt(0.5 * (s.covariance_rad2(0, 0) + s.covariance_rad2(1, 1)));
+  s.sigma_roll_rad = std::sqrt(s.covariance_rad2(2, 2));
+  if (s.base_angles) {
+    s.base_angles.reset();
+    s.reason += std::string(s.reason.empty() ? "" : "; ") +
+                "no local level for a mounted head (see the fused sample)";
+  }
+  return out;
+}
+
+}  // namespace startrack::daemon
