@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "adapters/dds/topic_traits.hpp"
 #include "core/attitude/fusion.hpp"
 #include "daemon/config/settings.hpp"
 #include "daemon/pipeline/pipeline.hpp"
