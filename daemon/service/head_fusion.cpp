@@ -15,17 +15,17 @@ namespace startrack::daemon {
 
 namespace {
 
-// The body rate from the track: the two last fused attitudes at least kTrackSpacing_ns apart
+// The body rate from the track: the two last fused attitudes at least a spacing apart
 // (mean_rate_between's linear case, a constant rate). Its error enters every fused
-// covariance, dt_h times, and the track is made of fused attitudes: with dt_h up to a frame
-// period T, the rate error sqrt(2) sigma / spacing must stay well below sigma / T, else the
-// fused covariance feeds on itself (three points or a short spacing did: 500" of roll in the
-// GigE test). 1 s against T <= 0.5 s keeps the rate term within ~0.3 of the star term. The
-// price: the mean rate of the last second, which lags a rolling ship (docs/operations.md).
+// covariance, dt_h times, and the track is made of fused attitudes: with dt_h up to
+// max_age_s, the rate error sqrt(2) sigma / spacing times dt_h must stay well below sigma,
+// else the fused covariance feeds on itself (three points 20 ms apart did: 500" of roll in
+// the GigE test). spacing = max(1 s, 3 max_age_s) keeps that term below 0.5 sigma. The price:
+// the mean rate over the spacing, which lags a rolling ship (docs/operations.md).
 constexpr std::size_t kTrackLength = 2;
-constexpr std::int64_t kTrackSpacing_ns = 1'000'000'000;
-// A track whose newest attitude is older than this is no longer the ship's motion: dropped.
-constexpr std::int64_t kTrackMaxAge_ns = 3'000'000'000;
+std::int64_t track_spacing_ns(double max_age_s) {
+  return static_cast<std::int64_t>(std::llround(std::max(1.0, 3.0 * max_age_s) * 1e9));
+}
 
 std::string joined(const std::vector<std::string>& names) {
   std::string s;
@@ -67,7 +67,9 @@ HeadFusion::Result HeadFusion::on_frame(std::size_t head, const ProcessedFrame& 
   const std::int64_t t_fusion =
       attitude::newest_frame_utc_ns(heads).value_or(frame.info.utc_mid_exposure_ns);
   // The body rate from the fused track, over the span the heads' frames are brought across.
-  if (!track_.empty() && t_fusion - track_.back().utc_ns > kTrackMaxAge_ns) track_.clear();
+  // A track whose newest attitude is three spacings old is no longer the ship's motion.
+  const std::int64_t spacing_ns = track_spacing_ns(options_.max_age_s);
+  if (!track_.empty() && t_fusion - track_.back().utc_ns > 3 * spacing_ns) track_.clear();
   std::optional<frames::AngularVelocity> rate;
   std::int64_t t_oldest = t_fusion;
   for (const attitude::HeadObservation& h : heads) {
@@ -82,7 +84,7 @@ HeadFusion::Result HeadFusion::on_frame(std::size_t head, const ProcessedFrame& 
   r.sequence = ++sequence_;
   if (r.fused.valid) {
     ++valid_;
-    if (track_.empty() || r.fused.utc_ns - track_.back().utc_ns >= kTrackSpacing_ns) {
+    if (track_.empty() || r.fused.utc_ns - track_.back().utc_ns >= spacing_ns) {
       track_.push_back({r.fused.utc_ns, r.fused.base_from_icrs, r.fused.covariance_rad2});
       if (track_.size() > kTrackLength) track_.pop_front();
     }

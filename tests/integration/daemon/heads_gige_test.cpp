@@ -17,6 +17,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <set>
 #include <sstream>
 
 #include "tests/integration/daemon/daemon_test_support.hpp"
@@ -27,7 +28,9 @@ namespace {
 using namespace std::chrono_literals;
 
 constexpr double kFrameRateHz = 3.0;
-constexpr double kMaxAge_s = 0.5;  // fusion.max_age_s below
+// fusion.max_age_s below: above the frame period, with room for a loaded machine, on which the
+// fakecams render the sky at ~1 Hz instead of 3.
+constexpr double kMaxAge_s = 1.2;
 constexpr int kDomain = 44;
 const char* const kAddress[2] = {"127.0.0.44", "127.0.0.45"};
 const char* const kSerial[2] = {"HEADS-ZENITH", "HEADS-SIDE"};
@@ -222,14 +225,20 @@ TEST(DaemonHeadsGigE, TwoHeadsFusedOneKilledAndBack) {
     SigmaTally tally;
     std::int64_t previous_ns = 0;
     double largest_gap_s = 0.0;
+    std::set<std::int64_t> zenith_frames, fused_frames;
     for (std::size_t i = before_kill; i < r.attitudes.size(); ++i) {
       const dds::Attitude& a = r.attitudes[i];
+      if (dds::to_string(a.head) == "zenith" && a.status == startrack_ATTITUDE_VALID &&
+          a.frame_time.utc_posix_ns > t_kill_ns)
+        zenith_frames.insert(a.frame_time.utc_posix_ns);
       if (!fused(a)) continue;
+      fused_frames.insert(a.frame_time.utc_posix_ns);
       // Every fused sample after the kill has an attitude: the fusion never stopped.
       ASSERT_EQ(a.status, startrack_ATTITUDE_VALID) << dds::to_string(a.reason);
       tally.add(worst_three_sigma_ratio(a, truth));
       const std::int64_t t = a.frame_time.utc_posix_ns;
-      if (previous_ns != 0) largest_gap_s = std::max(largest_gap_s, 1e-9 * static_cast<double>(t - previous_ns));
+      if (previous_ns != 0)
+        largest_gap_s = std::max(largest_gap_s, 1e-9 * static_cast<double>(t - previous_ns));
       previous_ns = std::max(previous_ns, t);
       if (t > t_kill_ns + static_cast<std::int64_t>(kMaxAge_s * 1e9)) {
         // The side head's newest frame is older than max_age_s: it cannot have contributed.
@@ -239,9 +248,12 @@ TEST(DaemonHeadsGigE, TwoHeadsFusedOneKilledAndBack) {
       }
     }
     EXPECT_TRUE(tally.ok()) << "zenith head alone: " << tally.summary();
-    // From the next zenith frame on: no gap longer than two frame periods (a frame may be
-    // dropped under load; a fusion stopped for the loss timeout would leave >= 1.5 s).
-    EXPECT_LT(largest_gap_s, 2.0 / kFrameRateHz + 0.1);
+    // From the next frame on: every zenith frame after the kill gave a fused attitude at its
+    // time (the fusion did not wait for the camera's loss timeout or anything else).
+    for (const std::int64_t t : zenith_frames) {
+      EXPECT_EQ(fused_frames.count(t), 1u) << "zenith frame at " << t << " ns: no fused sample";
+    }
+    EXPECT_GE(zenith_frames.size(), 6u);
     std::printf("side head killed: fused on from the zenith head, %s, largest gap %.2f s\n",
                 tally.summary().c_str(), largest_gap_s);
   }
