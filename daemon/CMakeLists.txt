@@ -16,7 +16,8 @@ add_library(startrack_daemon_service STATIC
   service/first_start.cpp
   service/ros2_output.cpp
   service/fixed_pattern_file.cpp
-  service/pixel_correction_keeper.cpp)
+  service/pixel_correction_keeper.cpp
+  service/head_fusion.cpp)
 target_link_libraries(startrack_daemon_service
   PUBLIC startrack_pipeline startrack_dds startrack_ros2 startrack_calibration_manager startrack_daemon_config
          startrack_systemd startrack_plugins spdlog::spdlog

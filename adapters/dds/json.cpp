@@ -56,7 +56,10 @@ nlohmann::json attitude_to_json(const Attitude& a) {
                    {"calibration_id", to_string(a.calibration_id)},
                    {"sensor_model", to_string(a.sensor_model)},
                    {"latency_s", static_cast<double>(a.latency_ns) * 1e-9},
-                   {"reason", to_string(a.reason)}};
+                   {"reason", to_string(a.reason)},
+                   {"head", to_string(a.head)},
+                   {"heads_used", to_string(a.heads_used)},
+                   {"heads_configured", a.heads_configured}};
   for (double c : a.covariance_rad2) j["covariance_rad2"].push_back(number(c));
   if (a.local_level_valid) {
     j["yaw_deg"] = deg(a.yaw_rad);
@@ -138,7 +141,9 @@ static nlohmann::json health_fields_to_json(const SensorHealth& h) {
           {"stage_handoff_p99_s", number(h.stage_handoff_p99_s)},
           {"stage_publish_p50_s", number(h.stage_publish_p50_s)},
           {"stage_publish_p99_s", number(h.stage_publish_p99_s)},
-          {"fixed_pattern_pixels", h.fixed_pattern_pixels}};
+          {"fixed_pattern_pixels", h.fixed_pattern_pixels},
+          {"head", to_string(h.head)},
+          {"heads_status", to_string(h.heads_status)}};
 }
 
 nlohmann::json health_to_json(const SensorHealth& h) {

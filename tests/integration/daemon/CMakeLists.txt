@@ -111,3 +111,11 @@ target_compile_definitions(integration_daemon_base_attitude PRIVATE
   STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>"
   NAVSIM_BIN="$<TARGET_FILE:startrack-navsim>")
 add_dependencies(integration_daemon_base_attitude startrackd startrack-navsim)
+# Two heads over GigE Vision (issue 16): two fakecams -> one startrackd with a heads: list ->
+# DDS; in its own network namespace (root), so its GVCP addresses and DDS domain 44 are its own.
+startrack_add_test(NAME integration_daemon_heads_gige LABEL integration
+  SOURCES heads_gige_test.cpp LIBS startrack_dds startrack_attitude nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 120)
+target_compile_definitions(integration_daemon_heads_gige PRIVATE
+  STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
+add_dependencies(integration_daemon_heads_gige startrackd startrack)
