@@ -82,6 +82,9 @@ class AravisSource final : public FrameSource {
     stop();
     if (supervisor_.joinable()) supervisor_.join();
     std::lock_guard lock(mutex_);
+    // A session lost as the stop came (the supervisor ended before tearing it down): no
+    // AcquisitionStop to a camera that is gone, whose GVCP retries would hold the exit.
+    if (session_ && (lost_ || session_->control_lost())) session_->abandon();
     session_.reset();
   }
 
