@@ -12,6 +12,7 @@
 #include "core/astro/time_scales.hpp"
 #include "core/calib/calibration_file.hpp"
 #include "core/common/input_error.hpp"
+#include "core/common/units.hpp"
 #include "generated/install_paths.hpp"
 #include "plugins/registry.hpp"
 
@@ -428,10 +429,12 @@ std::vector<HeadSettings> read_heads(MapReader& root, const std::filesystem::pat
 }
 
 FusionSettings read_fusion(MapReader& r) {
-  r.allow({"max_age_s", "min_stars"});
+  r.allow({"max_age_s", "min_stars", "base_rate_sigma_arcsec_s"});
   FusionSettings f;
   f.max_age_s = r.real("max_age_s", Bounds::above(0.0, 10.0), "s").value_or(f.max_age_s);
   f.min_stars = static_cast<int>(r.integer("min_stars", 2, 1000, "stars").value_or(f.min_stars));
+  if (const auto sigma = r.real("base_rate_sigma_arcsec_s", Bounds::above(0.0, 3600.0), "arcsec/s"))
+    f.base_rate_sigma_rad_s = arcsec_to_rad(*sigma);
   return f;
 }
 
@@ -582,8 +585,8 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
     s.source = read_source(r);
     // Built from copies (no default-constructed sensor model: gcc 12 warns on its inlined
     // initializer list here, -Wdangling-pointer, a false positive).
-    s.heads.push_back(HeadSettings{"", "", s.source, s.sensor_model, s.base_from_head,
-                                   s.pixel_correction});
+    s.heads.push_back(
+        HeadSettings{"", "", s.source, s.sensor_model, s.base_from_head, s.pixel_correction});
   }
   return s;
 }

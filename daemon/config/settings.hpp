@@ -199,6 +199,9 @@ struct FusionSettings {
   // A head's newest frame older than this at the fusion time drops out as stale, s, (0, 10].
   double max_age_s = 0.5;
   int min_stars = 3;  // a head with fewer matched stars drops out, [2, 1000]
+  // 1-sigma per axis of the INS's body rate (base_attitude) when it aligns the heads' frames
+  // in time, rad/s; `base_rate_sigma_arcsec_s`, (0, 3600] "/s, default 1 "/s.
+  double base_rate_sigma_rad_s = 1.0 / 206264.80624709636;
 };
 
 struct Settings {

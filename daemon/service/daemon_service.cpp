@@ -413,11 +413,12 @@ struct HeadRun {
 
 // Stage (a head's publisher thread, in its sequence order) with two heads or more: the
 // head's own attitude of the base (keyed by its id), then the fusion of every head's newest
-// frame (head ""), the sensor's main output.
+// frame (head ""), the sensor's main output, also on ROS 2 (the fused frame; one head's
+// thread at a time: `ros2_mutex`).
 void publish_head_frame(std::size_t index, const ProcessedFrame& frame, const Settings& settings,
                         DdsEndpoints& dds, HeadRun& run, HeadFusion& fusion,
                         CalibrationManager& calibration,
-                        std::atomic<std::uint64_t>& attitude_write_errors) {
+                        std::atomic<std::uint64_t>& attitude_write_errors, std::mutex& ros2_mutex) {
   const auto t_publish = std::chrono::steady_clock::now();
   const HeadFusion::Result fused = fusion.on_frame(index, frame);
   try {
@@ -429,6 +430,10 @@ void publish_head_frame(std::size_t index, const ProcessedFrame& frame, const Se
         fused_attitude_message(fused, frame, settings.sensor_id, settings.heads.size()));
   } catch (const std::exception& e) {
     if (attitude_write_errors++ % 100 == 0) spdlog::error("Attitude not published: {}", e.what());
+  }
+  if (dds.ros2) {
+    std::lock_guard lock(ros2_mutex);
+    dds.ros2->publish_frame(fused.frame);
   }
   // The publish stage: the fusion and both Attitudes on the wire.
   run.health.record(
@@ -750,6 +755,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
       });
 
   std::atomic<std::uint64_t> attitude_write_errors{0};
+  std::mutex ros2_mutex;  // several heads: the fused frames to ROS 2 one at a time
   PipelineOptions pipeline_options;
   pipeline_options.workers = settings.pipeline.worker_count();
   pipeline_options.queue_capacity = static_cast<std::size_t>(settings.pipeline.queue_capacity);
@@ -759,7 +765,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
     FrameSink sink = [&, i](const ProcessedFrame& frame) {
       if (fusion) {
         publish_head_frame(i, frame, settings, dds, *runs[i], *fusion, calibration,
-                           attitude_write_errors);
+                           attitude_write_errors, ros2_mutex);
       } else {
         publish_frame(frame, settings, dds, runs[i]->health, calibration, attitude_write_errors);
       }

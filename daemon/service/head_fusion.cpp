@@ -5,7 +5,9 @@
 
 #include "adapters/dds/bounded_string.hpp"
 #include "adapters/dds/timestamp.hpp"
+#include "core/attitude/base_comparison.hpp"
 #include "core/attitude/frames.hpp"
+#include "core/attitude/wahba.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/solve/head_observation.hpp"
@@ -33,6 +35,108 @@ std::string joined(const std::vector<std::string>& names) {
   return s;
 }
 
+constexpr double kEarthRotation_rad_s = 7.292115e-5;  // IERS conventions (2010), omega
+
+// The local level of the fused attitude: base_from_ned = base_from_icrs ned_from_icrs(t)^T at
+// the fusion time (a pure rotation), then the part of refraction and diurnal aberration the
+// heads' own local levels measured (each head's observed-place solution against its pure
+// rotation, frame_solver's local_level_of) as the fusion joins them: the small rotations e_h
+// weighted by each head's information, e = (sum W_h)^-1 sum W_h e_h, W_h = C_h^-1 of its
+// contribution (to first order what one Wahba of all stars against observed places gives).
+// nullopt without time or site (as a single head) or references of another kind.
+std::optional<frames::LocalLevelAttitude> fused_local_level(
+    const attitude::FusedAttitude& f, const ProcessedFrame& newest,
+    const std::vector<std::optional<ProcessedFrame>>& frames) {
+  if (!f.valid || !f.apparent_references || !newest.conditions || !newest.conditions->time ||
+      !newest.conditions->site)
+    return std::nullopt;
+  const solve::FrameConditions& c = *newest.conditions;
+  const Eigen::Matrix3d pure =
+      f.base_from_icrs * frames::ned_from_icrs(*c.time, *c.site, c.eop).transpose();
+  Eigen::Matrix3d weight_sum = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < f.heads.size() && i < frames.size(); ++i) {
+    const attitude::HeadContribution& h = f.heads[i];
+    if (h.outcome != attitude::HeadOutcome::kUsed || !frames[i]) continue;
+    const ProcessedFrame& own = *frames[i];
+    const solve::FrameSolution& s = own.solution;
+    if (!s.base_angles || !own.conditions || !own.conditions->time || !own.conditions->site)
+      continue;
+    const solve::FrameConditions& oc = *own.conditions;
+    const Eigen::Matrix3d own_pure =
+        s.base_from_icrs * frames::ned_from_icrs(*oc.time, *oc.site, oc.eop).transpose();
+    const Eigen::Vector3d e = attitude::attitude_error_rad(s.local_level.base_from_ned, own_pure);
+    const Eigen::Matrix3d w = h.covariance_rad2.inverse();
+    if (!w.allFinite()) continue;
+    weight_sum += w;
+    weighted += w * e;
+  }
+  frames::LocalLevelAttitude level;
+  level.base_from_ned = pure;
+  if (weight_sum.determinant() > 0.0) {
+    const Eigen::Vector3d e = weight_sum.ldlt().solve(weighted);
+    level.base_from_ned = attitude::base_motion(e, 1.0) * pure;  // exp(-[e x]) pure
+  }
+  level.covariance_rad2 = f.covariance_rad2;
+  return level;
+}
+
+// The fused attitude as a frame: the newest frame's sequence, time and conditions, the
+// fusion's solution.
+ProcessedFrame fused_frame(const attitude::FusedAttitude& f, std::uint64_t sequence,
+                           const ProcessedFrame& newest,
+                           const std::vector<std::optional<ProcessedFrame>>& frames) {
+  ProcessedFrame out;
+  out.sequence = sequence;
+  out.info = newest.info;
+  out.info.utc_mid_exposure_ns = f.valid ? f.utc_ns : newest.info.utc_mid_exposure_ns;
+  out.conditions = newest.conditions;
+  out.calibration_id = newest.calibration_id;
+  out.model_name = newest.model_name;
+  out.latency_s = newest.latency_s;
+  solve::FrameSolution& s = out.solution;
+  s.mode = newest.solution.mode;
+  s.calibrated = newest.solution.calibrated;
+  s.true_attitude = f.apparent_references;
+  s.false_match_probability = 0.0;
+  for (std::size_t i = 0; i < f.heads.size() && i < frames.size(); ++i) {
+    if (!frames[i]) continue;
+    s.stars_extracted += frames[i]->solution.stars_extracted;
+    if (f.heads[i].outcome != attitude::HeadOutcome::kUsed) continue;
+    const solve::FrameSolution& h = frames[i]->solution;
+    s.matched.insert(s.matched.end(), h.matched.begin(), h.matched.end());
+    s.false_match_probability = std::max(s.false_match_probability, h.false_match_probability);
+    s.refraction_applied = s.refraction_applied || h.refraction_applied;
+  }
+  if (!f.valid) {
+    s.status = solve::SolveStatus::kNotIdentified;
+    s.matched.clear();
+    s.false_match_probability = 1.0;
+    return out;
+  }
+  s.status = solve::SolveStatus::kValid;
+  s.base_from_icrs = f.base_from_icrs;
+  s.covariance_rad2 = f.covariance_rad2;
+  s.pointing = frames::sky_pointing_of(f.base_from_icrs);
+  // As FrameSolver: boresight along base -z.
+  s.sigma_cross_boresight_rad =
+      std::sqrt(0.5 * (f.covariance_rad2(0, 0) + f.covariance_rad2(1, 1)));
+  s.sigma_roll_rad = std::sqrt(f.covariance_rad2(2, 2));
+  s.residual_rms_arcsec = f.residual_rms_arcsec;
+  if (const auto level = fused_local_level(f, newest, frames)) {
+    s.local_level = *level;
+    s.base_angles = frames::base_angles_of(level->base_from_ned.transpose());
+    const Eigen::Matrix3d c =
+        attitude::base_angles_covariance_rad2(level->base_from_ned, level->covariance_rad2);
+    s.base_angles_sigma_rad =
+        Eigen::Vector3d(std::sqrt(std::max(0.0, c(0, 0))), std::sqrt(std::max(0.0, c(1, 1))),
+                        std::sqrt(std::max(0.0, c(2, 2))));
+  } else {
+    s.refraction_applied = false;
+  }
+  return out;
+}
+
 }  // namespace
 
 HeadFusion::HeadFusion(const Settings& settings) {
@@ -40,7 +144,9 @@ HeadFusion::HeadFusion(const Settings& settings) {
   options_.max_age_s = settings.fusion.max_age_s;
   options_.min_stars = settings.fusion.min_stars;
   options_.validate();
+  base_rate_sigma_rad_s_ = settings.fusion.base_rate_sigma_rad_s;
   latest_.resize(ids_.size());
+  frames_.resize(ids_.size());
 }
 
 HeadFusion::Result HeadFusion::on_frame(std::size_t head, const ProcessedFrame& frame) {
@@ -49,6 +155,7 @@ HeadFusion::Result HeadFusion::on_frame(std::size_t head, const ProcessedFrame& 
   // (SolverOptions::base_from_head): its installation here is the identity.
   latest_.at(head) = solve::head_observation_of(
       frame.solution, ids_[head], Eigen::Matrix3d::Identity(), frame.info.utc_mid_exposure_ns);
+  frames_.at(head) = frame;
   std::vector<attitude::HeadObservation> heads;
   heads.reserve(ids_.size());
   for (std::size_t i = 0; i < ids_.size(); ++i) {
@@ -70,16 +177,32 @@ HeadFusion::Result HeadFusion::on_frame(std::size_t head, const ProcessedFrame& 
   if (!track_.empty() && t_fusion - track_.back().utc_ns > 3 * spacing_ns) track_.clear();
   std::optional<frames::AngularVelocity> rate;
   std::int64_t t_oldest = t_fusion;
-  for (const attitude::HeadObservation& h : heads) {
-    if (h.unavailable.empty()) t_oldest = std::min(t_oldest, h.utc_mid_exposure_ns);
+  // The newest frame: the one at the fusion time (its conditions are the fused sample's).
+  std::size_t newest = head;
+  for (std::size_t i = 0; i < heads.size(); ++i) {
+    const attitude::HeadObservation& h = heads[i];
+    if (!h.unavailable.empty()) continue;
+    t_oldest = std::min(t_oldest, h.utc_mid_exposure_ns);
+    if (h.utc_mid_exposure_ns == t_fusion && frames_[i]) newest = i;
   }
-  if (track_.size() >= 2 && t_oldest < t_fusion) {
+  const ProcessedFrame& newest_frame = *frames_[newest];
+  Result r;
+  // The INS's rate when the newest frame has a base reference (it needs no track), else the
+  // fused track's.
+  if (newest_frame.conditions && newest_frame.conditions->base_reference &&
+      solve::has_attitude(newest_frame.solution)) {
+    rate =
+        base_reference_rate(*newest_frame.conditions->base_reference, newest_frame.conditions->site,
+                            newest_frame.solution.base_from_icrs, base_rate_sigma_rad_s_);
+    r.rate_source = RateSource::kBaseReference;
+  } else if (track_.size() >= 2 && t_oldest < t_fusion) {
     rate = attitude::mean_rate_between(
         std::vector<attitude::TimedAttitude>(track_.begin(), track_.end()), t_oldest, t_fusion);
+    r.rate_source = RateSource::kTrack;
   }
-  Result r;
   r.fused = attitude::fuse_heads(heads, t_fusion, rate, options_);
   r.sequence = ++sequence_;
+  r.frame = fused_frame(r.fused, r.sequence, newest_frame, frames_);
   if (r.fused.valid) {
     ++valid_;
     if (track_.empty() || r.fused.utc_ns - track_.back().utc_ns >= spacing_ns) {
@@ -108,53 +231,42 @@ dds::Attitude fused_attitude_message(const HeadFusion::Result& result,
                                      const ProcessedFrame& trigger, const std::string& sensor_id,
                                      std::size_t heads_configured) {
   const attitude::FusedAttitude& f = result.fused;
-  dds::Attitude a = attitude_message(trigger, sensor_id);
-  a.sequence = result.sequence;
-  a.frame_time = dds::timestamp_from_utc_posix_ns(f.utc_ns);
+  dds::Attitude a = attitude_message(result.frame, sensor_id);
+  a.latency_ns = static_cast<std::int64_t>(std::llround(trigger.latency_s * 1e9));
   a.heads_configured = static_cast<std::uint32_t>(heads_configured);
   dds::copy_bounded(a.heads_used, joined(f.contributing()));
-  // The local level of the fused attitude is not computed yet (docs/operations.md).
-  a.local_level_valid = false;
-  a.yaw_rad = a.pitch_rad = a.roll_rad = 0.0;
-  a.sigma_yaw_rad = a.sigma_pitch_rad = a.sigma_roll_level_rad = 0.0;
-  for (int i = 0; i < 4; ++i) a.q_base_from_ned[i] = i == 0 ? 1.0 : 0.0;
-  for (double& v : a.level_covariance_rad2) v = 0.0;
-  a.star_minus_base_valid = false;  // needs the local level
-  for (int i = 0; i < 3; ++i) a.star_minus_base_rad[i] = a.star_minus_base_sigma_rad[i] = 0.0;
   std::string reason;
   for (const attitude::HeadContribution& c : f.heads) {
     if (c.outcome == attitude::HeadOutcome::kUsed) continue;
     reason += (reason.empty() ? "" : "; ") + c.head + ": " + attitude::to_string(c.outcome);
   }
   if (!f.valid) {
-    a.status = startrack_ATTITUDE_NOT_IDENTIFIED;
-    for (double& v : a.covariance_rad2) v = 0.0;
-    for (int i = 0; i < 4; ++i) a.q_base_from_icrs[i] = i == 0 ? 1.0 : 0.0;
-    a.boresight_ra_rad = a.boresight_dec_rad = a.boresight_roll_rad = 0.0;
-    a.sigma_cross_boresight_rad = a.sigma_roll_rad = 0.0;
-    a.stars_matched = 0;
-    a.residual_rms_rad = 0.0;
     dds::copy_bounded(a.reason, "no head contributed: " + reason);
     return a;
   }
-  a.status = startrack_ATTITUDE_VALID;
-  const auto q = frames::scalar_first(frames::attitude_quaternion(f.base_from_icrs));
-  for (int i = 0; i < 4; ++i) a.q_base_from_icrs[i] = q[static_cast<std::size_t>(i)];
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) a.covariance_rad2[3 * r + c] = f.covariance_rad2(r, c);
-  }
-  const frames::SkyPointing p = frames::sky_pointing_of(f.base_from_icrs);
-  a.boresight_ra_rad = p.ra_rad;
-  a.boresight_dec_rad = p.dec_rad;
-  a.boresight_roll_rad = p.roll_rad;
-  // As FrameSolver: boresight along base -z.
-  a.sigma_cross_boresight_rad =
-      std::sqrt(0.5 * (f.covariance_rad2(0, 0) + f.covariance_rad2(1, 1)));
-  a.sigma_roll_rad = std::sqrt(f.covariance_rad2(2, 2));
-  a.stars_matched = static_cast<std::uint32_t>(f.stars);
-  a.residual_rms_rad = arcsec_to_rad(f.residual_rms_arcsec);
-  dds::copy_bounded(a.reason, reason.empty() ? std::string() : "heads missing: " + reason);
+  // attitude_message's reason (e.g. no local level: why), after the heads that are missing.
+  std::string own = dds::to_string(a.reason);
+  if (!reason.empty()) own = "heads missing: " + reason + (own.empty() ? "" : "; " + own);
+  dds::copy_bounded(a.reason, own);
   return a;
+}
+
+frames::AngularVelocity base_reference_rate(const attitude::BaseReference& base,
+                                            const std::optional<astro::Site>& site,
+                                            const Eigen::Matrix3d& base_from_icrs,
+                                            double sigma_rad_s) {
+  Eigen::Vector3d earth_base;
+  if (site) {
+    const Eigen::Vector3d earth_ned(kEarthRotation_rad_s * std::cos(site->latitude_rad), 0.0,
+                                    -kEarthRotation_rad_s * std::sin(site->latitude_rad));
+    earth_base = base.ned_from_base.transpose() * earth_ned;
+  } else {
+    earth_base = base_from_icrs * Eigen::Vector3d(0.0, 0.0, kEarthRotation_rad_s);
+  }
+  frames::AngularVelocity w;
+  w.base_rad_s = base.rate_base_rad_s + earth_base;
+  w.covariance_rad2_s2 = Eigen::Matrix3d::Identity() * sigma_rad_s * sigma_rad_s;
+  return w;
 }
 
 }  // namespace startrack::daemon

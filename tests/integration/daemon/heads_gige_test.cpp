@@ -98,6 +98,7 @@ std::filesystem::path heads_config(const std::filesystem::path& dir, const std::
       << "dds: {domain_id: " << kDomain << "}\n"
       << "pipeline: {workers: 1, queue_capacity: 4}\n"
       << "health: {period_s: 0.5}\n"
+      << "site: {lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}\n"
       << "fusion: {max_age_s: " << kMaxAge_s << "}\n"
       << "heads:\n";
   for (int h = 0; h < 2; ++h) {
@@ -180,6 +181,32 @@ TEST(DaemonHeadsGigE, TwoHeadsFusedOneKilledAndBack) {
       }
     }
     EXPECT_TRUE(fused_tally.ok()) << "fused: " << fused_tally.summary();
+    // The fused sample's yaw/pitch/roll (with the site: the local level) against the zenith
+    // head's own at the same frame time: the fused one is the better of the two, so their
+    // difference stays within 3 sigma of both sigmas joined (conservative: they share stars).
+    std::map<std::int64_t, dds::Attitude> zenith_by_time;
+    for (const dds::Attitude& a : r.attitudes) {
+      if (dds::to_string(a.head) == "zenith" && a.local_level_valid)
+        zenith_by_time[a.frame_time.utc_posix_ns] = a;
+    }
+    int compared = 0;
+    for (const dds::Attitude& a : r.attitudes) {
+      if (!both_used(a)) continue;
+      EXPECT_TRUE(a.local_level_valid) << dds::to_string(a.reason);
+      const auto z = zenith_by_time.find(a.frame_time.utc_posix_ns);
+      if (!a.local_level_valid || z == zenith_by_time.end()) continue;
+      ++compared;
+      const double d[3] = {std::remainder(a.yaw_rad - z->second.yaw_rad, 2.0 * M_PI),
+                           a.pitch_rad - z->second.pitch_rad, a.roll_rad - z->second.roll_rad};
+      const double sf[3] = {a.sigma_yaw_rad, a.sigma_pitch_rad, a.sigma_roll_level_rad};
+      const double sz[3] = {z->second.sigma_yaw_rad, z->second.sigma_pitch_rad,
+                            z->second.sigma_roll_level_rad};
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_GT(sf[k], 0.0);
+        EXPECT_LT(std::abs(d[k]), 3.0 * std::hypot(sf[k], sz[k])) << "angle " << k;
+      }
+    }
+    EXPECT_GT(compared, 0) << "no fused sample at a zenith frame's time";
     for (int h = 0; h < 2; ++h)
       EXPECT_TRUE(head_tally[h].ok()) << kHead[h] << ": " << head_tally[h].summary();
     // The side head sees the zenith head's roll (base z) across its boresight: the fused roll

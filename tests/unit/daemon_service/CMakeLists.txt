@@ -15,3 +15,7 @@ startrack_add_test(NAME unit_daemon_health_report LABEL unit TIMEOUT 60
 # daemon/service: the learned fixed-pattern map's file (atomic write, checksum, damage named)
 startrack_add_test(NAME unit_daemon_fixed_pattern_file LABEL unit TIMEOUT 60
   SOURCES fixed_pattern_file_test.cpp LIBS startrack_daemon_service)
+# daemon/service: the fused sample of several heads (its local level; the INS's rate aligns
+# frames taken at different instants)
+startrack_add_test(NAME unit_daemon_head_fusion LABEL unit TIMEOUT 60
+  SOURCES head_fusion_test.cpp LIBS startrack_daemon_service)
