@@ -16,9 +16,12 @@
 
 namespace startrack::solve {
 
-// `solution` is the head's FrameSolution (its base_from_icrs is head_from_icrs: the head's
-// sensor model maps pixels into the head frame); `base_from_head` its installation and
-// `installation_covariance_rad2` that rotation's uncertainty (base frame, rad^2).
+// `solution` is the head's FrameSolution and `base_from_head` the rotation from the frame of
+// its matched stars' measured_unit into the base: the head's installation when the solver
+// ran with the identity SolverOptions::base_from_head (its base_from_icrs is then
+// head_from_icrs), the identity when the solver already turned the stars into the base
+// frame by the mounting (the daemon). `installation_covariance_rad2`: that rotation's
+// uncertainty (base frame, rad^2).
 attitude::HeadObservation head_observation_of(
     const FrameSolution& solution, std::string head, const Eigen::Matrix3d& base_from_head,
     std::int64_t utc_mid_exposure_ns,

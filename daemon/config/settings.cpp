@@ -12,6 +12,7 @@
 #include "core/astro/time_scales.hpp"
 #include "core/calib/calibration_file.hpp"
 #include "core/common/input_error.hpp"
+#include "core/common/units.hpp"
 #include "generated/install_paths.hpp"
 #include "plugins/registry.hpp"
 
@@ -319,8 +320,9 @@ SourceSettings read_source(MapReader& root) {
 
 // pixel_correction: the dark and flat files (existing; their contents are checked when the
 // daemon reads them, adapters/fits/calibration_frame_io.hpp) and the fixed-pattern map.
-PixelCorrectionSettings read_pixel_correction(MapReader& r,
-                                              const std::filesystem::path& state_dir) {
+// `map_name`: the fixed-pattern map's default file in the state directory (one per head).
+PixelCorrectionSettings read_pixel_correction(MapReader& r, const std::filesystem::path& state_dir,
+                                              const std::string& map_name = "fixed_pattern.stfpm") {
   r.allow({"dark_frame", "flat_frame", "fixed_pattern"});
   PixelCorrectionSettings s;
   s.dark_frame = r.existing_file("dark_frame");
@@ -330,7 +332,7 @@ PixelCorrectionSettings read_pixel_correction(MapReader& r,
            "threshold_sigma", "min_excess_adu", "save_period_s"});
   FixedPatternSettings& p = s.fixed_pattern;
   p.learn = f.boolean("learn").value_or(p.learn);
-  p.file = f.path("file").value_or(state_dir / "fixed_pattern.stfpm");
+  p.file = f.path("file").value_or(state_dir / map_name);
   p.learn_every_frames =
       static_cast<int>(f.integer("learn_every_frames", 1, 100000).value_or(p.learn_every_frames));
   p.min_motion_px =
@@ -344,6 +346,97 @@ PixelCorrectionSettings read_pixel_correction(MapReader& r,
   p.save_period_s =
       f.real("save_period_s", Bounds::closed(1.0, 86400.0), "s").value_or(p.save_period_s);
   return s;
+}
+
+// ---- heads --------------------------------------------------------------------------------
+
+bool valid_head_id(const std::string& id) {
+  return id.size() <= 16 && valid_sensor_id(id);
+}
+
+// The camera an aravis head names ("address 10.0.0.5", "serial ABC"), "" for other sources.
+std::string camera_of(const SourceSettings& source) {
+  if (source.type != "aravis" || !source.section.IsMap()) return "";
+  for (const char* key : {"address", "device_id", "serial"}) {
+    const YAML::Node v = source.section[key];
+    if (v && v.IsScalar()) return std::string(key) + " " + v.as<std::string>();
+  }
+  return "";
+}
+
+// heads: a list of {id, source, sensor_model, mounting, pixel_correction}; ids unique, no camera
+// twice.
+std::vector<HeadSettings> read_heads(MapReader& root, const std::filesystem::path& state_dir) {
+  const YAML::Node list = root.node("heads");
+  if (!list.IsSequence() || list.size() == 0) {
+    root.fail("heads",
+              "must be a list of one or more heads ({id, source, sensor_model, mounting})");
+  }
+  for (const char* key : {"source", "sensor_model", "mounting", "pixel_correction"}) {
+    if (root.has(key)) {
+      root.fail(key, "cannot be combined with heads: give each head its own " + std::string(key));
+    }
+  }
+  std::vector<HeadSettings> heads;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string path = "heads[" + std::to_string(i) + "]";
+    if (!list[i].IsMap()) {
+      throw InputError(path + " (from " + root.where("heads") +
+                       ") must be a map {id, source, sensor_model, mounting}");
+    }
+    MapReader h(list[i], path, root.origin());
+    h.allow({"id", "source", "sensor_model", "mounting", "pixel_correction"});
+    HeadSettings head;
+    head.key_path = path;
+    const std::optional<std::string> id = h.text("id");
+    if (!id) h.fail_missing("id", "every head needs an id (e.g. zenith, port)");
+    if (!valid_head_id(*id))
+      h.fail("id", "must be 1 to 16 characters of A-Z, a-z, 0-9, '_' and '-'");
+    for (const HeadSettings& other : heads) {
+      if (other.id == *id)
+        h.fail("id", "is also the id of " + other.key_path + ": ids must differ");
+    }
+    head.id = *id;
+    head.sensor_model = read_sensor_model_section(h);
+    head.source = read_source(h);
+    if (h.has("mounting") && !h.node("mounting").IsNull()) {
+      MapReader m = h.map("mounting");
+      head.base_from_head = config::read_mounting(m);
+    }
+    {
+      // The camera's own dark, flat and fixed-pattern map (its file named by the head).
+      MapReader pixel_correction = h.map("pixel_correction");
+      head.pixel_correction =
+          read_pixel_correction(pixel_correction, state_dir, "fixed_pattern_" + head.id + ".stfpm");
+      for (const HeadSettings& other : heads) {
+        if (head.pixel_correction.fixed_pattern.learn &&
+            other.pixel_correction.fixed_pattern.learn &&
+            head.pixel_correction.fixed_pattern.file == other.pixel_correction.fixed_pattern.file)
+          h.fail("pixel_correction", "learns its fixed-pattern map into the file (" +
+                                         head.pixel_correction.fixed_pattern.file.string() +
+                                         ") of " + other.key_path + ": each camera needs its own");
+      }
+    }
+    const std::string camera = camera_of(head.source);
+    for (const HeadSettings& other : heads) {
+      if (!camera.empty() && camera == camera_of(other.source)) {
+        h.fail("source", "names the camera (" + camera + ") of " + other.key_path + " (head '" +
+                             other.id + "'): each head needs its own camera");
+      }
+    }
+    heads.push_back(std::move(head));
+  }
+  return heads;
+}
+
+FusionSettings read_fusion(MapReader& r) {
+  r.allow({"max_age_s", "min_stars", "base_rate_sigma_arcsec_s"});
+  FusionSettings f;
+  f.max_age_s = r.real("max_age_s", Bounds::above(0.0, 10.0), "s").value_or(f.max_age_s);
+  f.min_stars = static_cast<int>(r.integer("min_stars", 2, 1000, "stars").value_or(f.min_stars));
+  if (const auto sigma = r.real("base_rate_sigma_arcsec_s", Bounds::above(0.0, 3600.0), "arcsec/s"))
+    f.base_rate_sigma_rad_s = arcsec_to_rad(*sigma);
+  return f;
 }
 
 }  // namespace
@@ -361,7 +454,7 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
   r.allow({"sensor_id", "log_level", "log_target", "state_dir", "catalog", "database", "dds",
            "sensor_model", "site", "position", "time", "weather", "pipeline", "solver",
            "calibration", "health", "systemd", "ros2", "source",
-           "base_attitude", "pixel_correction", "mounting"});
+           "base_attitude", "pixel_correction", "mounting", "heads", "fusion"});
   // clang-format on
   Settings s;
   s.source_name = source_name;
@@ -395,10 +488,22 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
     s.dds.domain_id = static_cast<int>(dds.integer("domain_id", 0, 230).value_or(s.dds.domain_id));
     s.dds.security = read_dds_security(dds);
   }
-  s.sensor_model = read_sensor_model_section(r);
-  if (r.has("mounting") && !r.node("mounting").IsNull()) {
+  if (r.has("heads")) {
+    s.heads = read_heads(r, s.state_dir);
+    s.sensor_model = s.heads.front().sensor_model;
+    s.source = s.heads.front().source;
+    s.base_from_head = s.heads.front().base_from_head;
+    s.pixel_correction = s.heads.front().pixel_correction;
+  } else {
+    s.sensor_model = read_sensor_model_section(r);
+  }
+  if (s.heads.empty() && r.has("mounting") && !r.node("mounting").IsNull()) {
     MapReader mounting = r.map("mounting");
     s.base_from_head = config::read_mounting(mounting);
+  }
+  {
+    MapReader fusion = r.map("fusion");
+    s.fusion = read_fusion(fusion);
   }
   if (r.has("site") && !r.node("site").IsNull()) {
     MapReader site = r.map("site");
@@ -473,11 +578,17 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
     MapReader ros2 = r.map("ros2");
     s.ros2 = read_ros2(ros2);
   }
-  {
-    MapReader pixel_correction = r.map("pixel_correction");
-    s.pixel_correction = read_pixel_correction(pixel_correction, s.state_dir);
+  if (s.heads.empty()) {
+    {
+      MapReader pixel_correction = r.map("pixel_correction");
+      s.pixel_correction = read_pixel_correction(pixel_correction, s.state_dir);
+    }
+    s.source = read_source(r);
+    // Built from copies (no default-constructed sensor model: gcc 12 warns on its inlined
+    // initializer list here, -Wdangling-pointer, a false positive).
+    s.heads.push_back(
+        HeadSettings{"", "", s.source, s.sensor_model, s.base_from_head, s.pixel_correction});
   }
-  s.source = read_source(r);
   return s;
 }
 

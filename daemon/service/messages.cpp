@@ -162,6 +162,7 @@ dds::Attitude attitude_message(const ProcessedFrame& frame, const std::string& s
   }
   dds::copy_bounded(a.reason, reason);
   set_base_reference(a, frame);
+  a.heads_configured = 1;  // head "": the sensor's own attitude (several heads: the daemon sets)
   return a;
 }
 
