@@ -38,6 +38,7 @@
 #include "core/attitude/mounting.hpp"
 #include "core/calib/calibration_run.hpp"
 #include "core/calib/multi_frame_fit.hpp"
+#include "core/calib/validation.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/sim/ins_stream.hpp"
@@ -87,10 +88,6 @@ Args parse(int argc, char** argv) {
     throw InputError("--frames must be >= 20 and --rate in (0, 50] Hz");
   }
   return a;
-}
-
-double angle_arcsec(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return rad_to_arcsec(std::atan2(a.cross(b).norm(), a.dot(b)));
 }
 
 }  // namespace
@@ -182,22 +179,18 @@ int main(int argc, char** argv) try {
   const calib::CalibrationRun run = calib::run_calibration(frames, o);
   const calib::MultiFrameResult& fit = run.fit;
 
-  // The truth against the fit: the base direction of the detector centre (the boresight:
-  // tilt) and the rotation about it (from a point 400 px off the centre along x).
+  // The truth against the fit: the gauge-free installation angles (validation.hpp, the
+  // definition the fit's 1-sigma below is propagated for): the centre ray's displacement
+  // (tilt) and the detector +x axis AT the centre ray turned about it (rotation about the
+  // boresight). Both models map into the head frame of the one configured mounting (kept:
+  // checked). The rotation must not be read from a point off the centre against the TRUE
+  // boresight: a tilt t then shows as a rotation t / rho (rho = the point's angle from the
+  // centre; 400 px = 0.78 deg here: x73), which made a 2.7" tilt read as a 191" rotation.
   const calib::SensorModel truth = sensor.true_model();
-  const calib::NominalGeometry& g = truth.geometry();
-  const calib::PixelPoint centre{g.centre_x_px(), g.centre_y_px()};
-  const calib::PixelPoint edge{g.centre_x_px() + 400.0, g.centre_y_px()};
-  const Eigen::Vector3d bt = mounting * *truth.pixel_to_base_direction(centre);
-  const Eigen::Vector3d bf = fit.base_from_head * *fit.model.pixel_to_base_direction(centre);
-  const Eigen::Vector3d et = mounting * *truth.pixel_to_base_direction(edge);
-  const Eigen::Vector3d ef = fit.base_from_head * *fit.model.pixel_to_base_direction(edge);
-  const double tilt_arcsec = angle_arcsec(bt, bf);
-  // Rotation about the boresight: the angle between the edge points' components
-  // perpendicular to the true boresight, signed about it.
-  const Eigen::Vector3d pt = (et - bt.dot(et) * bt).normalized();
-  const Eigen::Vector3d pf = (ef - bt.dot(ef) * bt).normalized();
-  const double roll_arcsec = rad_to_arcsec(std::atan2(bt.dot(pt.cross(pf)), pt.dot(pf)));
+  if (fit.mounting_replaced) throw InputError("the configured (true) mounting was replaced");
+  const calib::InstallationAngles error = calib::installation_difference(fit.model, truth);
+  const double tilt_arcsec = rad_to_arcsec(std::hypot(error.tilt_x_rad, error.tilt_y_rad));
+  const double roll_arcsec = rad_to_arcsec(error.roll_rad);
   // The installation's 1-sigma (gauge-free centre-ray angles, calibration_run).
   double sigma_tilt_x = 0.0, sigma_tilt_y = 0.0, sigma_roll = 0.0;
   if (run.installation_vs_nominal) {
@@ -215,8 +208,10 @@ int main(int argc, char** argv) try {
   std::printf("  mounting: configured kept: %s; frames imply %.4f deg from it\n",
               fit.mounting_replaced ? "no" : "yes", rad_to_deg(fit.mounting_discrepancy_rad));
   std::printf(
-      "  tilt (boresight) error %.3f\"   (target <= 1\"; 1-sigma tilt_x %.3f\", tilt_y %.3f\")\n",
-      tilt_arcsec, sigma_tilt_x, sigma_tilt_y);
+      "  tilt (boresight) error %.3f\" (x %.3f\", y %.3f\"; 1-sigma %.3f\", %.3f\"; target <= "
+      "1\")\n",
+      tilt_arcsec, rad_to_arcsec(error.tilt_x_rad), rad_to_arcsec(error.tilt_y_rad), sigma_tilt_x,
+      sigma_tilt_y);
   std::printf(
       "  rotation about the boresight error %.3f\" (1-sigma %.3f\": %.2f sigma; target <= 3)\n",
       roll_arcsec, sigma_roll, sigma_roll > 0 ? std::fabs(roll_arcsec) / sigma_roll : 0.0);
