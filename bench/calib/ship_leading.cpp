@@ -5,8 +5,9 @@
 //          turns of 90 deg (60 s each, raised-cosine rate) at 1/3 and 2/3 of the run
 //          (core/sim/sky_sequence ship profile);
 //   INS    50 Hz, 0.01 deg roll/pitch and 0.05 deg heading white noise, 20 ms latency (its
-//          stamps are late by 20 ms), no bias (core/sim/ins_stream), interpolated to each
-//          frame's mid-exposure on the rotation group (core/attitude/base_attitude_series);
+//          stamps are late by 20 ms), no bias (core/sim/ins_stream), smoothed to each frame's
+//          mid-exposure over +-0.25 s on the rotation group (the calibration's base reference,
+//          core/attitude/base_attitude_series smoothed_at; --smooth-s 0: interpolated);
 //   head   the seed's 2 deg sensor (~20 stars at V 4.7 on the synthetic sky, 0.05 px centroid
 //          noise, distortion) mounted at boresight elevation 60, azimuth 135, rotated 37 deg
 //          about the boresight (configured), plus an unknown installation error of
@@ -23,6 +24,7 @@
 //
 // Usage: ship_leading [--frames N] [--rate HZ] [--seed S] [--no-time-offset]
 //                     [--noise-scale X (times the INS noise above)] [--latency-ms MS]
+//                     [--smooth-s S (the base reference's half window, s; 0 = interpolated)]
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -57,6 +59,7 @@ struct Args {
   bool time_offset = true;
   double noise_scale = 1.0;  // times the INS noise of the issue (0.01/0.05 deg)
   double latency_s = 0.020;
+  double half_window_s = attitude::kCalibrationHalfWindowS;  // 0 = plain interpolation
 };
 
 Args parse(int argc, char** argv) {
@@ -77,11 +80,15 @@ Args parse(int argc, char** argv) {
       a.noise_scale = std::stod(next());
     } else if (k == "--latency-ms") {
       a.latency_s = 1e-3 * std::stod(next());
+    } else if (k == "--smooth-s") {
+      a.half_window_s = std::stod(next());
     } else if (k == "--no-time-offset") {
       a.time_offset = false;
     } else {
-      throw InputError("unknown option " + k +
-                       " (--frames N, --rate HZ, --seed S, --no-time-offset)");
+      throw InputError(
+          "unknown option " + k +
+          " (--frames N, --rate HZ, --seed S, --no-time-offset, --noise-scale X, --latency-ms MS, "
+          "--smooth-s S)");
     }
   }
   if (a.frames < 20 || !(a.rate_hz > 0.0 && a.rate_hz <= 50.0)) {
@@ -161,7 +168,7 @@ int main(int argc, char** argv) try {
     f.name = "frame " + std::to_string(k);
     f.base = *sequence.base_angles_at(t);
     calib::CalibrationFrame frame = calib::seed::leading_frame(stars, sensor, f, rng);
-    const attitude::LookupResult looked = series.at(t);
+    const attitude::LookupResult looked = series.smoothed_at(t, args.half_window_s);
     if (!looked.reference) throw InputError(frame.name + ": " + looked.reason);
     frame.ned_from_base = looked.reference->ned_from_base;
     frame.base_rate_rad_s = looked.reference->rate_base_rad_s;
@@ -202,9 +209,11 @@ int main(int argc, char** argv) try {
       "ship_leading: %zu frames (%.1f Hz, %.0f s), %d stars used, %d outliers, rms %.4f px\n",
       frames.size(), args.rate_hz, duration_s, fit.stars_used, fit.outliers_rejected, fit.rms_px);
   std::printf(
-      "  INS 50 Hz, noise %.4f/%.4f/%.4f deg, latency %.1f ms; largest base rate %.2f deg/s\n",
+      "  INS 50 Hz, noise %.4f/%.4f/%.4f deg, latency %.1f ms; base reference %s %.2f s; largest "
+      "base rate %.2f deg/s\n",
       0.01 * args.noise_scale, 0.01 * args.noise_scale, 0.05 * args.noise_scale,
-      1e3 * args.latency_s, rad_to_deg(largest_rate));
+      1e3 * args.latency_s, args.half_window_s > 0 ? "smoothed over +-" : "interpolated, window",
+      args.half_window_s, rad_to_deg(largest_rate));
   std::printf("  mounting: configured kept: %s; frames imply %.4f deg from it\n",
               fit.mounting_replaced ? "no" : "yes", rad_to_deg(fit.mounting_discrepancy_rad));
   std::printf(

@@ -1,8 +1,11 @@
 #include "core/attitude/base_attitude_series.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "core/attitude/frames.hpp"
 #include "core/common/input_error.hpp"
@@ -221,6 +224,72 @@ LookupResult BaseAttitudeSeries::at(std::int64_t utc_ns) const {
   ref.source = s1.source;
   LookupResult r;
   r.reference = std::move(ref);
+  return r;
+}
+
+LookupResult BaseAttitudeSeries::smoothed_at(std::int64_t utc_ns, double half_window_s) const {
+  LookupResult r = at(utc_ns);
+  if (!r.reference || !(half_window_s > 0.0)) return r;
+  const auto w_ns = static_cast<std::int64_t>(std::llround(half_window_s * kNsPerS));
+  const auto first =
+      std::lower_bound(samples_.begin(), samples_.end(), utc_ns - w_ns,
+                       [](const BaseAttitudeSample& s, std::int64_t t) { return s.utc_ns < t; });
+  const auto last =
+      std::upper_bound(first, samples_.end(), utc_ns + w_ns,
+                       [](std::int64_t t, const BaseAttitudeSample& s) { return t < s.utc_ns; });
+  int before = 0, after = 0;
+  for (auto it = first; it != last; ++it) {
+    if (it->utc_ns <= utc_ns) ++before;
+    if (it->utc_ns >= utc_ns) ++after;
+  }
+  if (before < 2 || after < 2 || before + after < 6) return r;
+
+  // Per axis, the weighted normal equations of (1, tau, tau^2, tau^3).
+  const Eigen::Matrix3d centre_t = r.reference->ned_from_base.transpose();
+  std::array<Eigen::Matrix4d, 3> normal{};
+  std::array<Eigen::Vector4d, 3> rhs{};
+  for (int k = 0; k < 3; ++k) {
+    normal[static_cast<std::size_t>(k)].setZero();
+    rhs[static_cast<std::size_t>(k)].setZero();
+  }
+  std::vector<std::pair<Eigen::Vector4d, Eigen::Vector3d>> rows;  // (1, tau, tau^2, tau^3), v
+  for (auto it = first; it != last; ++it) {
+    const double tau = seconds_between(utc_ns, it->utc_ns);
+    const Eigen::Vector4d x(1.0, tau, tau * tau, tau * tau * tau);
+    const Eigen::Vector3d v =
+        rotation_vector_of(Eigen::Quaterniond(centre_t * it->q_ned_from_base.toRotationMatrix()));
+    for (int k = 0; k < 3; ++k) {
+      const double weight = 1.0 / (it->sigma_rad(k) * it->sigma_rad(k));
+      normal[static_cast<std::size_t>(k)] += weight * x * x.transpose();
+      rhs[static_cast<std::size_t>(k)] += weight * v(k) * x;
+    }
+    rows.emplace_back(x, v);
+  }
+  Eigen::Vector3d a, b, var_a;
+  for (int k = 0; k < 3; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    const Eigen::LDLT<Eigen::Matrix4d> ldlt(normal[uk]);
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return r;
+    const Eigen::Vector4d coef = ldlt.solve(rhs[uk]);
+    const Eigen::Matrix4d inverse = ldlt.solve(Eigen::Matrix4d::Identity());
+    double chi2 = 0.0;
+    std::size_t n = 0;
+    for (auto it = first; it != last; ++it, ++n) {
+      const double e = (rows[n].second(k) - coef.dot(rows[n].first)) / it->sigma_rad(k);
+      chi2 += e * e;
+    }
+    const double dof = static_cast<double>(rows.size()) - 4.0;
+    a(k) = coef(0);
+    b(k) = coef(1);
+    var_a(k) = inverse(0, 0) * std::max(1.0, chi2 / dof);
+  }
+  BaseReference& ref = *r.reference;
+  ref.ned_from_base =
+      ref.ned_from_base * Eigen::AngleAxisd(a.norm(), a.norm() > 0.0 ? Eigen::Vector3d(a / a.norm())
+                                                                     : Eigen::Vector3d::UnitX())
+                              .toRotationMatrix();
+  ref.rate_base_rad_s = b;
+  ref.covariance_rad2 = var_a.asDiagonal();
   return r;
 }
 

@@ -108,6 +108,31 @@ class BaseAttitudeSeries {
   // rate from the two samples. O(log n).
   LookupResult at(std::int64_t utc_ns) const;
 
+  // The base attitude at `utc_ns` smoothed over the samples stamped within +-half_window_s:
+  // the calibration's base reference (leading mode: the daemon's collected frames and
+  // `startrack calibrate --base-attitude`), where an INS's white noise, common to every star
+  // of a frame, would otherwise enter each frame whole. A local fit on the rotation group:
+  // each sample's rotation from the interpolated attitude at(utc_ns), v_i = log(R_c^T R_i)
+  // (base axes, the right perturbation of the convention above), is fitted per axis with
+  // a + b tau + c tau^2 + d tau^3 (tau = t_i - utc_ns, s; weights 1/sigma_i^2); the attitude
+  // is R_c exp([a x]), the rate b, the covariance diag(var a) from the samples' sigmas,
+  // scaled per axis by the fit's reduced chi-square when above 1 (an INS understating its
+  // noise, or motion the cubic does not follow).
+  // Accuracy on a rolling ship (10 deg, 9 s): the cubic term keeps a window that is not
+  // centred on the frame (samples every 20 ms: up to 10 ms off) from turning the motion's
+  // third derivative into an error (0.75" with a quadratic); the first neglected term
+  // (tau^4) moves a by w^4 |theta''''| / 280: 0.12" at w = 0.25 s, of the sign of the roll
+  // (it averages out over the frames). Noise: a's sigma is ~1.5 / sqrt(n) of one sample's
+  // (n samples in the window: 0.3 for 25); the rate's no longer carries the frame's own
+  // sample (at() differences two samples: sqrt(2) sigma / 20 ms at 50 Hz, correlated with
+  // the attitude's error, which biases a fitted time offset).
+  // ASSUMES WHITE sample noise: an INS whose errors are correlated from sample to sample
+  // (a filtered output) gains less than the covariance says; half_window_s = 0 turns the
+  // smoothing off. Falls back to at() (its result, unchanged) when half_window_s <= 0 or the
+  // window holds fewer than 2 samples on either side of utc_ns (the ends of a file, a frame
+  // younger than half_window_s in a live stream) or fewer than 6 in all. O(log n + n_window).
+  LookupResult smoothed_at(std::int64_t utc_ns, double half_window_s) const;
+
   std::size_t size() const { return samples_.size(); }
   const BaseAttitudeLimits& limits() const { return limits_; }
   std::optional<std::int64_t> newest_ns() const;
@@ -116,6 +141,13 @@ class BaseAttitudeSeries {
   BaseAttitudeLimits limits_;
   std::deque<BaseAttitudeSample> samples_;
 };
+
+// The half window of smoothed_at for the calibration's base references (the daemon's
+// base_attitude.calibration_half_window_s and `startrack calibrate --base-smoothing-s`
+// default to it): 25 samples at 50 Hz (noise x0.3), 100 at 200 Hz; the quadratic's error on a
+// rolling ship stays below 0.2" (above), and a live stream has the samples after a frame
+// 0.25 s later.
+inline constexpr double kCalibrationHalfWindowS = 0.25;
 
 // The rotation vector (rad) of a rotation: exp([v x]) = R; |v| <= pi.
 Eigen::Vector3d rotation_vector_of(const Eigen::Quaterniond& q);

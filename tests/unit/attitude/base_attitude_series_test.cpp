@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "core/attitude/base_comparison.hpp"
 #include "core/attitude/frames.hpp"
@@ -151,6 +152,128 @@ TEST(BaseAttitudeSeries, HoldGrowsTheCovarianceByTheMotion) {
   const double sigma = deg_to_rad(0.01);
   EXPECT_NEAR(held.reference->covariance_rad2(0, 0), sigma * sigma + moved * moved, 1e-12);
   EXPECT_NEAR(held.reference->rate_base_rad_s.x(), deg_to_rad(10.0), 1e-9);
+}
+
+// smoothed_at on a rolling, turning ship (roll 10 deg / 9 s, pitch 3 deg / 7 s, heading
+// 2 deg/s): 50 Hz samples, white noise in base axes as the series' convention states it
+// (sigma 0.01, 0.01, 0.05 deg). Frames every 0.5 s, so their +-0.25 s windows share no
+// sample and the errors are independent.
+frames::BaseAngles rolling_ship_at(double t_s) {
+  return {deg_to_rad(30.0 + 2.0 * t_s), deg_to_rad(3.0) * std::sin(kTwoPi * t_s / 7.0),
+          deg_to_rad(10.0) * std::sin(kTwoPi * t_s / 9.0)};
+}
+
+Eigen::Matrix3d rolling_ship(double t_s) {
+  return frames::ned_from_base_of(rolling_ship_at(t_s));
+}
+
+// The true rate (base axes) from the exact attitudes 1 ms apart.
+Eigen::Vector3d rolling_ship_rate(double t_s) {
+  return rotation_vector_of(
+             Eigen::Quaterniond(rolling_ship(t_s - 5e-4).transpose() * rolling_ship(t_s + 5e-4))) /
+         1e-3;
+}
+
+BaseAttitudeSeries rolling_ship_series(double duration_s, const Eigen::Vector3d& sigma_rad,
+                                       std::uint64_t seed) {
+  BaseAttitudeLimits limits;
+  limits.max_span_s = duration_s + 10.0;
+  limits.max_samples = 100000;
+  BaseAttitudeSeries series(limits);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int i = 0; i <= static_cast<int>(duration_s * 50.0); ++i) {
+    const Eigen::Vector3d n(sigma_rad.x() * normal(rng), sigma_rad.y() * normal(rng),
+                            sigma_rad.z() * normal(rng));
+    BaseAttitudeSample s;
+    s.utc_ns = kT0 + i * 20 * kMs;
+    const Eigen::Matrix3d noise =
+        n.norm() > 0.0 ? Eigen::AngleAxisd(n.norm(), n.normalized()).toRotationMatrix()
+                       : Eigen::Matrix3d::Identity();
+    s.q_ned_from_base = Eigen::Quaterniond(rolling_ship(i / 50.0) * noise);
+    s.sigma_rad = sigma_rad.cwiseMax(1e-9);
+    s.source = "ins-test";
+    EXPECT_EQ(series.add(s, s.utc_ns).refusal, SampleRefusal::kNone);
+  }
+  return series;
+}
+
+// The error dtheta (base axes) of a reference: ned_from_base_reported = true exp([dtheta x]).
+Eigen::Vector3d error_of(const BaseReference& r, double t_s) {
+  return rotation_vector_of(Eigen::Quaterniond(rolling_ship(t_s).transpose() * r.ned_from_base));
+}
+
+TEST(BaseAttitudeSeries, SmoothingFollowsARollingShipExactly) {
+  // Exact samples: only the local cubic's model error is left (w^4 |theta''''| / 280, 0.12"
+  // here, for the attitude; ~1e-4 rad/s for the rate). A quadratic fails: 0.65" (the window
+  // off its centre, above).
+  const BaseAttitudeSeries series = rolling_ship_series(60.0, Eigen::Vector3d::Zero(), 1);
+  double worst_arcsec = 0.0, worst_rate = 0.0;
+  for (int k = 2; k < 118; ++k) {
+    const double t_s = 0.5 * k + 0.009;  // between samples: a window 9 ms off its centre
+    const LookupResult r = series.smoothed_at(kT0 + std::llround(t_s * 1e9), 0.25);
+    ASSERT_TRUE(r.reference) << r.reason;
+    worst_arcsec = std::max(worst_arcsec, rad_to_arcsec(error_of(*r.reference, t_s).norm()));
+    worst_rate =
+        std::max(worst_rate, (r.reference->rate_base_rad_s - rolling_ship_rate(t_s)).norm());
+  }
+  EXPECT_LT(worst_arcsec, 0.3);
+  EXPECT_LT(worst_rate, 5e-4);
+}
+
+TEST(BaseAttitudeSeries, SmoothingReducesWhiteNoiseAndSaysSo) {
+  const Eigen::Vector3d sigma(deg_to_rad(0.01), deg_to_rad(0.01), deg_to_rad(0.05));
+  const BaseAttitudeSeries series = rolling_ship_series(201.0, sigma, 7);
+  constexpr int kFrames = 400;
+  Eigen::Vector3d sum2_smoothed = Eigen::Vector3d::Zero(), sum2_plain = Eigen::Vector3d::Zero(),
+                  sum_normalised2 = Eigen::Vector3d::Zero();
+  double sum2_rate_smoothed = 0.0, sum2_rate_plain = 0.0;
+  for (int k = 1; k <= kFrames; ++k) {
+    const double t_s = 0.5 * k;  // on a sample: the interpolation is that sample
+    const std::int64_t t_ns = kT0 + std::llround(t_s * 1e9);
+    const LookupResult smoothed = series.smoothed_at(t_ns, kCalibrationHalfWindowS);
+    const LookupResult plain = series.at(t_ns);
+    ASSERT_TRUE(smoothed.reference && plain.reference);
+    const Eigen::Vector3d e = error_of(*smoothed.reference, t_s);
+    sum2_smoothed += e.cwiseAbs2();
+    sum2_plain += error_of(*plain.reference, t_s).cwiseAbs2();
+    sum_normalised2 += e.cwiseAbs2().cwiseQuotient(smoothed.reference->covariance_rad2.diagonal());
+    sum2_rate_smoothed +=
+        (smoothed.reference->rate_base_rad_s - rolling_ship_rate(t_s)).squaredNorm();
+    sum2_rate_plain += (plain.reference->rate_base_rad_s - rolling_ship_rate(t_s)).squaredNorm();
+  }
+  for (int a = 0; a < 3; ++a) {
+    // 26 samples in +-0.25 s: the intercept of a quadratic fit has ~1.5 / sqrt(26) = 0.29 of
+    // one sample's sigma. 400 independent frames know an RMS to sqrt(1/800) = 3.5 %: 0.4 is
+    // far outside the test's noise, and far below 1 (the interpolation).
+    EXPECT_LT(std::sqrt(sum2_smoothed(a) / sum2_plain(a)), 0.4) << "axis " << a;
+    // Honest: the mean of e^2 / var is 1 with the stated sigmas; the chi-square scaling when
+    // above 1 (26 - 3 degrees of freedom) brings its expectation to ~0.87; 400 frames: +-7 %
+    // (1 sigma). A covariance of the interpolated sample (x12 too large) or of a window
+    // assumed correlated fails the lower bound; one not scaled by the window fails the upper.
+    const double mean_normalised = sum_normalised2(a) / kFrames;
+    EXPECT_GT(mean_normalised, 0.65) << "axis " << a;
+    EXPECT_LT(mean_normalised, 1.2) << "axis " << a;
+  }
+  // The rate: at() differences two samples (sqrt(2) sigma / 20 ms: 3.5 deg/s on the heading);
+  // the fit's slope has ~sigma / sqrt(sum tau^2) = sigma / 0.74 s: ~1/50 of it.
+  EXPECT_LT(std::sqrt(sum2_rate_smoothed / sum2_rate_plain), 0.1);
+}
+
+TEST(BaseAttitudeSeries, SmoothingFallsBackToTheInterpolationAtTheEnds) {
+  const BaseAttitudeSeries series = rolling_ship_series(2.0, Eigen::Vector3d::Zero(), 1);
+  for (const double t_s : {0.01, 1.99}) {  // 1 sample on one side of the frame
+    const std::int64_t t_ns = kT0 + std::llround(t_s * 1e9);
+    const LookupResult s = series.smoothed_at(t_ns, 0.25), p = series.at(t_ns);
+    ASSERT_TRUE(s.reference && p.reference);
+    EXPECT_TRUE(s.reference->ned_from_base.isApprox(p.reference->ned_from_base, 0.0));
+    EXPECT_TRUE(s.reference->covariance_rad2.isApprox(p.reference->covariance_rad2, 0.0));
+  }
+  // Window 0: the interpolation; a refusal passes through.
+  const std::int64_t mid = kT0 + 1'001 * kMs;
+  EXPECT_TRUE(series.smoothed_at(mid, 0.0).reference->ned_from_base.isApprox(
+      series.at(mid).reference->ned_from_base, 0.0));
+  EXPECT_EQ(series.smoothed_at(kT0 - kMs, 0.25).refusal, LookupRefusal::kBeforeOldest);
 }
 
 // A burst of 10,000 samples at 10 kHz: the series keeps at most max_samples, each add is
