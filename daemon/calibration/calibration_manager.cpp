@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/astro/posix_time.hpp"
 #include "core/calib/calibration_file.hpp"
 #include "core/calib/calibration_run.hpp"
 #include "core/calib/validation.hpp"
@@ -307,6 +308,24 @@ void CalibrationManager::publish_progress_locked(const Active& a) {
   publish_locked(std::move(u));
 }
 
+void CalibrationManager::smooth_base_references_locked(Active& a,
+                                                       const astro::TwoPartJd& newest_tai,
+                                                       bool all) {
+  if (a.spec.mode != calib::CalibrationMode::kLeading || !conditions_.smoothed_base_reference) {
+    a.smoothed = a.frames.size();
+    return;
+  }
+  for (; a.smoothed < a.frames.size(); ++a.smoothed) {
+    solve::FrameConditions& c = a.frames[a.smoothed].conditions;
+    if (!c.time || !c.base_reference) continue;
+    const double before_newest_s =
+        ((newest_tai.jd1 - c.time->tai.jd1) + (newest_tai.jd2 - c.time->tai.jd2)) * kSecondsPerDay;
+    if (!all && before_newest_s <= conditions_.smoothing_half_window_s) break;
+    if (auto smoothed = conditions_.smoothed_base_reference(astro::posix_ns_from_utc(c.time->utc)))
+      c.base_reference = std::move(*smoothed);
+  }
+}
+
 void CalibrationManager::on_frame(const solve::FrameSolution& solution, const FrameInfo& info) {
   if (solution.status != solve::SolveStatus::kValid &&
       solution.status != solve::SolveStatus::kDegraded) {
@@ -337,6 +356,9 @@ void CalibrationManager::on_frame(const solve::FrameSolution& solution, const Fr
       (a.spec.frames > 0 && n >= a.spec.frames) ||
       (a.spec.duration_s > 0.0 && a.elapsed_s >= a.spec.duration_s - kDurationSlack_s) ||
       n >= limits_.max_frames;
+  // The last frames' windows are then incomplete: their fit uses the samples before (and the
+  // few after), its covariance saying so.
+  smooth_base_references_locked(a, tai, a.collection_done);
   const auto now = Clock::now();
   const auto period = std::chrono::duration<double>(1.0 / limits_.progress_max_rate_hz);
   if (a.collection_done || now - a.last_progress >= period) {

@@ -112,6 +112,8 @@ class CalibrationManager {
     astro::TwoPartJd first_tai;
     double elapsed_s = 0.0;
     bool collection_done = false;
+    // Leading mode: frames [0, smoothed) have their smoothed base reference (or kept theirs).
+    std::size_t smoothed = 0;
     std::chrono::steady_clock::time_point started;
     std::chrono::steady_clock::time_point last_progress;
     std::string cancelled_by;  // set by cancel(): the requester who cancelled it
@@ -120,6 +122,10 @@ class CalibrationManager {
 
   void worker_loop();
   void status_loop();
+  // Leading mode: the collected frames whose samples are complete (their mid-exposure more
+  // than the smoothing's half window before `newest_tai`; all when `all`) get the smoothed
+  // base reference (CalibrationConditions::smoothed_base_reference). Mutex held.
+  void smooth_base_references_locked(Active& a, const astro::TwoPartJd& newest_tai, bool all);
   // Fit, validate, persist, apply; publishes fitting and validating and returns the final
   // state (the worker publishes it). Runs on the worker, no lock held.
   CalibrationStatusUpdate process(const CalibrationRequestSpec& spec,

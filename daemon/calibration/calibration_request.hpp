@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -16,6 +17,7 @@
 
 #include "core/astro/site.hpp"
 #include "core/astro/time_scales.hpp"
+#include "core/attitude/base_attitude_series.hpp"
 #include "core/calib/multi_frame_fit.hpp"
 #include "core/calib/sensor_model.hpp"
 #include "core/solve/frame_solver.hpp"
@@ -129,6 +131,13 @@ struct CalibrationConditions {
   // The head's configured mounting (settings `mounting`): a leading calibration fits the
   // installation error on top of it (and reports a contradiction, calib::MultiFrameOptions).
   Eigen::Matrix3d base_from_head = Eigen::Matrix3d::Identity();
+  // The base reference a collected leading frame is calibrated with: the INS samples smoothed
+  // about its mid-exposure (UTC, POSIX ns; base_attitude.calibration_half_window_s), asked for
+  // once the samples after it have arrived; nullopt = keep the frame's own (interpolated).
+  // Empty: no base attitude source.
+  std::function<std::optional<attitude::BaseReference>(std::int64_t utc_ns)>
+      smoothed_base_reference{};
+  double smoothing_half_window_s = 0.0;  // how long after a frame its samples are complete
 };
 
 // What the daemon knows of a frame besides its solution: its conditions exactly as the

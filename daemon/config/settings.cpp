@@ -415,7 +415,8 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
   {
     MapReader base = r.map("base_attitude");
     base.allow({"from_dds", "base_id", "source", "max_age_s", "max_gap_s", "max_hold_s",
-                "max_future_s", "max_span_s", "max_samples", "wait_s"});
+                "max_future_s", "max_span_s", "max_samples", "wait_s",
+                "calibration_half_window_s"});
     BaseAttitudeSettings& b = s.base_attitude;
     b.from_dds = base.boolean("from_dds").value_or(b.from_dds);
     if (const auto id = base.text("base_id")) {
@@ -436,6 +437,9 @@ Settings parse_settings(const YAML::Node& root, const std::string& source_name,
     b.max_samples =
         static_cast<int>(base.integer("max_samples", 16, 1'000'000).value_or(b.max_samples));
     b.wait_s = base.real("wait_s", Bounds::closed(0.0, 2.0), "s").value_or(b.wait_s);
+    b.calibration_half_window_s =
+        base.real("calibration_half_window_s", Bounds::closed(0.0, 5.0), "s")
+            .value_or(b.calibration_half_window_s);
   }
   if (r.has("time")) {
     MapReader time = r.map("time");

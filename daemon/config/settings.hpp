@@ -22,6 +22,7 @@
 
 #include "adapters/dds/security_files.hpp"
 #include "core/astro/site.hpp"
+#include "core/attitude/base_attitude_series.hpp"
 #include "core/calib/sensor_model.hpp"
 #include "core/solve/solver_settings.hpp"
 
@@ -86,6 +87,9 @@ struct BaseAttitudeSettings {
   double max_span_s = 10.0;   // samples kept: this long before the newest ...
   int max_samples = 4096;     // ... and at most this many
   double wait_s = 0.1;        // a worker waits this long for a sample after the frame
+  // A leading calibration's collected frames get the samples smoothed over +-this about
+  // their mid-exposure (attitude::BaseAttitudeSeries::smoothed_at); 0 = interpolated.
+  double calibration_half_window_s = attitude::kCalibrationHalfWindowS;
 };
 
 struct PipelineSettings {

@@ -124,6 +124,12 @@ BaseChoice BaseAttitudeInUse::at(std::int64_t utc_ns) {
   return choice;
 }
 
+std::optional<attitude::BaseReference> BaseAttitudeInUse::smoothed(std::int64_t utc_ns,
+                                                                   double half_window_s) const {
+  std::lock_guard lock(mutex_);
+  return series_.smoothed_at(utc_ns, half_window_s).reference;
+}
+
 BaseAttitudeInUse::Counters BaseAttitudeInUse::counters() const {
   std::lock_guard lock(mutex_);
   return counters_;

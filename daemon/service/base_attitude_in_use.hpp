@@ -58,6 +58,11 @@ class BaseAttitudeInUse {
   // The reference at `utc_ns` (a frame's mid-exposure), waiting as above (any thread).
   BaseChoice at(std::int64_t utc_ns);
 
+  // The samples smoothed over +-half_window_s about `utc_ns` (the calibration's base
+  // reference, attitude::BaseAttitudeSeries::smoothed_at); nullopt when the series has none
+  // for it (no wait, not counted: the frame's own reference from at() stands). Any thread.
+  std::optional<attitude::BaseReference> smoothed(std::int64_t utc_ns, double half_window_s) const;
+
   struct Counters {
     std::uint64_t accepted = 0;
     // Indexed by attitude::SampleRefusal / LookupRefusal (kNone unused).

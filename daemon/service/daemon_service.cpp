@@ -552,6 +552,13 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   CalibrationConditions calibration_conditions;
   calibration_conditions.site_available = settings.site.has_value() || settings.position.from_dds;
   calibration_conditions.base_from_head = settings.base_from_head;
+  if (base.enabled() && settings.base_attitude.calibration_half_window_s > 0.0) {
+    calibration_conditions.smoothed_base_reference = [&base, &settings](std::int64_t utc_ns) {
+      return base.smoothed(utc_ns, settings.base_attitude.calibration_half_window_s);
+    };
+    calibration_conditions.smoothing_half_window_s =
+        settings.base_attitude.calibration_half_window_s;
+  }
   CalibrationManager calibration(
       limits_of(settings), calibration_conditions, in.initial.model, in.initial.calibration_id,
       [&](const CalibrationStatusUpdate& u) {

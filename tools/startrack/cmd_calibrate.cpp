@@ -94,6 +94,9 @@ struct CalibrateArgs {
   // constant time offset of the base attitudes (needs per-frame base attitudes).
   std::string mounting;
   std::string base_attitude;  // images, leading: the INS file (adapters/ins_file)
+  // The half window (s) the INS samples are smoothed over to each image's mid-exposure
+  // (attitude::BaseAttitudeSeries::smoothed_at; 0 = interpolated).
+  double base_smoothing_s = attitude::kCalibrationHalfWindowS;
   bool installation_only = false;
   bool time_offset = false;
   // The site, weather and DUT1 options are registered by cmd_calibrate_remote.cpp (they
@@ -279,7 +282,7 @@ void read_images(Inputs& in, const CalibrateArgs& a, const std::vector<std::stri
     conditions.weather = obs.weather;
     if (base_series) {
       const attitude::LookupResult looked =
-          base_series->at(astro::posix_ns_from_utc(obs.time->utc));
+          base_series->smoothed_at(astro::posix_ns_from_utc(obs.time->utc), a.base_smoothing_s);
       if (!looked.reference) {
         const std::string why = "no base attitude from " + a.base_attitude + ": " + looked.reason;
         std::fprintf(stderr, "startrack calibrate: %s skipped (%s)\n", file.c_str(), why.c_str());
@@ -847,9 +850,17 @@ void add_calibrate_command(CLI::App& app) {
       c->add_option(
            "--base-attitude", args->base_attitude,
            "images, leading: the base's attitude per frame from an INS file (JSON lines or CSV of "
-           "time, attitude NED<-base, sigma: docs/attitude.md), interpolated to each image's "
-           "mid-exposure; without it the base is leveled and north-aligned")
+           "time, attitude NED<-base, sigma: docs/attitude.md), smoothed to each image's "
+           "mid-exposure (--base-smoothing-s); without it the base is leveled and north-aligned")
           ->check(CLI::ExistingFile));
+  local_only.push_back(
+      c->add_option("--base-smoothing-s", args->base_smoothing_s,
+                    "with --base-attitude: the half window, s, of the local fit of the INS "
+                    "samples about each image's mid-exposure (its white noise cut to ~1.5 / "
+                    "sqrt(samples in the window); docs/calibration.md); 0 = interpolated "
+                    "between the two nearest samples")
+          ->check(CLI::Range(0.0, 5.0))
+          ->capture_default_str());
   local_only.push_back(
       c->add_flag("--installation-only", args->installation_only,
                   "leading, physical model: hold the lens (focal length, principal point, "

@@ -256,5 +256,117 @@ TEST(CalibrateShip, MountedHeadOnARollingShipAgainstAnInsFile) {
   std::filesystem::remove_all(dir, ignored);
 }
 
+// The issue's INS (50 Hz, 0.01 deg roll/pitch and 0.05 deg heading white noise, 20 ms
+// latency) as `startrack simulate --ins-*` writes it, and `startrack calibrate --time-offset`
+// with the base references smoothed over the samples (the default --base-smoothing-s).
+//
+// Bounds, from the noise: a frame's smoothed reference keeps ~1.5 / sqrt(26) = 0.3 of a
+// sample's noise (core/attitude/base_attitude_series smoothed_at): 11" roll/pitch, 53"
+// heading. The heading's part projects on a 60-deg-elevation head as cos 60 = 0.5 of tilt and
+// sin 60 = 0.87 of rotation about the boresight, so over kNoisyFrames = 30 frames the
+// installation's sigma is ~sqrt(26^2 + 11^2) / sqrt(30) = 5" of tilt per axis and
+// ~46 / sqrt(30) = 8.5" of rotation: the reported sigma must be no more than twice that (an
+// interpolated reference, 0.05 deg whole per frame, gives 3x), and the error within 4
+// reported sigma (+ 0.1", the times' rounding, above). The latency: dt moves a frame's stars
+// by dt x rate (a few deg/s on this ship), so each frame pins it to ~(11..53") / (3 deg/s) ~
+// 1-5 ms, 30 frames to well under the issue's 2 ms; within 4 sigma of 20 ms as well.
+TEST(CalibrateShip, NoisyLateInsFileWithTheTimeOffsetFitted) {
+  constexpr int kNoisyFrames = 30;
+  const std::filesystem::path dir = scratch_dir("calibrate-ship-ins");
+  std::ofstream(dir / "sensor.yaml") << kSensorYaml;
+  const RunResult sim = run({STARTRACK_BIN,
+                             "simulate",
+                             "--sensor",
+                             (dir / "sensor.yaml").string(),
+                             "--out",
+                             (dir / "sim").string(),
+                             "--zenith",
+                             "--motion",
+                             "ship",
+                             "--lon",
+                             kLon,
+                             "--lat",
+                             kLat,
+                             "--height",
+                             "50",
+                             "--time",
+                             "2026-12-13T10:00:00Z",
+                             "--count",
+                             std::to_string(kNoisyFrames),
+                             "--interval",
+                             "1.3",
+                             "--yaw",
+                             "30",
+                             "--roll-amplitude",
+                             "10",
+                             "--roll-period",
+                             "9",
+                             "--pitch-amplitude",
+                             "3",
+                             "--pitch-period",
+                             "7",
+                             "--turn",
+                             "5,12,90",
+                             "--turn",
+                             "22,12,90",
+                             "--ins-rate",
+                             "50",
+                             "--ins-roll-pitch-noise",
+                             "0.01",
+                             "--ins-heading-noise",
+                             "0.05",
+                             "--ins-latency",
+                             "20",
+                             "--seed",
+                             "11",
+                             "--catalog",
+                             std::string(STARTRACK_STATE_DIR) + "/catalog.stcat",
+                             "--no-png"},
+                            dir / "simulate");
+  ASSERT_EQ(sim.code, 0) << sim.err;
+  ASSERT_TRUE(std::filesystem::exists(dir / "sim" / "ins.jsonl"));
+  std::vector<std::string> a{STARTRACK_BIN,
+                             "calibrate",
+                             "--mode",
+                             "leading",
+                             "--model",
+                             "physical",
+                             "--sensor",
+                             (dir / "sensor.yaml").string(),
+                             "--db",
+                             std::string(STARTRACK_STATE_DIR) + "/wide-10deg.stpdb",
+                             "--mounting",
+                             (dir / "sensor.yaml").string(),
+                             "--base-attitude",
+                             (dir / "sim" / "ins.jsonl").string(),
+                             "--time-offset",
+                             "--json",
+                             "--out",
+                             (dir / "cal" / "c.json").string()};
+  for (int i = 0; i < kNoisyFrames; ++i) {
+    a.push_back((dir / "sim" / (frame_name(i) + ".fits")).string());
+  }
+  const RunResult cal = run(a, dir / "cal");
+  ASSERT_EQ(cal.code, 0) << cal.err;
+  const nlohmann::json j = nlohmann::json::parse(cal.out);
+  const nlohmann::json& st = j.at("statistics");
+  EXPECT_FALSE(st.at("mounting").at("configured_replaced").get<bool>());
+  EXPECT_GE(j.at("provenance").at("frames").size(), static_cast<std::size_t>(kNoisyFrames - 2));
+  const nlohmann::json truth = read_json(dir / "sim" / "frame_0000.truth.json");
+  expect_installation(st, truth);
+  const nlohmann::json& sigma = st.at("installation_vs_nominal_arcsec").at("sigma");
+  EXPECT_LT(sigma.at(0).get<double>(), 10.0);
+  EXPECT_LT(sigma.at(1).get<double>(), 10.0);
+  EXPECT_LT(sigma.at(2).get<double>(), 17.0);
+  const double dt_ms = st.at("time_offset_ms").at("value").get<double>();
+  const double dt_sigma_ms = st.at("time_offset_ms").at("sigma").get<double>();
+  std::printf("time offset %.3f ms +- %.3f ms (truth 20 ms)\n", dt_ms, dt_sigma_ms);
+  EXPECT_LE(std::abs(dt_ms - 20.0), 2.0);
+  EXPECT_LE(std::abs(dt_ms - 20.0), 4.0 * dt_sigma_ms + 0.1);
+
+  std::error_code ignored;
+  std::filesystem::remove_all(dir, ignored);
+}
+
 }  // namespace
 }  // namespace startrack::testing

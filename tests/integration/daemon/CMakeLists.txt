@@ -111,3 +111,14 @@ target_compile_definitions(integration_daemon_base_attitude PRIVATE
   STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>"
   NAVSIM_BIN="$<TARGET_FILE:startrack-navsim>")
 add_dependencies(integration_daemon_base_attitude startrackd startrack-navsim)
+# A remote leading calibration on a ship underway against navsim's noisy INS (issue 15).
+startrack_add_test(NAME integration_daemon_remote_ship_calibration LABEL integration
+  SOURCES remote_ship_calibration_test.cpp
+  LIBS startrack_dds startrack_attitude startrack_calib_fit startrack_sim_output
+       nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 120)
+target_compile_definitions(integration_daemon_remote_ship_calibration PRIVATE
+  STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>"
+  NAVSIM_BIN="$<TARGET_FILE:startrack-navsim>")
+add_dependencies(integration_daemon_remote_ship_calibration startrackd startrack startrack-navsim)
+set_tests_properties(integration_daemon_remote_ship_calibration PROPERTIES RUN_SERIAL TRUE)

@@ -44,8 +44,9 @@ struct DaemonConfig {
   // The daemon's static site ("" = none).
   std::string site = "{lon_deg: 121.394444, lat_deg: 38.522222, height_m: 50.0}";
   std::string start_time = "2026-12-13T20:00:00Z";  // sim frame 0 (mid-exposure)
-  std::string sim_extra;  // appended to the sim source's section (4-space indented YAML)
-  std::string extra;      // appended YAML
+  std::string sim_extra;    // appended to the sim source's section (4-space indented YAML)
+  std::string sensor_file;  // the sim source's sensor file ("" = config/sensors/wide-10deg.yaml)
+  std::string extra;        // appended YAML
 };
 
 // The configuration of a daemon on the sim source with the 10 deg sensor
@@ -64,7 +65,11 @@ inline std::filesystem::path write_config(const std::filesystem::path& dir, cons
       << "pipeline: {workers: " << c.workers << ", queue_capacity: 4}\n"
       << "health: {period_s: 0.5}\n"
       << "source:\n  type: sim\n  sim:\n"
-      << "    sensor_file: " << STARTRACK_SOURCE_DIR << "/config/sensors/wide-10deg.yaml\n"
+      << "    sensor_file: "
+      << (c.sensor_file.empty()
+              ? std::string(STARTRACK_SOURCE_DIR) + "/config/sensors/wide-10deg.yaml"
+              : c.sensor_file)
+      << "\n"
       << "    catalog: " << state << "/catalog.stcat\n"
       << "    frame_rate_hz: " << c.frame_rate_hz
       << "\n"

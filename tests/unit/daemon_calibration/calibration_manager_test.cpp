@@ -24,6 +24,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/astro/posix_time.hpp"
 #include "core/calib/calibration_file.hpp"
 #include "core/calib/validation.hpp"
 #include "core/common/units.hpp"
@@ -335,6 +336,60 @@ TEST(CalibrationManager, LeadingRequestCollectsFitsValidatesAndApplies) {
   EXPECT_EQ(current->id, h.applied_id);
   EXPECT_TRUE(fs::is_symlink(h.dir / kCurrentCalibrationName));
   EXPECT_FALSE(h.manager.busy());
+}
+
+// A leading collection with a base attitude source: each collected frame's base reference is
+// replaced by the smoothed one (CalibrationConditions::smoothed_base_reference) once the
+// newest frame is more than the half window after it, the last at the end of the collection,
+// each frame asked once at its own mid-exposure; the fit then uses the smoothed references.
+// The frames come with a leveled reference ("interpolated"), the smoother answers a base
+// turned 300" about its x axis: the applied installation must show the 300" (the frames' own
+// references would give the truth, within the fit's ~0.1").
+TEST(CalibrationManager, LeadingFramesGetTheSmoothedBaseReference) {
+  constexpr double kTurnArcsec = 300.0;
+  std::mutex asked_mutex;
+  std::vector<std::int64_t> asked;
+  CalibrationConditions conditions = test_conditions();
+  conditions.smoothing_half_window_s = 0.25;
+  conditions.smoothed_base_reference = [&](std::int64_t utc_ns) {
+    std::lock_guard lock(asked_mutex);
+    asked.push_back(utc_ns);
+    attitude::BaseReference r;
+    r.ned_from_base =
+        Eigen::AngleAxisd(arcsec_to_rad(kTurnArcsec), Eigen::Vector3d::UnitX()).toRotationMatrix();
+    r.source = "smoothed";
+    return std::optional<attitude::BaseReference>(r);
+  };
+  Harness h("smoothed", conditions);
+  ASSERT_TRUE(h.manager.submit(leading_request("smooth-1")));
+  std::vector<SimFrame> fed = frames();
+  for (SimFrame& f : fed) {
+    attitude::BaseReference r;
+    r.source = "interpolated";
+    f.info.conditions.base_reference = r;
+  }
+  const auto n = static_cast<std::size_t>(kFrames);
+  for (std::size_t k = 0; k < n; ++k) {
+    h.manager.on_frame(fed[k].solution, fed[k].info);
+    std::lock_guard lock(asked_mutex);
+    // Frames are 300 s apart: every frame before the newest has its samples complete.
+    EXPECT_EQ(asked.size(), k + 1 == n ? n : k) << "after frame " << k;
+  }
+  const auto final = h.log.wait_final("smooth-1");
+  ASSERT_TRUE(final.has_value());
+  ASSERT_EQ(final->state, CalibrationState::kApplied) << final->reason;
+  ASSERT_EQ(asked.size(), n);
+  for (std::size_t k = 0; k < n; ++k) {
+    EXPECT_EQ(asked[k], astro::posix_ns_from_utc(fed[k].info.conditions.time->utc));
+  }
+  std::lock_guard lock(h.apply_mutex);
+  ASSERT_TRUE(h.applied_model);
+  const calib::InstallationAngles d =
+      calib::installation_difference(*h.applied_model, seed_sensor().true_model());
+  const double tilt_arcsec = rad_to_arcsec(std::hypot(d.tilt_x_rad, d.tilt_y_rad));
+  std::printf("installation with the smoothed references: tilt %.2f\" from the truth\n",
+              tilt_arcsec);
+  EXPECT_NEAR(tilt_arcsec, kTurnArcsec, 2.0);
 }
 
 TEST(CalibrationManager, LiveRateFramesOfOneFieldCalibrate) {
