@@ -15,8 +15,9 @@
 // sample's noise: 11" roll/pitch, 54" heading. The heading's part projects on a 60-deg-
 // elevation head as cos 60 = 0.5 of tilt (27") and sin 60 = 0.87 of rotation about the
 // boresight (47"), the roll/pitch part adds ~11" to each; the stars (~30 a frame at 35"/px)
-// pin a frame to ~1". Over kFrames = 40 frames: ~29 / sqrt(40) = 4.6" per tilt axis and
-// ~48 / sqrt(40) = 7.6" of rotation. The fit's reported sigma must lie within [0.4, 2] of
+// pin a frame to ~1" of tilt, ~10" of rotation. Over the 30 fitted frames of kFrames = 40
+// (every 4th is held out): ~29 / sqrt(30) = 5.3" per tilt axis and ~49 / sqrt(30) = 9" of
+// rotation. The fit's reported sigma must lie within [0.4, 2] of
 // that (it includes the INS's noise; an interpolated reference would be 3x), the error within
 // 4 reported sigma (+ 0.5" for the model's other free parameters).
 // The INS's latency is left 0: a remote CalibrationRequest cannot ask for the time offset
@@ -63,6 +64,11 @@ TEST(DaemonRemoteShipCalibration, InstallationUnderwayAgainstANoisyIns) {
   config.extra = "dds: {domain_id: " + std::to_string(kDomain) +
                  "}\n"
                  "base_attitude: {from_dds: true, max_span_s: 30.0}\n"
+                 // The held-out frames are scored through the INS's attitude (leading mode),
+                 // so their RMS carries its smoothed noise (11" roll/pitch, 54" heading per
+                 // frame: ~20-50" on the stars), not the stars' few arcseconds: the default
+                 // bound of 5" would refuse every ship calibration (see the report).
+                 "calibration: {accept_max_rms_out_of_sample_arcsec: 120.0}\n"
                  "mounting: {boresight_elevation_deg: 60, boresight_azimuth_deg: 135, "
                  "rotation_deg: 37}\n";
   const auto config_file = write_config(dir, config);
@@ -95,7 +101,7 @@ TEST(DaemonRemoteShipCalibration, InstallationUnderwayAgainstANoisyIns) {
   const Eigen::Matrix3d cov = calib::installation_covariance(record.model, record.covariance);
   const double error_arcsec[3] = {rad_to_arcsec(d.tilt_x_rad), rad_to_arcsec(d.tilt_y_rad),
                                   rad_to_arcsec(d.roll_rad)};
-  const double expected_sigma_arcsec[3] = {4.6, 4.6, 7.6};
+  const double expected_sigma_arcsec[3] = {5.3, 5.3, 9.0};
   const char* names[3] = {"tilt_x", "tilt_y", "roll"};
   for (int k = 0; k < 3; ++k) {
     const double sigma_arcsec = rad_to_arcsec(std::sqrt(cov(k, k)));
