@@ -47,6 +47,7 @@
 #include "core/sim/sky_sequence.hpp"
 #include "core/sim/synthetic_sky.hpp"
 #include "tests/accuracy/calib/seed_scenario.hpp"
+#include "tests/accuracy/calib/ship_scenario.hpp"
 
 using namespace startrack;
 
@@ -103,79 +104,18 @@ int main(int argc, char** argv) try {
   const Args args = parse(argc, argv);
   const double duration_s = args.frames / args.rate_hz;
 
-  // The head: the seed's sensor, its installation error in the true model's rotation.
-  sim::SensorDescription sensor = calib::seed::seed_sensor(0.0, 4.7);
-  const Eigen::Vector3d installation_rad(arcsec_to_rad(6 * 60.0), arcsec_to_rad(-5 * 60.0),
-                                         arcsec_to_rad(8 * 60.0));
-  sensor.true_model_params[9] = installation_rad.x();
-  sensor.true_model_params[10] = installation_rad.y();
-  sensor.true_model_params[11] = installation_rad.z();
-  const Eigen::Matrix3d mounting = frames::base_from_head_of(
-      {deg_to_rad(60.0), deg_to_rad(135.0), deg_to_rad(37.0)}, "the bench's mounting");
-  sensor.base_from_head = mounting;
-
-  // The ship.
-  sim::SequenceSpec spec;
-  spec.site = calib::seed::seed_site();
-  spec.epoch_utc_ns = astro::posix_ns_from_utc(calib::seed::seed_utc(-3.0));
-  spec.motion.profile = sim::MotionProfile::kShip;
-  spec.motion.heading_rad = deg_to_rad(30.0);
-  spec.motion.roll_amplitude_rad = deg_to_rad(10.0);
-  spec.motion.roll_period_s = 9.0;
-  spec.motion.pitch_amplitude_rad = deg_to_rad(3.0);
-  spec.motion.pitch_period_s = 7.0;
-  spec.motion.turns = {{duration_s / 3.0, 60.0, deg_to_rad(90.0)},
-                       {2.0 * duration_s / 3.0, 60.0, deg_to_rad(90.0)}};
-  const sim::StarSource stars = sim::synthetic_sky({});
-  const sim::SkySequence sequence(sensor, stars, spec);
-
-  // The INS and its series (the whole run kept: a file's worth).
-  sim::InsSpec ins;
-  ins.rate_hz = 50.0;
-  ins.roll_pitch_noise_rad = deg_to_rad(0.01) * args.noise_scale;
-  ins.heading_noise_rad = deg_to_rad(0.05) * args.noise_scale;
-  ins.latency_s = args.latency_s;
-  ins.seed = args.seed;
-  const std::int64_t t0 = spec.epoch_utc_ns;
-  const std::int64_t t1 = t0 + static_cast<std::int64_t>((duration_s + 2.0) * 1e9);
-  const std::vector<sim::InsSample> samples = sim::simulate_ins(sequence, ins, t0, t1);
-  attitude::BaseAttitudeLimits limits;
-  limits.max_span_s = duration_s + 10.0;
-  limits.max_samples = samples.size() + 2;
-  limits.max_age_s = duration_s + 10.0;
-  attitude::BaseAttitudeSeries series(limits);
-  for (const sim::InsSample& s : samples) {
-    attitude::BaseAttitudeSample b;
-    b.utc_ns = s.utc_ns;
-    b.q_ned_from_base = Eigen::Quaterniond(frames::ned_from_base_of(s.measured));
-    b.sigma_rad = s.sigma_rad;  // roll, pitch, yaw ~ base x, y, z
-    b.source = "sim-ins";
-    const attitude::SampleResult r = series.add(b, std::numeric_limits<std::int64_t>::max());
-    if (r.refusal != attitude::SampleRefusal::kNone) throw InputError(r.reason);
-  }
-
-  // The frames: truth from the ship's attitude at mid-exposure, base attitude from the INS.
-  std::mt19937_64 rng(args.seed);
-  std::vector<calib::CalibrationFrame> frames;
-  double largest_rate = 0.0;
-  for (int k = 0; k < args.frames; ++k) {
-    const std::int64_t t =
-        t0 + static_cast<std::int64_t>(std::llround((1.0 + k / args.rate_hz) * 1e9));
-    calib::seed::LeadingFrameSpec f;
-    f.site = *spec.site;
-    f.utc = astro::utc_from_posix_ns(t);
-    f.sigma_px = 0.05;
-    f.name = "frame " + std::to_string(k);
-    f.base = *sequence.base_angles_at(t);
-    calib::CalibrationFrame frame = calib::seed::leading_frame(stars, sensor, f, rng);
-    const attitude::LookupResult looked = series.smoothed_at(t, args.half_window_s);
-    if (!looked.reference) throw InputError(frame.name + ": " + looked.reason);
-    frame.ned_from_base = looked.reference->ned_from_base;
-    frame.base_rate_rad_s = looked.reference->rate_base_rad_s;
-    frame.base_covariance_rad2 = looked.reference->covariance_rad2;
-    largest_rate = std::max(largest_rate, looked.reference->rate_base_rad_s.norm());
-    if (frame.stars.size() >= 3) frames.push_back(std::move(frame));
-  }
+  calib::seed::ShipSpec ship;
+  ship.frames = args.frames;
+  ship.rate_hz = args.rate_hz;
+  ship.seed = args.seed;
+  ship.noise_scale = args.noise_scale;
+  ship.latency_s = args.latency_s;
+  ship.half_window_s = args.half_window_s;
+  const calib::seed::ShipScenario scenario = calib::seed::ship_scenario(ship);
+  const sim::SensorDescription& sensor = scenario.sensor;
+  const Eigen::Matrix3d& mounting = scenario.mounting;
+  const std::vector<calib::CalibrationFrame>& frames = scenario.frames;
+  const double largest_rate = scenario.largest_rate_rad_s;
 
   calib::CalibrationRunOptions o;
   o.fit.mode = calib::CalibrationMode::kLeading;

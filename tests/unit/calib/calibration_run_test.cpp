@@ -5,15 +5,19 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <random>
 
 #include "core/calib/calibration_file.hpp"
 #include "core/calib/calibration_run.hpp"
+#include "core/calib/validation.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/sim/synthetic_sky.hpp"
 #include "tests/accuracy/calib/seed_scenario.hpp"
+#include "tests/accuracy/calib/ship_scenario.hpp"
 
 namespace startrack::calib {
 namespace {
@@ -119,6 +123,41 @@ CalibrationRecord record_with(const nlohmann::json& out_of_sample) {
   r.statistics = {{"out_of_sample", out_of_sample}, {"rms_px", 0.05}};
   finalize_record(r);
   return r;
+}
+
+// The ship scenario (tests/accuracy/calib/ship_scenario.hpp: the motion, INS noise and
+// 20 ms latency, a head mounted 60/135/37 deg) through the one calibration path with the time
+// offset fitted, short (300 frames at 5 Hz): the latency and the installation within 3 sigma
+// of their own covariance. With the base references interpolated between the two nearest
+// samples (half window 0) the rate is the difference of two noisy samples, correlated with the
+// frame's own attitude error: the fitted offset came out 0.55 ms short at sigma ~0.1 ms here
+// (5 sigma; 16 sigma with 3000 frames), so this test fails with the interpolated references.
+TEST(CalibrationRun, ShipUnderwayTimeOffsetAndInstallationWithinTheirSigma) {
+  seed::ShipSpec spec;
+  spec.frames = 300;
+  spec.seed = 4;
+  const seed::ShipScenario ship = seed::ship_scenario(spec);
+  CalibrationRunOptions o;
+  o.fit.mode = CalibrationMode::kLeading;
+  o.fit.initial = seed::design_model(ship.sensor, 0.0);
+  o.fit.base_from_head = ship.mounting;
+  o.fit.estimate_time_offset = true;
+  o.fit.max_rejection_rounds = 2;
+  const CalibrationRun run = run_calibration(ship.frames, o);
+  ASSERT_TRUE(run.fit.time_offset_s);
+  ASSERT_TRUE(run.installation_vs_nominal);
+  const double dt_error_s = *run.fit.time_offset_s - spec.latency_s;
+  std::printf("time offset %.3f ms +- %.3f ms (truth 20 ms)\n", 1e3 * *run.fit.time_offset_s,
+              1e3 * run.fit.time_offset_sigma_s);
+  EXPECT_LT(std::abs(dt_error_s), 3.0 * run.fit.time_offset_sigma_s);
+  const InstallationAngles e = installation_difference(run.fit.model, ship.sensor.true_model());
+  const double error_rad[3] = {e.tilt_x_rad, e.tilt_y_rad, e.roll_rad};
+  for (int k = 0; k < 3; ++k) {
+    const double sigma = run.installation_vs_nominal->sigma_rad(k);
+    std::printf("installation %d: error %.3f\" sigma %.3f\"\n", k, rad_to_arcsec(error_rad[k]),
+                rad_to_arcsec(sigma));
+    EXPECT_LT(std::abs(error_rad[k]), 3.0 * sigma) << k;
+  }
 }
 
 TEST(CalibrationRun, FilesOfBothFormerKeySetsAreRead) {
