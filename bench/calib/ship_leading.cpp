@@ -5,8 +5,9 @@
 //          turns of 90 deg (60 s each, raised-cosine rate) at 1/3 and 2/3 of the run
 //          (core/sim/sky_sequence ship profile);
 //   INS    50 Hz, 0.01 deg roll/pitch and 0.05 deg heading white noise, 20 ms latency (its
-//          stamps are late by 20 ms), no bias (core/sim/ins_stream), interpolated to each
-//          frame's mid-exposure on the rotation group (core/attitude/base_attitude_series);
+//          stamps are late by 20 ms), no bias (core/sim/ins_stream), smoothed to each frame's
+//          mid-exposure over +-0.25 s on the rotation group (the calibration's base reference,
+//          core/attitude/base_attitude_series smoothed_at; --smooth-s 0: interpolated);
 //   head   the seed's 2 deg sensor (~20 stars at V 4.7 on the synthetic sky, 0.05 px centroid
 //          noise, distortion) mounted at boresight elevation 60, azimuth 135, rotated 37 deg
 //          about the boresight (configured), plus an unknown installation error of
@@ -23,6 +24,7 @@
 //
 // Usage: ship_leading [--frames N] [--rate HZ] [--seed S] [--no-time-offset]
 //                     [--noise-scale X (times the INS noise above)] [--latency-ms MS]
+//                     [--smooth-s S (the base reference's half window, s; 0 = interpolated)]
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -38,12 +40,14 @@
 #include "core/attitude/mounting.hpp"
 #include "core/calib/calibration_run.hpp"
 #include "core/calib/multi_frame_fit.hpp"
+#include "core/calib/validation.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
 #include "core/sim/ins_stream.hpp"
 #include "core/sim/sky_sequence.hpp"
 #include "core/sim/synthetic_sky.hpp"
 #include "tests/accuracy/calib/seed_scenario.hpp"
+#include "tests/accuracy/calib/ship_scenario.hpp"
 
 using namespace startrack;
 
@@ -56,6 +60,7 @@ struct Args {
   bool time_offset = true;
   double noise_scale = 1.0;  // times the INS noise of the issue (0.01/0.05 deg)
   double latency_s = 0.020;
+  double half_window_s = attitude::kCalibrationHalfWindowS;  // 0 = plain interpolation
 };
 
 Args parse(int argc, char** argv) {
@@ -76,11 +81,15 @@ Args parse(int argc, char** argv) {
       a.noise_scale = std::stod(next());
     } else if (k == "--latency-ms") {
       a.latency_s = 1e-3 * std::stod(next());
+    } else if (k == "--smooth-s") {
+      a.half_window_s = std::stod(next());
     } else if (k == "--no-time-offset") {
       a.time_offset = false;
     } else {
-      throw InputError("unknown option " + k +
-                       " (--frames N, --rate HZ, --seed S, --no-time-offset)");
+      throw InputError(
+          "unknown option " + k +
+          " (--frames N, --rate HZ, --seed S, --no-time-offset, --noise-scale X, --latency-ms MS, "
+          "--smooth-s S)");
     }
   }
   if (a.frames < 20 || !(a.rate_hz > 0.0 && a.rate_hz <= 50.0)) {
@@ -89,89 +98,24 @@ Args parse(int argc, char** argv) {
   return a;
 }
 
-double angle_arcsec(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return rad_to_arcsec(std::atan2(a.cross(b).norm(), a.dot(b)));
-}
-
 }  // namespace
 
 int main(int argc, char** argv) try {
   const Args args = parse(argc, argv);
   const double duration_s = args.frames / args.rate_hz;
 
-  // The head: the seed's sensor, its installation error in the true model's rotation.
-  sim::SensorDescription sensor = calib::seed::seed_sensor(0.0, 4.7);
-  const Eigen::Vector3d installation_rad(arcsec_to_rad(6 * 60.0), arcsec_to_rad(-5 * 60.0),
-                                         arcsec_to_rad(8 * 60.0));
-  sensor.true_model_params[9] = installation_rad.x();
-  sensor.true_model_params[10] = installation_rad.y();
-  sensor.true_model_params[11] = installation_rad.z();
-  const Eigen::Matrix3d mounting = frames::base_from_head_of(
-      {deg_to_rad(60.0), deg_to_rad(135.0), deg_to_rad(37.0)}, "the bench's mounting");
-  sensor.base_from_head = mounting;
-
-  // The ship.
-  sim::SequenceSpec spec;
-  spec.site = calib::seed::seed_site();
-  spec.epoch_utc_ns = astro::posix_ns_from_utc(calib::seed::seed_utc(-3.0));
-  spec.motion.profile = sim::MotionProfile::kShip;
-  spec.motion.heading_rad = deg_to_rad(30.0);
-  spec.motion.roll_amplitude_rad = deg_to_rad(10.0);
-  spec.motion.roll_period_s = 9.0;
-  spec.motion.pitch_amplitude_rad = deg_to_rad(3.0);
-  spec.motion.pitch_period_s = 7.0;
-  spec.motion.turns = {{duration_s / 3.0, 60.0, deg_to_rad(90.0)},
-                       {2.0 * duration_s / 3.0, 60.0, deg_to_rad(90.0)}};
-  const sim::StarSource stars = sim::synthetic_sky({});
-  const sim::SkySequence sequence(sensor, stars, spec);
-
-  // The INS and its series (the whole run kept: a file's worth).
-  sim::InsSpec ins;
-  ins.rate_hz = 50.0;
-  ins.roll_pitch_noise_rad = deg_to_rad(0.01) * args.noise_scale;
-  ins.heading_noise_rad = deg_to_rad(0.05) * args.noise_scale;
-  ins.latency_s = args.latency_s;
-  ins.seed = args.seed;
-  const std::int64_t t0 = spec.epoch_utc_ns;
-  const std::int64_t t1 = t0 + static_cast<std::int64_t>((duration_s + 2.0) * 1e9);
-  const std::vector<sim::InsSample> samples = sim::simulate_ins(sequence, ins, t0, t1);
-  attitude::BaseAttitudeLimits limits;
-  limits.max_span_s = duration_s + 10.0;
-  limits.max_samples = samples.size() + 2;
-  limits.max_age_s = duration_s + 10.0;
-  attitude::BaseAttitudeSeries series(limits);
-  for (const sim::InsSample& s : samples) {
-    attitude::BaseAttitudeSample b;
-    b.utc_ns = s.utc_ns;
-    b.q_ned_from_base = Eigen::Quaterniond(frames::ned_from_base_of(s.measured));
-    b.sigma_rad = s.sigma_rad;  // roll, pitch, yaw ~ base x, y, z
-    b.source = "sim-ins";
-    const attitude::SampleResult r = series.add(b, std::numeric_limits<std::int64_t>::max());
-    if (r.refusal != attitude::SampleRefusal::kNone) throw InputError(r.reason);
-  }
-
-  // The frames: truth from the ship's attitude at mid-exposure, base attitude from the INS.
-  std::mt19937_64 rng(args.seed);
-  std::vector<calib::CalibrationFrame> frames;
-  double largest_rate = 0.0;
-  for (int k = 0; k < args.frames; ++k) {
-    const std::int64_t t =
-        t0 + static_cast<std::int64_t>(std::llround((1.0 + k / args.rate_hz) * 1e9));
-    calib::seed::LeadingFrameSpec f;
-    f.site = *spec.site;
-    f.utc = astro::utc_from_posix_ns(t);
-    f.sigma_px = 0.05;
-    f.name = "frame " + std::to_string(k);
-    f.base = *sequence.base_angles_at(t);
-    calib::CalibrationFrame frame = calib::seed::leading_frame(stars, sensor, f, rng);
-    const attitude::LookupResult looked = series.at(t);
-    if (!looked.reference) throw InputError(frame.name + ": " + looked.reason);
-    frame.ned_from_base = looked.reference->ned_from_base;
-    frame.base_rate_rad_s = looked.reference->rate_base_rad_s;
-    frame.base_covariance_rad2 = looked.reference->covariance_rad2;
-    largest_rate = std::max(largest_rate, looked.reference->rate_base_rad_s.norm());
-    if (frame.stars.size() >= 3) frames.push_back(std::move(frame));
-  }
+  calib::seed::ShipSpec ship;
+  ship.frames = args.frames;
+  ship.rate_hz = args.rate_hz;
+  ship.seed = args.seed;
+  ship.noise_scale = args.noise_scale;
+  ship.latency_s = args.latency_s;
+  ship.half_window_s = args.half_window_s;
+  const calib::seed::ShipScenario scenario = calib::seed::ship_scenario(ship);
+  const sim::SensorDescription& sensor = scenario.sensor;
+  const Eigen::Matrix3d& mounting = scenario.mounting;
+  const std::vector<calib::CalibrationFrame>& frames = scenario.frames;
+  const double largest_rate = scenario.largest_rate_rad_s;
 
   calib::CalibrationRunOptions o;
   o.fit.mode = calib::CalibrationMode::kLeading;
@@ -182,22 +126,18 @@ int main(int argc, char** argv) try {
   const calib::CalibrationRun run = calib::run_calibration(frames, o);
   const calib::MultiFrameResult& fit = run.fit;
 
-  // The truth against the fit: the base direction of the detector centre (the boresight:
-  // tilt) and the rotation about it (from a point 400 px off the centre along x).
+  // The truth against the fit: the gauge-free installation angles (validation.hpp, the
+  // definition the fit's 1-sigma below is propagated for): the centre ray's displacement
+  // (tilt) and the detector +x axis AT the centre ray turned about it (rotation about the
+  // boresight). Both models map into the head frame of the one configured mounting (kept:
+  // checked). The rotation must not be read from a point off the centre against the TRUE
+  // boresight: a tilt t then shows as a rotation t / rho (rho = the point's angle from the
+  // centre; 400 px = 0.78 deg here: x73), which made a 2.7" tilt read as a 191" rotation.
   const calib::SensorModel truth = sensor.true_model();
-  const calib::NominalGeometry& g = truth.geometry();
-  const calib::PixelPoint centre{g.centre_x_px(), g.centre_y_px()};
-  const calib::PixelPoint edge{g.centre_x_px() + 400.0, g.centre_y_px()};
-  const Eigen::Vector3d bt = mounting * *truth.pixel_to_base_direction(centre);
-  const Eigen::Vector3d bf = fit.base_from_head * *fit.model.pixel_to_base_direction(centre);
-  const Eigen::Vector3d et = mounting * *truth.pixel_to_base_direction(edge);
-  const Eigen::Vector3d ef = fit.base_from_head * *fit.model.pixel_to_base_direction(edge);
-  const double tilt_arcsec = angle_arcsec(bt, bf);
-  // Rotation about the boresight: the angle between the edge points' components
-  // perpendicular to the true boresight, signed about it.
-  const Eigen::Vector3d pt = (et - bt.dot(et) * bt).normalized();
-  const Eigen::Vector3d pf = (ef - bt.dot(ef) * bt).normalized();
-  const double roll_arcsec = rad_to_arcsec(std::atan2(bt.dot(pt.cross(pf)), pt.dot(pf)));
+  if (fit.mounting_replaced) throw InputError("the configured (true) mounting was replaced");
+  const calib::InstallationAngles error = calib::installation_difference(fit.model, truth);
+  const double tilt_arcsec = rad_to_arcsec(std::hypot(error.tilt_x_rad, error.tilt_y_rad));
+  const double roll_arcsec = rad_to_arcsec(error.roll_rad);
   // The installation's 1-sigma (gauge-free centre-ray angles, calibration_run).
   double sigma_tilt_x = 0.0, sigma_tilt_y = 0.0, sigma_roll = 0.0;
   if (run.installation_vs_nominal) {
@@ -209,14 +149,18 @@ int main(int argc, char** argv) try {
       "ship_leading: %zu frames (%.1f Hz, %.0f s), %d stars used, %d outliers, rms %.4f px\n",
       frames.size(), args.rate_hz, duration_s, fit.stars_used, fit.outliers_rejected, fit.rms_px);
   std::printf(
-      "  INS 50 Hz, noise %.4f/%.4f/%.4f deg, latency %.1f ms; largest base rate %.2f deg/s\n",
+      "  INS 50 Hz, noise %.4f/%.4f/%.4f deg, latency %.1f ms; base reference %s %.2f s; largest "
+      "base rate %.2f deg/s\n",
       0.01 * args.noise_scale, 0.01 * args.noise_scale, 0.05 * args.noise_scale,
-      1e3 * args.latency_s, rad_to_deg(largest_rate));
+      1e3 * args.latency_s, args.half_window_s > 0 ? "smoothed over +-" : "interpolated, window",
+      args.half_window_s, rad_to_deg(largest_rate));
   std::printf("  mounting: configured kept: %s; frames imply %.4f deg from it\n",
               fit.mounting_replaced ? "no" : "yes", rad_to_deg(fit.mounting_discrepancy_rad));
   std::printf(
-      "  tilt (boresight) error %.3f\"   (target <= 1\"; 1-sigma tilt_x %.3f\", tilt_y %.3f\")\n",
-      tilt_arcsec, sigma_tilt_x, sigma_tilt_y);
+      "  tilt (boresight) error %.3f\" (x %.3f\", y %.3f\"; 1-sigma %.3f\", %.3f\"; target <= "
+      "1\")\n",
+      tilt_arcsec, rad_to_arcsec(error.tilt_x_rad), rad_to_arcsec(error.tilt_y_rad), sigma_tilt_x,
+      sigma_tilt_y);
   std::printf(
       "  rotation about the boresight error %.3f\" (1-sigma %.3f\": %.2f sigma; target <= 3)\n",
       roll_arcsec, sigma_roll, sigma_roll > 0 ? std::fabs(roll_arcsec) / sigma_roll : 0.0);

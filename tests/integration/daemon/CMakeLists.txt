@@ -119,3 +119,14 @@ startrack_add_test(NAME integration_daemon_heads_gige LABEL integration
 target_compile_definitions(integration_daemon_heads_gige PRIVATE
   STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
 add_dependencies(integration_daemon_heads_gige startrackd startrack)
+# A remote leading calibration on a ship underway against navsim's noisy INS (issue 15).
+startrack_add_test(NAME integration_daemon_remote_ship_calibration LABEL integration
+  SOURCES remote_ship_calibration_test.cpp
+  LIBS startrack_dds startrack_attitude startrack_calib_fit startrack_sim_output
+       nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 120)
+target_compile_definitions(integration_daemon_remote_ship_calibration PRIVATE
+  STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>"
+  NAVSIM_BIN="$<TARGET_FILE:startrack-navsim>")
+add_dependencies(integration_daemon_remote_ship_calibration startrackd startrack startrack-navsim)
+set_tests_properties(integration_daemon_remote_ship_calibration PROPERTIES RUN_SERIAL TRUE)
