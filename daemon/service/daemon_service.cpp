@@ -420,20 +420,23 @@ void publish_head_frame(std::size_t index, const ProcessedFrame& frame, const Se
                         CalibrationManager& calibration,
                         std::atomic<std::uint64_t>& attitude_write_errors, std::mutex& ros2_mutex) {
   const auto t_publish = std::chrono::steady_clock::now();
-  const HeadFusion::Result fused = fusion.on_frame(index, frame);
+  // The fused samples this frame completes (none while the interpolation waits for a head's
+  // frame after the fusion time; one with the INS's rate).
+  const std::vector<HeadFusion::Result> fused = fusion.on_frame(index, frame);
   try {
     dds::Attitude own = attitude_message(frame, settings.sensor_id);
     dds::copy_bounded(own.head, run.head.id);
     own.heads_configured = static_cast<std::uint32_t>(settings.heads.size());
     dds.attitude_writer.write(own);
-    dds.attitude_writer.write(
-        fused_attitude_message(fused, frame, settings.sensor_id, settings.heads.size()));
+    for (const HeadFusion::Result& r : fused)
+      dds.attitude_writer.write(
+          fused_attitude_message(r, frame, settings.sensor_id, settings.heads.size()));
   } catch (const std::exception& e) {
     if (attitude_write_errors++ % 100 == 0) spdlog::error("Attitude not published: {}", e.what());
   }
   if (dds.ros2) {
     std::lock_guard lock(ros2_mutex);
-    dds.ros2->publish_frame(fused.frame);
+    for (const HeadFusion::Result& r : fused) dds.ros2->publish_frame(r.frame);
   }
   // The publish stage: the fusion and both Attitudes on the wire.
   run.health.record(
@@ -445,10 +448,12 @@ void publish_head_frame(std::size_t index, const ProcessedFrame& frame, const Se
     if (frame.conditions) info.conditions = *frame.conditions;
     calibration.on_frame(frame.solution, info);
   }
-  spdlog::debug("head {} frame {}: {} stars {}/{}; fused {}: {} heads ({}), {} stars", run.head.id,
-                frame.sequence, solve::to_string(frame.solution.status),
-                frame.solution.matched.size(), frame.solution.stars_extracted, fused.sequence,
-                fused.fused.heads_used, fusion.heads_status(), fused.fused.stars);
+  spdlog::debug("head {} frame {}: {} stars {}/{}; {} fused, last {}: {} heads ({}), {} stars",
+                run.head.id, frame.sequence, solve::to_string(frame.solution.status),
+                frame.solution.matched.size(), frame.solution.stars_extracted, fused.size(),
+                fused.empty() ? 0 : fused.back().sequence,
+                fused.empty() ? 0 : fused.back().fused.heads_used, fusion.heads_status(),
+                fused.empty() ? 0 : fused.back().fused.stars);
 }
 
 // The sensor's SensorHealth (head "") with several heads: the heads' counters summed, the

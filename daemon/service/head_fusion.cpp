@@ -17,18 +17,6 @@ namespace startrack::daemon {
 
 namespace {
 
-// The body rate from the track: the two last fused attitudes at least a spacing apart
-// (mean_rate_between's linear case, a constant rate). Its error enters every fused
-// covariance, dt_h times, and the track is made of fused attitudes: with dt_h up to
-// max_age_s, the rate error sqrt(2) sigma / spacing times dt_h must stay well below sigma,
-// else the fused covariance feeds on itself (three points 20 ms apart did: 500" of roll in
-// the GigE test). spacing = max(1 s, 3 max_age_s) keeps that term below 0.5 sigma. The price:
-// the mean rate over the spacing, which lags a rolling ship (docs/operations.md).
-constexpr std::size_t kTrackLength = 2;
-std::int64_t track_spacing_ns(double max_age_s) {
-  return static_cast<std::int64_t>(std::llround(std::max(1.0, 3.0 * max_age_s) * 1e9));
-}
-
 std::string joined(const std::vector<std::string>& names) {
   std::string s;
   for (const std::string& n : names) s += (s.empty() ? "" : ",") + n;
@@ -81,8 +69,8 @@ std::optional<frames::LocalLevelAttitude> fused_local_level(
   return level;
 }
 
-// The fused attitude as a frame: the newest frame's sequence, time and conditions, the
-// fusion's solution.
+// The fused attitude as a frame: the conditions of `newest` (the frame at the fusion time),
+// the fusion's solution; `frames`: each head's frame its contribution was aligned from.
 ProcessedFrame fused_frame(const attitude::FusedAttitude& f, std::uint64_t sequence,
                            const ProcessedFrame& newest,
                            const std::vector<std::optional<ProcessedFrame>>& frames) {
@@ -145,76 +133,194 @@ HeadFusion::HeadFusion(const Settings& settings) {
   options_.min_stars = settings.fusion.min_stars;
   options_.validate();
   base_rate_sigma_rad_s_ = settings.fusion.base_rate_sigma_rad_s;
-  latest_.resize(ids_.size());
-  frames_.resize(ids_.size());
+  history_.resize(ids_.size());
 }
 
-HeadFusion::Result HeadFusion::on_frame(std::size_t head, const ProcessedFrame& frame) {
+namespace {
+
+// The frame of `kept` nearest `utc_ns` (nullptr: none).
+const ProcessedFrame* nearest_frame(const std::deque<HeadFusion::Kept>& kept, std::int64_t utc_ns) {
+  const ProcessedFrame* best = nullptr;
+  std::int64_t best_d = 0;
+  for (const HeadFusion::Kept& k : kept) {
+    const std::int64_t d = std::abs(k.frame.info.utc_mid_exposure_ns - utc_ns);
+    if (!best || d < best_d) {
+      best = &k.frame;
+      best_d = d;
+    }
+  }
+  return best;
+}
+
+bool available(const attitude::HeadObservation& o, int min_stars) {
+  return o.unavailable.empty() && static_cast<int>(o.stars.size()) >= min_stars;
+}
+
+// A head's frame period: the median spacing of its kept frames (nullopt under two).
+std::optional<std::int64_t> frame_period_ns(const std::deque<HeadFusion::Kept>& kept) {
+  std::vector<std::int64_t> d;
+  for (std::size_t i = 1; i < kept.size(); ++i) {
+    const std::int64_t s =
+        kept[i].observation.utc_mid_exposure_ns - kept[i - 1].observation.utc_mid_exposure_ns;
+    if (s > 0) d.push_back(s);
+  }
+  if (d.empty()) return std::nullopt;
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+}  // namespace
+
+HeadFusion::Result HeadFusion::make_result(const attitude::FusedAttitude& fused,
+                                           Alignment alignment, const ProcessedFrame& trigger) {
+  Result r;
+  r.fused = fused;
+  r.alignment = alignment;
+  r.sequence = ++sequence_;
+  // Each head's frame as aligned: its contribution's frame (fusion time - dt_s), the nearest
+  // kept one; the frame at the fusion time gives the sample's conditions.
+  std::vector<std::optional<ProcessedFrame>> frames(ids_.size());
+  const ProcessedFrame* at_fusion = nullptr;
+  std::int64_t at_fusion_d = 0;
+  for (std::size_t i = 0; i < ids_.size(); ++i) {
+    const double dt_s = i < fused.heads.size() ? fused.heads[i].dt_s : 0.0;
+    const std::int64_t t = fused.utc_ns - static_cast<std::int64_t>(std::llround(dt_s * 1e9));
+    if (const ProcessedFrame* f = nearest_frame(history_[i], t)) {
+      frames[i] = *f;
+      const std::int64_t d = std::abs(f->info.utc_mid_exposure_ns - fused.utc_ns);
+      if (!at_fusion || d < at_fusion_d) {
+        at_fusion = f;
+        at_fusion_d = d;
+      }
+    }
+  }
+  r.frame = fused_frame(fused, r.sequence, at_fusion ? *at_fusion : trigger, frames);
+  if (fused.valid) ++valid_;
+  std::string status;
+  for (const attitude::HeadContribution& c : fused.heads)
+    status += (status.empty() ? "" : ", ") + c.head + " " + attitude::to_string(c.outcome);
+  status_ = status;
+  return r;
+}
+
+std::vector<HeadFusion::Result> HeadFusion::on_frame(std::size_t head,
+                                                     const ProcessedFrame& frame) {
   std::lock_guard lock(mutex_);
   // The head's solver already turned its stars into the base frame by the head's mounting
   // (SolverOptions::base_from_head): its installation here is the identity.
-  latest_.at(head) = solve::head_observation_of(
-      frame.solution, ids_[head], Eigen::Matrix3d::Identity(), frame.info.utc_mid_exposure_ns);
-  frames_.at(head) = frame;
-  std::vector<attitude::HeadObservation> heads;
-  heads.reserve(ids_.size());
+  std::deque<Kept>& kept = history_.at(head);
+  Kept k{solve::head_observation_of(frame.solution, ids_[head], Eigen::Matrix3d::Identity(),
+                                    frame.info.utc_mid_exposure_ns),
+         frame};
+  // By time (a head's frames arrive in its sequence order; a repeated time replaces).
+  auto at = std::find_if(kept.begin(), kept.end(), [&](const Kept& e) {
+    return e.observation.utc_mid_exposure_ns >= k.observation.utc_mid_exposure_ns;
+  });
+  if (at != kept.end() && at->observation.utc_mid_exposure_ns == k.observation.utc_mid_exposure_ns)
+    *at = std::move(k);
+  else
+    kept.insert(at, std::move(k));
+  while (kept.size() > kHistoryFrames) kept.pop_front();
+
+  // The newest frame of every head (a head without frames: unavailable).
+  std::vector<attitude::HeadObservation> newest;
+  newest.reserve(ids_.size());
   for (std::size_t i = 0; i < ids_.size(); ++i) {
-    if (latest_[i]) {
-      heads.push_back(*latest_[i]);
+    if (!history_[i].empty()) {
+      newest.push_back(history_[i].back().observation);
     } else {
       attitude::HeadObservation none;
       none.head = ids_[i];
       none.unavailable = "no frame yet";
-      heads.push_back(std::move(none));
+      newest.push_back(std::move(none));
     }
   }
-  // The fusion time: the newest frame of any head (a late frame does not move it back).
-  const std::int64_t t_fusion =
-      attitude::newest_frame_utc_ns(heads).value_or(frame.info.utc_mid_exposure_ns);
-  // The body rate from the fused track, over the span the heads' frames are brought across.
-  // A track whose newest attitude is three spacings old is no longer the ship's motion.
-  const std::int64_t spacing_ns = track_spacing_ns(options_.max_age_s);
-  if (!track_.empty() && t_fusion - track_.back().utc_ns > 3 * spacing_ns) track_.clear();
-  std::optional<frames::AngularVelocity> rate;
-  std::int64_t t_oldest = t_fusion;
-  // The newest frame: the one at the fusion time (its conditions are the fused sample's).
-  std::size_t newest = head;
-  for (std::size_t i = 0; i < heads.size(); ++i) {
-    const attitude::HeadObservation& h = heads[i];
-    if (!h.unavailable.empty()) continue;
-    t_oldest = std::min(t_oldest, h.utc_mid_exposure_ns);
-    if (h.utc_mid_exposure_ns == t_fusion && frames_[i]) newest = i;
+  const std::int64_t t_newest =
+      attitude::newest_frame_utc_ns(newest).value_or(frame.info.utc_mid_exposure_ns);
+  const ProcessedFrame* newest_frame = &frame;
+  for (std::size_t i = 0; i < ids_.size(); ++i) {
+    if (!history_[i].empty() && newest[i].unavailable.empty() &&
+        newest[i].utc_mid_exposure_ns == t_newest)
+      newest_frame = &history_[i].back().frame;
   }
-  const ProcessedFrame& newest_frame = *frames_[newest];
-  Result r;
-  // The INS's rate when the newest frame has a base reference (it needs no track), else the
-  // fused track's.
-  if (newest_frame.conditions && newest_frame.conditions->base_reference &&
-      solve::has_attitude(newest_frame.solution)) {
-    rate =
-        base_reference_rate(*newest_frame.conditions->base_reference, newest_frame.conditions->site,
-                            newest_frame.solution.base_from_icrs, base_rate_sigma_rad_s_);
-    r.rate_source = RateSource::kBaseReference;
-  } else if (track_.size() >= 2 && t_oldest < t_fusion) {
-    rate = attitude::mean_rate_between(
-        std::vector<attitude::TimedAttitude>(track_.begin(), track_.end()), t_oldest, t_fusion);
-    r.rate_source = RateSource::kTrack;
+  std::vector<Result> out;
+  // The INS's rate when the newest frame has a base reference: the heads' newest frames at the
+  // newest time, no latency.
+  if (newest_frame->conditions && newest_frame->conditions->base_reference &&
+      solve::has_attitude(newest_frame->solution)) {
+    const frames::AngularVelocity rate = base_reference_rate(
+        *newest_frame->conditions->base_reference, newest_frame->conditions->site,
+        newest_frame->solution.base_from_icrs, base_rate_sigma_rad_s_);
+    const attitude::FusedAttitude f = attitude::fuse_heads(newest, t_newest, rate, options_);
+    out.push_back(make_result(f, Alignment::kBaseReference, *newest_frame));
+    last_fused_utc_ns_ = std::max(last_fused_utc_ns_.value_or(t_newest), t_newest);
+    last_heads_used_ = f.heads_used;
+    return out;
   }
-  r.fused = attitude::fuse_heads(heads, t_fusion, rate, options_);
-  r.sequence = ++sequence_;
-  r.frame = fused_frame(r.fused, r.sequence, newest_frame, frames_);
-  if (r.fused.valid) {
-    ++valid_;
-    if (track_.empty() || r.fused.utc_ns - track_.back().utc_ns >= spacing_ns) {
-      track_.push_back({r.fused.utc_ns, r.fused.base_from_icrs, r.fused.covariance_rad2});
-      if (track_.size() > kTrackLength) track_.pop_front();
+
+  // Interpolation. The heads that may hold the fusion time back: the newest frame available
+  // and not late (kLateFramePeriods of its own period behind the newest frame of all); a
+  // head with one frame only is not late yet. A lost or blinded head drops out of the choice
+  // (it still contributes at any time its own frames bracket).
+  std::vector<attitude::HeadHistory> all(ids_.size()), pacing(ids_.size());
+  std::vector<bool> late(ids_.size(), false);
+  for (std::size_t i = 0; i < ids_.size(); ++i) {
+    for (const Kept& e : history_[i]) all[i].frames.push_back(e.observation);
+    if (history_[i].empty() || !available(history_[i].back().observation, options_.min_stars)) {
+      late[i] = true;
+      continue;
+    }
+    if (const auto period = frame_period_ns(history_[i])) {
+      const std::int64_t behind = t_newest - history_[i].back().observation.utc_mid_exposure_ns;
+      late[i] = static_cast<double>(behind) > kLateFramePeriods * static_cast<double>(*period);
+    }
+    if (!late[i]) pacing[i] = all[i];
+  }
+  std::optional<std::int64_t> t_fusion = attitude::interpolation_fusion_utc_ns(pacing, options_);
+  if (!t_fusion) {
+    // A head that has just (re)joined with too few frames to bracket any time yet does not
+    // stop the others: the choice without the heads short of interpolation_frames.
+    for (std::size_t i = 0; i < ids_.size(); ++i) {
+      int usable = 0;
+      for (const attitude::HeadObservation& o : pacing[i].frames)
+        usable += available(o, options_.min_stars) &&
+                  std::abs(o.utc_mid_exposure_ns - t_newest) <=
+                      static_cast<std::int64_t>(std::llround(options_.max_age_s * 1e9));
+      if (usable < options_.interpolation_frames) pacing[i].frames.clear();
+    }
+    t_fusion = attitude::interpolation_fusion_utc_ns(pacing, options_);
+  }
+  if (!t_fusion) return out;
+  // Every frame time after the last fused one up to t_fusion, in order (a frame's time is
+  // fused once the heads bracket it).
+  std::vector<std::int64_t> times;
+  for (const attitude::HeadHistory& h : all) {
+    for (const attitude::HeadObservation& o : h.frames) {
+      const std::int64_t t = o.utc_mid_exposure_ns;
+      if (available(o, options_.min_stars) && t <= *t_fusion &&
+          (!last_fused_utc_ns_ || t > *last_fused_utc_ns_))
+        times.push_back(t);
     }
   }
-  std::string status;
-  for (const attitude::HeadContribution& c : r.fused.heads)
-    status += (status.empty() ? "" : ", ") + c.head + " " + attitude::to_string(c.outcome);
-  status_ = status;
-  return r;
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  if (times.empty() && last_fused_utc_ns_ && *t_fusion == *last_fused_utc_ns_) {
+    // The same time again: published only when this frame adds a head to it.
+    const attitude::FusedAttitude f =
+        attitude::fuse_head_histories(all, *t_fusion, std::nullopt, options_);
+    if (f.heads_used > last_heads_used_) {
+      out.push_back(make_result(f, Alignment::kInterpolation, frame));
+      last_heads_used_ = f.heads_used;
+    }
+    return out;
+  }
+  for (const std::int64_t t : times) {
+    const attitude::FusedAttitude f = attitude::fuse_head_histories(all, t, std::nullopt, options_);
+    out.push_back(make_result(f, Alignment::kInterpolation, frame));
+    last_fused_utc_ns_ = t;
+    last_heads_used_ = f.heads_used;
+  }
+  return out;
 }
 
 std::string HeadFusion::heads_status() const {
@@ -232,7 +338,12 @@ dds::Attitude fused_attitude_message(const HeadFusion::Result& result,
                                      std::size_t heads_configured) {
   const attitude::FusedAttitude& f = result.fused;
   dds::Attitude a = attitude_message(result.frame, sensor_id);
-  a.latency_ns = static_cast<std::int64_t>(std::llround(trigger.latency_s * 1e9));
+  // From the fusion time: the trigger's own latency plus how long after it the trigger was
+  // taken (the interpolation's wait for the frame after the fusion time).
+  const double behind_s =
+      f.valid ? 1e-9 * static_cast<double>(trigger.info.utc_mid_exposure_ns - f.utc_ns) : 0.0;
+  a.latency_ns =
+      static_cast<std::int64_t>(std::llround((trigger.latency_s + std::max(0.0, behind_s)) * 1e9));
   a.heads_configured = static_cast<std::uint32_t>(heads_configured);
   dds::copy_bounded(a.heads_used, joined(f.contributing()));
   std::string reason;

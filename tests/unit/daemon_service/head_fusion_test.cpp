@@ -1,6 +1,7 @@
 // daemon/service/head_fusion: the fused sample of two heads (issue 16 items 2 and 5): its
-// yaw/pitch/roll (the sensor's local level, as a single head's), and the time alignment at
-// the INS's body rate when the frames carry a base reference (no fused track needed).
+// yaw/pitch/roll (the sensor's local level, as a single head's), the time alignment at the
+// INS's body rate when the frames carry a base reference, by interpolation through each
+// head's own frames without one (the fused times, a head dropping out and rejoining).
 // Noise-free synthetic frames (sigma 1e-6 rad per star): every tolerance below is the
 // first-order error of the model it checks, stated where it is used.
 #include "daemon/service/head_fusion.hpp"
@@ -8,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "adapters/dds/bounded_string.hpp"
@@ -97,8 +99,11 @@ TEST(HeadFusion, FusedSampleHasTheLocalLevelOfTheBase) {
   const Eigen::Vector3d common(arcsec_to_rad(3.0), arcsec_to_rad(-5.0), arcsec_to_rad(2.0));
   (void)fusion.on_frame(
       0, head_frame(1, kT0_ns, base_from_ned, -Eigen::Vector3d::UnitZ(), common, {}, 1));
-  const HeadFusion::Result r = fusion.on_frame(
+  // Frames at one time: the second head's frame adds it to the sample at that time.
+  const std::vector<HeadFusion::Result> rs = fusion.on_frame(
       1, head_frame(1, kT0_ns, base_from_ned, Eigen::Vector3d::UnitY(), common, {}, 2));
+  ASSERT_EQ(rs.size(), 1u);
+  const HeadFusion::Result& r = rs.back();
   ASSERT_TRUE(r.fused.valid) << r.fused.reason;
   ASSERT_EQ(r.fused.heads_used, 2);
   const solve::FrameSolution& s = r.frame.solution;
@@ -128,8 +133,10 @@ TEST(HeadFusion, HeadOffsetsJoinWeightedByEachHeadsInformation) {
   const Eigen::Vector3d side_offset(arcsec_to_rad(30.0), 0.0, 0.0);
   (void)fusion.on_frame(0, head_frame(1, kT0_ns, base_from_ned, -Eigen::Vector3d::UnitZ(),
                                       Eigen::Vector3d::Zero(), {}, 3));
-  const HeadFusion::Result r = fusion.on_frame(
+  const std::vector<HeadFusion::Result> rs = fusion.on_frame(
       1, head_frame(1, kT0_ns, base_from_ned, Eigen::Vector3d::UnitY(), side_offset, {}, 4));
+  ASSERT_EQ(rs.size(), 1u);
+  const HeadFusion::Result& r = rs.back();
   ASSERT_EQ(r.fused.heads_used, 2);
   const Eigen::Matrix3d w0 = r.fused.heads[0].covariance_rad2.inverse();
   const Eigen::Matrix3d w1 = r.fused.heads[1].covariance_rad2.inverse();
@@ -174,8 +181,9 @@ TEST(HeadFusion, BaseReferenceRateIsTheInertialRate) {
 }
 
 // Frames 20 ms apart on a turning ship, with the INS on the frames: the fused attitude is the
-// base's at the newest frame's time from the first fusion on (no track yet), both heads used.
-// Without the INS the older head has no rate and drops out.
+// base's at the newest frame's time from the first fusion on, both heads used. Without the
+// INS nothing is fused at the newest time (that would be extrapolating the older head): the
+// interpolation waits for frames around it.
 TEST(HeadFusion, FramesApartAreAlignedAtTheInsRate) {
   const Eigen::Vector3d r(0.0, 0.0, deg_to_rad(2.0));
   const Eigen::Matrix3d ned_from_base_0 = level_truth().transpose();
@@ -191,17 +199,17 @@ TEST(HeadFusion, FramesApartAreAlignedAtTheInsRate) {
     (void)fusion.on_frame(
         1, head_frame(1, kT0_ns, ned_from_base_0.transpose(), Eigen::Vector3d::UnitY(),
                       Eigen::Vector3d::Zero(), with_ins ? std::optional(base0) : std::nullopt, 5));
-    const HeadFusion::Result res = fusion.on_frame(
+    const std::vector<HeadFusion::Result> rs = fusion.on_frame(
         0, head_frame(1, t1, ned_from_base_1.transpose(), -Eigen::Vector3d::UnitZ(),
                       Eigen::Vector3d::Zero(), with_ins ? std::optional(base1) : std::nullopt, 6));
-    ASSERT_TRUE(res.fused.valid);
     if (!with_ins) {
-      EXPECT_EQ(res.fused.heads_used, 1);
-      EXPECT_EQ(res.fused.heads[1].outcome, attitude::HeadOutcome::kNoRate);
-      EXPECT_EQ(res.rate_source, HeadFusion::RateSource::kNone);
+      EXPECT_TRUE(rs.empty());
       continue;
     }
-    EXPECT_EQ(res.rate_source, HeadFusion::RateSource::kBaseReference);
+    ASSERT_EQ(rs.size(), 1u);
+    const HeadFusion::Result& res = rs.back();
+    ASSERT_TRUE(res.fused.valid);
+    EXPECT_EQ(res.alignment, HeadFusion::Alignment::kBaseReference);
     EXPECT_EQ(res.fused.heads_used, 2) << res.fused.reason;
     EXPECT_EQ(res.fused.utc_ns, t1);
     const Eigen::Matrix3d truth =
@@ -211,6 +219,149 @@ TEST(HeadFusion, FramesApartAreAlignedAtTheInsRate) {
     // Its 1 "/s sigma x 20 ms enters the covariance: the side head's roll share is above
     // the stars' alone.
     EXPECT_GT(res.fused.covariance_rad2.trace(), res.fused.star_covariance_rad2.trace());
+  }
+}
+
+// The ship turning at 2 deg/s about its down axis and 0.5 deg/s about its bow: base_from_icrs
+// at t (s after kT0).
+Eigen::Matrix3d turning_base_from_ned(double t_s) {
+  const Eigen::Vector3d r(deg_to_rad(0.5), 0.0, deg_to_rad(2.0));
+  return (level_truth().transpose() * attitude::base_motion(-r, t_s)).transpose();
+}
+std::int64_t at_s(double t_s) {
+  return kT0_ns + static_cast<std::int64_t>(std::llround(t_s * 1e9));
+}
+Eigen::Matrix3d turning_truth(double t_s) {
+  return turning_base_from_ned(t_s) * frames::ned_from_icrs(time_at(at_s(t_s)), kSite);
+}
+
+// One head's frame of the turning ship (no INS), or blinded (not identified, no stars).
+ProcessedFrame turning_frame(std::size_t head, double t_s, bool blinded = false) {
+  ProcessedFrame f = head_frame(
+      static_cast<std::uint64_t>(std::llround(t_s * 100)), at_s(t_s), turning_base_from_ned(t_s),
+      head == 0 ? Eigen::Vector3d(-Eigen::Vector3d::UnitZ())
+                : Eigen::Vector3d(Eigen::Vector3d::UnitY()),
+      Eigen::Vector3d::Zero(), std::nullopt,
+      static_cast<unsigned>(std::llround(t_s * 100) + 7 * static_cast<long>(head)));
+  if (blinded) {
+    f.solution.status = solve::SolveStatus::kNotIdentified;
+    f.solution.matched.clear();
+  }
+  return f;
+}
+
+// Noise-free frames of a turning ship: the interpolation through three frames 0.1-0.2 s
+// apart leaves the third-order term of the rotation (|w|^2 |w'| ~ 1e-4 rad/s^3 from the
+// Earth's rate against the turn, times dt^3 ~ 1e-3 s^3): ~1e-8 rad; 1e-7 rad bounds it with
+// the Wahba solver's rounding, 1e-5 of the 2 deg/s x 0.02 s an extrapolation would miss.
+constexpr double kInterpolationTolerance_rad = 1e-7;
+
+// Without an INS: zenith at 10 Hz, side at 5 Hz 20 ms later. The fusion interpolates (never
+// extrapolates): each frame time is fused once both heads bracket it, in time order, the side
+// head interpolated at the zenith frames' times and the zenith head at the side's; the
+// sample is published one frame period after its time (the latency), on the truth.
+TEST(HeadFusion, WithoutInsTheHeadsAreInterpolatedAtTheFrameTimes) {
+  HeadFusion fusion(two_heads());
+  struct In {
+    std::size_t head;
+    double t_s;
+  };
+  const std::vector<In> in = {{0, 0.0}, {1, 0.02}, {0, 0.1}, {0, 0.2}, {1, 0.22}, {0, 0.3},
+                              {0, 0.4}, {1, 0.42}, {0, 0.5}, {0, 0.6}, {1, 0.62}, {0, 0.7}};
+  std::vector<std::pair<double, HeadFusion::Result>> out;  // (arrival time of the trigger, sample)
+  for (const In& i : in) {
+    for (const HeadFusion::Result& r : fusion.on_frame(i.head, turning_frame(i.head, i.t_s)))
+      out.emplace_back(i.t_s, r);
+  }
+  std::vector<std::int64_t> times;
+  for (const auto& [arrival, r] : out) times.push_back(r.fused.utc_ns);
+  // 0: the zenith head alone (no side frame yet); 0.1 and 0.2: the side head has two frames
+  // only (0.02, 0.22): zenith alone; from 0.22 on every frame time with both heads.
+  const std::vector<std::int64_t> want = {at_s(0.0),  at_s(0.02), at_s(0.1), at_s(0.2),
+                                          at_s(0.22), at_s(0.3),  at_s(0.4), at_s(0.42),
+                                          at_s(0.5),  at_s(0.6),  at_s(0.62)};
+  ASSERT_EQ(times, want);
+  for (const auto& [arrival, r] : out) {
+    const double t_s = 1e-9 * static_cast<double>(r.fused.utc_ns - kT0_ns);
+    ASSERT_TRUE(r.fused.valid) << t_s << ": " << r.fused.reason;
+    EXPECT_EQ(r.alignment, HeadFusion::Alignment::kInterpolation);
+    EXPECT_EQ(r.frame.info.utc_mid_exposure_ns, r.fused.utc_ns);
+    EXPECT_LT(attitude::attitude_error_rad(r.fused.base_from_icrs, turning_truth(t_s)).norm(),
+              kInterpolationTolerance_rad)
+        << "at " << t_s << " s";
+    // Published when the frame after it is in: at most one frame period of the slower head.
+    EXPECT_LE(arrival - t_s, 0.2 + 1e-9) << t_s;
+    if (t_s < 0.21) continue;
+    EXPECT_EQ(r.fused.heads_used, 2) << t_s << ": " << r.fused.reason;
+    // The head without a frame at this time is the interpolated one.
+    const bool zenith_time = std::abs(std::remainder(t_s, 0.1)) < 1e-6;
+    const attitude::HeadContribution& interpolated = r.fused.heads[zenith_time ? 1 : 0];
+    EXPECT_EQ(interpolated.alignment, attitude::HeadAlignment::kInterpolated) << t_s;
+    EXPECT_GT(interpolated.lead_s, 0.0);
+  }
+  // The Attitude's latency counts from the fusion time: 0.62 published at the 0.7 frame.
+  const dds::Attitude a = fused_attitude_message(out.back().second, turning_frame(0, 0.7), "s", 2);
+  EXPECT_NEAR(1e-9 * static_cast<double>(a.latency_ns), 0.08, 1e-6);
+}
+
+// A head lost (frames stop: a pulled cable) or blinded (frames not identified) drops out of
+// the fusion, which goes on from the other head at every one of its frames, within one frame
+// period of the head's frame (lost: the wait kLateFramePeriods for the head's frame;
+// blinded: at once), and the head rejoins when its frames return (three frames to
+// interpolate through).
+TEST(HeadFusion, AHeadThatDropsOutDoesNotStopTheFusionAndRejoins) {
+  for (const bool blinded : {false, true}) {
+    SCOPED_TRACE(blinded ? "blinded" : "lost");
+    HeadFusion fusion(two_heads());
+    std::vector<std::pair<double, HeadFusion::Result>> out;
+    // Both heads at 10 Hz, the side head 20 ms after the zenith; the side head out over
+    // (1.05, 2.0).
+    for (int k = 0; k <= 30; ++k) {
+      const double tz = 0.1 * k;
+      for (const HeadFusion::Result& r : fusion.on_frame(0, turning_frame(0, tz)))
+        out.emplace_back(tz, r);
+      const double ts = tz + 0.02;
+      const bool out_of_it = ts > 1.05 && ts < 2.0;
+      if (out_of_it && !blinded) continue;
+      for (const HeadFusion::Result& r : fusion.on_frame(1, turning_frame(1, ts, out_of_it)))
+        out.emplace_back(ts, r);
+    }
+    std::map<std::int64_t, std::pair<double, HeadFusion::Result>> by_time;
+    std::int64_t previous = 0;
+    for (const auto& e : out) {
+      // Fusion times only go forward (a repeat adds a head to the last one).
+      EXPECT_GE(e.second.fused.utc_ns, previous);
+      previous = e.second.fused.utc_ns;
+      by_time[e.second.fused.utc_ns] = e;
+      ASSERT_TRUE(e.second.fused.valid) << e.second.fused.reason;
+      const double t_s = 1e-9 * static_cast<double>(e.second.fused.utc_ns - kT0_ns);
+      EXPECT_LT(
+          attitude::attitude_error_rad(e.second.fused.base_from_icrs, turning_truth(t_s)).norm(),
+          kInterpolationTolerance_rad)
+          << t_s;
+    }
+    // Every zenith frame while the side head is out: a fused sample at its time, the zenith
+    // head alone (the side head has no frame after it), flagged, within one frame period of
+    // the frame's arrival (lost) or at it (blinded).
+    for (int k = 11; k <= 19; ++k) {
+      const double tz = 0.1 * k;
+      const auto it = by_time.find(at_s(tz));
+      ASSERT_NE(it, by_time.end()) << "no fused sample at " << tz;
+      const HeadFusion::Result& r = it->second.second;
+      EXPECT_EQ(r.fused.contributing(), std::vector<std::string>{"zenith"}) << tz;
+      EXPECT_NE(r.fused.heads[1].outcome, attitude::HeadOutcome::kUsed);
+      EXPECT_LE(it->second.first - tz, (blinded ? 0.02 : 0.1) + 1e-9) << tz;
+      EXPECT_NE(fused_attitude_message(r, r.frame, "s", 2).reason[0], '\0');
+    }
+    // Back: both heads again from the side head's third frame on (2.02, 2.12, 2.22: the time
+    // 2.2 is bracketed), and at every frame time after it.
+    for (const auto& [t, e] : by_time) {
+      const double t_s = 1e-9 * static_cast<double>(t - kT0_ns);
+      if (t_s > 2.2 - 1e-6 && t_s < 2.92) {
+        EXPECT_EQ(e.second.fused.heads_used, 2) << t_s << ": " << e.second.fused.reason;
+      }
+    }
+    EXPECT_TRUE(by_time.count(at_s(2.2)) && by_time.count(at_s(2.22)) && by_time.count(at_s(2.9)));
   }
 }
 
