@@ -226,8 +226,11 @@ TEST(DaemonHeadsGigE, TwoHeadsFusedOneKilledAndBack) {
   cam[1]->signal(SIGKILL);
   cam[1]->wait(5s);
   const std::int64_t t_kill_ns = utc_now_ns();
-  const auto zenith_only = [](const dds::Attitude& a) {
-    return fused(a) && dds::to_string(a.heads_used) == "zenith";
+  // Samples of frames after the kill (without an INS the fusion interpolates: samples of
+  // frames before it may come after it, one frame period late).
+  const auto zenith_only = [&](const dds::Attitude& a) {
+    return fused(a) && dds::to_string(a.heads_used) == "zenith" &&
+           a.frame_time.utc_posix_ns > t_kill_ns;
   };
   ASSERT_TRUE(subscriber.wait_until(
       [&](const auto& r) {
