@@ -250,11 +250,11 @@ ProcessedFrame turning_frame(std::size_t head, double t_s, bool blinded = false)
   return f;
 }
 
-// Noise-free frames of a turning ship: the interpolation through three frames 0.1-0.2 s
-// apart leaves the third-order term of the rotation (|w|^2 |w'| ~ 1e-4 rad/s^3 from the
-// Earth's rate against the turn, times dt^3 ~ 1e-3 s^3): ~1e-8 rad; 1e-7 rad bounds it with
-// the Wahba solver's rounding, 1e-5 of the 2 deg/s x 0.02 s an extrapolation would miss.
-constexpr double kInterpolationTolerance_rad = 1e-7;
+// Noise-free frames of a turning ship (a constant turn in NED, the Earth's rotation beside
+// it): through three frames the interpolation leaves the third-order term of the rotation,
+// ~|w_e| |w|^2 dt^3 < 1e-12 rad here; the bound is the Wahba solver's rounding, 1e-9 rad
+// (measured: ~1e-11). An extrapolation over 20 ms would miss 2 deg/s x 0.02 s = 7e-4 rad.
+constexpr double kInterpolationTolerance_rad = 1e-9;
 
 // Without an INS: zenith at 10 Hz, side at 5 Hz 20 ms later. The fusion interpolates (never
 // extrapolates): each frame time is fused once both heads bracket it, in time order, the side
