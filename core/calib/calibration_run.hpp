@@ -39,6 +39,40 @@
 
 namespace startrack::calib {
 
+// Held-out leading frames whose base attitude carries a covariance (an INS's stated sigmas):
+// their residuals scored through the INS's attitude are dominated by the INS's noise, so
+// they are judged against their predicted spread instead of an arcsecond bound. Per frame,
+// the residual of each star (the model's head direction of its pixel minus the reference's
+// head direction through the frame's base attitude, the fitted time offset applied, in the
+// tangent plane of the reference: 2 components, rad) has the covariance
+//   S = sigma^2 I  +  J (C_base + C_fit) J^T,   sigma = sigma_px / focal_length_px,
+// J_i = E_i^T [h_i]x (a rotation of the head's attitude moves every star of the frame
+// together), C_base the frame's base covariance in head axes, C_fit the fitted
+// installation's rotation covariance (from the parameter covariance; zero when there is none:
+// a stored model); sigma is scaled up by star_noise_scale when the stars' own scatter exceeds
+// it (their scatter is the arcsecond bound's, on held_out_lens_statistics: so a wrong lens is
+// refused there, a wrong installation here). chi_square = sum over frames of r^T S^-1 r with 2 n
+// degrees of freedom; a calibration agreeing with the INS within the stated noise stays below the
+// (1 - kHeldOutFalseRefusalRate) quantile (Wilson-Hilferty) but for that rate. A wrong
+// installation adds its error to every frame's attitude: chi_square beyond the bound.
+inline constexpr double kHeldOutFalseRefusalRate = 1e-3;
+struct HeldOutConsistency {
+  int frames = 0;
+  int stars = 0;
+  double chi_square = 0.0;
+  int degrees_of_freedom = 0;
+  double normalised_rms = 0.0;    // sqrt(chi_square / degrees_of_freedom)
+  double chi_square_bound = 0.0;  // the (1 - kHeldOutFalseRefusalRate) quantile
+  // sigma's factor: sqrt of the stars' own reduced chi-square (each frame's best rotation
+  // removed) when above 1, else 1
+  double star_noise_scale = 1.0;
+  bool consistent() const { return chi_square <= chi_square_bound; }
+};
+
+// The (1 - rate) quantile of the chi-square distribution with `dof` degrees of freedom
+// (Wilson-Hilferty; within 0.5 % for dof >= 10), rate clamped to [1e-6, 0.02].
+double chi_square_quantile(int dof, double rate);
+
 struct CalibrationRunOptions {
   MultiFrameOptions fit;  // mode, starting model (its type is fitted), held parameters, ...
   // Every holdout_every-th frame (index k with k % n == n - 1) is held out; 0 or 1 = none.
@@ -63,7 +97,19 @@ struct CalibrationRun {
   std::optional<Table1Statistics> before_out_of_sample;   // with a model before and held-out frames
   std::optional<InstallationAngles> installation_change;  // fit.model vs the model before
   std::optional<InstallationComparison> installation_vs_nominal;  // physical, covariance ok
+  // With held-out frames whose base attitude carries a covariance (held_out_lens_statistics,
+  // held_out_consistency): what the stars alone measure, and the agreement with the INS.
+  std::optional<Table1Statistics> out_of_sample_lens;
+  std::optional<HeldOutConsistency> out_of_sample_consistency;
+  std::optional<Table1Statistics> before_out_of_sample_lens;  // the model before, likewise
 };
+
+// Installation only (`startrack calibrate --installation-only`, CalibrationRequest
+// installation_only): every parameter but the physical model's installation angles (rx, ry,
+// rz) added to fit.fixed_params, the lens held at its starting values. Throws InputError
+// naming `option` unless fit.mode is leading and `type` the physical model.
+void hold_all_but_installation(MultiFrameOptions& fit, SensorModelType type,
+                               const std::string& option);
 
 // True when frame `index` is held out (see CalibrationRunOptions::holdout_every).
 bool is_held_out(std::size_t index, std::size_t holdout_every);
@@ -77,6 +123,32 @@ CalibrationRun run_calibration(std::span<const CalibrationFrame> frames,
 // from its own stars with `model`; leading frames: their known base attitude).
 Table1Statistics held_out_statistics(std::span<const CalibrationFrame> frames,
                                      const SensorModel& model);
+
+// As held_out_statistics, but each leading frame whose base attitude carries a covariance is
+// scored with its attitude from its own stars (Wahba with `model`, starting from the base
+// attitude): what the stars alone measure, the lens, free of the INS's noise. Other frames
+// as held_out_statistics.
+Table1Statistics held_out_lens_statistics(std::span<const CalibrationFrame> frames,
+                                          const SensorModel& model);
+
+// The consistency (above) of the leading frames among `frames` (in the head frame:
+// frames_in_head, the fitted time offset applied: frames_with_time_offset) that carry a base
+// covariance; nullopt when none does. fit_rotation_rad2: C_fit in head axes
+// (installation_rotation_covariance).
+std::optional<HeldOutConsistency> held_out_consistency(std::span<const CalibrationFrame> frames,
+                                                       const SensorModel& model,
+                                                       const Eigen::Matrix3d& fit_rotation_rad2);
+
+// Leading frames with a base rate, their base attitude moved by a time offset (s, > 0 = the
+// base attitudes' time stamps late) as the fit moves it (multi_frame_fit.hpp, "Time offset",
+// here as a rotation): run_calibration scores every frame so when the offset was fitted.
+std::vector<CalibrationFrame> frames_with_time_offset(std::span<const CalibrationFrame> frames,
+                                                      double time_offset_s);
+
+// The fitted installation's covariance as a rotation vector in head axes (rad^2), from
+// installation_covariance: tilt_x = w_y, tilt_y = -w_x, roll = w_z. Zero for a model other
+// than the physical one or without a covariance.
+Eigen::Matrix3d installation_rotation_covariance(const MultiFrameResult& fit);
 
 // The record of a run: model, free parameters, covariance, warnings and the statistics
 // above; created_utc from `created` (format_created_utc). The caller adds the provenance,

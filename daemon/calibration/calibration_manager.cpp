@@ -474,6 +474,9 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
     options.fit.cancelled = [this] { return cancel_fit_.load(); };
     options.fit.initial =
         before->type() == type ? *before : calib::SensorModel::nominal(type, before->geometry());
+    options.fit.estimate_time_offset = spec.estimate_time_offset;
+    if (spec.installation_only)
+      calib::hold_all_but_installation(options.fit, type, "the request's installation_only");
     options.holdout_every = limits_.holdout_every;
     options.before = *before;
     const calib::CalibrationRun run = calib::run_calibration(calibration_frames, options);
@@ -517,7 +520,8 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
       problems.push_back(m.str());
       m.str("");
     }
-    for (std::string& p : acceptance_problems(t_out, t_before, fit.model))
+    for (std::string& p : acceptance_problems(t_out, t_before, fit.model, run.out_of_sample_lens,
+                                              run.out_of_sample_consistency))
       problems.push_back(std::move(p));
     if (!fit.covariance_ok) problems.push_back("parameter covariance rank deficient");
     std::vector<std::string> unobservable;
@@ -538,6 +542,8 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
         {"request_id", spec.request_id},
         {"model_requested", spec.model},
         {"dry_run", spec.dry_run},
+        {"estimate_time_offset", spec.estimate_time_offset},
+        {"installation_only", spec.installation_only},
         {"previous_calibration_id", id_before},
         {"holdout_every", limits_.holdout_every},
         {"conditions",
@@ -590,7 +596,8 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
 
 std::vector<std::string> CalibrationManager::acceptance_problems(
     const calib::Table1Statistics& t_out, const calib::Table1Statistics& t_before,
-    const calib::SensorModel& model) const {
+    const calib::SensorModel& model, const std::optional<calib::Table1Statistics>& lens,
+    const std::optional<calib::HeldOutConsistency>& consistency) const {
   std::vector<std::string> problems;
   std::ostringstream m;
   m.precision(3);
@@ -599,9 +606,20 @@ std::vector<std::string> CalibrationManager::acceptance_problems(
     m.str("");
   };
   if (t_out.count == 0) problems.push_back("no held-out stars to validate on");
-  if (!(t_out.total_true_rms_arcsec <= limits_.accept_max_rms_out_of_sample_arcsec)) {
-    m << "held-out RMS " << t_out.total_true_rms_arcsec << "\" above the bound "
+  // Through a noisy INS the held-out RMS is the INS's noise: the arcsecond bound then applies
+  // to the frames' stars alone (the lens), the INS's part to the chi-square below.
+  const calib::Table1Statistics& t_bound = consistency && lens ? *lens : t_out;
+  if (!(t_bound.total_true_rms_arcsec <= limits_.accept_max_rms_out_of_sample_arcsec)) {
+    m << "held-out RMS " << t_bound.total_true_rms_arcsec << "\" "
+      << (consistency && lens ? "(their own stars' attitude) " : "") << "above the bound "
       << limits_.accept_max_rms_out_of_sample_arcsec << "\"";
+    add();
+  }
+  if (consistency && !consistency->consistent()) {
+    m << "held-out residuals through the base attitudes: chi-square " << consistency->chi_square
+      << " for " << consistency->degrees_of_freedom << " dof above "
+      << consistency->chi_square_bound << " (false refusal " << calib::kHeldOutFalseRefusalRate
+      << "; normalised RMS " << consistency->normalised_rms << ")";
     add();
   }
   if (!(t_out.total_true_rms_arcsec <
@@ -689,7 +707,13 @@ CalibrationStatusUpdate CalibrationManager::process_rollback(
     u.stars_used = static_cast<std::uint32_t>(t_out.count);
     u.rms_out_of_sample_rad = arcsec_to_rad(t_out.total_true_rms_arcsec);
     u.rms_before_rad = arcsec_to_rad(t_before.total_true_rms_arcsec);
-    const std::vector<std::string> problems = acceptance_problems(t_out, t_before, *target);
+    // A stored model has no fit covariance here: its installation is taken as exact.
+    const std::optional<calib::HeldOutConsistency> consistency =
+        calib::held_out_consistency(calibration_frames, *target, Eigen::Matrix3d::Zero());
+    std::optional<calib::Table1Statistics> lens;
+    if (consistency) lens = calib::held_out_lens_statistics(calibration_frames, *target);
+    const std::vector<std::string> problems =
+        acceptance_problems(t_out, t_before, *target, lens, consistency);
     if (!problems.empty()) {
       u.state = CalibrationState::kRejected;
       u.reason = "rollback validation: " + join(problems, "; ");

@@ -46,6 +46,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/calib/calibration_run.hpp"
 #include "core/calib/sensor_model.hpp"
 #include "core/calib/validation.hpp"
 #include "core/solve/calibration_frames.hpp"
@@ -138,10 +139,15 @@ class CalibrationManager {
   std::string rollback_problem_locked(const CalibrationRequestSpec& spec,
                                       std::shared_ptr<const calib::SensorModel>& model) const;
   // The acceptance of a model on held-out statistics, shared by a refit and a rollback: the
-  // problems found (empty: accepted).
-  std::vector<std::string> acceptance_problems(const calib::Table1Statistics& out_of_sample,
-                                               const calib::Table1Statistics& before,
-                                               const calib::SensorModel& model) const;
+  // problems found (empty: accepted). With held-out frames whose base attitude carries a
+  // covariance (an INS; calib::HeldOutConsistency): the arcsecond bound applies to what the
+  // stars alone measure (`lens`) and the residuals through the INS must agree with their
+  // predicted spread (`consistency`, chi-square at calib::kHeldOutFalseRefusalRate).
+  std::vector<std::string> acceptance_problems(
+      const calib::Table1Statistics& out_of_sample, const calib::Table1Statistics& before,
+      const calib::SensorModel& model,
+      const std::optional<calib::Table1Statistics>& lens = std::nullopt,
+      const std::optional<calib::HeldOutConsistency>& consistency = std::nullopt) const;
   // The one apply path: current.json -> <calibration_dir>/<file_name>, the apply callback,
   // then the model in use. Throws InputError when current.json cannot be replaced.
   void apply(const std::string& file_name, std::shared_ptr<const calib::SensorModel> model,

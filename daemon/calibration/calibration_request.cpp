@@ -189,6 +189,16 @@ std::string request_problem(const CalibrationRequestSpec& spec, const Calibratio
       return m.str();
     }
   }
+  if (spec.mode != calib::CalibrationMode::kLeading &&
+      (spec.estimate_time_offset || spec.installation_only)) {
+    return std::string(spec.estimate_time_offset ? "estimate_time_offset" : "installation_only") +
+           " is only for leading mode (the request's mode is optical)";
+  }
+  if (spec.installation_only && spec.rollback_id.empty() && spec.model != "physical") {
+    return "installation_only needs the physical model (its rx, ry, rz are the installation), "
+           "not \"" +
+           escape_for_log(spec.model, 16) + "\"";
+  }
   if (spec.mode == calib::CalibrationMode::kLeading && !spec.site && !conditions.site_available) {
     return "leading mode needs a site: none is configured (site, or position.from_dds) and the "
            "request gives none";

@@ -56,6 +56,12 @@ struct CalibrationRequestSpec {
   // current again (`model` ignored), once it passes the same validation on the frames this
   // request collects (see CalibrationManager::submit).
   std::string rollback_id;
+  // Leading mode with per-frame base attitudes: also fit a constant time offset of the base
+  // attitudes (calib::MultiFrameOptions::estimate_time_offset).
+  bool estimate_time_offset = false;
+  // Leading mode, physical model: the installation angles only, the lens held
+  // (calib::hold_all_but_installation).
+  bool installation_only = false;
 };
 
 // The overrides a request gives, for the log, the status and the provenance: "site",

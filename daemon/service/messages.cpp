@@ -253,6 +253,8 @@ WireRequest request_from_message(const dds::CalibrationRequest& m) {
   if (m.dut1_s != 0.0) s.dut1_s = m.dut1_s;
   s.dry_run = m.dry_run;
   s.rollback_id = dds::to_string(m.rollback_id);
+  s.estimate_time_offset = m.estimate_time_offset;
+  s.installation_only = m.installation_only;
   w.cancel = m.cancel;
   return w;
 }

@@ -640,22 +640,8 @@ void run(const CalibrateArgs& a) {
   o.fit.mode = mode;
   o.fit.initial = initial ? *initial : calib::SensorModel::nominal(type, *geometry);
   o.fit.fixed_params = a.fix;
-  if (a.installation_only) {
-    if (mode != calib::CalibrationMode::kLeading) {
-      throw InputError("--installation-only: only in leading mode (--mode leading)");
-    }
-    // Every parameter but the installation angles (the physical model's rx, ry, rz) held.
-    if (type != calib::SensorModelType::kPhysical) {
-      throw InputError("--installation-only: only for the physical model (--model physical)");
-    }
-    for (const std::string& name : calib::param_names(type)) {
-      if (name != "rx_rad" && name != "ry_rad" && name != "rz_rad" &&
-          std::find(o.fit.fixed_params.begin(), o.fit.fixed_params.end(), name) ==
-              o.fit.fixed_params.end()) {
-        o.fit.fixed_params.push_back(name);
-      }
-    }
-  }
+  // Every parameter but the installation angles (the physical model's rx, ry, rz) held.
+  if (a.installation_only) calib::hold_all_but_installation(o.fit, type, "--installation-only");
   if (!a.mounting.empty())
     o.fit.base_from_head = config::read_mounting_option(a.mounting, "--mounting");
   o.fit.estimate_time_offset = a.time_offset;
@@ -861,21 +847,19 @@ void add_calibrate_command(CLI::App& app) {
                     "between the two nearest samples")
           ->check(CLI::Range(0.0, 5.0))
           ->capture_default_str());
-  local_only.push_back(
-      c->add_flag("--installation-only", args->installation_only,
-                  "leading, physical model: hold the lens (focal length, principal point, "
-                  "distortion) and fit the installation angles only"));
-  local_only.push_back(
-      c->add_flag("--time-offset", args->time_offset,
-                  "leading: also fit a constant time offset between the base attitudes "
-                  "(--base-attitude) and the frame times"));
   local_only.push_back(c->add_option(
       "--write-frames", args->write_frames,
       "write the matched stars with their reference directions (calibration-frames JSON) "
       "to F, for reuse as input"));
+  // --installation-only and --time-offset are registered with --remote's options (they serve
+  // both) and read here from their CLI11 options.
   add_calibrate_remote_options(*c, std::shared_ptr<const std::string>(args, &args->mode),
-                               std::shared_ptr<const std::string>(args, &args->model),
-                               [args] { run(*args); });
+                               std::shared_ptr<const std::string>(args, &args->model), [args, c] {
+                                 args->installation_only =
+                                     c->get_option("--installation-only")->count() > 0;
+                                 args->time_offset = c->get_option("--time-offset")->count() > 0;
+                                 run(*args);
+                               });
   // The site, weather and DUT1 options of --remote serve the local fit of images too: they
   // override the FITS keywords there.
   CLI::Option* remote = c->get_option("--remote");
@@ -886,6 +870,12 @@ void add_calibrate_command(CLI::App& app) {
     o->description(description);
     return o;
   };
+  shared("--installation-only",
+         "leading, physical model: hold the lens (focal length, principal point, distortion) "
+         "and fit the installation angles only (--remote: the daemon's lens as in use)");
+  shared("--time-offset",
+         "leading: also fit a constant time offset between the base attitudes (--base-attitude; "
+         "--remote: the daemon's INS) and the frame times");
   args->site_lon = shared("--site-lon",
                           "site east longitude, deg (images: overrides OBSGEO-L/SITELONG; "
                           "--remote: overrides the daemon's site)");

@@ -77,6 +77,8 @@ struct RemoteArgs {
   unsigned frames = 0;
   double duration_s = 0.0;
   bool dry_run = false;
+  bool installation_only = false;  // --installation-only (shared with the local fit)
+  bool time_offset = false;        // --time-offset (likewise)
   std::optional<double> site_lon_deg, site_lat_deg, site_height_m;
   std::optional<double> pressure_hpa, temperature_c, humidity;
   std::optional<double> dut1_s;
@@ -178,6 +180,8 @@ dds::CalibrationRequest build_request(const RemoteArgs& a, const std::string& mo
   r.relative_humidity = a.humidity.value_or(0.0);
   r.dut1_s = a.dut1_s.value_or(0.0);
   r.dry_run = a.dry_run;
+  r.estimate_time_offset = a.time_offset;
+  r.installation_only = a.installation_only;
   return r;
 }
 
@@ -371,6 +375,11 @@ void add_calibrate_remote_options(CLI::App& c, std::shared_ptr<const std::string
   remote_only(c.add_option("--frames", a->frames, "frames to collect"));
   remote_only(c.add_option("--duration", a->duration_s, "or collect for S seconds"));
   remote_only(c.add_flag("--dry-run", a->dry_run, "fit and validate, do not apply the result"));
+  // Shared with the local fit (cmd_calibrate.cpp describes them and drops the --remote need).
+  remote_only(c.add_flag("--installation-only", a->installation_only,
+                         "leading, physical model: fit the installation angles only"));
+  remote_only(c.add_flag("--time-offset", a->time_offset,
+                         "leading: also fit a constant time offset of the base attitudes"));
   remote_only(c.add_option("--site-lon", a->site_lon_deg, "site override: east longitude, deg"));
   remote_only(c.add_option("--site-lat", a->site_lat_deg, "geodetic latitude, deg"));
   remote_only(c.add_option("--site-height", a->site_height_m, "height above WGS84, m"));

@@ -20,8 +20,14 @@
 // rotation. The fit's reported sigma must lie within [0.4, 2] of
 // that (it includes the INS's noise; an interpolated reference would be 3x), the error within
 // 4 reported sigma (+ 0.5" for the model's other free parameters).
-// The INS's latency is left 0: a remote CalibrationRequest cannot ask for the time offset
-// (`startrack calibrate --time-offset` on files can; the bench covers both).
+// The INS is 20 ms late (navsim --latency-ms 20) and the request asks for the time offset
+// (`--time-offset`, CalibrationRequest estimate_time_offset). Its sigma, from the noise: a
+// frame's reference error of ~50" (above) against the base's rate (roll +-10 deg in 9 s: up
+// to 7 deg/s; the turns up to 22 deg/s; ~10 deg/s typical) is ~1.4 ms a frame, ~0.3 ms over
+// the 30 fitted frames; the reported sigma must lie below 1 ms (the issue's 2 ms with margin)
+// and the latency within 4 of it (+ 0.2 ms for the first-order rate model).
+// Acceptance is the daemon's default: the held-out frames are judged against the INS's stated
+// spread (chi-square), the 5" bound applies to their stars alone (docs/calibration.md).
 #include <signal.h>
 
 #include <cstdio>
@@ -64,24 +70,26 @@ TEST(DaemonRemoteShipCalibration, InstallationUnderwayAgainstANoisyIns) {
   config.extra = "dds: {domain_id: " + std::to_string(kDomain) +
                  "}\n"
                  "base_attitude: {from_dds: true, max_span_s: 30.0}\n"
-                 // The held-out frames are scored through the INS's attitude (leading mode),
-                 // so their RMS carries its smoothed noise (11" roll/pitch, 54" heading per
-                 // frame: ~20-50" on the stars), not the stars' few arcseconds: the default
-                 // bound of 5" would refuse every ship calibration (see the report).
-                 "calibration: {accept_max_rms_out_of_sample_arcsec: 120.0}\n"
                  "mounting: {boresight_elevation_deg: 60, boresight_azimuth_deg: 135, "
                  "rotation_deg: 37}\n";
   const auto config_file = write_config(dir, config);
 
-  ChildProcess navsim({NAVSIM_BIN, "navsim", "--config", config_file.string(), "--domain",
-                       std::to_string(kDomain), "--rate-hz", "50", "--roll-pitch-noise-deg", "0.01",
-                       "--heading-noise-deg", "0.05", "--lead-s", "0.3", "--seed", "5"},
-                      loopback_env(), dir / "navsim");
+  ChildProcess navsim(
+      {NAVSIM_BIN, "navsim", "--config", config_file.string(), "--domain", std::to_string(kDomain),
+       "--rate-hz", "50", "--roll-pitch-noise-deg", "0.01", "--heading-noise-deg", "0.05",
+       "--latency-ms", "20", "--lead-s", "0.3", "--seed", "5"},
+      loopback_env(), dir / "navsim");
   ChildProcess daemon(daemon_argv(config_file), loopback_env(), dir / "startrackd");
-  ChildProcess remote({STARTRACK_BIN, "calibrate", "--remote", "--sensor-id", config.sensor_id,
-                       "--mode", "leading", "--model", "physical", "--frames",
-                       std::to_string(kFrames), "--requester", "integration-test", "--domain",
-                       std::to_string(kDomain), "--match-timeout", "30", "--timeout", "50"},
+  ChildProcess remote({STARTRACK_BIN,     "calibrate",
+                       "--remote",        "--sensor-id",
+                       config.sensor_id,  "--mode",
+                       "leading",         "--model",
+                       "physical",        "--time-offset",
+                       "--frames",        std::to_string(kFrames),
+                       "--requester",     "integration-test",
+                       "--domain",        std::to_string(kDomain),
+                       "--match-timeout", "30",
+                       "--timeout",       "50"},
                       loopback_env(), dir / "calibrate-remote");
   const auto remote_code = remote.wait(55s);
   ASSERT_TRUE(remote_code.has_value()) << "calibrate --remote did not finish";
@@ -111,6 +119,24 @@ TEST(DaemonRemoteShipCalibration, InstallationUnderwayAgainstANoisyIns) {
     EXPECT_GE(sigma_arcsec, 0.4 * expected_sigma_arcsec[k]) << names[k];
     EXPECT_LE(sigma_arcsec, 2.0 * expected_sigma_arcsec[k]) << names[k];
   }
+  ASSERT_TRUE(record.statistics.contains("time_offset_ms")) << record.statistics.dump();
+  const double dt_ms = record.statistics.at("time_offset_ms").at("value").get<double>();
+  const double dt_sigma_ms = record.statistics.at("time_offset_ms").at("sigma").get<double>();
+  std::printf("time offset %.3f ms +- %.3f ms (truth 20 ms)\n", dt_ms, dt_sigma_ms);
+  EXPECT_GT(dt_sigma_ms, 0.0);
+  EXPECT_LE(dt_sigma_ms, 1.0);
+  EXPECT_LE(std::abs(dt_ms - 20.0), 4.0 * dt_sigma_ms + 0.2);
+  EXPECT_TRUE(record.provenance.at("estimate_time_offset").get<bool>());
+  // Accepted with the default bounds: the consistency with the INS and the stars' own RMS.
+  const nlohmann::json& c = record.statistics.at("out_of_sample_consistency");
+  std::printf(
+      "held out: chi-square %.1f / %d dof (bound %.1f); RMS through the INS %.2f\", "
+      "own stars %.2f\"\n",
+      c.at("chi_square").get<double>(), c.at("degrees_of_freedom").get<int>(),
+      c.at("chi_square_bound").get<double>(),
+      record.statistics.at("out_of_sample").at("total_true_rms_arcsec").get<double>(),
+      record.statistics.at("out_of_sample_lens").at("total_true_rms_arcsec").get<double>());
+  EXPECT_LE(c.at("chi_square").get<double>(), c.at("chi_square_bound").get<double>());
   EXPECT_GE(record.provenance.at("frames").size(), static_cast<std::size_t>(kFrames));
   std::error_code ignored;
   std::filesystem::remove_all(dir, ignored);

@@ -160,6 +160,76 @@ TEST(CalibrationRun, ShipUnderwayTimeOffsetAndInstallationWithinTheirSigma) {
   }
 }
 
+// Held-out frames of the ship scenario scored through the INS: their RMS is the INS's noise
+// (0.01 deg roll/pitch, 0.05 deg heading: tens of arcseconds), far above the daemon's
+// default 5" bound, so that bound applies to what the stars alone measure (each held-out
+// frame's attitude from its own stars: 0.05 px centroids at ~7"/px, ~0.5" total) and the
+// INS's part to the chi-square against the predicted spread (false refusal 1e-3 by
+// construction). A wrong installation (5' about the head's x: ~10 INS roll/pitch sigmas on
+// every frame: refused by the chi-square) and a wrong lens (focal length +0.2 %: ~1 px = 7"
+// at the field edge, >10 star sigmas: refused by the 5" bound on the stars alone).
+TEST(CalibrationRun, HeldOutThroughANoisyInsJudgedAgainstItsSpread) {
+  seed::ShipSpec spec;
+  spec.frames = 300;
+  spec.seed = 4;
+  const seed::ShipScenario ship = seed::ship_scenario(spec);
+  CalibrationRunOptions o;
+  o.fit.mode = CalibrationMode::kLeading;
+  o.fit.initial = seed::design_model(ship.sensor, 0.0);
+  o.fit.base_from_head = ship.mounting;
+  o.fit.estimate_time_offset = true;
+  o.fit.max_rejection_rounds = 2;
+  o.holdout_every = 5;
+  const CalibrationRun run = run_calibration(ship.frames, o);
+  ASSERT_TRUE(run.out_of_sample);
+  ASSERT_TRUE(run.out_of_sample_lens);
+  ASSERT_TRUE(run.out_of_sample_consistency);
+  const HeldOutConsistency& good = *run.out_of_sample_consistency;
+  std::printf(
+      "held out: %d frames, %d stars; through the INS %.2f\", own stars %.3f\"; "
+      "chi-square %.1f / %d dof (bound %.1f), normalised RMS %.3f\n",
+      good.frames, good.stars, run.out_of_sample->total_true_rms_arcsec,
+      run.out_of_sample_lens->total_true_rms_arcsec, good.chi_square, good.degrees_of_freedom,
+      good.chi_square_bound, good.normalised_rms);
+  EXPECT_EQ(good.frames, static_cast<int>(run.held_out.size()));
+  EXPECT_GT(run.out_of_sample->total_true_rms_arcsec, 5.0);  // the INS's noise
+  EXPECT_LT(run.out_of_sample_lens->total_true_rms_arcsec, 1.5);
+  EXPECT_TRUE(good.consistent());
+  // The predicted spread is the spread: over ~3000 dof the normalised RMS of a right model is
+  // 1 within ~1/sqrt(2 dof) = 0.013 (0.999 measured); +-0.1 leaves room for the fit's own part.
+  EXPECT_NEAR(good.normalised_rms, 1.0, 0.1);
+  // The 0.999 quantile of chi-square(100) is 149.45.
+  EXPECT_NEAR(chi_square_quantile(100, 1e-3), 149.45, 0.5);
+
+  std::vector<CalibrationFrame> held;
+  for (std::size_t k : run.held_out) held.push_back(ship.frames[k]);
+  held =
+      frames_with_time_offset(frames_in_head(held, run.fit.base_from_head), *run.fit.time_offset_s);
+  const SensorModel& m = run.fit.model;
+  std::vector<double> p(m.params().begin(), m.params().end());
+  p[9] += arcsec_to_rad(300.0);
+  const SensorModel wrong_installation(m.type(), m.geometry(), p, "installation off 5'");
+  const auto bad_i =
+      held_out_consistency(held, wrong_installation, installation_rotation_covariance(run.fit));
+  ASSERT_TRUE(bad_i);
+  std::printf("installation 5' off: chi-square %.1f (bound %.1f)\n", bad_i->chi_square,
+              bad_i->chi_square_bound);
+  EXPECT_FALSE(bad_i->consistent());
+  p.assign(m.params().begin(), m.params().end());
+  p[0] *= 1.002;
+  p[1] *= 1.002;
+  const SensorModel wrong_lens(m.type(), m.geometry(), p, "focal length +0.2 %");
+  const auto bad_l =
+      held_out_consistency(held, wrong_lens, installation_rotation_covariance(run.fit));
+  ASSERT_TRUE(bad_l);
+  const double lens_rms = held_out_lens_statistics(held, wrong_lens).total_true_rms_arcsec;
+  std::printf("lens +0.2 %%: chi-square %.1f (bound %.1f), own stars %.3f\"\n", bad_l->chi_square,
+              bad_l->chi_square_bound, lens_rms);
+  // The stars' own scatter absorbs the lens's error in the chi-square (star_noise_scale):
+  // the arcsecond bound on the stars alone refuses it, above the daemon's default 5".
+  EXPECT_GT(lens_rms, 5.0);
+}
+
 TEST(CalibrationRun, FilesOfBothFormerKeySetsAreRead) {
   const fs::path d = temp_dir("oldkeys");
   // `startrack calibrate` before: stars, largest_arcsec, total_sigma_arcsec_eq10, no angle.

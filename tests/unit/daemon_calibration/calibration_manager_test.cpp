@@ -575,6 +575,14 @@ TEST(CalibrationManager, BadRequestsAreRejectedWithTheirReason) {
   r = leading_request("bad-dut1");
   r.dut1_s = 1.5;
   expect_rejected(h, r, "dut1_s");
+  r = leading_request("optical-time-offset");
+  r.mode = calib::CalibrationMode::kOptical;
+  r.estimate_time_offset = true;
+  expect_rejected(h, r, "estimate_time_offset is only for leading mode");
+  r = leading_request("installation-only-poly14");
+  r.model = "poly14";
+  r.installation_only = true;
+  expect_rejected(h, r, "installation_only needs the physical model");
   r = leading_request("");
   EXPECT_FALSE(h.manager.submit(r));
   EXPECT_EQ(h.manager.last_status().reason, "request_id is empty");
