@@ -456,6 +456,23 @@ TEST(CalibrationManager, DryRunFitsAndValidatesWithoutApplying) {
   EXPECT_FALSE(CalibrationManager::load_current(h.dir).has_value());
 }
 
+// installation_only (the request's field) reaches the one calibration path: the harness's
+// model in use has the nominal lens, which the full fit of DryRunFitsAndValidatesWithoutApplying
+// corrects to the noise floor on these 12 frames (dry_run_done); with the lens held, the
+// installation alone cannot, and the held-out RMS bound (2" here) refuses it.
+TEST(CalibrationManager, InstallationOnlyRequestHoldsTheLens) {
+  Harness h("instonly");
+  CalibrationRequestSpec r = leading_request("inst-1", 12);
+  r.dry_run = true;
+  r.installation_only = true;
+  ASSERT_TRUE(h.manager.submit(r));
+  h.feed(12);
+  const auto final = h.log.wait_final("inst-1");
+  ASSERT_TRUE(final.has_value());
+  EXPECT_EQ(final->state, CalibrationState::kRejected) << final->reason;
+  EXPECT_NE(final->reason.find("held-out RMS"), std::string::npos) << final->reason;
+}
+
 TEST(CalibrationManager, DurationEndsTheCollectionOnFrameTime) {
   Harness h("duration");
   CalibrationRequestSpec r = leading_request("dur-1", 0);
