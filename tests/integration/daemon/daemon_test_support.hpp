@@ -148,9 +148,13 @@ class SigmaTally {
     worst_ = std::max(worst_, worst_three_sigma_ratio_of_frame);
     if (worst_three_sigma_ratio_of_frame > 1.0) ++beyond_three_;
   }
-  bool ok() const {
-    return worst_ <= 4.0 / 3.0 &&
-           static_cast<double>(beyond_three_) <= std::max(1.0, 0.01 * 3.0 * frames_);
+  // `samples_per_frame`: how many of the added samples one camera frame's error enters (1 for
+  // a head's own attitudes; a fused attitude interpolates the other heads' frames, so one
+  // frame enters several fused samples and one frame beyond 3 sigma shows in each of them).
+  bool ok(int samples_per_frame = 1) const {
+    const double independent = static_cast<double>(frames_) / samples_per_frame;
+    return worst_ <= 4.0 / 3.0 && static_cast<double>(beyond_three_) <=
+                                      samples_per_frame * std::max(1.0, 0.01 * 3.0 * independent);
   }
   std::string summary() const {
     return std::to_string(beyond_three_) + " of " + std::to_string(frames_) +

@@ -180,7 +180,11 @@ TEST(DaemonHeadsGigE, TwoHeadsFusedOneKilledAndBack) {
         if (h == 0) sigma_roll_zenith = std::sqrt(covariance_of(a)(2, 2));
       }
     }
-    EXPECT_TRUE(fused_tally.ok()) << "fused: " << fused_tally.summary();
+    // A fused sample is made at each head's frame time, the other head's attitude interpolated
+    // between its frames on either side: one side frame enters up to three fused samples (at
+    // its own time and at the zenith frames before and after it), so one side frame beyond
+    // 3 sigma (the head's own tally below allows one) shows in up to three fused samples.
+    EXPECT_TRUE(fused_tally.ok(3)) << "fused: " << fused_tally.summary();
     // The fused sample's yaw/pitch/roll (with the site: the local level) against the zenith
     // head's own at the same frame time: the fused one is the better of the two, so their
     // difference stays within 3 sigma of both sigmas joined (conservative: they share stars).
