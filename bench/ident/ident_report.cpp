@@ -22,6 +22,7 @@
 //                     [--frames-from stars|render] [--threads T] [--sensor-dir DIR]
 //                     [--gain-known] [--pattern-stars N] [--first-frame F]
 //                     [--min-snr S] [--no-shape-test] [--db-mag-limit V] [--config ...|hard]
+//                     [--dump PREFIX]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -432,6 +433,7 @@ struct RenderOptions {
   double min_snr = -1.0;       // --min-snr: the solver's point-source SNR cut (< 0 = default)
   double db_mag_limit = 0.0;   // --db-mag-limit: the database's V limit (0 = the config's)
   bool no_shape_test = false;  // --no-shape-test: solver min_psf_chi2 off (-1000)
+  std::string dump;            // --dump PREFIX: PREFIX.frames.csv and PREFIX.stars.csv
 };
 
 void run_rendered(const Config& c, int config_index, const catalog::StarCatalog& catalog,
@@ -498,6 +500,7 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       detections_single_pixel, detections_rejected_sharp, detections_snr7;
   std::vector<double> cross_err_w, roll_err_w, cross_sigma_w, roll_sigma_w;
   std::vector<double> cross_norm, roll_norm;
+  std::vector<double> gain_estimate;  // the extractor's, when the gain is not given
   std::vector<double> t_cpu;  // thread CPU time of the whole solve call (extraction included)  //
                               // |error| / the frame's own sigma
   ChiSquare chi, chi_raw, chi_weighted;
@@ -506,6 +509,22 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
   std::vector<std::string> failures;
   std::normal_distribution<double> normal(0.0, 1.0);
   std::mt19937_64 track_rng(seed + 7u * static_cast<unsigned>(config_index));
+  // --dump: one row per solved right frame (its chi-square contribution and what it is made
+  // of) and one per matched star (its centroid error against the truth and stated sigma).
+  std::FILE* dump_frames = nullptr;
+  std::FILE* dump_stars = nullptr;
+  if (!ro.dump.empty()) {
+    dump_frames = std::fopen((ro.dump + ".frames.csv").c_str(), "w");
+    dump_stars = std::fopen((ro.dump + ".stars.csv").c_str(), "w");
+    if (dump_frames == nullptr || dump_stars == nullptr)
+      throw InputError("--dump " + ro.dump + ": cannot write its .frames.csv / .stars.csv");
+    std::fprintf(
+        dump_frames,
+        "frame,matched,sigma_px,variance_factor,chi2,zx,zy,zroll,chi2_raw,chi2_weighted\n");
+    std::fprintf(dump_stars,
+                 "frame,flux_adu,snr,x_err_px,y_err_px,dx_px,dy_px,blended,peak_adu,fwhm_px,"
+                 "truth_flux_e,sigma_used_px\n");
+  }
   const auto start = std::chrono::steady_clock::now();
   FramePipeline pipeline(sensor, stars, seed, config_index, ro.first_frame, frames,
                          ro.threads > 1 ? ro.threads : 0, c.false_stars, c.missing_fraction);
@@ -747,6 +766,8 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
     const double sigma_px = sol.matched.empty() ? 0.0 : sol.matched.front().sigma_px;
     centroid_sigma.push_back(sigma_px);
     const image::ExtractionResult extracted = image::extract_stars(view, extract_options);
+    if (extracted.gain_estimate_e_per_adu > 0.0)
+      gain_estimate.push_back(extracted.gain_estimate_e_per_adu);
     std::vector<attitude::VectorObservation> equal, weighted;
     for (const auto& m : sol.matched) {
       const auto body = model.pixel_to_base_direction({m.x_px, m.y_px});
@@ -778,6 +799,11 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
         if (std::hypot(o.x_px - t->x_px, o.y_px - t->y_px) < near_px) near = true;
       }
       const double dx = m.x_px - t->x_px, dy = m.y_px - t->y_px;
+      if (dump_stars != nullptr) {
+        std::fprintf(dump_stars, "%d,%.4f,%.3f,%.5f,%.5f,%.5f,%.5f,%d,%.3f,%.4f,%.2f,%.5f\n", f,
+                     star->flux_adu, star->snr, star->x_err_px, star->y_err_px, dx, dy,
+                     near ? 1 : 0, star->peak_adu, star->fwhm_px, t->flux_e, sigma_px);
+      }
       all.add(dx, dy, star->x_err_px, star->y_err_px, sigma_px);
       (near ? blended : isolated).add(dx, dy, star->x_err_px, star->y_err_px, sigma_px);
       (star->snr < 30.0    ? faint
@@ -789,6 +815,22 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       const Eigen::Matrix3d raw = attitude::wahba_covariance_rad2(equal);
       variance_factor.push_back(sol.covariance_rad2.trace() / raw.trace());
       chi_raw.add(e, raw);
+    }
+    if (dump_frames != nullptr) {
+      double chi_w = std::nan(""), chi_r = std::nan(""), vf = std::nan("");
+      if (weighted.size() >= 3) {
+        const attitude::AttitudeSolution w = attitude::solve_wahba(weighted);
+        const Eigen::Vector3d ew =
+            attitude::attitude_error_rad(w.sensor_from_reference, truth.base_from_icrs);
+        chi_w = ew.dot(w.covariance_rad2.inverse() * ew);
+      }
+      if (equal.size() >= 3) {
+        chi_r = e.dot(attitude::wahba_covariance_rad2(equal).inverse() * e);
+        vf = variance_factor.back();
+      }
+      std::fprintf(dump_frames, "%d,%zu,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", f,
+                   sol.matched.size(), sigma_px, vf, e.dot(sol.covariance_rad2.inverse() * e),
+                   z.x(), z.y(), z.z(), chi_r, chi_w);
     }
     if (weighted.size() >= 3) {
       const attitude::AttitudeSolution w = attitude::solve_wahba(weighted);
@@ -919,6 +961,13 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       percentile(centroid_sigma, 0.5), percentile(variance_factor, 0.5),
       percentile(variance_factor, 0.9));
   std::printf("    chi-square without the variance factor: z = %.2f\n", chi_raw.z());
+  if (!gain_estimate.empty()) {
+    std::printf(
+        "    gain estimated by the extractor from the stars' fits (the detector's %.2f e-/ADU): "
+        "median %.2f, 5-95 %% %.2f-%.2f e-/ADU over %zu frames\n",
+        sensor.detector.gain_e_per_adu, percentile(gain_estimate, 0.5),
+        percentile(gain_estimate, 0.05), percentile(gain_estimate, 0.95), gain_estimate.size());
+  }
   std::printf(
       "    chi-square by stars matched: < 8: %.1f for %.0f dof (z = %.2f); >= 8: %.1f for %.0f "
       "dof (z = %.2f)\n",
@@ -936,6 +985,8 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
       percentile(cross_err_w, 0.5), percentile(cross_sigma_w, 0.5), percentile(roll_err_w, 0.5),
       percentile(roll_sigma_w, 0.5), chi_weighted.z());
   for (const auto& s : failures) std::printf("  failure: %s\n", s.c_str());
+  if (dump_frames != nullptr) std::fclose(dump_frames);
+  if (dump_stars != nullptr) std::fclose(dump_stars);
   std::fflush(stdout);
 }
 
@@ -987,13 +1038,15 @@ int main(int argc, char** argv) {
       ro.no_shape_test = true;
     else if (a == "--db-mag-limit")
       ro.db_mag_limit = std::stod(next());
+    else if (a == "--dump")
+      ro.dump = next();
     else {
       std::fprintf(
           stderr,
           "usage: ident_report --catalog FILE [--frames N] [--config all|2|10|20|hard] "
           "[--db-dir DIR] [--seed N] [--centroid-sigma-px S] [--frames-from "
           "stars|render] [--threads T] [--sensor-dir DIR] [--gain-known] [--pattern-stars N] "
-          "[--first-frame F] [--min-snr S] [--no-shape-test] [--db-mag-limit V]\n"
+          "[--first-frame F] [--min-snr S] [--no-shape-test] [--db-mag-limit V] [--dump PREFIX]\n"
           "  --frames-from stars: star lists from the catalog (no pixels; default)\n"
           "  --frames-from render: frames rendered by core/sim, solved by core/solve "
           "(--threads: rendering threads; each solve is timed on its own; --gain-known: the "

@@ -115,6 +115,46 @@ Normal accumulate(const Patch& patch, const Vector5& p, double noise2, double in
   return n;
 }
 
+// The photon-noise terms of a fit whose weights are background-only (1 / noise^2) at
+// parameters p, whose normal matrix is `a`: per unit 1 / gain, the covariance the photon noise
+// adds, A^-1 P A^-1 with P = sum_i w_i^2 model_i J_i J_i^T, and the chi-square it adds on
+// average, sum_i w_i model_i - tr(A^-1 P) (what the fit's own 5 parameters absorb removed).
+struct PhotonTerms {
+  Matrix5 covariance = Matrix5::Zero();
+  double chi2 = 0.0;
+};
+
+PhotonTerms photon_terms(const Patch& patch, const Vector5& p, double noise2, const Matrix5& a_inv,
+                         AxisProfile& px, AxisProfile& py) {
+  px.compute(patch.x0_px, patch.width_px, p[0], p[3]);
+  py.compute(patch.y0_px, patch.height_px, p[1], p[3]);
+  const double flux = p[2];
+  const double w = 1.0 / noise2;
+  Matrix5 pm = Matrix5::Zero();
+  double q = 0.0;
+  Vector5 j;
+  for (int row = 0; row < patch.height_px; ++row) {
+    const auto jj = static_cast<std::size_t>(row);
+    const double ey = py.value[jj], dey = py.d_centre[jj], sey = py.d_sigma[jj];
+    const double* values = patch.value.data() + static_cast<std::size_t>(row * patch.width_px);
+    for (int i = 0; i < patch.width_px; ++i) {
+      if (values[i] != values[i]) continue;
+      const auto ii = static_cast<std::size_t>(i);
+      const double ex = px.value[ii];
+      const double star = std::max(0.0, flux * ex * ey);
+      if (star == 0.0) continue;
+      j << flux * px.d_centre[ii] * ey, flux * ex * dey, ex * ey,
+          flux * (px.d_sigma[ii] * ey + ex * sey), 1.0;
+      pm.noalias() += (w * w * star) * (j * j.transpose());
+      q += w * star;
+    }
+  }
+  PhotonTerms t;
+  t.covariance = a_inv * pm * a_inv;
+  t.chi2 = q - (a_inv * pm).trace();
+  return t;
+}
+
 bool inside(const Patch& patch, double x_px, double y_px) {
   return x_px >= patch.x0_px - 0.5 && y_px >= patch.y0_px - 0.5 &&
          x_px <= patch.x0_px + patch.width_px - 0.5 && y_px <= patch.y0_px + patch.height_px - 0.5;
@@ -248,6 +288,20 @@ std::optional<PsfFit> fit_gaussian_psf(const Patch& patch, const PsfFitStart& st
   fit.flux_err_adu = std::sqrt(covariance(2, 2));
   fit.chi2_per_dof = n.used > 5 ? n.chi2 / (n.used - 5) : 0.0;
   fit.iterations = iteration;
+  fit.chi2 = n.chi2;
+  fit.dof = n.used - 5;
+  fit.flux_err_background_adu = fit.flux_err_adu;
+  if (inv_gain > 0.0) {
+    const Matrix5 background_only = accumulate(patch, p, noise2, 0.0, px, py).a.inverse();
+    if (background_only.allFinite() && background_only(2, 2) > 0.0) {
+      fit.flux_err_background_adu = std::sqrt(background_only(2, 2));
+    }
+  } else {
+    const PhotonTerms photon = photon_terms(patch, p, noise2, covariance, px, py);
+    fit.x_photon_var_px2_e_per_adu = std::max(0.0, photon.covariance(0, 0));
+    fit.y_photon_var_px2_e_per_adu = std::max(0.0, photon.covariance(1, 1));
+    fit.photon_chi2_e_per_adu = std::max(0.0, photon.chi2);
+  }
   return fit;
 }
 

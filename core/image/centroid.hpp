@@ -42,8 +42,23 @@ struct PsfFit {
   double x_err_px = 0.0;        // 1-sigma uncertainties from the inverse normal matrix
   double y_err_px = 0.0;
   double flux_err_adu = 0.0;
+  // The flux error from the background noise alone (= flux_err_adu when the gain is
+  // unknown): what the flux's significance against "no star here" is measured by.
+  double flux_err_background_adu = 0.0;
   double chi2_per_dof = 0.0;
   int iterations = 0;
+  // With the gain unknown (gain_e_per_adu = 0) the weights leave the star's photon noise out,
+  // and x_err_px, y_err_px with them. What that noise adds, for a gain g, is exactly known but
+  // for g: the fit's own covariance (the sandwich A^-1 J^T W V W J A^-1 of its background-only
+  // weights W against the pixels' variance V = noise^2 + model / g) is x_err_px^2 +
+  // x_photon_var_px2_e_per_adu / g, and its chi-square exceeds its degrees of freedom by
+  // photon_chi2_e_per_adu / g on average. So a frame's stars can give g (the extractor:
+  // core/image/extract.cpp, "photon noise without the gain"). 0 when the gain was given.
+  double x_photon_var_px2_e_per_adu = 0.0;
+  double y_photon_var_px2_e_per_adu = 0.0;
+  double photon_chi2_e_per_adu = 0.0;
+  double chi2 = 0.0;  // at the solution
+  int dof = 0;        // pixels used - 5
 };
 
 struct PsfFitStart {

@@ -739,11 +739,21 @@ std::optional<PsfFit> fit_psf(const FrameContext& f, const Component& c, const S
   return fit;
 }
 
+// A Gaussian fit's photon-noise terms when the gain is unknown (centroid.hpp, PsfFit): what
+// the frame-level gain estimate (photon noise without the gain, below) needs of each star.
+struct StarPhoton {
+  double x_var_px2_e_per_adu = 0.0;
+  double y_var_px2_e_per_adu = 0.0;
+  double chi2_e_per_adu = 0.0;  // mean chi-square excess per unit 1 / gain
+  double chi2_excess = 0.0;     // chi-square - degrees of freedom
+  int dof = 0;
+};
+
 // The star's position by the configured method, falling back to the windowed centroid and
 // then the centre of gravity; false when none gives one.
 bool measure_position(const FrameContext& f, const Component& c, const StarWindow& w,
                       const std::optional<Centroid>& cog, double x_start, double y_start,
-                      Patch& patch, Star& star) {
+                      Patch& patch, Star& star, StarPhoton& photon) {
   const ImageView& image = f.image;
   const ExtractOptions& options = f.options;
   // The 2-D fit needs the star's profile in both axes: not on a frame 1 or 2 pixels thin.
@@ -757,6 +767,9 @@ bool measure_position(const FrameContext& f, const Component& c, const StarWindo
       star.flux_adu = fit->flux_adu;
       star.flux_err_adu = fit->flux_err_adu;
       star.fwhm_px = kFwhmPerSigma * fit->sigma_px;
+      star.detection_snr = fit->flux_adu / fit->flux_err_background_adu;
+      photon = {fit->x_photon_var_px2_e_per_adu, fit->y_photon_var_px2_e_per_adu,
+                fit->photon_chi2_e_per_adu, fit->chi2 - fit->dof, fit->dof};
       return true;
     }
     star.flags |= kFlagFitFailed;
@@ -785,7 +798,9 @@ void set_aperture_flux(const FrameContext& f, const std::optional<Centroid>& cog
   const double gain = f.options.gain_e_per_adu;
   const double photon = gain > 0.0 ? std::max(0.0, flux) / gain : 0.0;
   star.flux_adu = flux;
-  star.flux_err_adu = std::sqrt(photon + static_cast<double>(patch.value.size()) * noise * noise);
+  const double background_err2 = static_cast<double>(patch.value.size()) * noise * noise;
+  star.flux_err_adu = std::sqrt(photon + background_err2);
+  star.detection_snr = flux / std::sqrt(background_err2);
   star.fwhm_px = kFwhmPerSigma * f.sigma_guess_px;
 }
 
@@ -795,6 +810,7 @@ enum class Rejection { kNone, kSmall, kSharp, kElongated, kUnmeasurable };
 struct ComponentOutcome {
   Rejection rejection = Rejection::kNone;
   Star star;                    // when rejection is kNone
+  StarPhoton photon;            // its fit's photon terms (gain unknown, Gaussian fit)
   int sharp_peaks_skipped = 0;  // sharp peaks passed over for a real one (counted as sharp)
 };
 
@@ -852,7 +868,7 @@ ComponentOutcome measure_component(const FrameContext& f, Component c) {
     }
   }
 
-  if (!measure_position(f, c, w, cog, x_start, y_start, patch, star)) {
+  if (!measure_position(f, c, w, cog, x_start, y_start, patch, star, out.photon)) {
     out.rejection = Rejection::kUnmeasurable;
     return out;
   }
@@ -869,7 +885,54 @@ ComponentOutcome measure_component(const FrameContext& f, Component c) {
   return out;
 }
 
-// 6. Brightest first, at most max_stars; the reason when none is left.
+// 6. Photon noise without the gain. The fit's errors with background-only weights leave out
+// the star's own photon noise, 1.2x (variance 1.45x) for a star of 220 e- on the hard set's
+// 1 ADU background and 4.5x at 9200 e- (docs/image-and-extraction.md): the attitude's
+// covariance then comes from the residuals alone (FrameSolver's variance factor), which is
+// right on average but not frame by frame (a variance from 10-20 residuals). The gain is
+// the one unknown of that noise, and the fits measure it: each star's chi-square exceeds
+// its degrees of freedom by photon_chi2 / g on average (centroid.hpp), with a spread of
+// sqrt(2 dof). So 1 / g is estimated as the weighted median of the stars' excess /
+// photon_chi2 (weights photon_chi2^2 / (2 dof): the bright stars, which measure it best;
+// the median: a hot pixel or a neighbour inside a star's window inflates its chi-square, and
+// such stars are a minority), over the stars that pass the shape test unflagged, and each
+// star's centroid variance gets its photon term / g. Only the positions' errors: the flux
+// error, and so the SNR the point-source cut uses, stay background-only (a detection's
+// significance against "no star here" has no star photons in it).
+// Returns the gain estimate (e-/ADU), 0 when no star tells it.
+double add_photon_noise(std::vector<Star>& stars, const std::vector<StarPhoton>& photon) {
+  std::vector<std::pair<double, double>> ratio_weight;  // (excess / photon_chi2, weight)
+  for (std::size_t i = 0; i < stars.size(); ++i) {
+    const Star& s = stars[i];
+    const StarPhoton& p = photon[i];
+    if (s.flags != 0 || !(s.psf_over_pixel_chi2 > 0.0) || p.dof <= 0 || !(p.chi2_e_per_adu > 0.0))
+      continue;
+    ratio_weight.emplace_back(p.chi2_excess / p.chi2_e_per_adu,
+                              p.chi2_e_per_adu * p.chi2_e_per_adu / (2.0 * p.dof));
+  }
+  if (ratio_weight.empty()) return 0.0;
+  std::sort(ratio_weight.begin(), ratio_weight.end());
+  double total = 0.0;
+  for (const auto& rw : ratio_weight) total += rw.second;
+  double cumulative = 0.0, inv_gain = 0.0;
+  for (const auto& rw : ratio_weight) {
+    cumulative += rw.second;
+    if (cumulative >= 0.5 * total) {
+      inv_gain = rw.first;
+      break;
+    }
+  }
+  if (!(inv_gain > 0.0)) return 0.0;
+  for (std::size_t i = 0; i < stars.size(); ++i) {
+    Star& s = stars[i];
+    const StarPhoton& p = photon[i];
+    s.x_err_px = std::sqrt(s.x_err_px * s.x_err_px + inv_gain * p.x_var_px2_e_per_adu);
+    s.y_err_px = std::sqrt(s.y_err_px * s.y_err_px + inv_gain * p.y_var_px2_e_per_adu);
+  }
+  return 1.0 / inv_gain;
+}
+
+// 7. Brightest first, at most max_stars; the reason when none is left.
 void finish(const ExtractOptions& options, ExtractionResult& result) {
   std::sort(result.stars.begin(), result.stars.end(),
             [](const Star& a, const Star& b) { return a.flux_adu > b.flux_adu; });
@@ -945,11 +1008,13 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
   } else {
     for (std::size_t i = 0; i < components.size(); ++i) measure(static_cast<int>(i));
   }
+  std::vector<StarPhoton> photon;  // of each star kept, for the photon noise without the gain
   for (const ComponentOutcome& out : outcomes) {
     result.rejected_sharp += out.sharp_peaks_skipped;
     switch (out.rejection) {
       case Rejection::kNone:
         result.stars.push_back(out.star);
+        photon.push_back(out.photon);
         break;
       case Rejection::kSmall:
         ++result.rejected_small;
@@ -964,6 +1029,9 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
         ++result.rejected_unmeasurable;
         break;
     }
+  }
+  if (!(options.gain_e_per_adu > 0.0)) {
+    result.gain_estimate_e_per_adu = add_photon_noise(result.stars, photon);
   }
   finish(options, result);
   return result;

@@ -79,6 +79,10 @@ struct Star {
   // (saturated core). The point-source selection cuts on it (solver min_psf_chi2).
   double psf_over_pixel_chi2 = std::numeric_limits<double>::infinity();
   std::uint32_t flags = 0;
+  // flux / its error from the background noise alone: the detection's significance against
+  // "no star here" (a null with no star photons in it), what the point-source cut uses; =
+  // snr when the gain is unknown, above it for bright stars when the gain is known.
+  double detection_snr = 0.0;
 };
 
 struct ExtractionResult {
@@ -93,6 +97,10 @@ struct ExtractionResult {
   int rejected_elongated = 0;
   int rejected_unmeasurable = 0;  // no centroid (e.g. negative flux after subtraction)
   std::string reason;  // why there are no stars, when there are none for a frame-level cause
+  // With no gain given: the gain the stars' fits imply (their chi-square beyond the
+  // background noise, extract.cpp "photon noise without the gain"), which their centroid
+  // errors then include; 0 when a gain was given or no star tells it.
+  double gain_estimate_e_per_adu = 0.0;
 };
 
 // Throws InputError for an empty view, more than 64 Mpixel, or bad options. A frame without a

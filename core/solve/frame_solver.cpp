@@ -70,7 +70,10 @@ IdealDetections ideal_detections(const image::ExtractionResult& extracted,
   out.extracted_index.reserve(extracted.stars.size());
   for (std::size_t i = 0; i < extracted.stars.size(); ++i) {
     const image::Star& s = extracted.stars[i];
-    ident::Detection d{s.x_px, s.y_px, s.flux_adu, s.snr, s.fwhm_px, s.psf_over_pixel_chi2};
+    // The detection's significance (background noise alone) for the point-source cut: the
+    // same stars pass it whether or not the gain (and so the stars' photon noise) is known.
+    ident::Detection d{s.x_px,          s.y_px,    s.flux_adu,
+                       s.detection_snr, s.fwhm_px, s.psf_over_pixel_chi2};
     if (model != nullptr) {
       const calib::NominalGeometry& g = model->geometry();
       const auto tangent = model->pixel_to_tangent({s.x_px, s.y_px});
@@ -193,6 +196,7 @@ FrameSolution FrameSolver::solve_centroids(const std::vector<Centroid>& centroid
     s.flux_adu = c.flux;
     // Unknown SNR passes the point-source cut; unknown width passes the width cut (0 = kept).
     s.snr = c.snr > 0.0 ? c.snr : std::numeric_limits<double>::max();
+    s.detection_snr = s.snr;
     s.fwhm_px = std::max(c.fwhm_px, 0.0);
     s.x_err_px = s.y_err_px = std::max(c.sigma_px, 0.0);
     extracted.stars.push_back(s);

@@ -221,5 +221,104 @@ TEST(ShapeTest, StarsPassAndSinglePixelsFail) {
   EXPECT_GE(pixels_rejected, static_cast<int>(0.97 * pixels));
 }
 
+// The stars' centroid errors with the gain NOT given (as `startrack solve` runs): the fit's
+// background-only weights leave out the stars' photon noise, which on this 1 ADU background
+// is most of the error of a bright star (for a star of F e-, the variance of the
+// background-weighted centroid is (1 + (4/9) F / (2 pi s^2 b)) x the background-only one, s
+// the pixel-widened PSF sigma and b the background variance in e-^2: 1.45x at 220 e-, 20x at
+// 9200 e-). The extractor estimates the gain from the fits' chi-square and adds the photon
+// term: the stated errors must describe the measured scatter at every brightness.
+TEST(LowNoiseCentroid, ErrorsWithoutTheGainIncludeThePhotonNoise) {
+  DetectorSpec d = hard_detector(1.0, 1.0, 1024, 1024);
+  const double g = d.gain_e_per_adu;
+  // Three brightnesses, interleaved on one grid: ~320 stars each. 250 e- is SNR ~8 (the hard
+  // set's faint matched stars), 1500 e- ~40, 5000 e- ~120 (peak ~140 ADU, unsaturated).
+  const std::vector<double> levels_e{250.0, 1500.0, 5000.0};
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> phase(-0.5, 0.5);
+  std::vector<PointSource> stars;
+  std::vector<int> level_of;
+  int k = 0;
+  for (int y = 16; y < d.height_px - 16; y += 32) {
+    for (int x = 16; x < d.width_px - 16; x += 32, ++k) {
+      stars.push_back({x + phase(rng), y + phase(rng), levels_e[static_cast<std::size_t>(k % 3)]});
+      level_of.push_back(k % 3);
+    }
+  }
+  ExposureSpec e;
+  e.exposure_s = 0.05;
+  e.seed = 9;
+  const Image frame = sim::render_frame(d, stars, e);
+  const ExtractionResult r = extract_stars(view_of(frame), ExtractOptions{});  // gain unknown
+  // The gain the fits imply: the weighted median over ~960 stars, dominated by the ~640
+  // bright ones, each of which measures 1 / g to ~5-15 %, so its noise is ~1 %. It reads
+  // ~7 % high (6.44 here): the wing pixels clipped at 0 ADU (bias 1 ADU) scatter less than
+  // the unclipped noise the weights assume, which lowers the chi-square. 15 % holds both.
+  EXPECT_NEAR(r.gain_estimate_e_per_adu, g, 0.15 * g);
+  std::vector<std::vector<double>> pulls(levels_e.size()), pulls_without(levels_e.size());
+  for (std::size_t i = 0; i < stars.size(); ++i) {
+    const PointSource& s = stars[i];
+    const Star* best = nullptr;
+    for (const Star& m : r.stars) {
+      if (std::hypot(m.x_px - s.x_px, m.y_px - s.y_px) < 1.5) best = &m;
+    }
+    if (best == nullptr || best->flags != 0) continue;
+    auto& p = pulls[static_cast<std::size_t>(level_of[i])];
+    p.push_back((best->x_px - s.x_px) / best->x_err_px);
+    p.push_back((best->y_px - s.y_px) / best->y_err_px);
+    // The detection's significance stays background-only: = snr without the gain.
+    EXPECT_EQ(best->detection_snr, best->snr);
+  }
+  auto rms = [](const std::vector<double>& v) {
+    double sum = 0.0;
+    for (double x : v) sum += x * x;
+    return std::sqrt(sum / static_cast<double>(v.size()));
+  };
+  for (std::size_t l = 0; l < levels_e.size(); ++l) {
+    // ~640 pulls per level (2 axes): the RMS of n unit normals has a standard deviation of
+    // 1 / sqrt(2 n) = 0.028. Band: 1 +- 0.15, 5 of those plus the fit's ~5 % above the
+    // Cramer-Rao bound (docs/image-and-extraction.md); measured 1.05-1.06. Without the
+    // photon term the RMS is 1.30 at 250 e-, 2.07 at 1500 e- and 3.46 at 5000 e-.
+    ASSERT_GT(pulls[l].size(), 500u) << levels_e[l] << " e-";
+    EXPECT_NEAR(rms(pulls[l]), 1.0, 0.15) << levels_e[l] << " e-";
+  }
+}
+
+// With the gain given the flux error has the photon noise in it, and snr with it; the
+// detection's significance (the point-source cut's) does not: the same stars pass the cut
+// whether or not the gain is known.
+TEST(LowNoiseSnr, DetectionSnrIsBackgroundOnlyWithTheGainGiven) {
+  DetectorSpec d = hard_detector(1.0, 1.0, 512, 512);
+  std::vector<PointSource> stars;
+  for (int y = 32; y < d.height_px - 32; y += 64) {
+    for (int x = 32; x < d.width_px - 32; x += 64) stars.push_back({x + 0.3, y - 0.2, 3000.0});
+  }
+  ExposureSpec e;
+  e.exposure_s = 0.05;
+  e.seed = 4;
+  const Image frame = sim::render_frame(d, stars, e);
+  ExtractOptions with_gain;
+  with_gain.gain_e_per_adu = d.gain_e_per_adu;
+  const ExtractionResult known = extract_stars(view_of(frame), with_gain);
+  const ExtractionResult unknown = extract_stars(view_of(frame), ExtractOptions{});
+  EXPECT_EQ(known.gain_estimate_e_per_adu, 0.0);  // nothing to estimate
+  ASSERT_EQ(known.stars.size(), stars.size());
+  ASSERT_EQ(unknown.stars.size(), stars.size());
+  for (std::size_t i = 0; i < known.stars.size(); ++i) {
+    const Star& a = known.stars[i];
+    const Star* b = nullptr;
+    for (const Star& m : unknown.stars) {
+      if (std::hypot(m.x_px - a.x_px, m.y_px - a.y_px) < 0.5) b = &m;
+    }
+    ASSERT_NE(b, nullptr);
+    // 3000 e- on 1 ADU of background: photon noise 2.2x the background's in the flux
+    // variance, so snr falls to ~0.55 x the detection's significance.
+    EXPECT_LT(a.snr, 0.7 * a.detection_snr);
+    // The two fits' background-only significance agree (different weights, the same
+    // background noise): within 10 %.
+    EXPECT_NEAR(a.detection_snr, b->detection_snr, 0.1 * b->detection_snr);
+  }
+}
+
 }  // namespace
 }  // namespace startrack::image
