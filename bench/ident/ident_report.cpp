@@ -518,9 +518,9 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
     dump_stars = std::fopen((ro.dump + ".stars.csv").c_str(), "w");
     if (dump_frames == nullptr || dump_stars == nullptr)
       throw InputError("--dump " + ro.dump + ": cannot write its .frames.csv / .stars.csv");
-    std::fprintf(
-        dump_frames,
-        "frame,matched,sigma_px,variance_factor,chi2,zx,zy,zroll,chi2_raw,chi2_weighted\n");
+    std::fprintf(dump_frames,
+                 "frame,matched,sigma_px,variance_factor,chi2,zx,zy,zroll,chi2_raw,chi2_weighted,"
+                 "gain_estimate\n");
     std::fprintf(dump_stars,
                  "frame,flux_adu,snr,x_err_px,y_err_px,dx_px,dy_px,blended,peak_adu,fwhm_px,"
                  "truth_flux_e,sigma_used_px\n");
@@ -828,9 +828,9 @@ void run_rendered(const Config& c, int config_index, const catalog::StarCatalog&
         chi_r = e.dot(attitude::wahba_covariance_rad2(equal).inverse() * e);
         vf = variance_factor.back();
       }
-      std::fprintf(dump_frames, "%d,%zu,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", f,
+      std::fprintf(dump_frames, "%d,%zu,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f\n", f,
                    sol.matched.size(), sigma_px, vf, e.dot(sol.covariance_rad2.inverse() * e),
-                   z.x(), z.y(), z.z(), chi_r, chi_w);
+                   z.x(), z.y(), z.z(), chi_r, chi_w, extracted.gain_estimate_e_per_adu);
     }
     if (weighted.size() >= 3) {
       const attitude::AttitudeSolution w = attitude::solve_wahba(weighted);

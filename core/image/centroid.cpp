@@ -122,6 +122,8 @@ Normal accumulate(const Patch& patch, const Vector5& p, double noise2, double in
 struct PhotonTerms {
   Matrix5 covariance = Matrix5::Zero();
   double chi2 = 0.0;
+  double chi2_raw = 0.0;  // sum w_i model_i
+  double chi2_var = 0.0;  // sum (w_i model_i)^2
 };
 
 PhotonTerms photon_terms(const Patch& patch, const Vector5& p, double noise2, const Matrix5& a_inv,
@@ -131,7 +133,7 @@ PhotonTerms photon_terms(const Patch& patch, const Vector5& p, double noise2, co
   const double flux = p[2];
   const double w = 1.0 / noise2;
   Matrix5 pm = Matrix5::Zero();
-  double q = 0.0;
+  double q = 0.0, q2 = 0.0;
   Vector5 j;
   for (int row = 0; row < patch.height_px; ++row) {
     const auto jj = static_cast<std::size_t>(row);
@@ -147,11 +149,14 @@ PhotonTerms photon_terms(const Patch& patch, const Vector5& p, double noise2, co
           flux * (px.d_sigma[ii] * ey + ex * sey), 1.0;
       pm.noalias() += (w * w * star) * (j * j.transpose());
       q += w * star;
+      q2 += (w * star) * (w * star);
     }
   }
   PhotonTerms t;
   t.covariance = a_inv * pm * a_inv;
   t.chi2 = q - (a_inv * pm).trace();
+  t.chi2_raw = q;
+  t.chi2_var = q2;
   return t;
 }
 
@@ -301,6 +306,8 @@ std::optional<PsfFit> fit_gaussian_psf(const Patch& patch, const PsfFitStart& st
     fit.x_photon_var_px2_e_per_adu = std::max(0.0, photon.covariance(0, 0));
     fit.y_photon_var_px2_e_per_adu = std::max(0.0, photon.covariance(1, 1));
     fit.photon_chi2_e_per_adu = std::max(0.0, photon.chi2);
+    fit.photon_chi2_raw_e_per_adu = photon.chi2_raw;
+    fit.photon_chi2_var_e2_per_adu2 = photon.chi2_var;
   }
   return fit;
 }

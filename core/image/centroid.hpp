@@ -57,8 +57,13 @@ struct PsfFit {
   double x_photon_var_px2_e_per_adu = 0.0;
   double y_photon_var_px2_e_per_adu = 0.0;
   double photon_chi2_e_per_adu = 0.0;
-  double chi2 = 0.0;  // at the solution
-  int dof = 0;        // pixels used - 5
+  // ... and the chi-square's variance is about 2 dof + 4 photon_chi2_raw / g + 2 this / g^2
+  // (each pixel's term varies as 2 (1 + model / (g noise^2))^2): a bright star measures g
+  // no better than its few photon-limited pixels allow.
+  double photon_chi2_raw_e_per_adu = 0.0;    // sum model / noise^2
+  double photon_chi2_var_e2_per_adu2 = 0.0;  // sum (model / noise^2)^2
+  double chi2 = 0.0;                         // at the solution
+  int dof = 0;                               // pixels used - 5
 };
 
 struct PsfFitStart {

@@ -744,10 +744,19 @@ std::optional<PsfFit> fit_psf(const FrameContext& f, const Component& c, const S
 struct StarPhoton {
   double x_var_px2_e_per_adu = 0.0;
   double y_var_px2_e_per_adu = 0.0;
-  double chi2_e_per_adu = 0.0;  // mean chi-square excess per unit 1 / gain
-  double chi2_excess = 0.0;     // chi-square - degrees of freedom
+  double chi2_e_per_adu = 0.0;      // mean chi-square excess per unit 1 / gain
+  double chi2_raw_e_per_adu = 0.0;  // its variance's terms (PsfFit)
+  double chi2_var_e2_per_adu2 = 0.0;
+  double chi2_excess = 0.0;  // chi-square - the median of its distribution without photons
   int dof = 0;
 };
+
+// The median of a chi-square of k degrees of freedom, k (1 - 2 / (9 k))^3 (Wilson-Hilferty;
+// ~k - 2/3): the gain estimate is a median, so the excess is taken from the median.
+double chi2_median(int k) {
+  const double c = 1.0 - 2.0 / (9.0 * k);
+  return k * c * c * c;
+}
 
 // The star's position by the configured method, falling back to the windowed centroid and
 // then the centre of gravity; false when none gives one.
@@ -768,8 +777,13 @@ bool measure_position(const FrameContext& f, const Component& c, const StarWindo
       star.flux_err_adu = fit->flux_err_adu;
       star.fwhm_px = kFwhmPerSigma * fit->sigma_px;
       star.detection_snr = fit->flux_adu / fit->flux_err_background_adu;
-      photon = {fit->x_photon_var_px2_e_per_adu, fit->y_photon_var_px2_e_per_adu,
-                fit->photon_chi2_e_per_adu, fit->chi2 - fit->dof, fit->dof};
+      photon = {fit->x_photon_var_px2_e_per_adu,
+                fit->y_photon_var_px2_e_per_adu,
+                fit->photon_chi2_e_per_adu,
+                fit->photon_chi2_raw_e_per_adu,
+                fit->photon_chi2_var_e2_per_adu2,
+                fit->chi2 - chi2_median(fit->dof),
+                fit->dof};
       return true;
     }
     star.flags |= kFlagFitFailed;
@@ -891,36 +905,54 @@ ComponentOutcome measure_component(const FrameContext& f, Component c) {
 // covariance then comes from the residuals alone (FrameSolver's variance factor), which is
 // right on average but not frame by frame (a variance from 10-20 residuals). The gain is
 // the one unknown of that noise, and the fits measure it: each star's chi-square exceeds
-// its degrees of freedom by photon_chi2 / g on average (centroid.hpp), with a spread of
-// sqrt(2 dof). So 1 / g is estimated as the weighted median of the stars' excess /
-// photon_chi2 (weights photon_chi2^2 / (2 dof): the bright stars, which measure it best;
-// the median: a hot pixel or a neighbour inside a star's window inflates its chi-square, and
-// such stars are a minority), over the stars that pass the shape test unflagged, and each
-// star's centroid variance gets its photon term / g. Only the positions' errors: the flux
-// error, and so the SNR the point-source cut uses, stay background-only (a detection's
-// significance against "no star here" has no star photons in it).
-// Returns the gain estimate (e-/ADU), 0 when no star tells it.
+// its degrees of freedom by photon_chi2 / g on average (centroid.hpp), with a variance of
+// about 2 dof + 4 raw / g + 2 var / g^2 (a bright star's chi-square is photon-limited too:
+// it tells g to ~40 %, not better however bright). So 1 / g is the weighted median of the
+// stars' excess / photon_chi2 with inverse-variance weights (once with the weights of
+// 1 / g = 0, then with those of that first estimate), over the stars that pass the shape
+// test unflagged; the median because a hot pixel or a neighbour inside a star's window
+// inflates its chi-square, and such stars are a minority. Each star's centroid variance then
+// gets its photon term / g. Only the positions' errors: the flux error, and so snr, stay
+// background-only. Returns the gain estimate (e-/ADU), 0 when no star tells it.
+double weighted_median(std::vector<std::pair<double, double>>& value_weight) {
+  std::sort(value_weight.begin(), value_weight.end());
+  double total = 0.0;
+  for (const auto& vw : value_weight) total += vw.second;
+  double cumulative = 0.0;
+  for (const auto& vw : value_weight) {
+    cumulative += vw.second;
+    if (cumulative >= 0.5 * total) return vw.first;
+  }
+  return value_weight.empty() ? 0.0 : value_weight.back().first;
+}
+
 double add_photon_noise(std::vector<Star>& stars, const std::vector<StarPhoton>& photon) {
-  std::vector<std::pair<double, double>> ratio_weight;  // (excess / photon_chi2, weight)
+  // Detections fainter than this tell nothing of g (at SNR 10 on the hard set the photon
+  // excess is ~0.5 sigma of a star's chi-square) and are often noise peaks or hot pixels
+  // that passed the shape test, whose fits over- or underfit the noise.
+  constexpr double kMinPhotonSnr = 10.0;
+  std::vector<const StarPhoton*> usable;
   for (std::size_t i = 0; i < stars.size(); ++i) {
     const Star& s = stars[i];
     const StarPhoton& p = photon[i];
-    if (s.flags != 0 || !(s.psf_over_pixel_chi2 > 0.0) || p.dof <= 0 || !(p.chi2_e_per_adu > 0.0))
+    if (s.flags != 0 || !(s.psf_over_pixel_chi2 > 0.0) || p.dof <= 0 || !(p.chi2_e_per_adu > 0.0) ||
+        s.detection_snr < kMinPhotonSnr)
       continue;
-    ratio_weight.emplace_back(p.chi2_excess / p.chi2_e_per_adu,
-                              p.chi2_e_per_adu * p.chi2_e_per_adu / (2.0 * p.dof));
+    usable.push_back(&p);
   }
-  if (ratio_weight.empty()) return 0.0;
-  std::sort(ratio_weight.begin(), ratio_weight.end());
-  double total = 0.0;
-  for (const auto& rw : ratio_weight) total += rw.second;
-  double cumulative = 0.0, inv_gain = 0.0;
-  for (const auto& rw : ratio_weight) {
-    cumulative += rw.second;
-    if (cumulative >= 0.5 * total) {
-      inv_gain = rw.first;
-      break;
+  if (usable.empty()) return 0.0;
+  double inv_gain = 0.0;
+  std::vector<std::pair<double, double>> ratio_weight;  // (excess / photon_chi2, weight)
+  for (int pass = 0; pass < 2; ++pass) {
+    const double r = std::max(0.0, inv_gain);
+    ratio_weight.clear();
+    for (const StarPhoton* p : usable) {
+      const double variance =
+          2.0 * p->dof + 4.0 * r * p->chi2_raw_e_per_adu + 2.0 * r * r * p->chi2_var_e2_per_adu2;
+      ratio_weight.emplace_back(p->chi2_excess / p->chi2_e_per_adu,
+                                p->chi2_e_per_adu * p->chi2_e_per_adu / variance);
     }
+    inv_gain = weighted_median(ratio_weight);
   }
   if (!(inv_gain > 0.0)) return 0.0;
   for (std::size_t i = 0; i < stars.size(); ++i) {

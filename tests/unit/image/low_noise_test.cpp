@@ -250,11 +250,11 @@ TEST(LowNoiseCentroid, ErrorsWithoutTheGainIncludeThePhotonNoise) {
   e.seed = 9;
   const Image frame = sim::render_frame(d, stars, e);
   const ExtractionResult r = extract_stars(view_of(frame), ExtractOptions{});  // gain unknown
-  // The gain the fits imply: the weighted median over ~960 stars, dominated by the ~640
-  // bright ones, each of which measures 1 / g to ~5-15 %, so its noise is ~1 %. It reads
-  // ~7 % high (6.44 here): the wing pixels clipped at 0 ADU (bias 1 ADU) scatter less than
-  // the unclipped noise the weights assume, which lowers the chi-square. 15 % holds both.
-  EXPECT_NEAR(r.gain_estimate_e_per_adu, g, 0.15 * g);
+  // The gain the fits imply: the weighted median over the ~640 stars at SNR >= 10, each
+  // of which tells 1 / g to ~40 % (photon-limited), so its noise is ~2 %. It reads ~10 %
+  // high (6.62 here): the wing pixels clipped at 0 ADU (bias 1 ADU) scatter less than the
+  // unclipped noise the weights assume, which lowers the chi-square. 20 % holds both.
+  EXPECT_NEAR(r.gain_estimate_e_per_adu, g, 0.2 * g);
   std::vector<std::vector<double>> pulls(levels_e.size()), pulls_without(levels_e.size());
   for (std::size_t i = 0; i < stars.size(); ++i) {
     const PointSource& s = stars[i];
@@ -277,7 +277,7 @@ TEST(LowNoiseCentroid, ErrorsWithoutTheGainIncludeThePhotonNoise) {
   for (std::size_t l = 0; l < levels_e.size(); ++l) {
     // ~640 pulls per level (2 axes): the RMS of n unit normals has a standard deviation of
     // 1 / sqrt(2 n) = 0.028. Band: 1 +- 0.15, 5 of those plus the fit's ~5 % above the
-    // Cramer-Rao bound (docs/image-and-extraction.md); measured 1.05-1.06. Without the
+    // Cramer-Rao bound (docs/image-and-extraction.md); measured 1.06-1.08. Without the
     // photon term the RMS is 1.30 at 250 e-, 2.07 at 1500 e- and 3.46 at 5000 e-.
     ASSERT_GT(pulls[l].size(), 500u) << levels_e[l] << " e-";
     EXPECT_NEAR(rms(pulls[l]), 1.0, 0.15) << levels_e[l] << " e-";
