@@ -910,10 +910,10 @@ ComponentOutcome measure_component(const FrameContext& f, Component c) {
 // it tells g to ~40 %, not better however bright). So 1 / g is the weighted median of the
 // stars' excess / photon_chi2 with inverse-variance weights (once with the weights of
 // 1 / g = 0, then with those of that first estimate), over the stars that pass the shape
-// test unflagged; the median because a hot pixel or a neighbour inside a star's window
-// inflates its chi-square, and such stars are a minority. Each star's centroid variance then
-// gets its photon term / g. Only the positions' errors: the flux error, and so snr, stay
-// background-only. Returns the gain estimate (e-/ADU), 0 when no star tells it.
+// test unflagged at detection SNR >= 10; the median because a hot pixel or a neighbour inside a
+// star's window inflates its chi-square, and such stars are a minority. Each star's centroid
+// variance then gets its photon term / g. Only the positions' errors: the flux error, and so snr,
+// stay background-only. Returns the gain estimate (e-/ADU), 0 when no star tells it.
 double weighted_median(std::vector<std::pair<double, double>>& value_weight) {
   std::sort(value_weight.begin(), value_weight.end());
   double total = 0.0;
