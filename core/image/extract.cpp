@@ -739,11 +739,30 @@ std::optional<PsfFit> fit_psf(const FrameContext& f, const Component& c, const S
   return fit;
 }
 
+// A Gaussian fit's photon-noise terms when the gain is unknown (centroid.hpp, PsfFit): what
+// the frame-level gain estimate (photon noise without the gain, below) needs of each star.
+struct StarPhoton {
+  double x_var_px2_e_per_adu = 0.0;
+  double y_var_px2_e_per_adu = 0.0;
+  double chi2_e_per_adu = 0.0;      // mean chi-square excess per unit 1 / gain
+  double chi2_raw_e_per_adu = 0.0;  // its variance's terms (PsfFit)
+  double chi2_var_e2_per_adu2 = 0.0;
+  double chi2_excess = 0.0;  // chi-square - the median of its distribution without photons
+  int dof = 0;
+};
+
+// The median of a chi-square of k degrees of freedom, k (1 - 2 / (9 k))^3 (Wilson-Hilferty;
+// ~k - 2/3): the gain estimate is a median, so the excess is taken from the median.
+double chi2_median(int k) {
+  const double c = 1.0 - 2.0 / (9.0 * k);
+  return k * c * c * c;
+}
+
 // The star's position by the configured method, falling back to the windowed centroid and
 // then the centre of gravity; false when none gives one.
 bool measure_position(const FrameContext& f, const Component& c, const StarWindow& w,
                       const std::optional<Centroid>& cog, double x_start, double y_start,
-                      Patch& patch, Star& star) {
+                      Patch& patch, Star& star, StarPhoton& photon) {
   const ImageView& image = f.image;
   const ExtractOptions& options = f.options;
   // The 2-D fit needs the star's profile in both axes: not on a frame 1 or 2 pixels thin.
@@ -757,6 +776,14 @@ bool measure_position(const FrameContext& f, const Component& c, const StarWindo
       star.flux_adu = fit->flux_adu;
       star.flux_err_adu = fit->flux_err_adu;
       star.fwhm_px = kFwhmPerSigma * fit->sigma_px;
+      star.detection_snr = fit->flux_adu / fit->flux_err_background_adu;
+      photon = {fit->x_photon_var_px2_e_per_adu,
+                fit->y_photon_var_px2_e_per_adu,
+                fit->photon_chi2_e_per_adu,
+                fit->photon_chi2_raw_e_per_adu,
+                fit->photon_chi2_var_e2_per_adu2,
+                fit->chi2 - chi2_median(fit->dof),
+                fit->dof};
       return true;
     }
     star.flags |= kFlagFitFailed;
@@ -785,7 +812,9 @@ void set_aperture_flux(const FrameContext& f, const std::optional<Centroid>& cog
   const double gain = f.options.gain_e_per_adu;
   const double photon = gain > 0.0 ? std::max(0.0, flux) / gain : 0.0;
   star.flux_adu = flux;
-  star.flux_err_adu = std::sqrt(photon + static_cast<double>(patch.value.size()) * noise * noise);
+  const double background_err2 = static_cast<double>(patch.value.size()) * noise * noise;
+  star.flux_err_adu = std::sqrt(photon + background_err2);
+  star.detection_snr = flux / std::sqrt(background_err2);
   star.fwhm_px = kFwhmPerSigma * f.sigma_guess_px;
 }
 
@@ -795,6 +824,7 @@ enum class Rejection { kNone, kSmall, kSharp, kElongated, kUnmeasurable };
 struct ComponentOutcome {
   Rejection rejection = Rejection::kNone;
   Star star;                    // when rejection is kNone
+  StarPhoton photon;            // its fit's photon terms (gain unknown, Gaussian fit)
   int sharp_peaks_skipped = 0;  // sharp peaks passed over for a real one (counted as sharp)
 };
 
@@ -852,7 +882,7 @@ ComponentOutcome measure_component(const FrameContext& f, Component c) {
     }
   }
 
-  if (!measure_position(f, c, w, cog, x_start, y_start, patch, star)) {
+  if (!measure_position(f, c, w, cog, x_start, y_start, patch, star, out.photon)) {
     out.rejection = Rejection::kUnmeasurable;
     return out;
   }
@@ -869,7 +899,72 @@ ComponentOutcome measure_component(const FrameContext& f, Component c) {
   return out;
 }
 
-// 6. Brightest first, at most max_stars; the reason when none is left.
+// 6. Photon noise without the gain. The fit's errors with background-only weights leave out
+// the star's own photon noise, 1.2x (variance 1.45x) for a star of 220 e- on the hard set's
+// 1 ADU background and 4.5x at 9200 e- (docs/image-and-extraction.md): the attitude's
+// covariance then comes from the residuals alone (FrameSolver's variance factor), which is
+// right on average but not frame by frame (a variance from 10-20 residuals). The gain is
+// the one unknown of that noise, and the fits measure it: each star's chi-square exceeds
+// its degrees of freedom by photon_chi2 / g on average (centroid.hpp), with a variance of
+// about 2 dof + 4 raw / g + 2 var / g^2 (a bright star's chi-square is photon-limited too:
+// it tells g to ~40 %, not better however bright). So 1 / g is the weighted median of the
+// stars' excess / photon_chi2 with inverse-variance weights (once with the weights of
+// 1 / g = 0, then with those of that first estimate), over the stars that pass the shape
+// test unflagged at detection SNR >= 10; the median because a hot pixel or a neighbour inside a
+// star's window inflates its chi-square, and such stars are a minority. Each star's centroid
+// variance then gets its photon term / g. Only the positions' errors: the flux error, and so snr,
+// stay background-only. Returns the gain estimate (e-/ADU), 0 when no star tells it.
+double weighted_median(std::vector<std::pair<double, double>>& value_weight) {
+  std::sort(value_weight.begin(), value_weight.end());
+  double total = 0.0;
+  for (const auto& vw : value_weight) total += vw.second;
+  double cumulative = 0.0;
+  for (const auto& vw : value_weight) {
+    cumulative += vw.second;
+    if (cumulative >= 0.5 * total) return vw.first;
+  }
+  return value_weight.empty() ? 0.0 : value_weight.back().first;
+}
+
+double add_photon_noise(std::vector<Star>& stars, const std::vector<StarPhoton>& photon) {
+  // Detections fainter than this tell nothing of g (at SNR 10 on the hard set the photon
+  // excess is ~0.5 sigma of a star's chi-square) and are often noise peaks or hot pixels
+  // that passed the shape test, whose fits over- or underfit the noise.
+  constexpr double kMinPhotonSnr = 10.0;
+  std::vector<const StarPhoton*> usable;
+  for (std::size_t i = 0; i < stars.size(); ++i) {
+    const Star& s = stars[i];
+    const StarPhoton& p = photon[i];
+    if (s.flags != 0 || !(s.psf_over_pixel_chi2 > 0.0) || p.dof <= 0 || !(p.chi2_e_per_adu > 0.0) ||
+        s.detection_snr < kMinPhotonSnr)
+      continue;
+    usable.push_back(&p);
+  }
+  if (usable.empty()) return 0.0;
+  double inv_gain = 0.0;
+  std::vector<std::pair<double, double>> ratio_weight;  // (excess / photon_chi2, weight)
+  for (int pass = 0; pass < 2; ++pass) {
+    const double r = std::max(0.0, inv_gain);
+    ratio_weight.clear();
+    for (const StarPhoton* p : usable) {
+      const double variance =
+          2.0 * p->dof + 4.0 * r * p->chi2_raw_e_per_adu + 2.0 * r * r * p->chi2_var_e2_per_adu2;
+      ratio_weight.emplace_back(p->chi2_excess / p->chi2_e_per_adu,
+                                p->chi2_e_per_adu * p->chi2_e_per_adu / variance);
+    }
+    inv_gain = weighted_median(ratio_weight);
+  }
+  if (!(inv_gain > 0.0)) return 0.0;
+  for (std::size_t i = 0; i < stars.size(); ++i) {
+    Star& s = stars[i];
+    const StarPhoton& p = photon[i];
+    s.x_err_px = std::sqrt(s.x_err_px * s.x_err_px + inv_gain * p.x_var_px2_e_per_adu);
+    s.y_err_px = std::sqrt(s.y_err_px * s.y_err_px + inv_gain * p.y_var_px2_e_per_adu);
+  }
+  return 1.0 / inv_gain;
+}
+
+// 7. Brightest first, at most max_stars; the reason when none is left.
 void finish(const ExtractOptions& options, ExtractionResult& result) {
   std::sort(result.stars.begin(), result.stars.end(),
             [](const Star& a, const Star& b) { return a.flux_adu > b.flux_adu; });
@@ -945,11 +1040,13 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
   } else {
     for (std::size_t i = 0; i < components.size(); ++i) measure(static_cast<int>(i));
   }
+  std::vector<StarPhoton> photon;  // of each star kept, for the photon noise without the gain
   for (const ComponentOutcome& out : outcomes) {
     result.rejected_sharp += out.sharp_peaks_skipped;
     switch (out.rejection) {
       case Rejection::kNone:
         result.stars.push_back(out.star);
+        photon.push_back(out.photon);
         break;
       case Rejection::kSmall:
         ++result.rejected_small;
@@ -964,6 +1061,9 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
         ++result.rejected_unmeasurable;
         break;
     }
+  }
+  if (!(options.gain_e_per_adu > 0.0)) {
+    result.gain_estimate_e_per_adu = add_photon_noise(result.stars, photon);
   }
   finish(options, result);
   return result;
