@@ -186,10 +186,11 @@ void fsync_directory(const std::filesystem::path& dir, const std::filesystem::pa
 
 }  // namespace
 
-void write_calibration_file(const CalibrationRecord& record, const std::filesystem::path& path) {
-  if (record.id.empty()) throw InputError("calibration record without id (call finalize_record)");
-  const std::string text = to_json(record).dump(2) + "\n";
-  const std::filesystem::path dir = path.parent_path();
+namespace {
+
+// The first half of an atomic write: `text` in <path>.tmp.<pid>, written and fsynced.
+// Returns the temporary file's path.
+std::filesystem::path write_temporary(const std::string& text, const std::filesystem::path& path) {
   const std::filesystem::path tmp =
       path.string() + ".tmp." + std::to_string(static_cast<long>(::getpid()));
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
@@ -213,6 +214,21 @@ void write_calibration_file(const CalibrationRecord& record, const std::filesyst
     failed_write("fsync of " + tmp.string() + " failed", tmp, path);
   }
   if (::close(fd) != 0) failed_write("close of " + tmp.string() + " failed", tmp, path);
+  return tmp;
+}
+
+// The second half: the temporary file renamed over `path`, the directory fsynced.
+void rename_into_place(const std::filesystem::path& tmp, const std::filesystem::path& path) {
+  if (::rename(tmp.c_str(), path.c_str()) != 0)
+    failed_write("rename of " + tmp.string() + " failed", tmp, path);
+  fsync_directory(path.parent_path(), path);
+}
+
+}  // namespace
+
+void write_calibration_file(const CalibrationRecord& record, const std::filesystem::path& path) {
+  if (record.id.empty()) throw InputError("calibration record without id (call finalize_record)");
+  const std::filesystem::path tmp = write_temporary(to_json(record).dump(2) + "\n", path);
   std::error_code ec;
   if (std::filesystem::exists(path)) {
     // Keep the previous calibration under its own id (a hard link: `path` stays complete).
@@ -235,9 +251,11 @@ void write_calibration_file(const CalibrationRecord& record, const std::filesyst
       }
     }
   }
-  if (::rename(tmp.c_str(), path.c_str()) != 0)
-    failed_write("rename of " + tmp.string() + " failed", tmp, path);
-  fsync_directory(dir, path);
+  rename_into_place(tmp, path);
+}
+
+void write_json_file(const nlohmann::json& document, const std::filesystem::path& path) {
+  rename_into_place(write_temporary(document.dump(2) + "\n", path), path);
 }
 
 CalibrationRecord read_calibration_file(const std::filesystem::path& path) {

@@ -55,4 +55,9 @@ void write_calibration_file(const CalibrationRecord& record, const std::filesyst
 // Reads and validates a calibration file.
 CalibrationRecord read_calibration_file(const std::filesystem::path& path);
 
+// Writes any JSON document to `path` atomically (temporary file, fsync, rename, fsync of the
+// directory), replacing `path` when it exists (e.g. a set record, core/calib/head_set_fit.hpp,
+// whose name is its content id). Throws InputError on I/O failure.
+void write_json_file(const nlohmann::json& document, const std::filesystem::path& path);
+
 }  // namespace startrack::calib

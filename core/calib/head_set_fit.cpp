@@ -577,16 +577,41 @@ double arcsec(double rad) {
   return rad_to_arcsec(rad);
 }
 
-// A leading-mode frame seen from the head: its known attitude made the head's
-// (ned_from_head = ned_from_base base_from_head), so the single-head statistics and
-// calibration (which take the known attitude as the model's frame) apply to a mounted head.
-// Optical frames are returned as they are.
+}  // namespace
+
+// The single-head statistics and calibration take the known attitude as the model's frame:
+// made the head's, they apply to a mounted head.
 CalibrationFrame frame_in_head(CalibrationFrame frame, const Eigen::Matrix3d& base_from_head) {
   if (frame.ned_from_base) frame.ned_from_base = *frame.ned_from_base * base_from_head;
   return frame;
 }
 
-}  // namespace
+SensorModel model_with_mounting(const SensorModel& model,
+                                const Eigen::Matrix3d& nominal_base_from_head,
+                                const Eigen::Matrix3d& base_from_head) {
+  if (model.type() != SensorModelType::kPhysical)
+    throw InputError(std::string("model_with_mounting: the model is ") + model.name() +
+                     ", not physical");
+  for (const Eigen::Matrix3d* m : {&nominal_base_from_head, &base_from_head}) {
+    if (!m->allFinite() || (m->transpose() * *m - Eigen::Matrix3d::Identity()).norm() > 1e-9 ||
+        m->determinant() < 0)
+      throw InputError("model_with_mounting: an installation is not a proper rotation");
+  }
+  // Head directions d = M v_N of the nominal detector frame N (sensor_models.hpp:
+  // d = (nu, mu, -1) / norm for v_N = (mu, nu, 1)), v_N = R(r) v_camera. The corrected head
+  // direction C d = M (M^T C M R(r)) v_camera: the new rotation is M^T C M R(r).
+  Eigen::Matrix3d m;
+  m << 0, 1, 0, 1, 0, 0, 0, 0, -1;
+  const Eigen::Matrix3d c = nominal_base_from_head.transpose() * base_from_head;
+  std::vector<double> p(model.params().begin(), model.params().end());
+  const std::vector<int> rot = param_indices(SensorModelType::kPhysical, ParamGroup::kRotation);
+  const double r_aa[3] = {p[static_cast<std::size_t>(rot[0])], p[static_cast<std::size_t>(rot[1])],
+                          p[static_cast<std::size_t>(rot[2])]};
+  const std::array<double, 3> aa = angle_axis_of(m.transpose() * c * m * matrix_of(r_aa));
+  for (std::size_t k = 0; k < 3; ++k) p[static_cast<std::size_t>(rot[k])] = aa[k];
+  return SensorModel(SensorModelType::kPhysical, model.geometry(), std::move(p),
+                     "the set calibration's installation in the model");
+}
 
 HeadSetFit fit_head_set(std::span<const HeadSetHead> heads, const HeadSetOptions& options) {
   return HeadSetFitter(heads, options).fit();

@@ -130,6 +130,22 @@ Eigen::Matrix3d relative_alignment_covariance(const HeadSetFit& fit, std::size_t
 // about the ray: roll), rad.
 Eigen::Vector3d alignment_error_rad(const Eigen::Matrix3d& estimate, const Eigen::Matrix3d& truth);
 
+// A leading-mode frame seen from a head mounted base_from_head: its known attitude made the
+// head's (ned_from_head = ned_from_base base_from_head), as the set calibration validates a
+// head on it; an optical frame is returned as it is.
+CalibrationFrame frame_in_head(CalibrationFrame frame, const Eigen::Matrix3d& base_from_head);
+
+// A head's set calibration as one sensor model for a head mounted at its NOMINAL
+// installation: the physical `model` whose directions are turned by the mounting correction
+// nominal_base_from_head^T base_from_head (its rx, ry, rz take it; every other parameter
+// kept), so that nominal_base_from_head * result(pixel) = base_from_head * model(pixel). This
+// is how the daemon, whose heads keep their configured mounting, applies a set record (the
+// installation in the model's rotation, as a single head's leading calibration carries it).
+// Throws InputError when `model` is not physical or a matrix is not a proper rotation.
+SensorModel model_with_mounting(const SensorModel& model,
+                                const Eigen::Matrix3d& nominal_base_from_head,
+                                const Eigen::Matrix3d& base_from_head);
+
 struct HeadSetRun {
   std::vector<std::size_t> fitted;          // epoch indices
   std::vector<std::size_t> held_out;        // epoch indices

@@ -249,6 +249,32 @@ TEST(HeadSetFit, LeadingRecoversEveryHeadsInstallationOnTheBase) {
   }
 }
 
+// The daemon applies a head's set calibration as one model at the head's NOMINAL mounting:
+// nominal * folded(pixel) must be base_from_head * model(pixel) over the whole detector (to
+// rounding: the fold is exact, 1e-12 rad is far below any fitted quantity), and a model
+// already carrying a rotation keeps it under the correction.
+TEST(HeadSetFit, ModelWithMountingCarriesTheCorrectionInTheModelsRotation) {
+  const std::vector<TrueHead> truth = true_heads();
+  for (const TrueHead& t : truth) {
+    std::vector<double> p(t.model.params().begin(), t.model.params().end());
+    p[9] = arcsec_to_rad(30.0);  // an installation already in the model's rotation
+    p[11] = arcsec_to_rad(-45.0);
+    const SensorModel model(SensorModelType::kPhysical, geometry(), p);
+    const SensorModel folded = model_with_mounting(model, t.nominal, t.base_from_head);
+    for (const double x : {10.0, 300.0, 512.0, 1013.0}) {
+      for (const double y : {10.0, 700.0, 1013.0}) {
+        const Eigen::Vector3d want = t.base_from_head * *model.pixel_to_base_direction({x, y});
+        const Eigen::Vector3d got = t.nominal * *folded.pixel_to_base_direction({x, y});
+        EXPECT_LT((got - want).norm(), 1e-12) << t.id << " pixel " << x << ", " << y;
+      }
+    }
+    for (std::size_t k = 0; k < 9; ++k) EXPECT_EQ(folded.params()[k], model.params()[k]);
+  }
+  EXPECT_THROW(model_with_mounting(truth[0].model, Eigen::Matrix3d::Identity(),
+                                   -Eigen::Matrix3d::Identity()),
+               InputError);
+}
+
 TEST(HeadSetFit, BadInputIsNamed) {
   const std::vector<TrueHead> truth = true_heads();
   std::vector<HeadSetHead> in = inputs(truth);
