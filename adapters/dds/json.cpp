@@ -189,7 +189,8 @@ nlohmann::json status_to_json(const CalibrationStatus& s) {
           {"time", timestamp_to_json(s.time)},
           {"reason", to_string(s.reason)},
           {"requester", to_string(s.requester)},
-          {"overrides", to_string(s.overrides)}};
+          {"overrides", to_string(s.overrides)},
+          {"head", to_string(s.head)}};
 }
 
 nlohmann::json request_to_json(const CalibrationRequest& r) {
@@ -205,7 +206,8 @@ nlohmann::json request_to_json(const CalibrationRequest& r) {
                    {"dut1_s", number(r.dut1_s)},
                    {"dry_run", r.dry_run},
                    {"cancel", r.cancel},
-                   {"rollback_id", to_string(r.rollback_id)}};
+                   {"rollback_id", to_string(r.rollback_id)},
+                   {"head", to_string(r.head)}};
   if (r.site_override) {
     j["site_lon_deg"] = deg(r.site_lon_rad);
     j["site_lat_deg"] = deg(r.site_lat_rad);

@@ -5,7 +5,9 @@
 add_library(startrack_calibration_manager STATIC
   calibration_request.cpp
   calibration_store.cpp
-  calibration_manager.cpp)
+  calibration_manager.cpp
+  calibration_router.cpp
+  head_set_manager.cpp)
 target_link_libraries(startrack_calibration_manager
   PUBLIC startrack_calibration_frames startrack_calib_fit startrack_attitude startrack_astro
          startrack_ident startrack_image Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads

@@ -155,6 +155,29 @@ bool CalibrationManager::busy() const {
   return active_.has_value();
 }
 
+std::string CalibrationManager::running_request_id() const {
+  std::lock_guard lock(mutex_);
+  return active_ ? active_->spec.request_id : std::string();
+}
+
+std::string CalibrationManager::running_requester() const {
+  std::lock_guard lock(mutex_);
+  return active_ ? active_->spec.requester : std::string();
+}
+
+void CalibrationManager::republish_running_state() {
+  std::lock_guard lock(mutex_);
+  if (active_ && active_last_) publish_locked(*active_last_, true);
+}
+
+void CalibrationManager::adopt(std::shared_ptr<const calib::SensorModel> model,
+                               const std::string& calibration_id) {
+  if (!model) return;
+  std::lock_guard lock(mutex_);
+  model_ = std::move(model);
+  calibration_id_ = calibration_id;
+}
+
 CalibrationStatusUpdate CalibrationManager::last_status() const {
   std::lock_guard lock(mutex_);
   return last_status_;

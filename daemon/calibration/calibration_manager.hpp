@@ -95,9 +95,20 @@ class CalibrationManager {
   void stop();
 
   bool busy() const;  // a request is collecting, fitting or validating
+  // The running request's id and requester ("" when none runs).
+  std::string running_request_id() const;
+  std::string running_requester() const;
+  // Publishes the running request's last state again (nothing when none runs): after a
+  // refusal published by someone else (CalibrationRouter), the status topic, which keeps the
+  // last sample per sensor, ends on the running request's state.
+  void republish_running_state();
   CalibrationStatusUpdate last_status() const;
   std::shared_ptr<const calib::SensorModel> model_in_use() const;
   std::string calibration_id_in_use() const;
+
+  // The model in use changed by someone else (the set calibration applied every head's):
+  // later requests start from it and compare against it. Publishes nothing.
+  void adopt(std::shared_ptr<const calib::SensorModel> model, const std::string& calibration_id);
 
   // The calibration current in `dir` (calibration_store.hpp), for start-up.
   static std::optional<StoredCalibration> load_current(const std::filesystem::path& dir);

@@ -62,6 +62,9 @@ struct CalibrationRequestSpec {
   // Leading mode, physical model: the installation angles only, the lens held
   // (calib::hold_all_but_installation).
   bool installation_only = false;
+  // Which head: "" = the sensor (one head: that head; several heads: the whole set), else a
+  // configured head's id, that head alone (CalibrationRouter routes by it).
+  std::string head;
 };
 
 // The overrides a request gives, for the log, the status and the provenance: "site",
@@ -87,6 +90,9 @@ struct CalibrationStatusUpdate {
   std::string reason;                          // why rejected/failed; warnings of the fit otherwise
   std::string requester;  // who asked (the request's requester; "" for the idle state)
   std::string overrides;  // overrides_of(the request): "" none, else e.g. "site,dut1"
+  // What the state concerns: the head's id (its manager's calibration), "" the sensor (one
+  // head's, or the set's with several heads).
+  std::string head;
 };
 
 // Limits and acceptance criteria, from the daemon's settings.

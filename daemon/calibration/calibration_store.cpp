@@ -4,12 +4,15 @@
 #include <unistd.h>
 
 #include <signal.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <system_error>
+
+#include <nlohmann/json.hpp>
 
 #include "core/common/input_error.hpp"
 
@@ -221,6 +224,25 @@ StartupCalibration load_startup_calibration(
   }
   result.fallback_reason += "; no older valid calibration: using the configured model";
   return result;
+}
+
+std::optional<std::int64_t> made_current_ns(const fs::path& dir) {
+  struct stat st {};
+  if (::lstat((dir / kCurrentCalibrationName).c_str(), &st) != 0) return std::nullopt;
+  return static_cast<std::int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec;
+}
+
+std::optional<calib::HeadSetRecord> load_current_head_set(const fs::path& dir) {
+  const fs::path current = dir / kCurrentCalibrationName;
+  std::error_code ec;
+  if (!fs::exists(fs::symlink_status(current, ec))) return std::nullopt;
+  std::ifstream in(current);
+  if (!in) throw InputError(current.string() + " (the set calibration in use) cannot be opened");
+  try {
+    return calib::head_set_record_from_json(nlohmann::json::parse(in), current.string());
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(current.string() + ": not valid JSON (truncated?): " + e.what());
+  }
 }
 
 std::vector<std::string> remove_stale_temporaries(const fs::path& dir) {

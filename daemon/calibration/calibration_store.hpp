@@ -11,6 +11,7 @@
 // Interrupted writes leave <name>.json.tmp.<pid> and current.json.tmp-<pid>:
 // remove_stale_temporaries() deletes those whose process is gone.
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "core/calib/calibration_file.hpp"
+#include "core/calib/head_set_fit.hpp"
 #include "core/calib/sensor_model.hpp"
 
 namespace startrack::daemon {
@@ -66,6 +68,16 @@ struct StartupCalibration {
 StartupCalibration load_startup_calibration(
     const std::filesystem::path& dir,
     const std::function<std::string(const calib::SensorModel&)>& usable);
+
+// When <dir>/current.json was made current (the link's own modification time, UTC POSIX
+// ns): nullopt when there is none. A head's own calibration and the set's are compared by it
+// at start-up (the later one is the head's model).
+std::optional<std::int64_t> made_current_ns(const std::filesystem::path& dir);
+
+// The set record <dir>/current.json points at (a head-set record, core/calib/head_set_fit.hpp),
+// with its id; nullopt when there is none. Throws InputError naming the file when it cannot
+// be read or fails validation.
+std::optional<calib::HeadSetRecord> load_current_head_set(const std::filesystem::path& dir);
 
 // Deletes the temporary files of interrupted writes in `dir` (<name>.json.tmp.<pid> of
 // write_calibration_file, current.json.tmp-<pid> of make_current) whose pid is not a live

@@ -22,6 +22,7 @@
 #include "core/astro/earth_orientation.hpp"
 #include "core/astro/posix_time.hpp"
 #include "core/astro/time_scales.hpp"
+#include "core/calib/head_set_fit.hpp"
 #include "core/catalog/star_catalog.hpp"
 #include "core/common/input_error.hpp"
 #include "core/common/units.hpp"
@@ -30,6 +31,8 @@
 #include "core/solve/solve_session.hpp"
 #include "core/solve/solver_settings.hpp"
 #include "daemon/calibration/calibration_manager.hpp"
+#include "daemon/calibration/calibration_router.hpp"
+#include "daemon/calibration/calibration_store.hpp"
 #include "daemon/pipeline/bounded_thread.hpp"
 #include "daemon/pipeline/pipeline.hpp"
 #include "daemon/service/base_attitude_in_use.hpp"
@@ -61,19 +64,68 @@ std::string dds_security_text(const Settings& s) {
          s.dds.security->source + ")";
 }
 
-// The id of the configured sensor model (the commissioned installation).
-std::string configured_model_id(const Settings& s) {
-  return s.sensor_model.calibration_id.empty()
-             ? std::string("configured-") + s.sensor_model.model.name()
-             : s.sensor_model.calibration_id;
+// A head's calibration directory: calibration.dir with one head (the layout of a single
+// head, unchanged), <calibration.dir>/<head id>/ each with several (docs/operations.md,
+// "Several heads").
+std::filesystem::path calibration_dir_of(const Settings& s, const HeadSettings& h) {
+  return s.heads.size() > 1 ? s.calibration.dir / h.id : s.calibration.dir;
 }
 
-// The calibration limits; the commissioned installation is the configured sensor model's.
-CalibrationLimits limits_of(const Settings& s) {
+// The set calibration's directory with several heads (docs/operations.md, "Several heads"):
+// <calibration.dir>/set.d (a name no head id can take: ids have no '.').
+std::filesystem::path set_dir_of(const Settings& s) {
+  return s.calibration.dir / "set.d";
+}
+
+// Several heads: a head starts with the set record current in set_dir_of when that was made
+// current after the head's own calibration (made_current_ns; a head configured with a
+// calibration_file keeps it). Returns the set's id when any head took it ("" otherwise).
+std::string take_current_set(const Settings& s, std::vector<solve::ModelInUse*> models) {
+  if (s.heads.size() < 2) return "";
+  const std::filesystem::path dir = set_dir_of(s);
+  std::optional<calib::HeadSetRecord> set;
+  try {
+    set = load_current_head_set(dir);
+  } catch (const InputError& e) {
+    spdlog::error("set calibration in {}: {}; the heads start with their own", dir.string(),
+                  e.what());
+    return "";
+  }
+  if (!set) return "";
+  const std::optional<std::int64_t> set_time = made_current_ns(dir);
+  bool taken = false;
+  for (std::size_t i = 0; i < s.heads.size(); ++i) {
+    const HeadSettings& h = s.heads[i];
+    const auto it = std::find_if(set->heads.begin(), set->heads.end(),
+                                 [&](const calib::HeadSetRecordHead& r) { return r.id == h.id; });
+    const std::optional<std::int64_t> own = made_current_ns(calibration_dir_of(s, h));
+    if (it == set->heads.end() || h.sensor_model.calibration_file ||
+        (own && set_time && *own > *set_time))
+      continue;
+    *models[i] = {std::make_shared<const calib::SensorModel>(
+                      calib::model_with_mounting(it->model, h.base_from_head, it->base_from_head)),
+                  set->id};
+    spdlog::info("head {}: sensor model of the set calibration {} from {}", h.id, set->id,
+                 dir.string());
+    taken = true;
+  }
+  return taken ? set->id : "";
+}
+
+// The id of a head's configured sensor model (its commissioned installation).
+std::string configured_model_id(const HeadSettings& h) {
+  return h.sensor_model.calibration_id.empty()
+             ? std::string("configured-") + h.sensor_model.model.name()
+             : h.sensor_model.calibration_id;
+}
+
+// The calibration limits of a head; the commissioned installation is its configured sensor
+// model's, its directory calibration_dir_of.
+CalibrationLimits limits_of(const Settings& s, const HeadSettings& h) {
   const CalibrationSettings& c = s.calibration;
   CalibrationLimits l;
-  l.commissioned = std::make_shared<const calib::SensorModel>(s.sensor_model.model);
-  l.commissioned_id = configured_model_id(s);
+  l.commissioned = std::make_shared<const calib::SensorModel>(h.sensor_model.model);
+  l.commissioned_id = configured_model_id(h);
   l.allow_request_overrides = c.allow_request_overrides;
   l.max_collection_s = c.max_collection_s;
   l.max_frames = static_cast<std::uint32_t>(c.max_frames);
@@ -84,7 +136,7 @@ CalibrationLimits limits_of(const Settings& s) {
   l.accept_max_rms_ratio = c.accept_max_rms_ratio;
   l.accept_max_installation_change_arcsec = c.accept_max_installation_change_arcsec;
   l.max_requests_per_minute = static_cast<std::uint32_t>(c.max_requests_per_minute);
-  l.calibration_dir = c.dir;
+  l.calibration_dir = calibration_dir_of(s, h);
   return l;
 }
 
@@ -104,23 +156,17 @@ std::unique_ptr<plugins::FrameSource> make_head_source(const Settings& s, const 
   return plugins::make_source(source.type, source.section, source_context_of(s, source));
 }
 
-// The model a head other than the first starts with: its configured one (the calibration
-// manager serves the first head; docs/operations.md, "Several heads").
-solve::ModelInUse configured_head_model(const HeadSettings& h) {
-  return {std::make_shared<const calib::SensorModel>(h.sensor_model.model),
-          h.sensor_model.calibration_id.empty()
-              ? std::string("configured-") + h.sensor_model.model.name()
-              : h.sensor_model.calibration_id};
-}
-
-// The model at start-up: the calibration folder's current one, else (current.json or its
-// target corrupt, or for another detector) the last good one, else the configured one.
-// `fallback` (when given) gets why current.json was not used ("" when it was, or is absent).
-solve::ModelInUse initial_model(const Settings& s, std::string* fallback = nullptr) {
-  if (!s.sensor_model.calibration_file) {
-    const calib::NominalGeometry& configured = s.sensor_model.model.geometry();
+// A head's model at start-up: its calibration folder's current one (calibration_dir_of),
+// else (current.json or its target corrupt, or for another detector) the last good one, else
+// the configured one. `fallback` (when given) gets why current.json was not used ("" when it
+// was, or is absent).
+solve::ModelInUse initial_model(const Settings& s, const HeadSettings& h,
+                                std::string* fallback = nullptr) {
+  const std::filesystem::path dir = calibration_dir_of(s, h);
+  if (!h.sensor_model.calibration_file) {
+    const calib::NominalGeometry& configured = h.sensor_model.model.geometry();
     const StartupCalibration start =
-        load_startup_calibration(s.calibration.dir, [&](const calib::SensorModel& m) {
+        load_startup_calibration(dir, [&](const calib::SensorModel& m) {
           if (m.geometry().width_px == configured.width_px &&
               m.geometry().height_px == configured.height_px)
             return std::string();
@@ -130,7 +176,7 @@ solve::ModelInUse initial_model(const Settings& s, std::string* fallback = nullp
                  std::to_string(configured.height_px) + " px";
         });
     if (!start.fallback_reason.empty()) {
-      spdlog::error("calibration in {}: {}", s.calibration.dir.string(), start.fallback_reason);
+      spdlog::error("calibration in {}: {}", dir.string(), start.fallback_reason);
       if (fallback) *fallback = start.fallback_reason;
     }
     if (start.calibration) {
@@ -139,7 +185,7 @@ solve::ModelInUse initial_model(const Settings& s, std::string* fallback = nullp
       return {start.calibration->model, start.calibration->id};
     }
   }
-  return {std::make_shared<const calib::SensorModel>(s.sensor_model.model), configured_model_id(s)};
+  return {std::make_shared<const calib::SensorModel>(h.sensor_model.model), configured_model_id(h)};
 }
 
 std::string status_line(const PipelineCounters& c, const plugins::SourceHealth& h,
@@ -183,8 +229,11 @@ std::string check_service_config(const Settings& settings) {
                  [&] { return astro::IersTable::load_finals2000a(*settings.time.iers_file); });
   }
   if (settings.dds.security) dds::check_security_files(*settings.dds.security);
-  const solve::ModelInUse model = initial_model(settings);
-  validate_limits(limits_of(settings));
+  const solve::ModelInUse model = initial_model(settings, settings.heads.front());
+  for (const HeadSettings& head : settings.heads) {
+    if (&head != &settings.heads.front()) (void)initial_model(settings, head);
+    validate_limits(limits_of(settings, head));
+  }
   // The plugin validates its own section; a source is built and dropped again at once.
   for (const HeadSettings& head : settings.heads) {
     auto source = make_head_source(settings, head);
@@ -202,18 +251,24 @@ namespace {
 struct ServiceInputs {
   explicit ServiceInputs(const Settings& settings)
       : db(ident::PatternDatabase::open(settings.database)),
-        initial(initial_model(settings, &calibration_fallback)) {
+        initial(initial_model(settings, settings.heads.front(), &calibration_fallback)) {
     spdlog::info("pattern database {} ({} stars)", settings.database.string(), db.stars().size());
     if (settings.time.iers_file)
       iers = astro::IersTable::load_finals2000a(*settings.time.iers_file);
     for (std::size_t i = 0; i < settings.heads.size(); ++i) {
       const HeadSettings& head = settings.heads[i];
       sources.push_back(make_head_source(settings, head));
-      if (i > 0) models.push_back(configured_head_model(head));
+      if (i > 0) {
+        calibration_fallbacks.emplace_back();
+        models.push_back(initial_model(settings, head, &calibration_fallbacks.back()));
+      }
       spdlog::info("frame source {} ({}{})", sources.back()->name(),
                    head.id.empty() ? "" : "head " + head.id + ", ", head.source.key_path);
     }
     source = sources.front().get();
+    std::vector<solve::ModelInUse*> all{&initial};
+    for (solve::ModelInUse& m : models) all.push_back(&m);
+    set_id = take_current_set(settings, all);
   }
   std::string calibration_fallback;  // why current.json was not used ("" when it was)
   ident::PatternDatabase db;
@@ -222,7 +277,9 @@ struct ServiceInputs {
   // One per head, in settings.heads order; `source` is the first head's.
   std::vector<std::unique_ptr<plugins::FrameSource>> sources;
   plugins::FrameSource* source = nullptr;
-  std::vector<solve::ModelInUse> models;  // of heads[1..] (heads[0]'s is `initial`)
+  std::vector<solve::ModelInUse> models;           // of heads[1..] (heads[0]'s is `initial`)
+  std::vector<std::string> calibration_fallbacks;  // of heads[1..], as calibration_fallback
+  std::string set_id;  // several heads: the set record some head started with ("" none)
 };
 
 // Stage: the DDS participant, its topics, writers and readers.
@@ -304,7 +361,7 @@ class StatusPublisher {
 
 // Stage (wire thread, once per poll): ShipPositions and calibration requests from DDS.
 void take_wire_messages(const Settings& settings, DdsEndpoints& dds, SiteInUse& site,
-                        CalibrationManager& calibration, StatusPublisher& write_status) {
+                        CalibrationRouter& calibration, StatusPublisher& write_status) {
   for (const dds::ShipPosition& p : dds.position_reader.take()) site.offer(p);
   if (!dds.request_reader.wait(200ms)) return;
   for (const dds::CalibrationRequest& m : dds.request_reader.take()) {
@@ -333,7 +390,8 @@ void take_wire_messages(const Settings& settings, DdsEndpoints& dds, SiteInUse& 
       u.request_id = w.spec.request_id;
       u.state = CalibrationState::kRejected;
       u.model = w.spec.model;
-      u.calibration_id_in_use = calibration.calibration_id_in_use();
+      u.head = w.spec.head;
+      u.calibration_id_in_use = calibration.calibration_id_in_use(w.spec.head);
       u.time = std::chrono::system_clock::now();
       u.reason = "malformed request: " + w.wire_problem;
       write_status(u);
@@ -344,7 +402,7 @@ void take_wire_messages(const Settings& settings, DdsEndpoints& dds, SiteInUse& 
         CalibrationStatusUpdate u;
         u.request_id = w.spec.request_id;
         u.state = CalibrationState::kRejected;
-        u.calibration_id_in_use = calibration.calibration_id_in_use();
+        u.calibration_id_in_use = calibration.calibration_id_in_use(w.spec.head);
         u.time = std::chrono::system_clock::now();
         u.reason = "cancel refused: " + problem;
         write_status(u);
@@ -360,7 +418,7 @@ void take_wire_messages(const Settings& settings, DdsEndpoints& dds, SiteInUse& 
 // Stage (the pipeline's sink: one call at a time, in sequence order): one processed frame
 // to its consumers.
 void publish_frame(const ProcessedFrame& frame, const Settings& settings, DdsEndpoints& dds,
-                   HealthReport& health, CalibrationManager& calibration,
+                   HealthReport& health, CalibrationRouter& calibration,
                    std::atomic<std::uint64_t>& attitude_write_errors) {
   const auto t_publish = std::chrono::steady_clock::now();
   try {
@@ -377,7 +435,7 @@ void publish_frame(const ProcessedFrame& frame, const Settings& settings, DdsEnd
   // The conditions the worker computed for the solver (nullopt: a frame time outside the
   // IERS table, not usable for calibration).
   if (frame.conditions) info.conditions = *frame.conditions;
-  calibration.on_frame(frame.solution, info);
+  calibration.on_frame(0, frame.solution, info);
   spdlog::debug("frame {}: {} {} stars {}/{} rms {:.2f}\" latency {:.1f} ms", frame.sequence,
                 solve::to_string(frame.solution.status), ident::to_string(frame.solution.mode),
                 frame.solution.matched.size(), frame.solution.stars_extracted,
@@ -417,7 +475,7 @@ struct HeadRun {
 // thread at a time: `ros2_mutex`).
 void publish_head_frame(std::size_t index, const ProcessedFrame& frame, const Settings& settings,
                         DdsEndpoints& dds, HeadRun& run, HeadFusion& fusion,
-                        CalibrationManager& calibration,
+                        CalibrationRouter& calibration,
                         std::atomic<std::uint64_t>& attitude_write_errors, std::mutex& ros2_mutex) {
   const auto t_publish = std::chrono::steady_clock::now();
   // The fused samples this frame completes (none while the interpolation waits for a head's
@@ -441,12 +499,13 @@ void publish_head_frame(std::size_t index, const ProcessedFrame& frame, const Se
   // The publish stage: the fusion and both Attitudes on the wire.
   run.health.record(
       frame, std::chrono::duration<double>(std::chrono::steady_clock::now() - t_publish).count());
-  if (index == 0) {
-    // The calibration manager serves the first head, in its own frame (as a single head).
+  {
+    // Each head's calibration manager gets that head's frames (its own pipeline's matched
+    // stars, solved with its own model and mounting).
     FrameInfo info;
-    info.name = "frame " + std::to_string(frame.sequence);
+    info.name = "head " + run.head.id + " frame " + std::to_string(frame.sequence);
     if (frame.conditions) info.conditions = *frame.conditions;
-    calibration.on_frame(frame.solution, info);
+    calibration.on_frame(index, frame.solution, info);
   }
   spdlog::debug("head {} frame {}: {} stars {}/{}; {} fused, last {}: {} heads ({}), {} stars",
                 run.head.id, frame.sequence, solve::to_string(frame.solution.status),
@@ -700,9 +759,17 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
     spdlog::error("{}: not starting", refusal);
     return kExitInUse;
   }
-  for (const std::string& name : remove_stale_temporaries(settings.calibration.dir))
-    spdlog::warn("removed {} in {}: the temporary file of an interrupted write", name,
-                 settings.calibration.dir.string());
+  for (const HeadSettings& head : settings.heads) {
+    const std::filesystem::path dir = calibration_dir_of(settings, head);
+    for (const std::string& name : remove_stale_temporaries(dir))
+      spdlog::warn("removed {} in {}: the temporary file of an interrupted write", name,
+                   dir.string());
+  }
+  if (settings.heads.size() > 1) {
+    for (const std::string& name : remove_stale_temporaries(set_dir_of(settings)))
+      spdlog::warn("removed {} in {}: the temporary file of an interrupted write", name,
+                   set_dir_of(settings).string());
+  }
   ServiceInputs in(settings);
   DdsEndpoints dds(settings);
   // Two publishers of one sensor id interleave on every subscriber, which cannot tell the
@@ -715,7 +782,7 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   }
 
   // The one model slot and tracking prior of each head: its session, with the head's
-  // mounting and pixel correction. A refit swaps the model in the first head's.
+  // mounting and pixel correction. A refit of a head swaps the model in that head's.
   std::vector<std::unique_ptr<HeadRun>> runs;
   for (std::size_t i = 0; i < settings.heads.size(); ++i) {
     runs.push_back(
@@ -723,7 +790,6 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
                                   solve::to_options(settings.solver, settings.pipeline.tracking),
                                   i == 0 ? in.initial : in.models[i - 1], settings.sensor_id));
   }
-  solve::SolveSession& session = runs.front()->session;
   // Two heads or more: the fusion stage (one head's attitude is the sensor's as it is).
   std::unique_ptr<HeadFusion> fusion;
   if (settings.heads.size() > 1) fusion = std::make_unique<HeadFusion>(settings);
@@ -746,25 +812,65 @@ int run_service(const Settings& settings, systemd::SignalWaiter& signals) {
   };
 
   StatusPublisher write_status(dds.status_writer, settings.sensor_id);
-  CalibrationConditions calibration_conditions;
-  calibration_conditions.site_available = settings.site.has_value() || settings.position.from_dds;
-  calibration_conditions.base_from_head = settings.base_from_head;
-  if (base.enabled() && settings.base_attitude.calibration_half_window_s > 0.0) {
-    calibration_conditions.smoothed_base_reference = [&base, &settings](std::int64_t utc_ns) {
-      return base.smoothed(utc_ns, settings.base_attitude.calibration_half_window_s);
+  // One calibration manager per head: its own conditions (mounting), limits (commissioned
+  // model, directory), model in use and apply callback (its own session's model slot).
+  std::vector<CalibrationRouter::Head> calibration_heads;
+  for (std::size_t i = 0; i < settings.heads.size(); ++i) {
+    const HeadSettings& head = settings.heads[i];
+    CalibrationRouter::Head h;
+    h.id = head.id;
+    h.limits = limits_of(settings, head);
+    h.conditions.site_available = settings.site.has_value() || settings.position.from_dds;
+    h.conditions.base_from_head = head.base_from_head;
+    if (base.enabled() && settings.base_attitude.calibration_half_window_s > 0.0) {
+      h.conditions.smoothed_base_reference = [&base, &settings](std::int64_t utc_ns) {
+        return base.smoothed(utc_ns, settings.base_attitude.calibration_half_window_s);
+      };
+      h.conditions.smoothing_half_window_s = settings.base_attitude.calibration_half_window_s;
+    }
+    const solve::ModelInUse& start = i == 0 ? in.initial : in.models[i - 1];
+    h.model_in_use = start.model;
+    h.calibration_id_in_use = start.calibration_id;
+    h.on_apply = [&session = runs[i]->session, id = head.id](
+                     std::shared_ptr<const calib::SensorModel> model,
+                     const std::string& calibration_id) {
+      session.set_model({std::move(model), calibration_id});
+      spdlog::info("sensor model{} swapped: now {}", id.empty() ? "" : " of head " + id,
+                   calibration_id);
     };
-    calibration_conditions.smoothing_half_window_s =
-        settings.base_attitude.calibration_half_window_s;
+    calibration_heads.push_back(std::move(h));
   }
-  CalibrationManager calibration(
-      limits_of(settings), calibration_conditions, in.initial.model, in.initial.calibration_id,
+  // Several heads: the set calibration, every head's model swapped in one call under one
+  // lock (a frame solved meanwhile took its head's model before or after: never a half set).
+  CalibrationRouter::Set calibration_set;
+  std::mutex set_apply_mutex;
+  if (settings.heads.size() > 1) {
+    calibration_set.dir = set_dir_of(settings);
+    calibration_set.id_in_use = in.set_id;
+    calibration_set.on_apply = [&runs, &set_apply_mutex](
+                                   const std::vector<std::shared_ptr<const calib::SensorModel>>& m,
+                                   const std::string& set_id) {
+      std::lock_guard swap(set_apply_mutex);
+      for (std::size_t i = 0; i < runs.size() && i < m.size(); ++i)
+        runs[i]->session.set_model({m[i], set_id});
+      spdlog::info("sensor models of all {} heads swapped: now set {}", runs.size(), set_id);
+    };
+  }
+  CalibrationRouter calibration(
+      std::move(calibration_heads),
       [&](const CalibrationStatusUpdate& u) {
-        write_status(with_start_up_reason(u, in.calibration_fallback, in.initial.calibration_id));
+        // The idle state at start-up of a head that could not use its current.json says so.
+        for (std::size_t i = 0; i < settings.heads.size(); ++i) {
+          if (settings.heads[i].id != u.head) continue;
+          const solve::ModelInUse& start = i == 0 ? in.initial : in.models[i - 1];
+          write_status(with_start_up_reason(
+              u, i == 0 ? in.calibration_fallback : in.calibration_fallbacks[i - 1],
+              start.calibration_id));
+          return;
+        }
+        write_status(u);
       },
-      [&session](std::shared_ptr<const calib::SensorModel> model, const std::string& id) {
-        session.set_model({std::move(model), id});
-        spdlog::info("sensor model swapped: now {}", id);
-      });
+      std::move(calibration_set));
 
   std::atomic<std::uint64_t> attitude_write_errors{0};
   std::mutex ros2_mutex;  // several heads: the fused frames to ROS 2 one at a time

@@ -206,13 +206,14 @@ dds::CalibrationStatus status_message(const CalibrationStatusUpdate& u,
   dds::copy_bounded(m.reason, u.reason);
   dds::copy_bounded(m.requester, u.requester);
   dds::copy_bounded(m.overrides, u.overrides);
+  dds::copy_bounded(m.head, u.head);
   return m;
 }
 
 WireRequest request_from_message(const dds::CalibrationRequest& m) {
   WireRequest w;
   if (!terminated(m.sensor_id) || !terminated(m.request_id) || !terminated(m.requester) ||
-      !terminated(m.model) || !terminated(m.rollback_id)) {
+      !terminated(m.model) || !terminated(m.rollback_id) || !terminated(m.head)) {
     w.wire_problem = "a string field is not terminated within its bound";
   }
   w.sensor_id = dds::to_string(m.sensor_id);
@@ -255,6 +256,7 @@ WireRequest request_from_message(const dds::CalibrationRequest& m) {
   s.rollback_id = dds::to_string(m.rollback_id);
   s.estimate_time_offset = m.estimate_time_offset;
   s.installation_only = m.installation_only;
+  s.head = dds::to_string(m.head);
   w.cancel = m.cancel;
   return w;
 }

@@ -83,6 +83,7 @@ struct RemoteArgs {
   std::optional<double> pressure_hpa, temperature_c, humidity;
   std::optional<double> dut1_s;
   std::string requester;
+  std::string head;       // --head: one head of several ("" = the sensor: its head, or the set)
   std::string cancel_id;  // --cancel: the request to cancel
   double timeout_s = 600.0;
   double match_timeout_s = 10.0;
@@ -182,6 +183,7 @@ dds::CalibrationRequest build_request(const RemoteArgs& a, const std::string& mo
   r.dry_run = a.dry_run;
   r.estimate_time_offset = a.time_offset;
   r.installation_only = a.installation_only;
+  fill_bounded(r.head, a.head, "--head");
   return r;
 }
 
@@ -190,7 +192,9 @@ void print_final(const dds::CalibrationStatus& s, bool json) {
     std::printf("%s\n", dds::status_to_json(s).dump().c_str());
     return;
   }
-  std::printf("request %s: %s\n", dds::to_string(s.request_id).c_str(),
+  const std::string head = dds::to_string(s.head);
+  std::printf("request %s%s: %s\n", dds::to_string(s.request_id).c_str(),
+              head.empty() ? "" : (" (head " + head + ")").c_str(),
               dds::to_string(s.state).c_str());
   const std::string reason = dds::to_string(s.reason);
   if (!reason.empty()) std::printf("  reason: %s\n", reason.c_str());
@@ -346,7 +350,8 @@ int run_remote(const RemoteArgs& a, const std::string& mode, const std::string& 
   follow.security = security_from(a.security);
   follow.json = a.json;
   follow.description =
-      "(" + mode + ", " + model + ", " +
+      "(" + (a.head.empty() ? std::string() : "head " + a.head + ", ") + mode + ", " + model +
+      ", " +
       (a.frames > 0 ? std::to_string(a.frames) + " frames" : std::to_string(a.duration_s) + " s") +
       (a.dry_run ? ", dry run" : "") + ")";
   return send_and_follow(request, follow);
@@ -387,6 +392,9 @@ void add_calibrate_remote_options(CLI::App& c, std::shared_ptr<const std::string
   remote_only(c.add_option("--temperature", a->temperature_c, "deg C"));
   remote_only(c.add_option("--humidity", a->humidity, "relative humidity, 0..1"));
   remote_only(c.add_option("--dut1", a->dut1_s, "UT1 - UTC override, s"));
+  remote_only(c.add_option("--head", a->head,
+                           "calibrate this head alone (a configured head id); without it: the "
+                           "sensor (its one head; with several heads the whole set)"));
   remote_only(c.add_option("--requester", a->requester,
                            "who asks, for the daemon's log (default: USER@host)"));
   remote_only(

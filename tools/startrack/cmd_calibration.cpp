@@ -234,6 +234,7 @@ struct RollbackArgs {
   double duration_s = 0.0;
   bool dry_run = false;
   std::string requester;
+  std::string head;  // --head: that head's calibration (several heads)
   double timeout_s = 600.0;
   double match_timeout_s = 10.0;
   std::optional<dds_domainid_t> domain;
@@ -256,6 +257,7 @@ int run_rollback(const RollbackArgs& a, const std::string& id) {
   r.duration_s = a.duration_s;
   r.dry_run = a.dry_run;
   fill_bounded(r.rollback_id, id, "ID");
+  fill_bounded(r.head, a.head, "--head");
   FollowOptions follow;
   follow.timeout_s = a.timeout_s;
   follow.match_timeout_s = a.match_timeout_s;
@@ -320,6 +322,9 @@ void add_calibration_command(CLI::App& app) {
   rollback->add_option("--frames", rb->frames, "frames to validate on (default 16)");
   rollback->add_option("--duration", rb->duration_s, "or collect for S seconds");
   rollback->add_flag("--dry-run", rb->dry_run, "validate only, do not apply");
+  rollback->add_option("--head", rb->head,
+                       "with several heads: the head whose calibration ID is (its "
+                       "<calibration.dir>/<head>/ folder)");
   rollback->add_option("--requester", rb->requester,
                        "who asks, for the daemon's log (default: USER@host)");
   rollback->add_option("--timeout", rb->timeout_s, "give up after S seconds in all (default 600)");

@@ -16,6 +16,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <random>
 #include <string>
@@ -31,6 +32,7 @@
 #include "core/sim/sky_scene.hpp"
 #include "core/sim/synthetic_sky.hpp"
 #include "daemon/calibration/calibration_manager.hpp"
+#include "daemon/calibration/calibration_router.hpp"
 #include "tests/accuracy/calib/seed_scenario.hpp"
 
 namespace startrack::daemon {
@@ -1176,6 +1178,301 @@ TEST(CalibrationManager, RollbackIsValidatedAndAppliedThroughTheApplyPath) {
   EXPECT_EQ(fs::read_symlink(dir / kCurrentCalibrationName).string(), good_id + ".json");
   m.stop();
   fs::remove_all(dir);
+}
+
+// ---- CalibrationRouter: one head of several (daemon/calibration/calibration_router.hpp) ----
+
+// Two heads "a" and "b", each with its own directory, model slot and apply counter; every
+// status the router publishes in one log.
+struct TwoHeads {
+  explicit TwoHeads(const std::string& name) : root(temp_dir(name)) {
+    std::vector<CalibrationRouter::Head> heads;
+    for (int i = 0; i < 2; ++i) {
+      CalibrationRouter::Head h;
+      h.id = kIds[i];
+      h.limits = test_limits(root / kIds[i]);
+      h.conditions = test_conditions();
+      h.model_in_use = nominal_model();
+      h.calibration_id_in_use = std::string("cal-initial-") + kIds[i];
+      h.on_apply = [this, i](std::shared_ptr<const calib::SensorModel> m, const std::string& id) {
+        std::lock_guard lock(apply_mutex);
+        applied_model[i] = std::move(m);
+        applied_id[i] = id;
+        ++apply_calls[i];
+      };
+      heads.push_back(std::move(h));
+    }
+    router = std::make_unique<CalibrationRouter>(
+        std::move(heads), [this](const CalibrationStatusUpdate& u) { log.add(u); });
+  }
+  ~TwoHeads() {
+    router->stop();
+    fs::remove_all(root);
+  }
+  static constexpr const char* kIds[2] = {"a", "b"};
+  fs::path root;
+  StatusLog log;
+  std::mutex apply_mutex;
+  std::shared_ptr<const calib::SensorModel> applied_model[2];
+  std::string applied_id[2];
+  int apply_calls[2] = {0, 0};
+  std::unique_ptr<CalibrationRouter> router;
+};
+
+TEST(CalibrationRouter, UnknownHeadIsRefusedByNameWithTheConfiguredIds) {
+  TwoHeads h("router_unknown");
+  CalibrationRequestSpec r = leading_request("who");
+  r.head = "side";
+  EXPECT_FALSE(h.router->submit(r));
+  const auto u = h.log.wait_final("who", 2s);
+  ASSERT_TRUE(u.has_value());
+  EXPECT_EQ(u->state, CalibrationState::kRejected);
+  EXPECT_EQ(u->reason, "head 'side' is not configured (heads: 'a', 'b')");
+  EXPECT_EQ(u->head, "side");
+  EXPECT_FALSE(h.router->manager(0).busy());
+  EXPECT_FALSE(h.router->manager(1).busy());
+  // A name that is not printable is escaped in the reason, never copied raw.
+  r.request_id = "who2";
+  r.head = "x\ny";
+  EXPECT_FALSE(h.router->submit(r));
+  const auto v = h.log.wait_final("who2", 2s);
+  ASSERT_TRUE(v.has_value());
+  EXPECT_EQ(v->reason, "head 'x\\ny' is not configured (heads: 'a', 'b')");
+}
+
+TEST(CalibrationRouter, OneHeadOfSeveralCalibratesThatHeadAlone) {
+  TwoHeads h("router_one");
+  (void)frames();
+  CalibrationRequestSpec r = leading_request("head-b");
+  r.head = "b";
+  ASSERT_TRUE(h.router->submit(r));
+  EXPECT_TRUE(h.router->manager(1).busy());
+  EXPECT_FALSE(h.router->manager(0).busy());
+  // A request for the other head while b's runs: refused, naming the running one and b.
+  CalibrationRequestSpec other = leading_request("head-a");
+  other.head = "a";
+  EXPECT_FALSE(h.router->submit(other));
+  const auto busy = h.log.wait_final("head-a", 2s);
+  ASSERT_TRUE(busy.has_value());
+  EXPECT_EQ(busy->state, CalibrationState::kRejected);
+  EXPECT_NE(busy->reason.find("busy with request 'head-b' from 'unit test' of head 'b'"),
+            std::string::npos)
+      << busy->reason;
+  // Both heads' frames arrive (the same sky here); only b's manager collects.
+  for (std::size_t k = 0; k < frames().size(); ++k) {
+    h.router->on_frame(0, frames()[k].solution, frames()[k].info);
+    h.router->on_frame(1, frames()[k].solution, frames()[k].info);
+  }
+  const auto final = h.log.wait_final("head-b");
+  ASSERT_TRUE(final.has_value());
+  ASSERT_EQ(final->state, CalibrationState::kApplied) << final->reason;
+  // Every state of the request says it concerns head b.
+  for (const auto& u : h.log.of("head-b")) EXPECT_EQ(u.head, "b");
+  EXPECT_EQ(final->frames_collected, static_cast<std::uint32_t>(kFrames));
+  // Held-out RMS at the noise floor (within 20 %, as the single-head test).
+  EXPECT_LT(rad_to_arcsec(final->rms_out_of_sample_rad), 1.2 * floor_total_arcsec());
+  {
+    std::lock_guard lock(h.apply_mutex);
+    EXPECT_EQ(h.apply_calls[0], 0);
+    ASSERT_EQ(h.apply_calls[1], 1);
+    EXPECT_EQ(h.applied_id[1], final->calibration_id_new);
+    const auto error =
+        calib::model_error_over_field(*h.applied_model[1], seed_sensor().true_model());
+    EXPECT_LT(error.rms_arcsec, fit_tolerance_arcsec(final->stars_used));
+  }
+  // b's calibration is in b's directory and current there; a's directory has none, a's model
+  // in use is unchanged.
+  EXPECT_EQ(h.router->calibration_id_in_use("b"), final->calibration_id_new);
+  EXPECT_EQ(h.router->calibration_id_in_use("a"), "cal-initial-a");
+  EXPECT_TRUE(fs::exists(h.root / "b" / (final->calibration_id_new + ".json")));
+  const auto current_b = CalibrationManager::load_current(h.root / "b");
+  ASSERT_TRUE(current_b.has_value());
+  EXPECT_EQ(current_b->id, final->calibration_id_new);
+  EXPECT_FALSE(CalibrationManager::load_current(h.root / "a").has_value());
+}
+
+TEST(CalibrationRouter, TheSensorWithOneHeadIsThatHead) {
+  const fs::path dir = temp_dir("router_single");
+  StatusLog log;
+  std::vector<CalibrationRouter::Head> heads(1);
+  heads[0].limits = test_limits(dir);
+  heads[0].conditions = test_conditions();
+  heads[0].model_in_use = nominal_model();
+  heads[0].calibration_id_in_use = "cal-initial";
+  CalibrationRouter router(std::move(heads), [&](const CalibrationStatusUpdate& u) { log.add(u); });
+  // head "": the one head, collecting.
+  ASSERT_TRUE(router.submit(leading_request("sensor", 12)));
+  EXPECT_TRUE(router.manager(0).busy());
+  // Naming a head of a sensor without a `heads:` list is refused, saying so.
+  CalibrationRequestSpec named = leading_request("named", 12);
+  named.head = "main";
+  EXPECT_FALSE(router.submit(named));
+  const auto u = log.wait_final("named", 2s);
+  ASSERT_TRUE(u.has_value());
+  EXPECT_NE(u->reason.find("head 'main': this sensor has one head and no `heads:` list"),
+            std::string::npos)
+      << u->reason;
+  EXPECT_TRUE(router.cancel("sensor", "unit test"));
+  const auto cancelled = log.wait_final("sensor", 5s);
+  ASSERT_TRUE(cancelled.has_value());
+  EXPECT_EQ(cancelled->state, CalibrationState::kFailed);
+  router.stop();
+  fs::remove_all(dir);
+}
+
+// ---- The set of heads (daemon/calibration/head_set_manager.hpp) ----
+
+TEST(HeadSetManager, EpochsArePairedByTime) {
+  // Head 0 at 2 Hz; head 1 at its own times: 0.02 s late, 0.01 s early, a frame 0.3 s off
+  // (no partner within 0.1 s: head 0's frame at 1.0 s is left out), an extra frame.
+  const std::vector<std::vector<double>> times = {{0.0, 0.5, 1.0, 1.5},
+                                                  {0.02, 0.49, 1.3, 1.52, 2.0}};
+  const auto epochs = pair_epochs(times, 0.1);
+  const std::vector<std::vector<std::size_t>> expected = {{0, 0}, {1, 1}, {3, 3}};
+  EXPECT_EQ(epochs, expected);
+  // The nearest partner within the tolerance, each used once: 0.5 takes 0.51 (not 0.45),
+  // and 0.52 then has none left after it.
+  EXPECT_EQ(pair_epochs({{0.5, 0.52}, {0.45, 0.51}}, 0.1),
+            (std::vector<std::vector<std::size_t>>{{0, 1}}));
+  // Three heads: an epoch needs every head.
+  EXPECT_EQ(pair_epochs({{0.0, 1.0}, {0.0, 1.0}, {1.01}}, 0.05),
+            (std::vector<std::vector<std::size_t>>{{1, 1, 0}}));
+  // The tolerance: half the shortest frame period (median interval), a 2 Hz and a 4 Hz head.
+  EXPECT_DOUBLE_EQ(epoch_tolerance_s({{0.0, 0.5, 1.0, 1.5}, {0.0, 0.25, 0.5, 0.75, 1.0}}, 9.0),
+                   0.125);
+  EXPECT_DOUBLE_EQ(epoch_tolerance_s({{0.0}, {0.0, 0.25}}, 9.0), 9.0);
+}
+
+// Two heads "a" and "b" with the set: the router with Set, its apply callback counting.
+struct TwoHeadSet {
+  explicit TwoHeadSet(const std::string& name,
+                      std::shared_ptr<const calib::SensorModel> commissioned_b = nullptr)
+      : root(temp_dir(name)) {
+    std::vector<CalibrationRouter::Head> heads;
+    for (int i = 0; i < 2; ++i) {
+      CalibrationRouter::Head h;
+      h.id = kIds[i];
+      h.limits = test_limits(root / kIds[i]);
+      h.limits.commissioned = i == 1 && commissioned_b ? commissioned_b : nominal_model();
+      h.limits.commissioned_id = std::string("configured-") + kIds[i];
+      h.conditions = test_conditions();
+      h.model_in_use = nominal_model();
+      h.calibration_id_in_use = std::string("cal-initial-") + kIds[i];
+      h.on_apply = [this, i](std::shared_ptr<const calib::SensorModel>, const std::string&) {
+        std::lock_guard lock(apply_mutex);
+        ++head_apply_calls[i];
+      };
+      heads.push_back(std::move(h));
+    }
+    CalibrationRouter::Set set;
+    set.dir = root / "set.d";
+    set.on_apply = [this](const std::vector<std::shared_ptr<const calib::SensorModel>>& m,
+                          const std::string& id) {
+      std::lock_guard lock(apply_mutex);
+      set_models = m;
+      set_id = id;
+      ++set_apply_calls;
+    };
+    router = std::make_unique<CalibrationRouter>(
+        std::move(heads), [this](const CalibrationStatusUpdate& u) { log.add(u); }, std::move(set));
+  }
+  ~TwoHeadSet() {
+    router->stop();
+    fs::remove_all(root);
+  }
+  // Both heads see the frames at the same times (one zenith field: two heads of one
+  // nominal mounting, the degenerate set that is enough for the daemon's part).
+  void feed() {
+    for (std::size_t k = 0; k < frames().size(); ++k) {
+      router->on_frame(0, frames()[k].solution, frames()[k].info);
+      router->on_frame(1, frames()[k].solution, frames()[k].info);
+    }
+  }
+  static constexpr const char* kIds[2] = {"a", "b"};
+  fs::path root;
+  StatusLog log;
+  std::mutex apply_mutex;
+  int head_apply_calls[2] = {0, 0};
+  std::vector<std::shared_ptr<const calib::SensorModel>> set_models;
+  std::string set_id;
+  int set_apply_calls = 0;
+  std::unique_ptr<CalibrationRouter> router;
+};
+
+TEST(HeadSetManager, TheSetAppliesEveryHeadAsOneUnit) {
+  TwoHeadSet h("set_applies");
+  (void)frames();
+  ASSERT_TRUE(h.router->submit(leading_request("set-1")));  // head "": the set
+  ASSERT_NE(h.router->set_manager(), nullptr);
+  EXPECT_TRUE(h.router->set_manager()->busy());
+  // A head's request while the set runs: refused, naming the set's request.
+  CalibrationRequestSpec one = leading_request("one");
+  one.head = "a";
+  EXPECT_FALSE(h.router->submit(one));
+  const auto busy = h.log.wait_final("one", 2s);
+  ASSERT_TRUE(busy.has_value());
+  EXPECT_NE(busy->reason.find("busy with request 'set-1'"), std::string::npos) << busy->reason;
+  h.feed();
+  const auto final = h.log.wait_final("set-1", 60s);
+  ASSERT_TRUE(final.has_value());
+  ASSERT_EQ(final->state, CalibrationState::kApplied) << final->reason;
+  EXPECT_EQ(final->head, "");
+  EXPECT_EQ(final->frames_collected, static_cast<std::uint32_t>(kFrames));  // epochs
+  // The worst head's held-out RMS: at the noise floor within 30 % (the set holds the
+  // principal point: its 3.8 px offset is carried by the installation to first order).
+  EXPECT_LT(rad_to_arcsec(final->rms_out_of_sample_rad), 1.3 * floor_total_arcsec());
+  EXPECT_LT(final->rms_out_of_sample_rad, final->rms_before_rad);
+  {
+    std::lock_guard lock(h.apply_mutex);
+    EXPECT_EQ(h.set_apply_calls, 1);
+    EXPECT_EQ(h.head_apply_calls[0], 0);  // not through a head's own path
+    EXPECT_EQ(h.head_apply_calls[1], 0);
+    ASSERT_EQ(h.set_models.size(), 2u);
+    EXPECT_EQ(h.set_id, final->calibration_id_new);
+    // Each head's model against the truth over the field, within the bound of a fit of 9
+    // free parameters (as the single-head test).
+    for (const auto& m : h.set_models) {
+      const auto error = calib::model_error_over_field(*m, seed_sensor().true_model());
+      EXPECT_LT(error.rms_arcsec, 2.0 * fit_tolerance_arcsec(final->stars_used / 2))
+          << error.rms_arcsec;
+    }
+  }
+  // Both heads' calibration in use changed together, to the set's id; the set record is
+  // current in the set's directory and reads back whole.
+  EXPECT_EQ(h.router->calibration_id_in_use("a"), final->calibration_id_new);
+  EXPECT_EQ(h.router->calibration_id_in_use("b"), final->calibration_id_new);
+  EXPECT_EQ(h.router->calibration_id_in_use(""), final->calibration_id_new);
+  const auto set = load_current_head_set(h.root / "set.d");
+  ASSERT_TRUE(set.has_value());
+  EXPECT_EQ(set->id, final->calibration_id_new);
+  EXPECT_EQ(set->heads.size(), 2u);
+}
+
+TEST(HeadSetManager, ASetWithOneHeadRefusedAppliesNothing) {
+  // Head b was commissioned 0.01 rad (2063") turned about its boresight: the set's b,
+  // fitted to the truth, is off it by more than the 600" installation bound.
+  const auto nominal = nominal_model();
+  std::vector<double> p(nominal->params().begin(), nominal->params().end());
+  p[11] = 0.01;
+  auto turned = std::make_shared<const calib::SensorModel>(calib::SensorModelType::kPhysical,
+                                                           nominal->geometry(), p);
+  TwoHeadSet h("set_refused", turned);
+  (void)frames();
+  ASSERT_TRUE(h.router->submit(leading_request("set-2")));
+  h.feed();
+  const auto final = h.log.wait_final("set-2", 60s);
+  ASSERT_TRUE(final.has_value());
+  ASSERT_EQ(final->state, CalibrationState::kRejected) << final->reason;
+  EXPECT_NE(final->reason.find("head 'b': installation off the commissioned configured-b"),
+            std::string::npos)
+      << final->reason;
+  EXPECT_EQ(final->reason.find("head 'a'"), std::string::npos) << final->reason;
+  std::lock_guard lock(h.apply_mutex);
+  EXPECT_EQ(h.set_apply_calls, 0);
+  EXPECT_EQ(h.head_apply_calls[0] + h.head_apply_calls[1], 0);
+  EXPECT_EQ(h.router->calibration_id_in_use("a"), "cal-initial-a");
+  EXPECT_EQ(h.router->calibration_id_in_use("b"), "cal-initial-b");
+  EXPECT_FALSE(fs::exists(h.root / "set.d" / kCurrentCalibrationName));
 }
 
 }  // namespace
