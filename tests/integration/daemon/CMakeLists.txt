@@ -130,3 +130,14 @@ target_compile_definitions(integration_daemon_remote_ship_calibration PRIVATE
   NAVSIM_BIN="$<TARGET_FILE:startrack-navsim>")
 add_dependencies(integration_daemon_remote_ship_calibration startrackd startrack startrack-navsim)
 set_tests_properties(integration_daemon_remote_ship_calibration PROPERTIES RUN_SERIAL TRUE)
+# The set calibration of two sim heads (issue 16 item 3): `startrack calibrate --remote`
+# without a head -> the daemon's joint set fit, both heads' models applied as one unit; DDS
+# domain 58 (its own). Two renders a second: alone on the machine.
+startrack_add_test(NAME integration_daemon_remote_set_calibration LABEL integration
+  SOURCES remote_set_calibration_test.cpp
+  LIBS startrack_dds startrack_attitude startrack_calib_fit nlohmann_json::nlohmann_json
+  FIXTURES "catalog_file;wide_database" TIMEOUT 120)
+target_compile_definitions(integration_daemon_remote_set_calibration PRIVATE
+  STARTRACKD_BIN="$<TARGET_FILE:startrackd>" STARTRACK_BIN="$<TARGET_FILE:startrack>")
+add_dependencies(integration_daemon_remote_set_calibration startrackd startrack)
+set_tests_properties(integration_daemon_remote_set_calibration PROPERTIES RUN_SERIAL TRUE)
