@@ -102,6 +102,13 @@ std::string take_current_set(const Settings& s, std::vector<solve::ModelInUse*> 
     if (it == set->heads.end() || h.sensor_model.calibration_file ||
         (own && set_time && *own > *set_time))
       continue;
+    const calib::NominalGeometry& g = h.sensor_model.model.geometry();
+    if (it->model.geometry().width_px != g.width_px ||
+        it->model.geometry().height_px != g.height_px) {
+      spdlog::error("set calibration {} in {}: head {} is for another detector size; not used",
+                    set->id, dir.string(), h.id);
+      continue;
+    }
     *models[i] = {std::make_shared<const calib::SensorModel>(
                       calib::model_with_mounting(it->model, h.base_from_head, it->base_from_head)),
                   set->id};

@@ -8,7 +8,8 @@
 // the side head's alignment relative to the zenith head as applied, against the truth,
 // within 3 sigma of the record's own covariance (the centroid noise through the fit), and far
 // from the configured (nominal) one; both heads' Attitudes switch to the one set id together
-// and never back. DDS domain 58 (this test's own).
+// and never back; after a restart both heads start with the set record's models. DDS
+// domain 58 (this test's own).
 #include <signal.h>
 
 #include <algorithm>
@@ -236,6 +237,27 @@ TEST(DaemonRemoteSetCalibration, TheSetOfTwoHeadsIsCalibratedAndAppliedAsOneUnit
   }
   // The configured alignment is off by the misalignment (arcminutes): the set found it.
   EXPECT_GT(rad_to_arcsec(e_configured.norm()), 200.0);
+
+  // The set survives a restart as a unit: both heads start with the set record's models
+  // (set.d/current.json was made current after the heads' own, which they have none of).
+  {
+    Subscriber again("it-setcal", std::nullopt, kDomain);
+    ChildProcess restarted(daemon_argv(config), loopback_env(), dir / "startrackd-2");
+    const auto both_with_set = [&](const Subscriber::Received& r) {
+      std::size_t zenith = 0, side = 0, other = 0;
+      for (const auto& a : r.attitudes) {
+        const std::string head = dds::to_string(a.head);
+        if (head.empty()) continue;
+        const bool is_set = dds::to_string(a.calibration_id) == set_id;
+        other += !is_set;
+        (head == "zenith" ? zenith : side) += is_set;
+      }
+      return zenith >= 2 && side >= 2 && other == 0;
+    };
+    EXPECT_TRUE(again.wait_until(both_with_set, 60s)) << restarted.stderr_text();
+    restarted.signal(SIGTERM);
+    EXPECT_EQ(restarted.wait(10s).value_or(-1), 0) << restarted.stderr_text();
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -1388,6 +1388,12 @@ struct TwoHeadSet {
       router->on_frame(1, frames()[k].solution, frames()[k].info);
     }
   }
+  void feed(const std::vector<SimFrame>& sky) {
+    for (const SimFrame& f : sky) {
+      router->on_frame(0, f.solution, f.info);
+      router->on_frame(1, f.solution, f.info);
+    }
+  }
   static constexpr const char* kIds[2] = {"a", "b"};
   fs::path root;
   StatusLog log;
@@ -1473,6 +1479,82 @@ TEST(HeadSetManager, ASetWithOneHeadRefusedAppliesNothing) {
   EXPECT_EQ(h.router->calibration_id_in_use("a"), "cal-initial-a");
   EXPECT_EQ(h.router->calibration_id_in_use("b"), "cal-initial-b");
   EXPECT_FALSE(fs::exists(h.root / "set.d" / kCurrentCalibrationName));
+}
+
+// A dry run writes its set record and applies nothing; a rollback to it (head "") validates
+// every head's stored model on fresh epochs and restores both heads together, through the
+// one apply path (set.d/current.json, one apply call, every head's manager adopts it).
+TEST(HeadSetManager, RollbackOfASetRecordRestoresEveryHeadTogether) {
+  TwoHeadSet h("set_rollback");
+  (void)frames();
+  CalibrationRequestSpec dry = leading_request("set-dry");
+  dry.dry_run = true;
+  ASSERT_TRUE(h.router->submit(dry));
+  h.feed();
+  const auto done = h.log.wait_final("set-dry", 60s);
+  ASSERT_TRUE(done.has_value());
+  ASSERT_EQ(done->state, CalibrationState::kDryRunDone) << done->reason;
+  const std::string id = done->calibration_id_new;
+  EXPECT_TRUE(fs::exists(h.root / "set.d" / (id + ".json")));
+  EXPECT_FALSE(fs::exists(h.root / "set.d" / kCurrentCalibrationName));
+  {
+    std::lock_guard lock(h.apply_mutex);
+    EXPECT_EQ(h.set_apply_calls, 0);
+  }
+  EXPECT_EQ(h.router->calibration_id_in_use("a"), "cal-initial-a");
+
+  // Refused by name: a set id the sensor does not keep.
+  CalibrationRequestSpec unknown = leading_request("back-unknown", 12);
+  unknown.model = "";
+  unknown.rollback_id = "cal-0000000000000000";
+  EXPECT_FALSE(h.router->submit(unknown));
+  const auto refused = h.log.wait_final("back-unknown", 2s);
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_NE(refused->reason.find("rollback: no set calibration 'cal-0000000000000000'"),
+            std::string::npos)
+      << refused->reason;
+
+  CalibrationRequestSpec back = leading_request("back", 12);
+  back.model = "";
+  back.rollback_id = id;
+  ASSERT_TRUE(h.router->submit(back));
+  h.feed();
+  const auto final = h.log.wait_final("back", 60s);
+  ASSERT_TRUE(final.has_value());
+  ASSERT_EQ(final->state, CalibrationState::kApplied) << final->reason;
+  EXPECT_EQ(final->calibration_id_new, id);
+  EXPECT_LT(final->rms_out_of_sample_rad, final->rms_before_rad);
+  std::lock_guard lock(h.apply_mutex);
+  EXPECT_EQ(h.set_apply_calls, 1);
+  EXPECT_EQ(h.set_models.size(), 2u);
+  EXPECT_EQ(h.set_id, id);
+  EXPECT_EQ(h.router->calibration_id_in_use("a"), id);
+  EXPECT_EQ(h.router->calibration_id_in_use("b"), id);
+  EXPECT_EQ(fs::read_symlink(h.root / "set.d" / kCurrentCalibrationName).string(), id + ".json");
+}
+
+// Optical mode (apparent references, one shared attitude per epoch, head a's installation the
+// gauge): the set applies; both heads see the same sky at the same instants here, so the
+// fitted relative alignment is the identity within the noise, and each head's held-out RMS is
+// at the floor (20 %, as the single head's optical test).
+TEST(HeadSetManager, OpticalSetRequestFitsRandomPointings) {
+  const std::vector<SimFrame> sky = make_frames(24, 9, 60.0, true);
+  TwoHeadSet h("set_optical");
+  CalibrationRequestSpec r = leading_request("set-opt", 24);
+  r.mode = calib::CalibrationMode::kOptical;
+  ASSERT_TRUE(h.router->submit(r));
+  h.feed(sky);
+  const auto final = h.log.wait_final("set-opt", 60s);
+  ASSERT_TRUE(final.has_value());
+  ASSERT_EQ(final->state, CalibrationState::kApplied) << final->reason;
+  EXPECT_LT(rad_to_arcsec(final->rms_out_of_sample_rad), 1.2 * floor_total_arcsec());
+  std::lock_guard lock(h.apply_mutex);
+  ASSERT_EQ(h.set_models.size(), 2u);
+  // The two heads' applied models (one nominal mounting): the same directions over the field
+  // within the fit's bound (9 lens parameters and 3 per fitted epoch, as the single head's).
+  const auto diff = calib::model_error_over_field(*h.set_models[0], *h.set_models[1]);
+  EXPECT_LT(diff.rms_arcsec, 2.0 * fit_tolerance_arcsec(final->stars_used / 2, 9 + 3 * 18))
+      << diff.rms_arcsec;
 }
 
 }  // namespace
