@@ -3,13 +3,13 @@
 // the zenith head at its nominal mounting, the side head at 45 deg elevation whose TRUE
 // mounting is its configured one turned by a known 3'/-2'/4' misalignment), both configured
 // with the nominal (wrong) lens. `startrack calibrate --remote --mode leading` without a head
-// asks for the SET: the daemon pairs the heads' simultaneous frames, runs the one set
-// calibration, applies both heads' models as one unit and writes one set record. Checked:
-// the side head's alignment relative to the zenith head as applied, against the truth,
-// within 3 sigma of the record's own covariance (the centroid noise through the fit), and far
-// from the configured (nominal) one; both heads' Attitudes switch to the one set id together
-// and never back; after a restart both heads start with the set record's models. DDS
-// domain 58 (this test's own).
+// (after an unknown --head refused by name over the wire) asks for the SET: the daemon pairs the
+// heads' simultaneous frames, runs the one set calibration, applies both heads' models as one unit
+// and writes one set record. Checked: the side head's alignment relative to the zenith head as
+// applied, against the truth, within 3 sigma of the record's own covariance (the centroid noise
+// through the fit), and far from the configured (nominal) one; both heads' Attitudes switch to the
+// one set id together and never back; after a restart both heads start with the set record's
+// models. DDS domain 58 (this test's own).
 #include <signal.h>
 
 #include <algorithm>
@@ -134,6 +134,19 @@ TEST(DaemonRemoteSetCalibration, TheSetOfTwoHeadsIsCalibratedAndAppliedAsOneUnit
       },
       60s))
       << daemon.stderr_text();
+
+  // Over the wire: an unknown head is refused by name with the configured ids (exit 4).
+  ChildProcess unknown(
+      {STARTRACK_BIN, "calibrate", "--remote", "--sensor-id", "it-setcal", "--mode", "leading",
+       "--model", "physical", "--frames", "12", "--head", "nosuch", "--requester",
+       "integration-test", "--domain", std::to_string(kDomain), "--timeout", "30"},
+      loopback_env(), dir / "calibrate-unknown");
+  const auto unknown_code = unknown.wait(60s);
+  ASSERT_TRUE(unknown_code.has_value());
+  EXPECT_EQ(*unknown_code, 4) << unknown.stdout_text() << unknown.stderr_text();
+  EXPECT_NE(unknown.stdout_text().find("head 'nosuch' is not configured (heads: 'zenith', 'side')"),
+            std::string::npos)
+      << unknown.stdout_text();
 
   ChildProcess remote({STARTRACK_BIN, "calibrate", "--remote", "--sensor-id", "it-setcal", "--mode",
                        "leading", "--model", "physical", "--frames", "12", "--requester",
