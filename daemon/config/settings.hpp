@@ -242,8 +242,8 @@ struct Settings {
   SourceSettings source;  // required key (without `heads:`); heads[0]'s with a `heads:` list
   // Every head, at least one: the implicit one (id "", `source`, `sensor_model`, `mounting`,
   // `pixel_correction`) or the `heads:` list in its order. With a list, `source`,
-  // `sensor_model`, `base_from_head` and `pixel_correction` above are heads[0]'s (the
-  // calibration manager serves that head).
+  // `sensor_model`, `base_from_head` and `pixel_correction` above are heads[0]'s (each head
+  // has its own calibration manager, daemon/calibration/calibration_router.hpp).
   std::vector<HeadSettings> heads;
   FusionSettings fusion;
 };

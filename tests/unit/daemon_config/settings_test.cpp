@@ -783,7 +783,7 @@ TEST(SettingsHeads, HeadsListGivesEachHeadItsSourceModelAndMounting) {
   EXPECT_NEAR(boresight.x(), 0.0, 1e-12);
   EXPECT_NEAR(boresight.y(), std::sqrt(0.5), 1e-12);
   EXPECT_NEAR(boresight.z(), -std::sqrt(0.5), 1e-12);
-  // The first head's source and model are the sensor's (the calibration manager's head).
+  // The first head's source and model are the sensor's (the fields above heads: mirror it).
   EXPECT_EQ(s.source.section["address"].as<std::string>(), "10.0.0.5");
   EXPECT_EQ(s.sensor_model.model.geometry().width_px, 1024);
   EXPECT_DOUBLE_EQ(s.fusion.max_age_s, 0.25);
@@ -812,7 +812,7 @@ TEST(SettingsHeads, EachHeadHasItsOwnFixedPatternFile) {
   EXPECT_EQ(two.heads[1].pixel_correction.fixed_pattern.file.filename(),
             "fixed_pattern_side.stfpm");
   EXPECT_EQ(two.heads[1].pixel_correction.fixed_pattern.file.parent_path(), two.state_dir);
-  // The first head's mounting and pixel correction are the sensor's (the calibration's head).
+  // The first head's mounting and pixel correction are the sensor's (mirrored above heads:).
   EXPECT_EQ(two.pixel_correction.fixed_pattern.file,
             two.heads[0].pixel_correction.fixed_pattern.file);
   EXPECT_TRUE(two.base_from_head.isApprox(two.heads[0].base_from_head, 0.0));
