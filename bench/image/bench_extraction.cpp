@@ -5,10 +5,15 @@
 // star) on the daemon's mechanism (daemon/pipeline/tile_helpers.hpp: the calling thread
 // plus `threads - 1` helper threads that wait to be woken, as the pipeline's idle workers
 // do); it checks that the stars are the single pass's, and aborts if not.
+// BM_Background: the background mesh alone (core/image/background.hpp), its rows of cells
+// on the same mechanism (threads 1: the calling thread alone, no runner); it checks that
+// the map is the single pass's, every pixel's level and noise bit for bit, and aborts if not.
 //   bench_extraction [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
+#include <bit>
 #include <condition_variable>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -159,6 +164,58 @@ void BM_ExtractTiled(benchmark::State& state) {
   state.counters["Mpix/s"] = benchmark::Counter(static_cast<double>(size) * size * 1e-6,
                                                 benchmark::Counter::kIsIterationInvariantRate);
 }
+
+// Every pixel's level and noise, and the mesh's counts, bit for bit.
+bool same_map(const startrack::image::BackgroundMap& a, const startrack::image::BackgroundMap& b,
+              int width_px, int height_px) {
+  if (a.cells_x() != b.cells_x() || a.cells_y() != b.cells_y() ||
+      a.empty_cells() != b.empty_cells() ||
+      std::bit_cast<std::uint32_t>(a.median_level()) !=
+          std::bit_cast<std::uint32_t>(b.median_level()) ||
+      std::bit_cast<std::uint32_t>(a.median_noise()) !=
+          std::bit_cast<std::uint32_t>(b.median_noise())) {
+    return false;
+  }
+  const auto n = static_cast<std::size_t>(width_px);
+  std::vector<float> la(n), na(n), lb(n), nb(n);
+  for (int y = 0; y < height_px; ++y) {
+    a.fill_row(y, la.data(), na.data());
+    b.fill_row(y, lb.data(), nb.data());
+    if (std::memcmp(la.data(), lb.data(), n * sizeof(float)) != 0 ||
+        std::memcmp(na.data(), nb.data(), n * sizeof(float)) != 0) {
+      return false;
+    }
+  }
+  return true;
+}
+
+void BM_Background(benchmark::State& state) {
+  const int size = static_cast<int>(state.range(0));
+  const int bits = static_cast<int>(state.range(1));
+  const int threads = static_cast<int>(state.range(2));
+  const cv::Mat& frame = frame_for(size, bits, 20);
+  const auto view = startrack::image::view_of(frame);
+  const auto single = startrack::image::estimate_background(view);
+  HelperThreads pool(threads);
+  const startrack::image::TileRunner runner =
+      threads > 1 ? pool.runner() : startrack::image::TileRunner{};
+  if (!same_map(startrack::image::estimate_background(view, {}, runner), single, size, size)) {
+    std::fprintf(stderr, "bench_extraction: the banded background differs from the single pass\n");
+    std::abort();
+  }
+  for (auto _ : state) {
+    auto map = startrack::image::estimate_background(view, {}, runner);
+    benchmark::DoNotOptimize(map);
+  }
+  state.counters["Mpix/s"] = benchmark::Counter(static_cast<double>(size) * size * 1e-6,
+                                                benchmark::Counter::kIsIterationInvariantRate);
+}
+
+BENCHMARK(BM_Background)
+    ->ArgNames({"size", "bits", "threads"})
+    ->ArgsProduct({{1024, 2048, 4096}, {8, 16}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 BENCHMARK(BM_ExtractTiled)
     ->ArgNames({"size", "bits", "stars", "threads"})

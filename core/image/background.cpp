@@ -103,8 +103,13 @@ std::optional<CellEstimate> estimate_cell_integer(const std::vector<float>& samp
   for (std::size_t k = 0; k < probe.size(); ++k) probe[k] = samples[k * n / probe.size()];
   std::nth_element(probe.begin(), probe.begin() + 15, probe.end());
   const long base = static_cast<long>(probe[15]) - kHistogramBins / 2;
-  histogram.assign(kHistogramBins, 0);
+  // The histogram comes in all zero (the caller's scratch, cleared here on every return):
+  // only the bins the cell occupies are touched, not all 1024.
+  if (histogram.size() != static_cast<std::size_t>(kHistogramBins)) {
+    histogram.assign(kHistogramBins, 0);
+  }
   std::size_t under = 0, over = 0;
+  long first_bin = kHistogramBins, last_bin = -1;  // occupied bins: [first_bin, last_bin]
   for (const float v : samples) {
     const long i = static_cast<long>(v) - base;
     if (i < 0) {
@@ -113,13 +118,25 @@ std::optional<CellEstimate> estimate_cell_integer(const std::vector<float>& samp
       ++over;
     } else {
       ++histogram[static_cast<std::size_t>(i)];
+      first_bin = std::min(first_bin, i);
+      last_bin = std::max(last_bin, i);
     }
   }
-  // Order statistic k (0-based) as a bin index, or -1 outside the histogram.
+  struct Clear {
+    std::vector<std::uint32_t>& h;
+    long first, last;
+    ~Clear() {
+      if (last >= first) {
+        std::fill(h.begin() + first, h.begin() + last + 1, std::uint32_t{0});
+      }
+    }
+  } clear{histogram, first_bin, last_bin};
+  // Order statistic k (0-based) as a bin index, or -1 outside the histogram. The empty bins
+  // outside [first_bin, last_bin] add nothing to the count: they are not scanned.
   auto order_statistic = [&](std::size_t k) -> long {
     if (k < under) return -1;
     std::size_t cumulative = under;
-    for (long i = 0; i < kHistogramBins; ++i) {
+    for (long i = first_bin; i <= last_bin; ++i) {
       cumulative += histogram[static_cast<std::size_t>(i)];
       if (cumulative > k) return i;
     }
@@ -154,7 +171,8 @@ std::optional<CellEstimate> estimate_cell_integer(const std::vector<float>& samp
     const long last = static_cast<long>(std::floor(hi)) - base;
     if ((first < 0 && under > 0) || (last >= kHistogramBins && over > 0)) return std::nullopt;
     double sum = 0.0, sum2 = 0.0, kept = 0.0;
-    for (long i = std::max(0L, first); i <= std::min<long>(kHistogramBins - 1, last); ++i) {
+    // Empty bins add +-0.0 to sums that start at +0.0: skipping them changes no bit.
+    for (long i = std::max(first_bin, first); i <= std::min(last_bin, last); ++i) {
       const auto c = static_cast<double>(histogram[static_cast<std::size_t>(i)]);
       const auto v = static_cast<double>(base + i);
       sum += c * v;
@@ -196,21 +214,35 @@ float median_of(std::vector<float> values) {
   return values[static_cast<std::size_t>(mid)];
 }
 
+// median_of for at most 9 values, in place and without allocating: the same non-NaN values in
+// the same order, the same selection, hence the same value.
+float median_of_window(std::array<float, 9>& window, std::size_t n) {
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (window[k] == window[k]) window[kept++] = window[k];
+  }
+  if (kept == 0) return std::numeric_limits<float>::quiet_NaN();
+  const auto mid = static_cast<std::ptrdiff_t>(kept / 2);
+  std::nth_element(window.begin(), window.begin() + mid,
+                   window.begin() + static_cast<std::ptrdiff_t>(kept));
+  return window[static_cast<std::size_t>(mid)];
+}
+
 // 3x3 median filter of a mesh (NaN cells ignored), then NaN cells filled with the median.
 std::vector<float> filter_mesh(const std::vector<float>& mesh, int nx, int ny) {
   std::vector<float> out(mesh.size());
-  std::vector<float> window;
+  std::array<float, 9> window{};
   for (int j = 0; j < ny; ++j) {
     for (int i = 0; i < nx; ++i) {
-      window.clear();
+      std::size_t n = 0;
       for (int dj = -1; dj <= 1; ++dj) {
         for (int di = -1; di <= 1; ++di) {
           const int a = i + di, b = j + dj;
           if (a < 0 || b < 0 || a >= nx || b >= ny) continue;
-          window.push_back(mesh[static_cast<std::size_t>(b * nx + a)]);
+          window[n++] = mesh[static_cast<std::size_t>(b * nx + a)];
         }
       }
-      out[static_cast<std::size_t>(j * nx + i)] = median_of(window);
+      out[static_cast<std::size_t>(j * nx + i)] = median_of_window(window, n);
     }
   }
   const float fill = median_of(out);
@@ -240,6 +272,52 @@ void axis_weight(double c, int cell_px, int cells, int size_px, int& index, floa
   // Beyond the first and last cell centres (half a cell) the plane is extrapolated linearly,
   // so a gradient is followed to the frame edge.
   weight = static_cast<float>((c - c0) / (c1 - c0));
+}
+
+// The mesh's cutting of a frame: cell side, sample step, cells per axis, clipping.
+struct MeshGeometry {
+  int cell_px = 0;
+  int sample_step_px = 0;
+  int cells_x = 0;
+  int cells_y = 0;
+  double clip_sigma = 0.0;
+};
+
+// The estimates of the cells of mesh row j (cells_x of them, into level and noise); returns
+// how many cells had no usable pixel.
+int estimate_mesh_row(const ImageView& image, const MeshGeometry& mesh, int j, float* level,
+                      float* noise) {
+  const int cell = mesh.cell_px;
+  std::vector<float> samples, scratch;
+  std::vector<std::uint32_t> histogram;
+  samples.reserve(static_cast<std::size_t>(cell * cell));
+  int empty = 0;
+  for (int i = 0; i < mesh.cells_x; ++i) {
+    const int x0 = i * cell, y0 = j * cell;
+    const int x1 = std::min(image.width_px, x0 + cell), y1 = std::min(image.height_px, y0 + cell);
+    // Thin cells (a frame edge, or a 1-row frame) are sampled densely.
+    const int step = (x1 - x0) < cell || (y1 - y0) < cell ? 1 : mesh.sample_step_px;
+    switch (image.type) {
+      case PixelType::kU8:
+        gather_cell<std::uint8_t>(image, x0, y0, x1, y1, step, samples);
+        break;
+      case PixelType::kU16:
+        gather_cell<std::uint16_t>(image, x0, y0, x1, y1, step, samples);
+        break;
+      case PixelType::kF32:
+        gather_cell<float>(image, x0, y0, x1, y1, step, samples);
+        break;
+    }
+    std::optional<CellEstimate> fast;
+    if (image.type != PixelType::kF32) {
+      fast = estimate_cell_integer(samples, histogram, mesh.clip_sigma);
+    }
+    const CellEstimate e = fast ? *fast : estimate_cell(samples, scratch, mesh.clip_sigma);
+    if (e.level != e.level) ++empty;
+    level[i] = e.level;
+    noise[i] = e.noise;
+  }
+  return empty;
 }
 
 }  // namespace
@@ -320,6 +398,11 @@ float BackgroundMap::noise_at(double x_px, double y_px) const {
 }
 
 BackgroundMap estimate_background(const ImageView& image, const BackgroundOptions& options) {
+  return estimate_background(image, options, TileRunner{});
+}
+
+BackgroundMap estimate_background(const ImageView& image, const BackgroundOptions& options,
+                                  const TileRunner& runner) {
   if (image.data == nullptr || image.width_px <= 0 || image.height_px <= 0) {
     throw InputError("background: empty image (" + std::to_string(image.width_px) + " x " +
                      std::to_string(image.height_px) + " px)");
@@ -335,40 +418,25 @@ BackgroundMap estimate_background(const ImageView& image, const BackgroundOption
     throw_bad_value("background sample_step_px", options.sample_step_px, "BackgroundOptions",
                     "must be in [1, cell_px / 4]");
   }
-  const int nx = (image.width_px + cell - 1) / cell;
-  const int ny = (image.height_px + cell - 1) / cell;
+  const MeshGeometry mesh{cell, sample_step, (image.width_px + cell - 1) / cell,
+                          (image.height_px + cell - 1) / cell, options.clip_sigma};
+  const int nx = mesh.cells_x, ny = mesh.cells_y;
   std::vector<float> level(static_cast<std::size_t>(nx * ny)), noise(level.size());
-  std::vector<float> samples, scratch;
-  std::vector<std::uint32_t> histogram;
-  samples.reserve(static_cast<std::size_t>(cell * cell));
-  int empty = 0;
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      const int x0 = i * cell, y0 = j * cell;
-      const int x1 = std::min(image.width_px, x0 + cell), y1 = std::min(image.height_px, y0 + cell);
-      // Thin cells (a frame edge, or a 1-row frame) are sampled densely.
-      const int step = (x1 - x0) < cell || (y1 - y0) < cell ? 1 : sample_step;
-      switch (image.type) {
-        case PixelType::kU8:
-          gather_cell<std::uint8_t>(image, x0, y0, x1, y1, step, samples);
-          break;
-        case PixelType::kU16:
-          gather_cell<std::uint16_t>(image, x0, y0, x1, y1, step, samples);
-          break;
-        case PixelType::kF32:
-          gather_cell<float>(image, x0, y0, x1, y1, step, samples);
-          break;
-      }
-      std::optional<CellEstimate> fast;
-      if (image.type != PixelType::kF32) {
-        fast = estimate_cell_integer(samples, histogram, options.clip_sigma);
-      }
-      const CellEstimate e = fast ? *fast : estimate_cell(samples, scratch, options.clip_sigma);
-      if (e.level != e.level) ++empty;
-      level[static_cast<std::size_t>(j * nx + i)] = e.level;
-      noise[static_cast<std::size_t>(j * nx + i)] = e.noise;
-    }
+  // One piece per row of cells: each cell's estimate reads only its own pixels, so the
+  // pieces are independent and the mesh is the same however they are run.
+  std::vector<int> empty_in_row(static_cast<std::size_t>(ny), 0);
+  const auto mesh_row = [&](int j) {
+    const auto at = static_cast<std::size_t>(j * nx);
+    empty_in_row[static_cast<std::size_t>(j)] =
+        estimate_mesh_row(image, mesh, j, level.data() + at, noise.data() + at);
+  };
+  if (runner && ny > 1) {
+    runner(ny, mesh_row);
+  } else {
+    for (int j = 0; j < ny; ++j) mesh_row(j);
   }
+  int empty = 0;
+  for (const int e : empty_in_row) empty += e;
   BackgroundMap map(image.width_px, image.height_px, cell, nx, ny, filter_mesh(level, nx, ny),
                     filter_mesh(noise, nx, ny));
   map.empty_cells_ = empty;

@@ -4,10 +4,17 @@
 // clipped mean, or the median when the cell is crowded) and of the noise (the clipped standard
 // deviation); the mesh is median-filtered 3x3 (so a cell dominated by a bright star takes its
 // neighbours' value) and interpolated bilinearly between cell centres.
+//
+// Bands: given a TileRunner, the cells are estimated one row of cells per piece, on whatever
+// threads the runner uses. A cell's estimate reads only its own pixels (its scratch is the
+// piece's own), so the mesh, and every value of the map, is the same bit for bit however the
+// runner orders or spreads the pieces; the 3x3 filter and the interpolation tables (a few
+// hundred cells) then run on the calling thread.
 
 #include <vector>
 
 #include "core/image/image_view.hpp"
+#include "core/image/tile_runner.hpp"
 
 namespace startrack::image {
 
@@ -43,7 +50,8 @@ class BackgroundMap {
   int empty_cells() const { return empty_cells_; }
 
  private:
-  friend BackgroundMap estimate_background(const ImageView&, const BackgroundOptions&);
+  friend BackgroundMap estimate_background(const ImageView&, const BackgroundOptions&,
+                                           const TileRunner&);
   float interpolate(const std::vector<float>& mesh, double x_px, double y_px) const;
 
   int width_px_ = 0, height_px_ = 0, cell_px_ = 1, cells_x_ = 0, cells_y_ = 0;
@@ -59,5 +67,9 @@ class BackgroundMap {
 
 // Throws InputError for an empty view or bad options.
 BackgroundMap estimate_background(const ImageView& image, const BackgroundOptions& options = {});
+// The same, its rows of cells run by `runner` (identical map; an empty runner is the call
+// above).
+BackgroundMap estimate_background(const ImageView& image, const BackgroundOptions& options,
+                                  const TileRunner& runner);
 
 }  // namespace startrack::image

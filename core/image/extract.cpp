@@ -909,7 +909,7 @@ ExtractionResult extract_stars(const ImageView& image, const ExtractOptions& opt
   ExtractionResult result;
   result.width_px = image.width_px;
   result.height_px = image.height_px;
-  const BackgroundMap background = estimate_background(image, options.background);
+  const BackgroundMap background = estimate_background(image, options.background, runner);
   if (!background_usable(background, result)) return result;
 
   Detection det = detect_pixels(image, background, options.threshold_sigma, options, runner);

@@ -24,6 +24,7 @@
 
 #include "core/image/background.hpp"
 #include "core/image/image_view.hpp"
+#include "core/image/tile_runner.hpp"
 
 namespace startrack::image {
 
@@ -55,11 +56,9 @@ struct ExtractOptions {
   int tile_rows_px = 0;
 };
 
-// Runs job(0) ... job(count - 1), each exactly once, in any order and on any threads, and
-// returns when all have finished (rethrowing a job's exception). Core starts no thread: the
-// caller's runner does (the daemon's pipeline lends its idle workers). An empty runner runs
-// nothing itself: extract_stars then takes the single pass on the calling thread.
-using TileRunner = std::function<void(int count, const std::function<void(int)>& job)>;
+// TileRunner (core/image/tile_runner.hpp) runs the pieces: the background mesh's rows of
+// cells (background.hpp), the detection strips and the star measurements. An empty runner
+// runs nothing itself: extract_stars then takes the single pass on the calling thread.
 
 struct Star {
   double x_px = 0.0;  // sub-pixel centroid, project pixel convention

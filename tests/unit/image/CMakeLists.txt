@@ -11,3 +11,7 @@ startrack_add_test(NAME unit_image_low_noise LABEL unit
 # pass's result bit for bit (stars on seams, 1-pixel frames, overflow)
 startrack_add_test(NAME unit_image_extract_tiles LABEL unit
   SOURCES extract_tiles_test.cpp LIBS startrack_image startrack_sim_detector Threads::Threads)
+# the background mesh in bands: its rows of cells run by a TileRunner give the single pass's
+# map bit for bit (8-bit quantised fit, 16-bit histogram, float with NaN cells)
+startrack_add_test(NAME unit_image_background_bands LABEL unit
+  SOURCES background_bands_test.cpp LIBS startrack_image startrack_sim_detector Threads::Threads)
