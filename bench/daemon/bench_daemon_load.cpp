@@ -7,7 +7,7 @@
 //
 //   build/bench/daemon/bench_daemon_load [--source sim|replay] [--seconds 12]
 //       [--sizes 1024,2048] [--rates 2,4,8,16] [--workers 0] [--tile-helpers 1]
-//       [--frames-dir DIR] [--daemon-prefix '/usr/bin/chrt -f 20']
+//       [--frames-dir DIR] [--daemon-prefix '/usr/bin/chrt -f 20'] [--daemon PATH]
 //       [--database build/state/wide-10deg.stpdb]
 //
 // --tile-helpers 0 turns off pipeline.tile_helpers (each frame's extraction on one worker):
@@ -15,7 +15,9 @@
 // rendered frames in DIR/frames-<size> and reuses them when they are there (rendering 12
 // frames of 4096^2 takes minutes). --daemon-prefix runs the daemon under a command (words
 // split at spaces, the first a path), e.g. '/usr/bin/chrt -f 20' for the real-time FIFO policy a
-// systemd unit's CPUSchedulingPolicy=fifo gives (docs/operations.md, "Latency").
+// systemd unit's CPUSchedulingPolicy=fifo gives (docs/operations.md, "Latency"). --daemon
+// runs another startrackd binary (default: this build's), e.g. a copy of the one before a
+// change, so both are measured in the same minute on a machine whose load varies.
 //
 // Every run is a 10 deg field of view (so one pattern database serves every size; the pixel
 // scale changes), a ship rolling at the seed's site, and the 10 deg sensor's true model.
@@ -131,6 +133,7 @@ int main(int argc, char** argv) {
   int tile_helpers = 1;
   std::string frames_root;
   std::string daemon_prefix;
+  std::string daemon_bin = STARTRACKD_BIN;
   std::string state = STARTRACK_STATE_DIR;
   std::string database = state + "/wide-10deg.stpdb";
   std::string source = "sim";
@@ -144,6 +147,7 @@ int main(int argc, char** argv) {
   app.add_option("--daemon-prefix", daemon_prefix,
                  "command the daemon runs under, e.g. '/usr/bin/chrt -f 20' (words split at "
                  "spaces; the first a path)");
+  app.add_option("--daemon", daemon_bin, "the startrackd binary to run")->capture_default_str();
   app.add_option("--frames-dir", frames_root,
                  "replay frames kept in DIR/frames-<size>, reused when present (default: a "
                  "new temporary folder)");
@@ -171,6 +175,7 @@ int main(int argc, char** argv) {
       source.c_str(), seconds, workers == 0 ? "= cores" : std::to_string(workers).c_str(),
       tile_helpers != 0 ? "on" : "off", std::thread::hardware_concurrency());
   if (!daemon_prefix.empty()) std::printf("daemon run under: %s\n", daemon_prefix.c_str());
+  if (daemon_bin != STARTRACKD_BIN) std::printf("daemon: %s\n", daemon_bin.c_str());
   const auto header = [] {
     std::printf("%6s %6s | %8s %8s %8s %6s %6s | %6s | %9s %9s %9s | %9s %9s | %9s %9s\n", "size",
                 "rate", "recv/s", "publ/s", "valid/s", "dropQ", "dropS", "CPU%", "lat p50",
@@ -227,7 +232,7 @@ int main(int argc, char** argv) {
         std::istringstream words(daemon_prefix);
         for (std::string word; words >> word;) command.push_back(word);
       }
-      command.insert(command.end(), {STARTRACKD_BIN, "--config", config});
+      command.insert(command.end(), {daemon_bin, "--config", config});
       startrack::testing::ChildProcess daemon(command, {}, dir + "/" + sensor_id);
       // Wait for the first attitude, then measure a steady window.
       std::vector<double> latency_s, e2e_s;

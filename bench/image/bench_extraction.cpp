@@ -12,6 +12,7 @@
 #include <benchmark/benchmark.h>
 
 #include <bit>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <cstdio>
@@ -86,7 +87,8 @@ BENCHMARK(BM_Extract)
     ->Unit(benchmark::kMillisecond);
 
 // `threads - 1` helper threads serving a TileHelpers, asleep until a job is posted (the
-// pipeline's idle workers, without the frame queue).
+// pipeline's idle workers, without the frame queue), lingering 300 us after each job they
+// helped with (PipelineOptions::helper_linger).
 class HelperThreads {
  public:
   explicit HelperThreads(int threads) {
@@ -97,7 +99,10 @@ class HelperThreads {
           wake_.wait(lock, [&] { return stopping_ || helpers_.pending(); });
           if (stopping_) return;
           lock.unlock();
-          helpers_.help();
+          // As the pipeline's workers do: awake a moment for the frame's next job.
+          if (helpers_.help()) {
+            (void)helpers_.linger(std::chrono::microseconds(300), [] { return false; });
+          }
           lock.lock();
         }
       });
