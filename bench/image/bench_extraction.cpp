@@ -12,7 +12,6 @@
 #include <benchmark/benchmark.h>
 
 #include <bit>
-#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <cstdio>
@@ -87,8 +86,7 @@ BENCHMARK(BM_Extract)
     ->Unit(benchmark::kMillisecond);
 
 // `threads - 1` helper threads serving a TileHelpers, asleep until a job is posted (the
-// pipeline's idle workers, without the frame queue), lingering 300 us after each job they
-// helped with (PipelineOptions::helper_linger).
+// pipeline's idle workers, without the frame queue).
 class HelperThreads {
  public:
   explicit HelperThreads(int threads) {
@@ -99,10 +97,7 @@ class HelperThreads {
           wake_.wait(lock, [&] { return stopping_ || helpers_.pending(); });
           if (stopping_) return;
           lock.unlock();
-          // As the pipeline's workers do: awake a moment for the frame's next job.
-          if (helpers_.help()) {
-            (void)helpers_.linger(std::chrono::microseconds(300), [] { return false; });
-          }
+          helpers_.help();
           lock.lock();
         }
       });

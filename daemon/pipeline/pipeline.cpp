@@ -160,13 +160,7 @@ void Pipeline::worker_loop(int index) {
     std::optional<QueuedFrame> item =
         queue_.pop_unless([this] { return options_.tile_helpers && tile_helpers_.pending(); });
     if (!item) {
-      if (tile_helpers_.help()) {
-        if (options_.helper_linger.count() > 0) {
-          (void)tile_helpers_.linger(options_.helper_linger, [this] { return queue_.size() > 0; });
-        }
-        continue;
-      }
-      if (!queue_.finished()) continue;
+      if (tile_helpers_.help() || !queue_.finished()) continue;
       break;
     }
     busy_since = steady_now_ns();

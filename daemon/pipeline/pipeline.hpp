@@ -52,10 +52,6 @@ struct PipelineOptions {
   // measurements: image::TileRunner), so one frame uses every core the pool has. The stars
   // are the same either way; false: each frame's extraction on its own worker alone.
   bool tile_helpers = true;
-  // A worker that has just helped stays awake this long for the same frame's next job (its
-  // extraction posts three in a row: mesh, strips, stars) before it sleeps on the queue; a
-  // queued frame ends the wait at once. 0 = sleep at once.
-  std::chrono::microseconds helper_linger{300};
 };
 
 // Where one frame's time went, stage by stage, seconds of the steady clock, each measured

@@ -7,24 +7,16 @@
 // returns once every piece is done, with the first exception a piece threw rethrown.
 //
 // Threading: run() from any number of threads at once (each worker posts its own frame's
-// job); help(), pending() and linger() from any thread. `wake` (given at construction) is
-// called after a job is posted, without this object's lock held, to wake the waiting
-// workers.
-//
-// One frame posts several jobs in a row (the background mesh's rows of cells, then the
-// detection strips, then the star measurements), a few tens of microseconds apart: a helper
-// that has just finished one may linger() awake for the next rather than sleep and be woken
-// (a futex wake and a scheduler slot, each time, on a loaded host).
+// job); help() and pending() from any thread. `wake` (given at construction) is called
+// after a job is posted, without this object's lock held, to wake the waiting workers.
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <condition_variable>
 #include <exception>
 #include <functional>
 #include <list>
 #include <mutex>
-#include <thread>
 #include <utility>
 
 namespace startrack::daemon {
@@ -42,13 +34,11 @@ class TileHelpers {
     {
       std::lock_guard lock(mutex_);
       at = jobs_.insert(jobs_.end(), &j);
-      posted_.fetch_add(1, std::memory_order_release);
     }
     if (count > 1 && wake_) wake_();
     work_on(j);
     std::unique_lock lock(mutex_);
     jobs_.erase(at);  // no helper finds it any more
-    posted_.fetch_sub(1, std::memory_order_relaxed);
     j.helpers_done.wait(lock, [&] { return j.helpers == 0; });
     if (j.error) std::rethrow_exception(j.error);
   }
@@ -80,19 +70,6 @@ class TileHelpers {
     std::lock_guard lock(mutex_);
     return std::any_of(jobs_.begin(), jobs_.end(),
                        [](const Job* j) { return j->next.load() < j->count; });
-  }
-
-  // Stays awake (yielding the core to any other runnable thread) until a job is posted
-  // (true), `stop()` is true, or `linger` has passed (false). No lock is taken while it
-  // waits.
-  template <typename Stop>
-  bool linger(std::chrono::steady_clock::duration linger, Stop stop) const {
-    const auto until = std::chrono::steady_clock::now() + linger;
-    while (posted_.load(std::memory_order_acquire) == 0) {
-      if (stop() || std::chrono::steady_clock::now() >= until) return false;
-      std::this_thread::yield();
-    }
-    return true;
   }
 
   // run() as an image::TileRunner.
@@ -128,7 +105,6 @@ class TileHelpers {
   const std::function<void()> wake_;
   mutable std::mutex mutex_;
   std::list<Job*> jobs_;
-  std::atomic<int> posted_{0};  // jobs in jobs_ (changed under mutex_, read without it)
 };
 
 }  // namespace startrack::daemon

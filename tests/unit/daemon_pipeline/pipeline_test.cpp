@@ -275,51 +275,6 @@ TEST(TileHelpers, HelpersRunPiecesConcurrentlyAndEachOnce) {
   EXPECT_FALSE(helpers.pending());
 }
 
-// linger(): a helper waiting awake sees a job posted while it waits (true, and the job's
-// pieces are then its to help with), gives up when told to stop or when the time is up
-// (false), and does not see a job that has ended.
-TEST(TileHelpers, LingerSeesTheNextJobOrEndsOnStopOrTimeout) {
-  TileHelpers helpers([] {});
-  using namespace std::chrono_literals;
-  // Nothing posted: the timeout (10 ms; a generous bound on how much later it returns: a
-  // loaded host may not schedule it at once).
-  auto t0 = std::chrono::steady_clock::now();
-  EXPECT_FALSE(helpers.linger(10ms, [] { return false; }));
-  const double waited_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_GE(waited_s, 0.010);
-  EXPECT_LT(waited_s, 5.0);
-  // Told to stop (a queued frame): at once, long before its 60 s.
-  t0 = std::chrono::steady_clock::now();
-  EXPECT_FALSE(helpers.linger(60s, [] { return true; }));
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
-  // A job posted while it lingers (60 s): seen, and helped with. The job's first piece
-  // waits until the lingering thread has run one (so the poster cannot finish them all).
-  std::atomic<bool> seen{false};
-  std::atomic<int> helped{0};
-  std::thread lingering([&] {
-    seen = helpers.linger(60s, [] { return false; });
-    while (helpers.pending()) helpers.help();
-  });
-  std::mutex m;
-  std::condition_variable cv;
-  const std::thread::id poster = std::this_thread::get_id();
-  helpers.run(2, [&](int) {
-    std::unique_lock lock(m);
-    if (std::this_thread::get_id() != poster) {
-      ++helped;
-      cv.notify_all();
-    } else {
-      EXPECT_TRUE(cv.wait_for(lock, 20s, [&] { return helped.load() > 0; }));
-    }
-  });
-  lingering.join();
-  EXPECT_TRUE(seen.load());
-  EXPECT_GE(helped.load(), 1);
-  // The job has ended: no longer seen.
-  EXPECT_FALSE(helpers.linger(1ms, [] { return false; }));
-}
-
 // The pipeline with its idle workers helping (the default) publishes the same solutions as
 // with each frame's extraction on its own worker: frames 80 ms apart, so each is solved
 // before the next arrives (the tracking prior is then the same in both runs) while the
