@@ -181,7 +181,10 @@ TEST(Pipeline, EveryFrameInOrderAndOnTruth) {
 
 TEST(Pipeline, OverloadDropsAreCountedAndEverySequenceIsAccountedFor) {
   const std::vector<RenderedFrame> frames = some_frames();
-  // Frames every 1 ms against ~50-100 ms of solving: the queue of 1 must overflow.
+  // Frames every 1 ms against a worker that takes more than 10 ms a frame (a solve of this
+  // frame takes ~1-2 ms, so the sink below holds the one worker 10 ms, as a slow consumer
+  // would: the sink runs on the worker whose frame completes the order): the queue of 1 must
+  // overflow whatever the machine's speed.
   PrerenderedSource source(frames, 40, std::chrono::milliseconds(1));
   std::mutex m;
   std::map<std::uint64_t, std::string> outcome;  // sequence -> "published" or drop cause
@@ -194,9 +197,12 @@ TEST(Pipeline, OverloadDropsAreCountedAndEverySequenceIsAccountedFor) {
   Pipeline pipeline(
       source, session, options, {},
       [&](const ProcessedFrame& p) {
-        std::lock_guard lock(m);
-        outcome[p.sequence] = "published";
-        order.push_back(p.sequence);
+        {
+          std::lock_guard lock(m);
+          outcome[p.sequence] = "published";
+          order.push_back(p.sequence);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
       },
       [&](std::uint64_t s, const std::string& cause) {
         std::lock_guard lock(m);
