@@ -280,17 +280,25 @@ int main(int argc, char** argv) {
       const double half_exposure_s = 0.5 * (h1.exposure_s > 0.0 ? h1.exposure_s : 0.1);
       std::vector<double> beyond_s = latency_s;
       for (double& b : beyond_s) b -= half_exposure_s;
+      // e2e: only the sim source stamps its frames with the present (replay keeps its files'
+      // times): "-" where it does not apply rather than a zero that reads as a measurement.
+      char e2e[64];
+      if (e2e_s.empty()) {
+        std::snprintf(e2e, sizeof e2e, "%9s %9s", "-", "-");
+      } else {
+        std::snprintf(e2e, sizeof e2e, "%7.1fms %7.1fms", 1e3 * percentile(e2e_s, 0.5),
+                      1e3 * percentile(e2e_s, 0.99));
+      }
       std::printf(
           "%6d %6d | %8.2f %8.2f %8.2f %6llu %6llu | %6.0f | %7.1fms %7.1fms %7.1fms | %7.2fms "
-          "%7.2fms | %7.1fms %7.1fms\n",
+          "%7.2fms | %s\n",
           size, rate, static_cast<double>(h1.frames_received - h0.frames_received) / dt,
           static_cast<double>(latency_s.size()) / dt, static_cast<double>(valid) / dt,
           static_cast<unsigned long long>(h1.dropped_queue_full - h0.dropped_queue_full),
           static_cast<unsigned long long>(h1.dropped_other - h0.dropped_other),
           100.0 * (cpu1 - cpu0) / dt, 1e3 * percentile(latency_s, 0.5),
           1e3 * percentile(latency_s, 0.95), 1e3 * percentile(latency_s, 0.99),
-          1e3 * percentile(beyond_s, 0.5), 1e3 * percentile(beyond_s, 0.99),
-          1e3 * percentile(e2e_s, 0.5), 1e3 * percentile(e2e_s, 0.99));
+          1e3 * percentile(beyond_s, 0.5), 1e3 * percentile(beyond_s, 0.99), e2e);
       print_stages(h1);
       header();
       std::fflush(stdout);
