@@ -34,15 +34,6 @@ std::string join(const std::vector<std::string>& parts, const char* separator) {
   return out;
 }
 
-// The frame's conditions with the request's own site, weather and DUT1 where it gives them.
-solve::MatchedFrame with_overrides(solve::MatchedFrame frame, const CalibrationRequestSpec& spec) {
-  solve::FrameConditions& c = frame.conditions;
-  if (spec.site) c.site = spec.site;
-  if (spec.weather) c.weather = spec.weather;
-  if (spec.dut1_s) c = solve::with_dut1(std::move(c), *spec.dut1_s, "the request's dut1_s");
-  return frame;
-}
-
 // Per collected frame, the conditions its references were computed with (the frame's own,
 // or the request's overrides): the calibration-frames JSON without the stars, plus the polar
 // motion and the source of the conditions.
@@ -82,10 +73,8 @@ std::vector<calib::CalibrationFrame> calibration_frames_of(std::vector<solve::Ma
   std::vector<calib::CalibrationFrame> out;
   out.reserve(frames.size());
   for (solve::MatchedFrame& f : frames) {
-    f = with_overrides(std::move(f), spec);
-    out.push_back(spec.mode == calib::CalibrationMode::kLeading
-                      ? solve::leading_calibration_frame(f)
-                      : solve::optical_calibration_frame(f));
+    f = with_request_overrides(std::move(f), spec);
+    out.push_back(request_calibration_frame(f, spec));
   }
   return out;
 }
@@ -193,18 +182,6 @@ std::string CalibrationManager::calibration_id_in_use() const {
   return calibration_id_;
 }
 
-CalibrationStatusUpdate CalibrationManager::base_status_locked(const CalibrationRequestSpec& spec,
-                                                               CalibrationState state) const {
-  CalibrationStatusUpdate u;
-  u.request_id = spec.request_id;
-  u.state = state;
-  u.frames_wanted = spec.frames;
-  u.model = spec.model;
-  u.requester = spec.requester;
-  u.overrides = overrides_of(spec);
-  return u;
-}
-
 void CalibrationManager::publish_locked(CalibrationStatusUpdate update, bool keep_time) {
   if (!keep_time) update.time = std::chrono::system_clock::now();
   update.calibration_id_in_use = calibration_id_;
@@ -258,7 +235,7 @@ std::string CalibrationManager::flood_problem_locked(const CalibrationRequestSpe
 bool CalibrationManager::submit(const CalibrationRequestSpec& spec) {
   std::lock_guard lock(mutex_);
   const auto reject = [&](const std::string& reason) {
-    CalibrationStatusUpdate u = base_status_locked(spec, CalibrationState::kRejected);
+    CalibrationStatusUpdate u = status_of(spec, CalibrationState::kRejected);
     u.reason = reason;
     publish_locked(std::move(u));
     // The status topic keeps the last sample per sensor: end on the running request's state.
@@ -320,7 +297,7 @@ bool CalibrationManager::cancel(const std::string& request_id, const std::string
 }
 
 void CalibrationManager::publish_progress_locked(const Active& a) {
-  CalibrationStatusUpdate u = base_status_locked(a.spec, CalibrationState::kCollecting);
+  CalibrationStatusUpdate u = status_of(a.spec, CalibrationState::kCollecting);
   u.frames_collected = static_cast<std::uint32_t>(a.frames.size());
   double progress = 0.0;
   if (a.spec.frames > 0) {
@@ -397,7 +374,7 @@ void CalibrationManager::worker_loop() {
     work_cv_.wait(lock, [&] { return stopping_ || active_.has_value(); });
     if (stopping_) {
       if (active_) {
-        CalibrationStatusUpdate u = base_status_locked(active_->spec, CalibrationState::kFailed);
+        CalibrationStatusUpdate u = status_of(active_->spec, CalibrationState::kFailed);
         u.frames_collected = static_cast<std::uint32_t>(active_->frames.size());
         u.reason = "cancelled: the daemon is stopping";
         active_.reset();
@@ -415,7 +392,7 @@ void CalibrationManager::worker_loop() {
     if (stopping_) continue;  // cancelled above
     Active& a = *active_;
     if (!a.cancelled_by.empty()) {
-      CalibrationStatusUpdate u = base_status_locked(a.spec, CalibrationState::kFailed);
+      CalibrationStatusUpdate u = status_of(a.spec, CalibrationState::kFailed);
       u.frames_collected = static_cast<std::uint32_t>(a.frames.size());
       u.reason = "cancelled by '" + a.cancelled_by + "' while collecting";
       active_.reset();
@@ -425,7 +402,7 @@ void CalibrationManager::worker_loop() {
       continue;
     }
     if (!done || a.frames.size() < limits_.min_frames) {
-      CalibrationStatusUpdate u = base_status_locked(a.spec, CalibrationState::kFailed);
+      CalibrationStatusUpdate u = status_of(a.spec, CalibrationState::kFailed);
       u.frames_collected = static_cast<std::uint32_t>(a.frames.size());
       std::ostringstream m;
       if (!done) {
@@ -480,7 +457,7 @@ CalibrationStatusUpdate CalibrationManager::process(const CalibrationRequestSpec
     std::lock_guard lock(mutex_);
     before = model_;
     id_before = calibration_id_;
-    u = base_status_locked(spec, CalibrationState::kFitting);
+    u = status_of(spec, CalibrationState::kFitting);
   }
   u.frames_collected = static_cast<std::uint32_t>(frames.size());
   u.progress = 1.0;
@@ -713,7 +690,7 @@ CalibrationStatusUpdate CalibrationManager::process_rollback(
   {
     std::lock_guard lock(mutex_);
     before = model_;
-    u = base_status_locked(spec, CalibrationState::kValidating);
+    u = status_of(spec, CalibrationState::kValidating);
   }
   u.model = target->name();
   u.calibration_id_new = spec.rollback_id;

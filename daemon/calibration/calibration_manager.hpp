@@ -163,8 +163,6 @@ class CalibrationManager {
   // then the model in use. Throws InputError when current.json cannot be replaced.
   void apply(const std::string& file_name, std::shared_ptr<const calib::SensorModel> model,
              const std::string& calibration_id);
-  CalibrationStatusUpdate base_status_locked(const CalibrationRequestSpec& spec,
-                                             CalibrationState state) const;
   // "flood: ..." when `spec` is over its requester's or the accepted-request limit, else "".
   // Counts the request against its requester.
   std::string flood_problem_locked(const CalibrationRequestSpec& spec,

@@ -78,6 +78,39 @@ std::string overrides_of(const CalibrationRequestSpec& spec) {
   return out;
 }
 
+bool is_calibration_id(const std::string& id) {
+  return id.size() == 20 && id.rfind("cal-", 0) == 0 &&
+         std::all_of(id.begin() + 4, id.end(),
+                     [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
+}
+
+solve::MatchedFrame with_request_overrides(solve::MatchedFrame frame,
+                                           const CalibrationRequestSpec& spec) {
+  solve::FrameConditions& c = frame.conditions;
+  if (spec.site) c.site = spec.site;
+  if (spec.weather) c.weather = spec.weather;
+  if (spec.dut1_s) c = solve::with_dut1(std::move(c), *spec.dut1_s, "the request's dut1_s");
+  return frame;
+}
+
+calib::CalibrationFrame request_calibration_frame(const solve::MatchedFrame& frame,
+                                                  const CalibrationRequestSpec& spec) {
+  const solve::MatchedFrame f = with_request_overrides(frame, spec);
+  return spec.mode == calib::CalibrationMode::kLeading ? solve::leading_calibration_frame(f)
+                                                       : solve::optical_calibration_frame(f);
+}
+
+CalibrationStatusUpdate status_of(const CalibrationRequestSpec& spec, CalibrationState state) {
+  CalibrationStatusUpdate u;
+  u.request_id = spec.request_id;
+  u.state = state;
+  u.frames_wanted = spec.frames;
+  u.model = spec.model;
+  u.requester = spec.requester;
+  u.overrides = overrides_of(spec);
+  return u;
+}
+
 std::string escape_for_log(std::string_view text, std::size_t max_chars) {
   std::string out;
   const std::size_t n = std::min(text.size(), max_chars);
@@ -128,11 +161,7 @@ std::string request_problem(const CalibrationRequestSpec& spec, const Calibratio
   if (!spec.rollback_id.empty()) {
     // Only a name calib::calibration_content_id makes: never a path.
     const std::string& id = spec.rollback_id;
-    const bool hex16 = id.size() == 20 && id.rfind("cal-", 0) == 0 &&
-                       std::all_of(id.begin() + 4, id.end(), [](char c) {
-                         return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f');
-                       });
-    if (!hex16) {
+    if (!is_calibration_id(id)) {
       return "rollback_id \"" + escape_for_log(id, 40) +
              "\" is not a calibration id (\"cal-\" and 16 hex digits)";
     }

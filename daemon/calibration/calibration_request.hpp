@@ -20,6 +20,7 @@
 #include "core/attitude/base_attitude_series.hpp"
 #include "core/calib/multi_frame_fit.hpp"
 #include "core/calib/sensor_model.hpp"
+#include "core/solve/calibration_frames.hpp"
 #include "core/solve/frame_solver.hpp"
 
 namespace startrack::daemon {
@@ -71,6 +72,20 @@ struct CalibrationRequestSpec {
 // "weather", "dut1" joined by ',' in that order, "" for none.
 std::string overrides_of(const CalibrationRequestSpec& spec);
 
+// True for a name calib::calibration_content_id makes ("cal-" and 16 lower-case hex digits):
+// the only rollback ids taken (never a path).
+bool is_calibration_id(const std::string& id);
+
+// A collected frame with the request's own site, weather and DUT1 where it gives them.
+solve::MatchedFrame with_request_overrides(solve::MatchedFrame frame,
+                                           const CalibrationRequestSpec& spec);
+
+// The calibration frame of the request's mode (leading or optical) from a collected frame,
+// the request's overrides applied: the one conversion of every daemon calibration, a head's
+// and the set's.
+calib::CalibrationFrame request_calibration_frame(const solve::MatchedFrame& frame,
+                                                  const CalibrationRequestSpec& spec);
+
 // One published state (idl CalibrationStatus without the sensor id).
 struct CalibrationStatusUpdate {
   std::string request_id;  // "" for the idle state at start-up
@@ -94,6 +109,10 @@ struct CalibrationStatusUpdate {
   // head's, or the set's with several heads).
   std::string head;
 };
+
+// The fields every state of a request carries (its id, state, frames wanted, model,
+// requester and overrides); the manager adds the rest.
+CalibrationStatusUpdate status_of(const CalibrationRequestSpec& spec, CalibrationState state);
 
 // Limits and acceptance criteria, from the daemon's settings.
 struct CalibrationLimits {

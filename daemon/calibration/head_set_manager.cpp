@@ -30,28 +30,6 @@ std::string join(const std::vector<std::string>& parts, const char* separator) {
   return out;
 }
 
-bool is_set_id(const std::string& id) {
-  if (id.size() != 20 || id.rfind("cal-", 0) != 0) return false;
-  return std::all_of(id.begin() + 4, id.end(),
-                     [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
-}
-
-// The request's overrides on one collected frame (as a head's calibration does).
-solve::MatchedFrame with_overrides(solve::MatchedFrame frame, const CalibrationRequestSpec& spec) {
-  solve::FrameConditions& c = frame.conditions;
-  if (spec.site) c.site = spec.site;
-  if (spec.weather) c.weather = spec.weather;
-  if (spec.dut1_s) c = solve::with_dut1(std::move(c), *spec.dut1_s, "the request's dut1_s");
-  return frame;
-}
-
-calib::CalibrationFrame calibration_frame_of(const solve::MatchedFrame& f,
-                                             const CalibrationRequestSpec& spec) {
-  const solve::MatchedFrame g = with_overrides(f, spec);
-  return spec.mode == calib::CalibrationMode::kLeading ? solve::leading_calibration_frame(g)
-                                                       : solve::optical_calibration_frame(g);
-}
-
 double median_interval_s(const std::vector<double>& t) {
   std::vector<double> d;
   for (std::size_t i = 1; i < t.size(); ++i) d.push_back(t[i] - t[i - 1]);
@@ -158,18 +136,6 @@ std::string HeadSetManager::set_id_in_use() const {
   return set_id_;
 }
 
-CalibrationStatusUpdate HeadSetManager::base_status(const CalibrationRequestSpec& spec,
-                                                    CalibrationState state) const {
-  CalibrationStatusUpdate u;
-  u.request_id = spec.request_id;
-  u.state = state;
-  u.frames_wanted = spec.frames;
-  u.model = spec.model;
-  u.requester = spec.requester;
-  u.overrides = overrides_of(spec);
-  return u;
-}
-
 void HeadSetManager::publish_locked(CalibrationStatusUpdate update, bool keep_time) {
   if (!keep_time) update.time = std::chrono::system_clock::now();
   update.calibration_id_in_use = set_id_;
@@ -193,7 +159,7 @@ void HeadSetManager::publish(CalibrationStatusUpdate update) {
 }
 
 void HeadSetManager::publish_progress_locked(const Active& a) {
-  CalibrationStatusUpdate u = base_status(a.spec, CalibrationState::kCollecting);
+  CalibrationStatusUpdate u = status_of(a.spec, CalibrationState::kCollecting);
   u.frames_collected = static_cast<std::uint32_t>(a.epochs);
   double progress = a.spec.frames > 0 ? static_cast<double>(a.epochs) / a.spec.frames : 0.0;
   if (a.spec.duration_s > 0.0) progress = std::max(progress, a.elapsed_s / a.spec.duration_s);
@@ -204,7 +170,7 @@ void HeadSetManager::publish_progress_locked(const Active& a) {
 std::string HeadSetManager::rollback_problem(const CalibrationRequestSpec& spec,
                                              std::optional<calib::HeadSetRecord>& record) const {
   const std::string& id = spec.rollback_id;
-  if (!is_set_id(id)) {
+  if (!is_calibration_id(id)) {
     return "rollback: '" + escape_for_log(id, 40) +
            "' is not a calibration id (cal- and 16 hex digits)";
   }
@@ -242,7 +208,7 @@ std::string HeadSetManager::rollback_problem(const CalibrationRequestSpec& spec,
 bool HeadSetManager::submit(const CalibrationRequestSpec& spec) {
   std::lock_guard lock(mutex_);
   const auto reject = [&](const std::string& reason) {
-    CalibrationStatusUpdate u = base_status(spec, CalibrationState::kRejected);
+    CalibrationStatusUpdate u = status_of(spec, CalibrationState::kRejected);
     u.reason = reason;
     publish_locked(std::move(u));
     if (active_ && active_last_) publish_locked(*active_last_, true);
@@ -356,7 +322,7 @@ void HeadSetManager::worker_loop() {
   for (;;) {
     work_cv_.wait(lock, [&] { return stopping_ || active_.has_value(); });
     const auto fail = [&](const std::string& reason) {
-      CalibrationStatusUpdate u = base_status(active_->spec, CalibrationState::kFailed);
+      CalibrationStatusUpdate u = status_of(active_->spec, CalibrationState::kFailed);
       u.frames_collected = static_cast<std::uint32_t>(active_->epochs);
       u.reason = reason;
       active_.reset();
@@ -464,7 +430,7 @@ void HeadSetManager::apply(const std::string& id,
 CalibrationStatusUpdate HeadSetManager::process(
     const CalibrationRequestSpec& spec, std::vector<std::vector<solve::MatchedFrame>> epochs,
     double tolerance_s) {
-  CalibrationStatusUpdate u = base_status(spec, CalibrationState::kFitting);
+  CalibrationStatusUpdate u = status_of(spec, CalibrationState::kFitting);
   u.frames_collected = static_cast<std::uint32_t>(epochs.front().size());
   u.progress = 1.0;
   publish(u);
@@ -486,7 +452,7 @@ CalibrationStatusUpdate HeadSetManager::process(
               ? b
               : calib::SensorModel::nominal(calib::SensorModelType::kPhysical, b.geometry());
       for (const solve::MatchedFrame& f : epochs[h])
-        in[h].frames.push_back(calibration_frame_of(f, spec));
+        in[h].frames.push_back(request_calibration_frame(f, spec));
     }
     calib::HeadSetRunOptions options;
     options.set.fit.mode = spec.mode;
@@ -599,7 +565,7 @@ CalibrationStatusUpdate HeadSetManager::process(
 CalibrationStatusUpdate HeadSetManager::process_rollback(
     const CalibrationRequestSpec& spec, std::vector<std::vector<solve::MatchedFrame>> epochs,
     const calib::HeadSetRecord& record) {
-  CalibrationStatusUpdate u = base_status(spec, CalibrationState::kValidating);
+  CalibrationStatusUpdate u = status_of(spec, CalibrationState::kValidating);
   u.model = "physical";
   u.calibration_id_new = spec.rollback_id;
   u.frames_collected = static_cast<std::uint32_t>(epochs.front().size());
@@ -616,8 +582,8 @@ CalibrationStatusUpdate HeadSetManager::process_rollback(
       // Every epoch is out of sample for a stored set.
       std::vector<calib::CalibrationFrame> frames;
       for (const solve::MatchedFrame& f : epochs[h])
-        frames.push_back(
-            calib::frame_in_head(calibration_frame_of(f, spec), heads_[h].nominal_base_from_head));
+        frames.push_back(calib::frame_in_head(request_calibration_frame(f, spec),
+                                              heads_[h].nominal_base_from_head));
       const calib::Table1Statistics t_out = calib::held_out_statistics(frames, *model);
       const calib::Table1Statistics t_before = calib::held_out_statistics(frames, *before[h].model);
       worst_out = std::max(worst_out, t_out.total_true_rms_arcsec);

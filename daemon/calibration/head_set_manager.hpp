@@ -156,8 +156,6 @@ class HeadSetManager {
   void apply(const std::string& id, std::vector<std::shared_ptr<const calib::SensorModel>> models);
   std::string rollback_problem(const CalibrationRequestSpec& spec,
                                std::optional<calib::HeadSetRecord>& record) const;
-  CalibrationStatusUpdate base_status(const CalibrationRequestSpec& spec,
-                                      CalibrationState state) const;
   void publish_locked(CalibrationStatusUpdate update, bool keep_time = false);
   void publish(CalibrationStatusUpdate update);
   void publish_progress_locked(const Active& a);
