@@ -107,6 +107,51 @@ RunResult run(const std::vector<std::string>& argv, const std::filesystem::path&
   return r;
 }
 
+// `startrack simulate` of this file's ship: the sensor above at the zenith of the site, heading
+// 30 deg, rolling +-10 deg over 9 s and pitching +-3 deg over 7 s, `count` frames `interval_s`
+// apart from 2026-12-13T10:00:00Z, into dir/sim; `extra` adds options (turns, the INS).
+RunResult simulate_ship(const std::filesystem::path& dir, int count, const std::string& interval_s,
+                        const std::string& seed, const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> argv{STARTRACK_BIN,
+                                "simulate",
+                                "--sensor",
+                                (dir / "sensor.yaml").string(),
+                                "--out",
+                                (dir / "sim").string(),
+                                "--zenith",
+                                "--motion",
+                                "ship",
+                                "--lon",
+                                kLon,
+                                "--lat",
+                                kLat,
+                                "--height",
+                                "50",
+                                "--time",
+                                "2026-12-13T10:00:00Z",
+                                "--count",
+                                std::to_string(count),
+                                "--interval",
+                                interval_s,
+                                "--yaw",
+                                "30",
+                                "--roll-amplitude",
+                                "10",
+                                "--roll-period",
+                                "9",
+                                "--pitch-amplitude",
+                                "3",
+                                "--pitch-period",
+                                "7",
+                                "--seed",
+                                seed,
+                                "--catalog",
+                                std::string(STARTRACK_STATE_DIR) + "/catalog.stcat",
+                                "--no-png"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return run(argv, dir / "simulate");
+}
+
 // The installation of the fit (gauge-free, arcsec) against the true model's, within 4 sigma.
 void expect_installation(const nlohmann::json& statistics, const nlohmann::json& truth) {
   const nlohmann::json& tm = truth.at("sensor_model");
@@ -134,43 +179,7 @@ void expect_installation(const nlohmann::json& statistics, const nlohmann::json&
 TEST(CalibrateShip, MountedHeadOnARollingShipAgainstAnInsFile) {
   const std::filesystem::path dir = scratch_dir("calibrate-ship");
   std::ofstream(dir / "sensor.yaml") << kSensorYaml;
-  const RunResult sim = run({STARTRACK_BIN,
-                             "simulate",
-                             "--sensor",
-                             (dir / "sensor.yaml").string(),
-                             "--out",
-                             (dir / "sim").string(),
-                             "--zenith",
-                             "--motion",
-                             "ship",
-                             "--lon",
-                             kLon,
-                             "--lat",
-                             kLat,
-                             "--height",
-                             "50",
-                             "--time",
-                             "2026-12-13T10:00:00Z",
-                             "--count",
-                             std::to_string(kFrames),
-                             "--interval",
-                             "600",
-                             "--yaw",
-                             "30",
-                             "--roll-amplitude",
-                             "10",
-                             "--roll-period",
-                             "9",
-                             "--pitch-amplitude",
-                             "3",
-                             "--pitch-period",
-                             "7",
-                             "--seed",
-                             "7",
-                             "--catalog",
-                             std::string(STARTRACK_STATE_DIR) + "/catalog.stcat",
-                             "--no-png"},
-                            dir / "simulate");
+  const RunResult sim = simulate_ship(dir, kFrames, "600", "7");
   ASSERT_EQ(sim.code, 0) << sim.err;
 
   // The INS file: per frame two samples 5 ms either side of mid-exposure with the frame's
@@ -274,55 +283,10 @@ TEST(CalibrateShip, NoisyLateInsFileWithTheTimeOffsetFitted) {
   constexpr int kNoisyFrames = 30;
   const std::filesystem::path dir = scratch_dir("calibrate-ship-ins");
   std::ofstream(dir / "sensor.yaml") << kSensorYaml;
-  const RunResult sim = run({STARTRACK_BIN,
-                             "simulate",
-                             "--sensor",
-                             (dir / "sensor.yaml").string(),
-                             "--out",
-                             (dir / "sim").string(),
-                             "--zenith",
-                             "--motion",
-                             "ship",
-                             "--lon",
-                             kLon,
-                             "--lat",
-                             kLat,
-                             "--height",
-                             "50",
-                             "--time",
-                             "2026-12-13T10:00:00Z",
-                             "--count",
-                             std::to_string(kNoisyFrames),
-                             "--interval",
-                             "1.3",
-                             "--yaw",
-                             "30",
-                             "--roll-amplitude",
-                             "10",
-                             "--roll-period",
-                             "9",
-                             "--pitch-amplitude",
-                             "3",
-                             "--pitch-period",
-                             "7",
-                             "--turn",
-                             "5,12,90",
-                             "--turn",
-                             "22,12,90",
-                             "--ins-rate",
-                             "50",
-                             "--ins-roll-pitch-noise",
-                             "0.01",
-                             "--ins-heading-noise",
-                             "0.05",
-                             "--ins-latency",
-                             "20",
-                             "--seed",
-                             "11",
-                             "--catalog",
-                             std::string(STARTRACK_STATE_DIR) + "/catalog.stcat",
-                             "--no-png"},
-                            dir / "simulate");
+  const RunResult sim = simulate_ship(
+      dir, kNoisyFrames, "1.3", "11",
+      {"--turn", "5,12,90", "--turn", "22,12,90", "--ins-rate", "50", "--ins-roll-pitch-noise",
+       "0.01", "--ins-heading-noise", "0.05", "--ins-latency", "20"});
   ASSERT_EQ(sim.code, 0) << sim.err;
   ASSERT_TRUE(std::filesystem::exists(dir / "sim" / "ins.jsonl"));
   std::vector<std::string> a{STARTRACK_BIN,
