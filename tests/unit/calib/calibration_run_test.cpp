@@ -125,6 +125,18 @@ CalibrationRecord record_with(const nlohmann::json& out_of_sample) {
   return r;
 }
 
+// The ship scenario's leading calibration as the daemon asks it: from the design lens at the
+// scenario's mounting, the INS time offset fitted, two rounds of outlier rejection.
+CalibrationRunOptions ship_leading_options(const seed::ShipScenario& ship) {
+  CalibrationRunOptions o;
+  o.fit.mode = CalibrationMode::kLeading;
+  o.fit.initial = seed::design_model(ship.sensor, 0.0);
+  o.fit.base_from_head = ship.mounting;
+  o.fit.estimate_time_offset = true;
+  o.fit.max_rejection_rounds = 2;
+  return o;
+}
+
 // The ship scenario (tests/accuracy/calib/ship_scenario.hpp: the motion, INS noise and
 // 20 ms latency, a head mounted 60/135/37 deg) through the one calibration path with the time
 // offset fitted, short (300 frames at 5 Hz): the latency and the installation within 3 sigma
@@ -137,12 +149,7 @@ TEST(CalibrationRun, ShipUnderwayTimeOffsetAndInstallationWithinTheirSigma) {
   spec.frames = 300;
   spec.seed = 4;
   const seed::ShipScenario ship = seed::ship_scenario(spec);
-  CalibrationRunOptions o;
-  o.fit.mode = CalibrationMode::kLeading;
-  o.fit.initial = seed::design_model(ship.sensor, 0.0);
-  o.fit.base_from_head = ship.mounting;
-  o.fit.estimate_time_offset = true;
-  o.fit.max_rejection_rounds = 2;
+  CalibrationRunOptions o = ship_leading_options(ship);
   const CalibrationRun run = run_calibration(ship.frames, o);
   ASSERT_TRUE(run.fit.time_offset_s);
   ASSERT_TRUE(run.installation_vs_nominal);
@@ -173,12 +180,7 @@ TEST(CalibrationRun, HeldOutThroughANoisyInsJudgedAgainstItsSpread) {
   spec.frames = 300;
   spec.seed = 4;
   const seed::ShipScenario ship = seed::ship_scenario(spec);
-  CalibrationRunOptions o;
-  o.fit.mode = CalibrationMode::kLeading;
-  o.fit.initial = seed::design_model(ship.sensor, 0.0);
-  o.fit.base_from_head = ship.mounting;
-  o.fit.estimate_time_offset = true;
-  o.fit.max_rejection_rounds = 2;
+  CalibrationRunOptions o = ship_leading_options(ship);
   o.holdout_every = 5;
   const CalibrationRun run = run_calibration(ship.frames, o);
   ASSERT_TRUE(run.out_of_sample);
